@@ -1,0 +1,92 @@
+//! `swarf bench`: particle-steps per second of the CPU back end, plane strain and 3-D,
+//! at three sizes, with thread count and machine.
+
+use crate::scenario;
+use crate::sim::cpu::CpuSolver;
+use crate::sim::{build, Solver};
+use std::time::Instant;
+
+struct Case {
+    label: &'static str,
+    dimension: &'static str,
+    /// Particles along x, y (and z).
+    n: [usize; 3],
+}
+
+const CASES: &[(&str, Case)] = &[
+    ("small", Case { label: "plane strain ~10k", dimension: "plane-strain", n: [160, 64, 1] }),
+    ("medium", Case { label: "plane strain ~40k", dimension: "plane-strain", n: [320, 128, 1] }),
+    ("large", Case { label: "plane strain ~160k", dimension: "plane-strain", n: [640, 256, 1] }),
+    ("small", Case { label: "3-D ~10k", dimension: "3d", n: [32, 12, 26] }),
+    ("medium", Case { label: "3-D ~40k", dimension: "3d", n: [50, 16, 50] }),
+    ("large", Case { label: "3-D ~160k", dimension: "3d", n: [80, 25, 80] }),
+];
+
+fn machine() -> String {
+    let cpu = std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("model name"))
+                .and_then(|l| l.split(':').nth(1))
+                .map(|s| s.trim().to_string())
+        })
+        .unwrap_or_else(|| "unknown CPU".into());
+    format!("{cpu}, {} logical cores", std::thread::available_parallelism().map_or(1, |n| n.get()))
+}
+
+/// Run the benchmark cases named by `sizes` (small, medium, large, all).
+pub fn run(sizes: &str, steps: u64, threads: usize) -> Result<(), String> {
+    let wanted: Vec<&str> = match sizes {
+        "all" => vec!["small", "medium", "large"],
+        s => s.split(',').map(str::trim).collect(),
+    };
+    for w in &wanted {
+        if !["small", "medium", "large"].contains(w) {
+            return Err(format!("--sizes {w}: allowed values are small, medium, large, all"));
+        }
+    }
+    println!("machine: {}", machine());
+    println!("case, particles, mean neighbours, threads, steps, wall s, particle-steps/s");
+    for (size, case) in CASES.iter().filter(|(s, _)| wanted.contains(s)) {
+        let dx = 0.1e-6;
+        let three = case.dimension == "3d";
+        let size3 = [
+            case.n[0] as f64 * dx,
+            case.n[1] as f64 * dx,
+            if three { case.n[2] as f64 * dx } else { 0.0 },
+        ];
+        // The silk cut at the bench size, h/dx = 1.5 in plane strain (about 28 neighbours).
+        let h = if three { 1.3 } else { 1.5 };
+        let overrides = vec![
+            format!("workpiece.dimension=\"{}\"", case.dimension),
+            format!("workpiece.size=[{}, {}, {}]", size3[0], size3[1], size3[2]),
+            format!("workpiece.spacing={dx}"),
+            format!("kinematics.depth_of_cut={}", 0.3 * size3[1]),
+            format!("solver.h_over_dx={h}"),
+            format!("solver.threads={threads}"),
+            "kinematics.start_gap=0.0".into(),
+        ];
+        let loaded = scenario::load("silk-orthogonal", &overrides).map_err(|e| e.to_string())?;
+        let (p, m) = build(&loaded.scenario, &loaded.base_dir).map_err(|e| e.to_string())?;
+        let mut solver = CpuSolver::new(m, p);
+        // Warm up (neighbour buffers, first re-sort), then time.
+        for _ in 0..5 {
+            solver.step().map_err(|e| e.to_string())?;
+        }
+        let n = solver.particles.len();
+        let start = Instant::now();
+        for _ in 0..steps {
+            solver.step().map_err(|e| e.to_string())?;
+        }
+        let wall = start.elapsed().as_secs_f64();
+        let nb = solver.mean_neighbours();
+        println!(
+            "{} ({size}), {n}, {nb:.1}, {}, {steps}, {wall:.3}, {:.3e}",
+            case.label,
+            solver.backend_name(),
+            n as f64 * steps as f64 / wall
+        );
+    }
+    Ok(())
+}

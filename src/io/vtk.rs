@@ -1,0 +1,79 @@
+//! VTK XML unstructured grids (.vtu) of particles as vertex cells, through vtkio, and the
+//! ParaView collection (.pvd) that strings them into a time series.
+
+use crate::sim::Particles;
+use std::path::Path;
+use vtkio::model::*;
+
+/// Write the particles as a .vtu file (atomically: temporary name, then rename).
+pub fn write_vtu(path: &Path, p: &Particles, time: f64) -> Result<(), String> {
+    let n = p.len();
+    let order = p.index_of_ids();
+    let idx = |k: usize| order[k] as usize;
+    let mut points = Vec::with_capacity(3 * n);
+    for k in 0..n {
+        let x = p.x[idx(k)];
+        points.extend_from_slice(&[x.x, x.y, x.z]);
+    }
+    let scalar = |name: &str, f: &dyn Fn(usize) -> f64| {
+        Attribute::scalars(name, 1).with_data((0..n).map(|k| f(idx(k))).collect::<Vec<f64>>())
+    };
+    let vector = |name: &str, f: &dyn Fn(usize) -> glam::DVec3| {
+        let mut v = Vec::with_capacity(3 * n);
+        for k in 0..n {
+            let a = f(idx(k));
+            v.extend_from_slice(&[a.x, a.y, a.z]);
+        }
+        Attribute::vectors(name).with_data(v)
+    };
+    let attrs = vec![
+        vector("velocity_m_s", &|i| p.v[i]),
+        scalar("density_kg_m3", &|i| p.rho[i]),
+        scalar("pressure_Pa", &|i| p.p[i]),
+        scalar("von_mises_Pa", &|i| p.von_mises(i)),
+        scalar("plastic_strain", &|i| p.eps_p[i]),
+        scalar("plastic_strain_rate_1_s", &|i| p.eps_p_rate[i]),
+        scalar("temperature_K", &|i| p.temp[i]),
+        scalar("damage", &|i| p.damage[i]),
+        scalar("id", &|i| p.id[i] as f64),
+    ];
+    let vtk = Vtk {
+        version: Version::new((1, 0)),
+        title: format!("swarf particles t = {time:e} s"),
+        byte_order: ByteOrder::LittleEndian,
+        file_path: None,
+        data: DataSet::inline(UnstructuredGridPiece {
+            points: IOBuffer::F64(points),
+            cells: Cells {
+                cell_verts: VertexNumbers::XML {
+                    connectivity: (0..n as u64).collect(),
+                    offsets: (1..=n as u64).collect(),
+                },
+                types: vec![CellType::Vertex; n],
+            },
+            data: Attributes {
+                point: attrs,
+                cell: Vec::new(),
+            },
+        }),
+    };
+    let tmp = path.with_extension("vtu.tmp-write");
+    let file = std::fs::File::create(&tmp).map_err(|e| format!("{}: {e}", tmp.display()))?;
+    vtk.write_xml(std::io::BufWriter::new(file))
+        .map_err(|e| format!("{}: cannot write VTK: {e}", path.display()))?;
+    std::fs::rename(&tmp, path).map_err(|e| format!("{}: {e}", path.display()))
+}
+
+/// Write a ParaView .pvd collection listing (time, file) pairs.
+pub fn write_pvd(path: &Path, entries: &[(f64, String)]) -> std::io::Result<()> {
+    let mut s = String::from(
+        "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"LittleEndian\">\n  <Collection>\n",
+    );
+    for (t, f) in entries {
+        s.push_str(&format!(
+            "    <DataSet timestep=\"{t:e}\" group=\"\" part=\"0\" file=\"{f}\"/>\n"
+        ));
+    }
+    s.push_str("  </Collection>\n</VTKFile>\n");
+    std::fs::write(path, s)
+}

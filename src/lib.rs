@@ -1,0 +1,12 @@
+//! swarf: SPH simulation of chip formation in ultra-precision cutting and single-grain scratching.
+//!
+//! The physics core (`scenario`, `material`, `sim`, `tool`, `io`) has no engine dependencies.
+
+pub mod io;
+pub mod material;
+pub mod run;
+pub mod scenario;
+pub mod sim;
+pub mod tool;
+pub mod validation;
+pub mod bench;

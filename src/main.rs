@@ -1,0 +1,140 @@
+//! The swarf command line.
+
+use clap::{Parser, Subcommand};
+use std::path::PathBuf;
+use std::process::ExitCode;
+use swarf::scenario;
+
+#[derive(Parser)]
+#[command(name = "swarf", version, about = "SPH chip-formation workbench: ultra-precision cutting and single-grain scratching")]
+struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run a scenario headless (a file, or a built-in name: silk-orthogonal, silicon-scratch).
+    Run {
+        #[arg(default_value = scenario::DEFAULT_SCENARIO)]
+        scenario: String,
+        /// Output directory (default: out/NAME).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Override a scenario field, e.g. --set material.cs.p=7 (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+        /// No progress bar.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// Check a scenario file and print it with every default filled in.
+    Check {
+        scenario: String,
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+    },
+    /// Measure particle-steps per second (plane strain and 3-D, three sizes).
+    Bench {
+        /// Sizes to run: small, medium, large, or all.
+        #[arg(long, default_value = "all")]
+        sizes: String,
+        /// Steps per case.
+        #[arg(long, default_value_t = 100)]
+        steps: u64,
+        /// Worker threads (0: all cores).
+        #[arg(long, default_value_t = 0)]
+        threads: usize,
+    },
+    /// Run a validation case and print measured against expected (see docs/validation.md).
+    Validate {
+        /// Case name, or "all": plate, momentum, rings, compression, taylor, heat, silk-cut.
+        name: String,
+        /// Resolution: fast (the test-suite size) or full.
+        #[arg(long, default_value = "full")]
+        size: String,
+    },
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match cli.command {
+        None => {
+            eprintln!(
+                "The interactive workbench is not built yet (see issue 4).\n\
+                 Run the default scenario headless with: swarf run {}",
+                scenario::DEFAULT_SCENARIO
+            );
+            ExitCode::from(2)
+        }
+        Some(Command::Run {
+            scenario: spec,
+            out,
+            set,
+            quiet,
+        }) => {
+            let loaded = match scenario::load(&spec, &set) {
+                Ok(l) => l,
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    return ExitCode::from(2);
+                }
+            };
+            let out = out.unwrap_or_else(|| PathBuf::from("out").join(&loaded.scenario.name));
+            eprintln!(
+                "swarf: running {} ({}) into {}",
+                loaded.scenario.name,
+                loaded.source,
+                out.display()
+            );
+            match swarf::run::run(&loaded, &out, !quiet) {
+                Ok(report) => {
+                    println!("{}", swarf::run::format_summary(&report));
+                    println!("outputs: {}", out.display());
+                    ExitCode::SUCCESS
+                }
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    ExitCode::from(match e {
+                        swarf::run::RunError::Unstable { .. } => 3,
+                        _ => 2,
+                    })
+                }
+            }
+        }
+        Some(Command::Check { scenario: spec, set }) => match scenario::load(&spec, &set) {
+            Ok(l) => {
+                println!("{}", l.scenario.to_toml());
+                ExitCode::SUCCESS
+            }
+            Err(e) => {
+                eprintln!("error: {e}");
+                ExitCode::from(2)
+            }
+        },
+        Some(Command::Bench {
+            sizes,
+            steps,
+            threads,
+        }) => match swarf::bench::run(&sizes, steps, threads) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(e) => {
+                eprintln!("error: {e}");
+                ExitCode::from(2)
+            }
+        },
+        Some(Command::Validate { name, size }) => match swarf::validation::run_named(&name, &size) {
+            Ok(all_pass) => {
+                if all_pass {
+                    ExitCode::SUCCESS
+                } else {
+                    ExitCode::from(1)
+                }
+            }
+            Err(e) => {
+                eprintln!("error: {e}");
+                ExitCode::from(2)
+            }
+        },
+    }
+}

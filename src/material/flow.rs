@@ -1,0 +1,259 @@
+//! J2 flow laws and the radial-return map (Wilkins 1964; Simo & Hughes 1998, Box 3.2).
+
+use crate::scenario::{self, Law};
+use glam::DMat3;
+
+#[derive(Debug, Clone, Copy)]
+pub enum FlowLaw {
+    Elastic,
+    /// Bilinear elastic-plastic with mixed hardening (seed 000 eq. 3-4), optionally
+    /// with Cowper-Symonds rate scaling of the yield stress (seed 000 eq. 4).
+    Bilinear {
+        sigma0: f64,
+        /// Plastic hardening modulus E_p = E_tan E / (E - E_tan).
+        ep: f64,
+        beta: f64,
+        /// Cowper-Symonds (p, D); None: rate independent.
+        cs: Option<(f64, f64)>,
+    },
+    /// Johnson-Cook (seed 001 eq. 8).
+    JohnsonCook {
+        a: f64,
+        b: f64,
+        n: f64,
+        c: f64,
+        m: f64,
+        eps0: f64,
+        t_ref: f64,
+        t_melt: f64,
+    },
+}
+
+/// Outcome of one constitutive update.
+#[derive(Debug, Clone, Copy)]
+pub struct ReturnResult {
+    /// Deviatoric stress after the return (Pa).
+    pub s: DMat3,
+    /// Back stress after the return (Pa).
+    pub back: DMat3,
+    /// Increment of equivalent plastic strain (-).
+    pub d_eps_p: f64,
+    /// Current yield stress (Pa); infinite for elastic.
+    pub yield_stress: f64,
+}
+
+/// Von Mises equivalent of a deviatoric tensor: sqrt(3/2 s:s).
+pub fn von_mises(s: &DMat3) -> f64 {
+    (1.5 * ddot(s, s)).sqrt()
+}
+
+pub fn ddot(a: &DMat3, b: &DMat3) -> f64 {
+    a.x_axis.dot(b.x_axis) + a.y_axis.dot(b.y_axis) + a.z_axis.dot(b.z_axis)
+}
+
+impl FlowLaw {
+    pub fn from_scenario(m: &scenario::Material) -> Self {
+        match m.law {
+            Law::Elastic => FlowLaw::Elastic,
+            Law::Bilinear | Law::CowperSymonds => {
+                let b = m.bilinear.as_ref().expect("validated: bilinear table");
+                let e = m.youngs_modulus;
+                let et = b.tangent_modulus;
+                let ep = if et > 0.0 { et * e / (e - et) } else { 0.0 };
+                let cs = if m.law == Law::CowperSymonds {
+                    m.cs.as_ref().map(|c| (c.p, c.d))
+                } else {
+                    None
+                };
+                FlowLaw::Bilinear {
+                    sigma0: b.yield_stress,
+                    ep,
+                    beta: b.beta,
+                    cs,
+                }
+            }
+            Law::JohnsonCook => {
+                let j = m.jc.as_ref().expect("validated: jc table");
+                FlowLaw::JohnsonCook {
+                    a: j.a,
+                    b: j.b,
+                    n: j.n,
+                    c: j.c,
+                    m: j.m,
+                    eps0: j.reference_strain_rate,
+                    t_ref: j.reference_temperature,
+                    t_melt: j.melting_temperature,
+                }
+            }
+        }
+    }
+
+    /// Isotropic yield stress (Pa) at plastic strain `eps_p`, strain rate `rate` (1/s), temperature `t` (K).
+    pub fn yield_stress(&self, eps_p: f64, rate: f64, t: f64) -> f64 {
+        match *self {
+            FlowLaw::Elastic => f64::INFINITY,
+            FlowLaw::Bilinear {
+                sigma0,
+                ep,
+                beta,
+                cs,
+            } => cs_factor(cs, rate) * (sigma0 + beta * ep * eps_p),
+            FlowLaw::JohnsonCook {
+                a,
+                b,
+                n,
+                c,
+                m,
+                eps0,
+                t_ref,
+                t_melt,
+            } => {
+                let hard = a + b * eps_p.max(0.0).powf(n);
+                let rate_f = 1.0 + c * (rate / eps0).max(1.0).ln();
+                let ts = ((t - t_ref) / (t_melt - t_ref)).clamp(0.0, 1.0);
+                let therm = (1.0 - ts.powf(m)).max(0.0);
+                hard * rate_f * therm
+            }
+        }
+    }
+
+    /// Radial return for trial deviatoric stress `s_trial` with back stress `back`.
+    /// `rate` is the effective strain rate the rate law sees; `g` the shear modulus.
+    pub fn radial_return(
+        &self,
+        s_trial: DMat3,
+        back: DMat3,
+        eps_p: f64,
+        rate: f64,
+        t: f64,
+        g: f64,
+    ) -> ReturnResult {
+        let sy_now = self.yield_stress(eps_p, rate, t);
+        let xi = s_trial - back;
+        let q = von_mises(&xi);
+        if q <= sy_now || !sy_now.is_finite() {
+            return ReturnResult {
+                s: s_trial,
+                back,
+                d_eps_p: 0.0,
+                yield_stress: sy_now,
+            };
+        }
+        let (d_eps, h_kin) = match *self {
+            FlowLaw::Elastic => unreachable!(),
+            FlowLaw::Bilinear { ep, beta, cs, .. } => {
+                let r = cs_factor(cs, rate);
+                let h_kin = (1.0 - beta) * ep;
+                let h_iso = r * beta * ep;
+                ((q - sy_now) / (3.0 * g + h_kin + h_iso), h_kin)
+            }
+            FlowLaw::JohnsonCook { .. } => (self.solve_jc(q, eps_p, rate, t, g), 0.0),
+        };
+        let scale = 1.0 - (3.0 * g + h_kin) * d_eps / q;
+        let n = xi * (1.0 / q);
+        ReturnResult {
+            s: back + xi * scale + n * (h_kin * d_eps),
+            back: back + n * (h_kin * d_eps),
+            d_eps_p: d_eps,
+            yield_stress: self.yield_stress(eps_p + d_eps, rate, t),
+        }
+    }
+
+    /// Solve q - 3 G d - sigma_y(eps_p + d) = 0 for d >= 0 (safeguarded Newton).
+    fn solve_jc(&self, q: f64, eps_p: f64, rate: f64, t: f64, g: f64) -> f64 {
+        let f = |d: f64| q - 3.0 * g * d - self.yield_stress(eps_p + d, rate, t);
+        let (mut lo, mut hi) = (0.0, q / (3.0 * g));
+        let mut d = 0.5 * (q - self.yield_stress(eps_p, rate, t)) / (3.0 * g);
+        for _ in 0..60 {
+            let fd = f(d);
+            if fd.abs() <= 1e-10 * q {
+                break;
+            }
+            if fd > 0.0 {
+                lo = d;
+            } else {
+                hi = d;
+            }
+            let step = (1e-8 * (eps_p + d)).max(1e-14);
+            let slope = (f(d + step) - fd) / step;
+            let newton = d - fd / slope;
+            d = if slope < 0.0 && newton > lo && newton < hi {
+                newton
+            } else {
+                0.5 * (lo + hi)
+            };
+            if hi - lo < 1e-15 {
+                break;
+            }
+        }
+        d.max(0.0)
+    }
+}
+
+/// Cowper-Symonds factor 1 + (rate/D)^(1/p), 1 without the rate law.
+fn cs_factor(cs: Option<(f64, f64)>, rate: f64) -> f64 {
+    match cs {
+        Some((p, d)) if rate > 0.0 => 1.0 + (rate / d).powf(1.0 / p),
+        _ => 1.0,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::DVec3;
+
+    fn uniaxial_dev(sigma: f64) -> DMat3 {
+        DMat3::from_diagonal(DVec3::new(2.0 / 3.0, -1.0 / 3.0, -1.0 / 3.0) * sigma)
+    }
+
+    #[test]
+    fn return_lands_on_yield_surface() {
+        let laws = [
+            FlowLaw::Bilinear {
+                sigma0: 70e6,
+                ep: 1e8,
+                beta: 1.0,
+                cs: None,
+            },
+            FlowLaw::Bilinear {
+                sigma0: 70e6,
+                ep: 1e8,
+                beta: 0.0,
+                cs: Some((7.0, 1140.0)),
+            },
+            FlowLaw::JohnsonCook {
+                a: 896e6,
+                b: 529e6,
+                n: 0.3758,
+                c: 0.4242,
+                m: 1.0,
+                eps0: 1.0,
+                t_ref: 300.0,
+                t_melt: 1688.0,
+            },
+        ];
+        for law in laws {
+            let g = 2e9;
+            let s = uniaxial_dev(5e9);
+            let r = law.radial_return(s, DMat3::ZERO, 0.01, 1e5, 400.0, g);
+            let q = von_mises(&(r.s - r.back));
+            assert!(r.d_eps_p > 0.0);
+            assert!((q - r.yield_stress).abs() < 1e-6 * r.yield_stress, "{law:?}");
+        }
+    }
+
+    #[test]
+    fn elastic_state_is_untouched() {
+        let law = FlowLaw::Bilinear {
+            sigma0: 70e6,
+            ep: 0.0,
+            beta: 0.0,
+            cs: None,
+        };
+        let s = uniaxial_dev(10e6);
+        let r = law.radial_return(s, DMat3::ZERO, 0.0, 0.0, 300.0, 1e9);
+        assert_eq!(r.d_eps_p, 0.0);
+        assert_eq!(r.s, s);
+    }
+}

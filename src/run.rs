@@ -1,0 +1,207 @@
+//! The headless run driver behind `swarf run`: steps a solver, writes the outputs and
+//! the closing summary.
+
+use crate::io::{write_pvd, write_vtu, RunDir, RunStatus, SnapshotWriter, StepCsv};
+use crate::scenario::LoadedScenario;
+use crate::sim::analysis::{summarise, Summary};
+use crate::sim::cpu::CpuSolver;
+use crate::sim::{build, SimError, Solver, StepStats};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    #[error("{0}")]
+    Setup(String),
+    #[error("{path}: {message}")]
+    Io { path: String, message: String },
+    #[error("the run stopped: {error}\nresults up to the fault are kept in {dir} (files marked -incomplete)")]
+    Unstable { error: SimError, dir: String },
+}
+
+pub struct RunReport {
+    pub summary: Summary,
+    pub history: Vec<StepStats>,
+    pub steps: u64,
+    pub particles: usize,
+    pub wall_seconds: f64,
+    pub files: Vec<PathBuf>,
+    pub backend: String,
+}
+
+fn io_err(path: &Path) -> impl Fn(std::io::Error) -> RunError + '_ {
+    move |e| RunError::Io {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    }
+}
+
+/// Run a scenario on the CPU back end, writing outputs under `out`.
+pub fn run(loaded: &LoadedScenario, out: &Path, progress: bool) -> Result<RunReport, RunError> {
+    let s = &loaded.scenario;
+    let (particles, model) = build(s, &loaded.base_dir).map_err(|e| {
+        RunError::Setup(format!("{}: {e}", loaded.source))
+    })?;
+    let mut solver = CpuSolver::new(model, particles);
+    let mut dir = RunDir::create(out).map_err(io_err(out))?;
+    RunDir::write_atomic(&out.join("scenario-used.toml"), s.to_toml().as_bytes())
+        .map_err(io_err(out))?;
+    let csv_path = dir.partial("steps.csv");
+    let mut csv = StepCsv::create(&csv_path).map_err(io_err(&csv_path))?;
+    let n = solver.particles.len();
+    let store_path = dir.partial("frames.swarfsnap");
+    let mut store = if s.output.store {
+        Some(SnapshotWriter::create(&store_path, n).map_err(io_err(&store_path))?)
+    } else {
+        None
+    };
+    let pvd_path = dir.partial("particles.pvd");
+    let mut pvd_entries: Vec<(f64, String)> = Vec::new();
+    let end = solver.model.end_time;
+    let max_steps = solver.model.max_steps;
+    let snap_every = end / s.output.snapshots.max(1) as f64;
+    let mut next_snap = 0.0;
+    let bar = if progress {
+        let b = indicatif::ProgressBar::new(1000);
+        b.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{spinner} [{elapsed_precise}] {bar:40} {percent:>3}% {msg}",
+            )
+            .unwrap(),
+        );
+        Some(b)
+    } else {
+        None
+    };
+    let started = Instant::now();
+    let mut history = Vec::new();
+    let snapshot = |solver: &mut CpuSolver,
+                        pvd_entries: &mut Vec<(f64, String)>,
+                        store: &mut Option<SnapshotWriter>|
+     -> Result<(), RunError> {
+        let k = pvd_entries.len();
+        let t = solver.time();
+        let step = solver.steps_done();
+        if s.output.vtk {
+            let name = format!("particles_{k:04}.vtu");
+            let path = out.join(&name);
+            write_vtu(&path, &solver.particles, t).map_err(|m| RunError::Io {
+                path: path.display().to_string(),
+                message: m,
+            })?;
+            pvd_entries.push((t, name));
+            write_pvd(&pvd_path, pvd_entries).map_err(io_err(&pvd_path))?;
+        } else {
+            pvd_entries.push((t, String::new()));
+        }
+        if let Some(st) = store.as_mut() {
+            st.frame(&solver.particles, t, step)
+                .map_err(io_err(&store_path))?;
+        }
+        Ok(())
+    };
+    let mut failure = None;
+    while solver.time() < end * (1.0 - 1e-12) && solver.steps_done() < max_steps {
+        if solver.time() >= next_snap {
+            snapshot(&mut solver, &mut pvd_entries, &mut store)?;
+            next_snap += snap_every;
+        }
+        match solver.step() {
+            Ok(st) => {
+                if st.step % s.output.csv_every == 0 {
+                    csv.row(&st).map_err(io_err(&csv_path))?;
+                }
+                history.push(st);
+                if let Some(b) = &bar {
+                    if st.step % 50 == 0 {
+                        b.set_position((1000.0 * st.time / end) as u64);
+                        b.set_message(format!(
+                            "step {} t = {:.3e} s  Fc = {:.3e} N  Fn = {:.3e} N",
+                            st.step, st.time, st.tool_force.x, st.tool_force.y
+                        ));
+                    }
+                }
+            }
+            Err(e) => {
+                failure = Some(e);
+                break;
+            }
+        }
+    }
+    snapshot(&mut solver, &mut pvd_entries, &mut store)?;
+    csv.flush().map_err(io_err(&csv_path))?;
+    drop(csv);
+    drop(store);
+    if let Some(b) = &bar {
+        b.finish_and_clear();
+    }
+    let summary = summarise(&solver.model, &history, &solver.particles);
+    let summary_path = dir.partial("summary.toml");
+    let text = toml::to_string_pretty(&summary).unwrap_or_default();
+    std::fs::write(&summary_path, text).map_err(io_err(&summary_path))?;
+    let backend = solver.backend_name();
+    if let Some(error) = failure {
+        dir.finish(RunStatus::Failed, &error.to_string())
+            .map_err(io_err(out))?;
+        return Err(RunError::Unstable {
+            error,
+            dir: out.display().to_string(),
+        });
+    }
+    let reached = if solver.time() < end * (1.0 - 1e-12) {
+        format!(
+            "stopped at solver.max_steps = {max_steps} before the end time {end:e} s"
+        )
+    } else {
+        "reached the end time".to_string()
+    };
+    let files = dir
+        .finish(RunStatus::Complete, &reached)
+        .map_err(io_err(out))?;
+    Ok(RunReport {
+        summary,
+        steps: solver.steps_done(),
+        particles: n,
+        wall_seconds: started.elapsed().as_secs_f64(),
+        history,
+        files,
+        backend,
+    })
+}
+
+/// Human-readable closing summary with units.
+pub fn format_summary(r: &RunReport) -> String {
+    let s = &r.summary;
+    let opt = |v: Option<f64>, scale: f64, unit: &str| {
+        v.map_or("not found".to_string(), |v| format!("{:.3} {unit}", v * scale))
+    };
+    format!(
+        "particles: {}\nsteps: {} in {:.1} s wall ({:.3e} particle-steps/s, {})\n\
+         steady window: t >= {:.4e} s\n\
+         mean cutting force: {:.4e} N (spread {:.0} %)\n\
+         mean normal force: {:.4e} N\n\
+         mean passive force: {:.4e} N\n\
+         specific cutting force: {:.1} MPa\n\
+         chip thickness ratio: {}\n\
+         shear band spacing: {}\n\
+         peak temperature: {:.1} K\n\
+         peak von Mises stress: {:.1} MPa\n\
+         peak pressure: {:.1} MPa",
+        r.particles,
+        r.steps,
+        r.wall_seconds,
+        r.particles as f64 * r.steps as f64 / r.wall_seconds.max(1e-9),
+        r.backend,
+        s.window_start,
+        s.cutting_force,
+        100.0 * s.cutting_force_spread,
+        s.normal_force,
+        s.passive_force,
+        s.specific_cutting_force / 1e6,
+        opt(s.chip_thickness_ratio, 1.0, ""),
+        opt(s.shear_band_spacing, 1e6, "um"),
+        s.peak_temperature,
+        s.peak_von_mises / 1e6,
+        s.peak_pressure / 1e6,
+    )
+}

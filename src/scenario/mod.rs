@@ -1,0 +1,220 @@
+//! Scenario files: loading, `--set` overrides and validation.
+
+mod overrides;
+mod schema;
+mod validate;
+
+pub use overrides::apply_override;
+pub use schema::*;
+pub use validate::validate;
+
+use std::path::{Path, PathBuf};
+
+/// A problem with a scenario, naming the file, the field and what is allowed.
+#[derive(Debug, thiserror::Error)]
+pub enum ScenarioError {
+    #[error("{file}: cannot read the scenario file: {source}")]
+    Read {
+        file: String,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("{file}: {message}")]
+    Parse { file: String, message: String },
+    #[error("{file}: --set {assignment}: {message}")]
+    Override {
+        file: String,
+        assignment: String,
+        message: String,
+    },
+    #[error("{file}: field `{field}` = {value}: {allowed}")]
+    Invalid {
+        file: String,
+        field: String,
+        value: String,
+        allowed: String,
+    },
+}
+
+/// A scenario together with where it came from (mesh paths are relative to it).
+#[derive(Debug, Clone)]
+pub struct LoadedScenario {
+    pub scenario: Scenario,
+    /// The file it was read from, or `builtin:NAME`.
+    pub source: String,
+    /// Directory that relative paths in the scenario refer to.
+    pub base_dir: PathBuf,
+}
+
+/// Built-in scenarios shipped in `assets/scenarios/`, compiled into the binary.
+pub const BUILTIN: &[(&str, &str)] = &[
+    (
+        "silk-orthogonal",
+        include_str!("../../assets/scenarios/silk-orthogonal.toml"),
+    ),
+    (
+        "silicon-scratch",
+        include_str!("../../assets/scenarios/silicon-scratch.toml"),
+    ),
+];
+
+/// The scenario the README's main command runs.
+pub const DEFAULT_SCENARIO: &str = "silk-orthogonal";
+
+/// Load a scenario from a path, or a built-in by name (`silk-orthogonal`), then apply overrides and validate.
+pub fn load(spec: &str, overrides: &[String]) -> Result<LoadedScenario, ScenarioError> {
+    let (text, source, base_dir) = if let Some((_, text)) = BUILTIN
+        .iter()
+        .find(|(name, _)| *name == spec || format!("builtin:{name}") == spec)
+    {
+        (
+            text.to_string(),
+            format!("builtin:{}", spec.trim_start_matches("builtin:")),
+            PathBuf::from("."),
+        )
+    } else {
+        let path = Path::new(spec);
+        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Read {
+            file: spec.to_string(),
+            source,
+        })?;
+        let base = path
+            .parent()
+            .map(Path::to_path_buf)
+            .unwrap_or_else(|| PathBuf::from("."));
+        (text, spec.to_string(), base)
+    };
+    let scenario = parse(&text, &source, overrides)?;
+    Ok(LoadedScenario {
+        scenario,
+        source,
+        base_dir,
+    })
+}
+
+/// Parse scenario text, apply `key=value` overrides, and validate.
+pub fn parse(text: &str, file: &str, overrides: &[String]) -> Result<Scenario, ScenarioError> {
+    let mut value: toml::Table = toml::from_str(text).map_err(|e| ScenarioError::Parse {
+        file: file.to_string(),
+        message: format!("malformed TOML: {}", e.to_string().trim_end()),
+    })?;
+    for assignment in overrides {
+        apply_override(&mut value, assignment).map_err(|message| ScenarioError::Override {
+            file: file.to_string(),
+            assignment: assignment.clone(),
+            message,
+        })?;
+    }
+    let scenario: Scenario =
+        Scenario::deserialize_table(value).map_err(|message| ScenarioError::Parse {
+            file: file.to_string(),
+            message,
+        })?;
+    validate(&scenario, file)?;
+    Ok(scenario)
+}
+
+impl Scenario {
+    fn deserialize_table(table: toml::Table) -> Result<Scenario, String> {
+        // Round-trip through text so that error messages carry line numbers and key names.
+        let text = toml::to_string(&table).map_err(|e| e.to_string())?;
+        toml::from_str::<Scenario>(&text).map_err(|e| {
+            format!(
+                "{} (see docs/scenario.md for every field, its unit and default)",
+                e.to_string().trim_end()
+            )
+        })
+    }
+
+    /// Serialize back to TOML (used to record the exact scenario a run used).
+    pub fn to_toml(&self) -> String {
+        toml::to_string_pretty(self).unwrap_or_else(|e| format!("# cannot serialize: {e}"))
+    }
+
+    pub fn is_3d(&self) -> bool {
+        self.workpiece.dimension == Dimension::ThreeD
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn builtins_parse_and_validate() {
+        for (name, _) in BUILTIN {
+            load(name, &[]).unwrap_or_else(|e| panic!("{name}: {e}"));
+        }
+    }
+
+    #[test]
+    fn unknown_key_is_named() {
+        let text = BUILTIN[0].1.replace("[material]", "[material]\nyoungs_modulos = 1.0");
+        let err = parse(&text, "x.toml", &[]).unwrap_err().to_string();
+        assert!(err.contains("youngs_modulos"), "{err}");
+        assert!(err.contains("x.toml"), "{err}");
+    }
+
+    #[test]
+    fn unknown_key_in_workpiece_is_named() {
+        let text = BUILTIN[0].1.replace("[workpiece]", "[workpiece]\nspacingg = 1.0");
+        let err = parse(&text, "x.toml", &[]).unwrap_err().to_string();
+        assert!(err.contains("spacingg"), "{err}");
+    }
+
+    #[test]
+    fn malformed_toml_is_reported() {
+        let err = parse("[workpiece\nspacing = 1", "bad.toml", &[])
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("bad.toml") && err.contains("malformed TOML"), "{err}");
+    }
+
+    #[test]
+    fn missing_field_is_named() {
+        let text = BUILTIN[0]
+            .1
+            .lines()
+            .filter(|l| !l.starts_with("density"))
+            .collect::<Vec<_>>()
+            .join("\n");
+        let err = parse(&text, "x.toml", &[]).unwrap_err().to_string();
+        assert!(err.contains("density"), "{err}");
+    }
+
+    #[test]
+    fn override_changes_value() {
+        let s = parse(BUILTIN[0].1, "x", &["material.cs.p=5".into()]).unwrap();
+        assert_eq!(s.material.cs.unwrap().p, 5.0);
+        let s = parse(BUILTIN[0].1, "x", &["kinematics.depth_of_cut=1.5e-6".into()]).unwrap();
+        assert_eq!(s.kinematics.depth_of_cut, 1.5e-6);
+    }
+
+    #[test]
+    fn override_of_unknown_key_fails() {
+        let err = parse(BUILTIN[0].1, "x", &["material.cs.q=5".into()])
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("`q`") || err.contains("q"), "{err}");
+    }
+
+    #[test]
+    fn non_physical_values_are_refused() {
+        for (set, field) in [
+            ("material.youngs_modulus=-1", "material.youngs_modulus"),
+            ("material.youngs_modulus=0", "material.youngs_modulus"),
+            ("material.poisson_ratio=0.5", "material.poisson_ratio"),
+            ("kinematics.depth_of_cut=0", "kinematics.depth_of_cut"),
+            ("kinematics.depth_of_cut=-1e-6", "kinematics.depth_of_cut"),
+            ("workpiece.spacing=1.5e-6", "workpiece.spacing"),
+            ("material.density=0", "material.density"),
+            ("solver.cfl=2", "solver.cfl"),
+        ] {
+            let err = parse(BUILTIN[0].1, "f.toml", &[set.into()])
+                .unwrap_err()
+                .to_string();
+            assert!(err.contains(field), "{set}: {err}");
+            assert!(err.contains("f.toml"), "{set}: {err}");
+        }
+    }
+}

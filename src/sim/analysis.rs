@@ -1,0 +1,221 @@
+//! Run summary: steady forces, specific cutting force, chip thickness ratio, shear band
+//! spacing and peak temperature.
+
+use super::particles::Particles;
+use super::setup::Model;
+use super::StepStats;
+use glam::DVec3;
+
+#[derive(Debug, Clone, Default, serde::Serialize)]
+pub struct Summary {
+    /// Mean cutting force over the steady window (N), positive against the motion.
+    pub cutting_force: f64,
+    /// Mean normal force (N), positive pushing the tool out of the workpiece.
+    pub normal_force: f64,
+    /// Mean passive force (N).
+    pub passive_force: f64,
+    /// Relative standard deviation of the cutting force over the window (-).
+    pub cutting_force_spread: f64,
+    /// Cutting force / (depth of cut x width) (Pa).
+    pub specific_cutting_force: f64,
+    /// Chip thickness / depth of cut (-), None without a chip.
+    pub chip_thickness_ratio: Option<f64>,
+    /// Shear band spacing along the chip (m), None when no periodic bands are found.
+    pub shear_band_spacing: Option<f64>,
+    pub peak_temperature: f64,
+    pub peak_von_mises: f64,
+    pub peak_pressure: f64,
+    /// Start of the steady window (s).
+    pub window_start: f64,
+}
+
+/// Summarise a run from its step history and final particles.
+pub fn summarise(model: &Model, history: &[StepStats], p: &Particles) -> Summary {
+    let frac = model.scenario.output.steady_fraction;
+    let mut s = Summary::default();
+    if let Some(last) = history.last() {
+        let t0 = last.time * (1.0 - frac);
+        s.window_start = t0;
+        let win: Vec<&StepStats> = history.iter().filter(|h| h.time >= t0).collect();
+        let n = win.len().max(1) as f64;
+        s.cutting_force = win.iter().map(|h| h.tool_force.x).sum::<f64>() / n;
+        s.normal_force = win.iter().map(|h| h.tool_force.y).sum::<f64>() / n;
+        s.passive_force = win.iter().map(|h| h.tool_force.z).sum::<f64>() / n;
+        let var = win
+            .iter()
+            .map(|h| (h.tool_force.x - s.cutting_force).powi(2))
+            .sum::<f64>()
+            / n;
+        s.cutting_force_spread = if s.cutting_force != 0.0 {
+            var.sqrt() / s.cutting_force.abs()
+        } else {
+            0.0
+        };
+        s.peak_temperature = history.iter().map(|h| h.max_temperature).fold(f64::NAN, f64::max);
+        s.peak_von_mises = history.iter().map(|h| h.max_von_mises).fold(0.0, f64::max);
+        s.peak_pressure = history.iter().map(|h| h.max_pressure).fold(0.0, f64::max);
+    }
+    let area = model.depth_of_cut * model.cut_width;
+    if area > 0.0 {
+        s.specific_cutting_force = s.cutting_force / area;
+    }
+    if let Some(chip) = chip_geometry(model, p) {
+        s.chip_thickness_ratio = Some(chip.thickness / model.depth_of_cut);
+        s.shear_band_spacing = band_spacing(&chip.profile, chip.bin);
+    }
+    s
+}
+
+/// Chip particles measured from the rake face.
+pub struct Chip {
+    pub thickness: f64,
+    /// Mean plastic strain at mid-thickness against distance up the rake face.
+    pub profile: Vec<f64>,
+    pub bin: f64,
+}
+
+/// Find the chip in front of the rake face and measure its thickness and strain profile.
+pub fn chip_geometry(model: &Model, p: &Particles) -> Option<Chip> {
+    let tool = model.tool.as_ref()?;
+    let doc = model.depth_of_cut;
+    if doc <= 0.0 {
+        return None;
+    }
+    let dx = model.spacing;
+    let t = &model.scenario.tool.as_ref()?;
+    let rake = t.rake_angle_deg.to_radians();
+    let r = t.edge_radius;
+    // Rake face line: through the upper end of the edge arc, direction (sin, cos), outward normal (-cos, sin).
+    let origin = tool.position + DVec3::new(-r * rake.cos(), r + r * rake.sin(), 0.0);
+    let up = DVec3::new(rake.sin(), rake.cos(), 0.0);
+    let normal = DVec3::new(-rake.cos(), rake.sin(), 0.0);
+    // (distance from rake face, distance up the rake face, plastic strain)
+    let pts: Vec<(f64, f64, f64)> = (0..p.len())
+        .filter(|&i| p.x[i].y > model.surface_y + 0.5 * dx)
+        .map(|i| {
+            let d = p.x[i] - origin;
+            (d.dot(normal), d.dot(up), p.eps_p[i])
+        })
+        .filter(|&(dn, du, _)| dn > -dx && du > 0.0 && dn < 20.0 * doc)
+        .collect();
+    if pts.len() < 10 {
+        return None;
+    }
+    let bin = 0.5 * dx;
+    let top = pts.iter().map(|q| q.1).fold(0.0, f64::max);
+    let nbins = (top / bin).ceil() as usize + 1;
+    let mut thick = vec![0.0f64; nbins];
+    for &(dn, du, _) in &pts {
+        let b = (du / bin) as usize;
+        thick[b] = thick[b].max(dn + 0.5 * dx);
+    }
+    // Use the part of the chip above the surface band and below its curled top.
+    let lo = ((model.surface_y + doc - origin.y).max(0.0) / bin) as usize;
+    let hi = nbins.saturating_sub((doc / bin) as usize);
+    if hi <= lo + 2 {
+        return None;
+    }
+    let mut slice: Vec<f64> = thick[lo..hi].iter().copied().filter(|&v| v > 0.0).collect();
+    if slice.is_empty() {
+        return None;
+    }
+    slice.sort_by(f64::total_cmp);
+    let thickness = slice[slice.len() / 2];
+    let mut sum = vec![0.0; nbins];
+    let mut cnt = vec![0usize; nbins];
+    for &(dn, du, e) in &pts {
+        if dn > 0.25 * thickness && dn < 0.75 * thickness {
+            let b = (du / bin) as usize;
+            sum[b] += e;
+            cnt[b] += 1;
+        }
+    }
+    let profile: Vec<f64> = (lo..hi)
+        .map(|b| if cnt[b] > 0 { sum[b] / cnt[b] as f64 } else { f64::NAN })
+        .collect();
+    Some(Chip {
+        thickness,
+        profile,
+        bin,
+    })
+}
+
+/// Dominant period of a strain profile sampled every `bin` metres, from the first
+/// autocorrelation peak after detrending; None if the profile is not periodic.
+pub fn band_spacing(profile: &[f64], bin: f64) -> Option<f64> {
+    // Fill gaps by neighbour values.
+    let mut y: Vec<f64> = profile.to_vec();
+    let mut last = y.iter().copied().find(|v| v.is_finite())?;
+    for v in y.iter_mut() {
+        if v.is_finite() {
+            last = *v;
+        } else {
+            *v = last;
+        }
+    }
+    let n = y.len();
+    if n < 8 {
+        return None;
+    }
+    let mean = y.iter().sum::<f64>() / n as f64;
+    // Remove a linear trend.
+    let xm = (n as f64 - 1.0) / 2.0;
+    let sxy: f64 = y.iter().enumerate().map(|(i, v)| (i as f64 - xm) * (v - mean)).sum();
+    let sxx: f64 = (0..n).map(|i| (i as f64 - xm).powi(2)).sum();
+    let slope = sxy / sxx;
+    let z: Vec<f64> = y
+        .iter()
+        .enumerate()
+        .map(|(i, v)| v - mean - slope * (i as f64 - xm))
+        .collect();
+    let var: f64 = z.iter().map(|v| v * v).sum();
+    if var <= 1e-12 * (mean * mean * n as f64).max(1e-300) {
+        return None;
+    }
+    let ac: Vec<f64> = (0..n / 2)
+        .map(|lag| (0..n - lag).map(|i| z[i] * z[i + lag]).sum::<f64>() / var)
+        .collect();
+    // First local maximum after the first zero crossing, with a meaningful correlation.
+    let first_neg = ac.iter().position(|&c| c < 0.0)?;
+    let (mut best, mut best_lag) = (f64::NEG_INFINITY, 0usize);
+    for lag in first_neg..ac.len().saturating_sub(1) {
+        if ac[lag] > ac[lag - 1] && ac[lag] >= ac[lag + 1] {
+            best = ac[lag];
+            best_lag = lag;
+            break;
+        }
+    }
+    if best_lag == 0 || best < 0.1 {
+        return None;
+    }
+    // Parabolic refinement of the peak.
+    let (a, b, c) = (ac[best_lag - 1], ac[best_lag], ac[best_lag + 1]);
+    let denom = a - 2.0 * b + c;
+    let shift = if denom.abs() > 1e-12 { 0.5 * (a - c) / denom } else { 0.0 };
+    Some((best_lag as f64 + shift) * bin)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn band_spacing_recovers_a_known_period() {
+        let bin = 0.05e-6;
+        for lambda in [1.3e-6, 1.8e-6, 2.4e-6] {
+            let profile: Vec<f64> = (0..400)
+                .map(|i| {
+                    let s = i as f64 * bin;
+                    1.0 + 0.3 * s / 20e-6 + 0.5 * (2.0 * std::f64::consts::PI * s / lambda).sin()
+                })
+                .collect();
+            let got = band_spacing(&profile, bin).unwrap();
+            assert!((got / lambda - 1.0).abs() < 0.03, "{lambda} -> {got}");
+        }
+    }
+
+    #[test]
+    fn flat_profile_has_no_bands() {
+        assert!(band_spacing(&vec![1.0; 100], 1e-7).is_none());
+    }
+}

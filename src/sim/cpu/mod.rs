@@ -1,0 +1,358 @@
+//! The CPU reference back end: rayon-parallel loops over cell-sorted particles.
+//!
+//! One step (velocities staggered half a step behind positions, as in the
+//! central-difference scheme of explicit codes):
+//! 1. neighbours and cached kernel gradients on x^n, Randles-Libersky correction;
+//! 2. forces from sigma^n (stress, artificial viscosity, artificial stress), heat conduction;
+//! 3. penalty contact with Coulomb friction against the tool;
+//! 4. v^{n+1/2} = v^{n-1/2} + dt a^n, fixed components held;
+//! 5. velocity gradient from v^{n+1/2}, XSPH;
+//! 6. density, Jaumann stress rate, radial return, damage, heating, equation of state;
+//! 7. x^{n+1} = x^n + dt (v^{n+1/2} + XSPH), tool advanced, CFL time step.
+
+mod contact;
+mod forces;
+mod update;
+
+use super::kernel::Kernel;
+use super::neighbours::Neighbours;
+use super::particles::{flags, Particles};
+use super::setup::Model;
+use super::{SimError, Solver, StepStats};
+use glam::{DMat3, DVec3};
+use rayon::prelude::*;
+
+pub struct CpuSolver {
+    pub model: Model,
+    pub particles: Particles,
+    nb: Neighbours,
+    /// Inverse Randles-Libersky correction matrix per particle.
+    minv: Vec<DMat3>,
+    /// Gray-Monaghan artificial stress tensor per particle.
+    art: Vec<DMat3>,
+    acc: Vec<DVec3>,
+    heat: Vec<f64>,
+    /// Viscous/artificial-stress heating rate (W/kg).
+    visc_heat: Vec<f64>,
+    grad_v: Vec<DMat3>,
+    xsph: Vec<DVec3>,
+    time: f64,
+    step: u64,
+    dt: f64,
+    plastic_work: f64,
+    contact_work: f64,
+    external_work: f64,
+    initial_energy: f64,
+    w_dp: f64,
+    pse_factor: f64,
+    pool: Option<rayon::ThreadPool>,
+}
+
+impl CpuSolver {
+    pub fn new(model: Model, particles: Particles) -> Self {
+        let n = particles.len();
+        let threads = model.scenario.solver.threads;
+        let pool = (threads > 0).then(|| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .expect("thread pool")
+        });
+        let k: Kernel = model.kernel;
+        let mut s = CpuSolver {
+            w_dp: k.w(model.spacing),
+            pse_factor: 2.0 / (k.second_moment() * k.h * k.h),
+            model,
+            particles,
+            nb: Neighbours::default(),
+            minv: vec![DMat3::IDENTITY; n],
+            art: vec![DMat3::ZERO; n],
+            acc: vec![DVec3::ZERO; n],
+            heat: vec![0.0; n],
+            visc_heat: vec![0.0; n],
+            grad_v: vec![DMat3::ZERO; n],
+            xsph: vec![DVec3::ZERO; n],
+            time: 0.0,
+            step: 0,
+            dt: 0.0,
+            plastic_work: 0.0,
+            contact_work: 0.0,
+            external_work: 0.0,
+            initial_energy: 0.0,
+            pool,
+        };
+        s.initial_energy = (0..n)
+            .map(|i| 0.5 * s.particles.m[i] * s.particles.v[i].length_squared())
+            .sum::<f64>()
+            * s.model.force_scale;
+        s.dt = s.stable_dt();
+        s
+    }
+
+    /// Mean neighbour count of the last neighbour build.
+    pub fn mean_neighbours(&self) -> f64 {
+        let c = &self.nb.count;
+        c.iter().map(|&v| v as f64).sum::<f64>() / c.len().max(1) as f64
+    }
+
+    /// Current time-step size (s).
+    pub fn dt(&self) -> f64 {
+        self.dt
+    }
+
+    /// The CFL time step: cfl * h / (c + |v|) over all particles, with the speed of the tool.
+    fn stable_dt(&self) -> f64 {
+        let p = &self.particles;
+        let mat = &self.model.material;
+        let h = self.model.kernel.h;
+        let vt = self.model.tool.as_ref().map_or(0.0, |t| t.velocity.length());
+        let m = &self.model.scenario.solver;
+        let max_speed = (0..p.len())
+            .into_par_iter()
+            .map(|i| mat.wave_speed(p.temp[i]) * (p.rho[i] / mat.rho0).max(1.0).sqrt() + p.v[i].length())
+            .reduce(|| 0.0, f64::max)
+            .max(vt);
+        let mut dt = m.cfl * h / max_speed.max(1e-30);
+        if !m.mechanics || self.model.scenario.thermal.enabled {
+            // Explicit diffusion limit dt < 0.1 h^2 rho c_p / k.
+            let th = &self.model.scenario.thermal;
+            if th.enabled && th.conduction != crate::scenario::Conduction::None {
+                let lim = (0..p.len())
+                    .into_par_iter()
+                    .map(|i| {
+                        let t = p.temp[i];
+                        0.1 * h * h * p.rho[i] * mat.cp(t) / mat.conductivity_at(t)
+                    })
+                    .reduce(|| f64::INFINITY, f64::min);
+                dt = if m.mechanics { dt.min(lim) } else { lim };
+            }
+        }
+        dt
+    }
+
+    fn in_pool<R: Send>(&mut self, f: impl FnOnce(&mut Self) -> R + Send) -> R {
+        match self.pool.take() {
+            Some(pool) => {
+                let r = pool.install(|| f(self));
+                self.pool = Some(pool);
+                r
+            }
+            None => f(self),
+        }
+    }
+
+    fn do_step(&mut self) -> Result<StepStats, SimError> {
+        let dt = self.dt;
+        let mech = self.model.scenario.solver.mechanics;
+        if self.step % self.model.scenario.solver.resort_every == 0 {
+            self.resort()?;
+        }
+        self.build_neighbours()?;
+        if mech {
+            self.correction_matrices();
+            self.artificial_stress();
+        }
+        self.forces();
+        let contact = if mech { self.contact(dt) } else { Default::default() };
+        let (kinetic, reaction_moving, constraint_power) = self.kick(dt);
+        if mech {
+            self.velocity_gradient();
+        }
+        let plastic = self.constitutive(dt);
+        self.plastic_work += plastic;
+        self.drift(dt);
+        let scale = self.model.force_scale;
+        self.contact_work += contact.dissipated * scale;
+        let tool_power = contact.force_on_tool.dot(
+            self.model.tool.as_ref().map_or(DVec3::ZERO, |t| t.velocity),
+        );
+        self.external_work += -(tool_power * scale) * dt + constraint_power * scale * dt;
+        if let Some(t) = self.model.tool.as_mut() {
+            t.position += t.velocity * dt;
+        }
+        self.time += dt;
+        self.step += 1;
+        let stats = self.reduce(dt, kinetic * scale, contact, reaction_moving * scale);
+        self.check(&stats)?;
+        self.dt = self.stable_dt();
+        Ok(stats)
+    }
+
+    fn resort(&mut self) -> Result<(), SimError> {
+        self.build_neighbours()?;
+        let perm = std::mem::take(&mut self.nb.cell_order);
+        self.particles.permute(&perm);
+        Ok(())
+    }
+
+    fn build_neighbours(&mut self) -> Result<(), SimError> {
+        let (step, time) = (self.step, self.time);
+        let k = self.model.kernel;
+        self.nb
+            .build(&self.particles.x, &k)
+            .map_err(|e| SimError::Neighbours {
+                step,
+                time,
+                message: e.to_string(),
+            })
+    }
+
+    /// Advance velocities; returns (kinetic energy at step n, reaction on moving constraints, their power).
+    fn kick(&mut self, dt: f64) -> (f64, DVec3, f64) {
+        let p = &mut self.particles;
+        let acc = &self.acc;
+        let fixed_axes = [flags::FIX_X, flags::FIX_Y, flags::FIX_Z];
+        let (ke, reaction, power) = (0..p.len())
+            .into_par_iter()
+            .zip(p.v.par_iter_mut())
+            .map(|(i, v)| {
+                let f = p.flags[i];
+                let old = *v;
+                let mut nv = old + acc[i] * dt;
+                let mut react = DVec3::ZERO;
+                for (axis, bit) in fixed_axes.iter().enumerate() {
+                    if f & bit != 0 {
+                        nv[axis] = p.v_fixed[i][axis];
+                        react[axis] = -p.m[i] * acc[i][axis];
+                    }
+                }
+                *v = nv;
+                let moving = p.v_fixed[i] != DVec3::ZERO && f & flags::FIX_ALL != 0;
+                let r = if moving { react } else { DVec3::ZERO };
+                (0.5 * p.m[i] * old.dot(nv), r, react.dot(p.v_fixed[i]))
+            })
+            .reduce(
+                || (0.0, DVec3::ZERO, 0.0),
+                |a, b| (a.0 + b.0, a.1 + b.1, a.2 + b.2),
+            );
+        (ke, reaction, power)
+    }
+
+    fn drift(&mut self, dt: f64) {
+        let p = &mut self.particles;
+        let xsph = &self.xsph;
+        let flags_ = &p.flags;
+        let v = &p.v;
+        p.x.par_iter_mut().enumerate().for_each(|(i, x)| {
+            let mut dv = xsph[i];
+            let f = flags_[i];
+            if f & flags::FIX_X != 0 {
+                dv.x = 0.0;
+            }
+            if f & flags::FIX_Y != 0 {
+                dv.y = 0.0;
+            }
+            if f & flags::FIX_Z != 0 {
+                dv.z = 0.0;
+            }
+            *x += (v[i] + dv) * dt;
+        });
+    }
+
+    fn reduce(&self, dt: f64, kinetic: f64, c: contact::ContactResult, reaction: DVec3) -> StepStats {
+        let p = &self.particles;
+        let (internal, tmax, vm, pmax) = (0..p.len())
+            .into_par_iter()
+            .map(|i| {
+                (
+                    p.m[i] * p.e[i],
+                    p.temp[i],
+                    crate::material::flow_von_mises(&p.s[i]),
+                    p.p[i],
+                )
+            })
+            .reduce(
+                || (0.0, f64::NEG_INFINITY, 0.0, f64::NEG_INFINITY),
+                |a, b| (a.0 + b.0, a.1.max(b.1), a.2.max(b.2), a.3.max(b.3)),
+            );
+        let scale = self.model.force_scale;
+        StepStats {
+            step: self.step,
+            time: self.time,
+            dt,
+            tool_position: self.model.tool.as_ref().map_or(DVec3::ZERO, |t| t.position),
+            tool_force: c.force_on_tool * scale,
+            reaction_moving: reaction,
+            kinetic,
+            internal: internal * scale,
+            plastic: self.plastic_work * scale,
+            contact: self.contact_work + c.stored * scale,
+            external: self.external_work,
+            max_temperature: tmax,
+            max_von_mises: vm,
+            max_pressure: pmax,
+            particles_in_contact: c.count,
+        }
+    }
+
+    fn check(&self, stats: &StepStats) -> Result<(), SimError> {
+        let p = &self.particles;
+        let (lo, hi) = self.model.domain;
+        let bad = (0..p.len()).into_par_iter().find_first(|&i| {
+            !(p.x[i].is_finite() && p.v[i].is_finite() && p.s[i].is_finite() && p.rho[i].is_finite() && p.temp[i].is_finite())
+                || p.x[i].cmplt(lo).any()
+                || p.x[i].cmpgt(hi).any()
+        });
+        if let Some(i) = bad {
+            let (step, time, id) = (self.step, self.time, p.id[i]);
+            let field = if !p.x[i].is_finite() {
+                "position"
+            } else if !p.v[i].is_finite() {
+                "velocity"
+            } else if !p.s[i].is_finite() {
+                "stress"
+            } else if !p.rho[i].is_finite() {
+                "density"
+            } else if !p.temp[i].is_finite() {
+                "temperature"
+            } else {
+                let x = p.x[i];
+                return Err(SimError::LeftDomain {
+                    step,
+                    time,
+                    id,
+                    x: x.x,
+                    y: x.y,
+                    z: x.z,
+                });
+            };
+            return Err(SimError::NonFinite { step, time, id, field });
+        }
+        let energy = stats.kinetic + stats.internal + stats.contact;
+        let input = self.initial_energy + stats.external.max(0.0);
+        if self.step > 50 && energy > 1.5 * input + 1e-3 * self.initial_energy.abs() + 1e-30 && energy > 1e-300 {
+            return Err(SimError::EnergyGrowth {
+                step: self.step,
+                time: self.time,
+                energy,
+                input,
+            });
+        }
+        Ok(())
+    }
+}
+
+impl Solver for CpuSolver {
+    fn step(&mut self) -> Result<StepStats, SimError> {
+        self.in_pool(|s| s.do_step())
+    }
+    fn time(&self) -> f64 {
+        self.time
+    }
+    fn steps_done(&self) -> u64 {
+        self.step
+    }
+    fn particles(&mut self) -> &Particles {
+        &self.particles
+    }
+    fn model(&self) -> &Model {
+        &self.model
+    }
+    fn backend_name(&self) -> String {
+        let threads = self
+            .pool
+            .as_ref()
+            .map_or_else(rayon::current_num_threads, |p| p.current_num_threads());
+        format!("cpu ({threads} threads)")
+    }
+}

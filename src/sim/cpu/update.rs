@@ -1,0 +1,128 @@
+//! Per-particle update: continuity, Jaumann stress rate, radial return, damage,
+//! thermal update and equation of state.
+
+use super::CpuSolver;
+use crate::material::ddot;
+use crate::sim::particles::flags;
+use glam::DMat3;
+use rayon::prelude::*;
+
+impl CpuSolver {
+    /// Returns the plastic work of the step (J, per metre in plane strain).
+    pub(super) fn constitutive(&mut self, dt: f64) -> f64 {
+        let mat = &self.model.material;
+        let sv = &self.model.scenario.solver;
+        let th = &self.model.scenario.thermal;
+        let mech = sv.mechanics;
+        let thermal = th.enabled;
+        let tq = th.taylor_quinney;
+        let grad_v = &self.grad_v;
+        let heat = &self.heat;
+        let visc = &self.visc_heat;
+        let p = &mut self.particles;
+        let n = p.len();
+        let jc_temps = match mat.flow {
+            crate::material::FlowLaw::JohnsonCook { t_ref, t_melt, .. } => Some((t_ref, t_melt)),
+            _ => None,
+        };
+        // Split borrows so that each array is updated in place in one parallel loop.
+        let crate::sim::Particles {
+            rho,
+            e,
+            p: pres,
+            s,
+            back,
+            eps_p,
+            eps_p_rate,
+            strain_rate,
+            temp,
+            damage,
+            flags: fl,
+            m,
+            ..
+        } = p;
+        let m: &Vec<f64> = m;
+        (0..n)
+            .into_par_iter()
+            .zip(rho.par_iter_mut())
+            .zip(e.par_iter_mut())
+            .zip(pres.par_iter_mut())
+            .zip(s.par_iter_mut())
+            .zip(back.par_iter_mut())
+            .zip(eps_p.par_iter_mut())
+            .zip(eps_p_rate.par_iter_mut())
+            .zip(strain_rate.par_iter_mut())
+            .zip(temp.par_iter_mut())
+            .zip(damage.par_iter_mut())
+            .zip(fl.par_iter_mut())
+            .map(
+                |(((((((((((i, rho), e), pr), s), back), ep), epr), sr), t), dmg), f)| {
+                    let t0 = *t;
+                    let mut d_wp = 0.0;
+                    if mech {
+                        let l = grad_v[i];
+                        let d = (l + l.transpose()) * 0.5;
+                        let w = (l - l.transpose()) * 0.5;
+                        let tr = d.x_axis.x + d.y_axis.y + d.z_axis.z;
+                        let dev = d - DMat3::IDENTITY * (tr / 3.0);
+                        *rho *= 1.0 - dt * tr;
+                        let (g, k) = mat.moduli(t0);
+                        let rate = (2.0 / 3.0 * ddot(&dev, &dev)).sqrt();
+                        *sr = rate;
+                        let s_old = *s;
+                        let s_trial = *s + (dev * (2.0 * g) + w * *s - *s * w) * dt;
+                        let back_rot = *back + (w * *back - *back * w) * dt;
+                        let failed = *f & flags::FAILED != 0;
+                        let (s_new, back_new, d_eps, sy) = if failed {
+                            (DMat3::ZERO, DMat3::ZERO, 0.0, 0.0)
+                        } else {
+                            let r = mat.flow.radial_return(
+                                s_trial,
+                                back_rot,
+                                *ep,
+                                rate / mat.rate_divisor,
+                                t0,
+                                g,
+                            );
+                            (r.s, r.back, r.d_eps_p, r.yield_stress)
+                        };
+                        *s = s_new;
+                        *back = back_new;
+                        *ep += d_eps;
+                        *epr = d_eps / dt;
+                        d_wp = if d_eps > 0.0 { sy * d_eps / *rho } else { 0.0 };
+                        // Internal energy from the stress power at the mid-step stress.
+                        let sigma_mid = (s_old + s_new) * 0.5 - DMat3::IDENTITY * *pr;
+                        *e += dt * (ddot(&sigma_mid, &d) / *rho + visc[i]);
+                        let mut p_new = mat.eos.pressure(*rho, mat.rho0, k, *e);
+                        if !failed && mat.damage.is_active() {
+                            let q = crate::material::flow_von_mises(&s_new);
+                            let t_star = jc_temps
+                                .map_or(0.0, |(tr, tm)| ((t0 - tr) / (tm - tr)).clamp(0.0, 1.0));
+                            *dmg = (*dmg
+                                + mat.damage.increment(d_eps, p_new, q, rate / mat.rate_divisor, t_star))
+                            .min(1.0);
+                            let sigma = s_new - DMat3::IDENTITY * p_new;
+                            if *dmg >= 1.0 || mat.damage.fails_in_tension(&sigma) {
+                                *dmg = 1.0;
+                                *f |= flags::FAILED;
+                                *s = DMat3::ZERO;
+                                *back = DMat3::ZERO;
+                            }
+                        }
+                        if *f & flags::FAILED != 0 {
+                            p_new = p_new.max(0.0);
+                        }
+                        *pr = p_new;
+                    }
+                    if thermal && *f & flags::FIX_T == 0 {
+                        let cp = mat.cp(t0);
+                        *t = t0 + dt * heat[i] + tq * d_wp / cp;
+                    }
+                    m[i] * d_wp
+                },
+            )
+            .sum::<f64>()
+    }
+}
+

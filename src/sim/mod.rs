@@ -1,0 +1,94 @@
+//! The SPH solver: particles, neighbours, kernels, physics terms and the integrator.
+//!
+//! One API ([`Solver`]) over the back ends; [`cpu::CpuSolver`] is the reference.
+
+pub mod analysis;
+pub mod cpu;
+pub mod kernel;
+pub mod neighbours;
+pub mod particles;
+pub mod setup;
+mod tensor;
+
+pub use particles::{flags, Particles};
+pub use setup::{build, Model, SetupError, ToolState};
+pub use tensor::{eigen_sym, outer};
+
+use glam::DVec3;
+
+/// What one step produced: the reduced quantities recorded every step.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct StepStats {
+    pub step: u64,
+    /// Time at the end of the step (s).
+    pub time: f64,
+    pub dt: f64,
+    /// Tool reference position (m).
+    pub tool_position: DVec3,
+    /// Force the workpiece exerts on the tool (N; plane strain: times the width).
+    pub tool_force: DVec3,
+    /// Reaction on particles held at a moving prescribed velocity (N).
+    pub reaction_moving: DVec3,
+    /// Kinetic energy (J).
+    pub kinetic: f64,
+    /// Internal energy: elastic, plastic and viscous heat (J).
+    pub internal: f64,
+    /// Plastic work (J).
+    pub plastic: f64,
+    /// Friction work plus stored penalty energy (J).
+    pub contact: f64,
+    /// Work done by the tool and moving constraints (J).
+    pub external: f64,
+    pub max_temperature: f64,
+    pub max_von_mises: f64,
+    pub max_pressure: f64,
+    pub particles_in_contact: u32,
+}
+
+/// A run that went unstable, with where and when.
+#[derive(Debug, Clone, thiserror::Error)]
+pub enum SimError {
+    #[error("step {step}, t = {time:.4e} s: particle {id} has a non-finite {field}; likely cause: time step too large for the contact stiffness or the material (lower solver.cfl or contact.penalty)")]
+    NonFinite {
+        step: u64,
+        time: f64,
+        id: u32,
+        field: &'static str,
+    },
+    #[error("step {step}, t = {time:.4e} s: particle {id} left the domain at ({x:.3e}, {y:.3e}, {z:.3e}) m; likely cause: particles ejected by an instability (raise solver.av_alpha, lower solver.cfl) or by contact penetration (raise contact.penalty)")]
+    LeftDomain {
+        step: u64,
+        time: f64,
+        id: u32,
+        x: f64,
+        y: f64,
+        z: f64,
+    },
+    #[error("step {step}, t = {time:.4e} s: total energy {energy:.4e} J exceeds the energy put in ({input:.4e} J) by more than 50 %; likely cause: numerical instability (lower solver.cfl, enable solver.artificial_stress)")]
+    EnergyGrowth {
+        step: u64,
+        time: f64,
+        energy: f64,
+        input: f64,
+    },
+    #[error("step {step}, t = {time:.4e} s: neighbour search failed: {message}")]
+    Neighbours {
+        step: u64,
+        time: f64,
+        message: String,
+    },
+}
+
+/// The one solver API the CLI, the benchmarks and the workbench drive.
+pub trait Solver {
+    /// Advance one time step.
+    fn step(&mut self) -> Result<StepStats, SimError>;
+    /// Current simulated time (s).
+    fn time(&self) -> f64;
+    fn steps_done(&self) -> u64;
+    /// The particle state (a back end that keeps state elsewhere brings it up to date first).
+    fn particles(&mut self) -> &Particles;
+    fn model(&self) -> &Model;
+    /// Name of the back end and device, for reports.
+    fn backend_name(&self) -> String;
+}

@@ -1,0 +1,267 @@
+//! Turning a scenario into particles, a tool and the fixed model of a run.
+
+use super::kernel::Kernel;
+use super::particles::{flags, Particles};
+use crate::material::Material;
+use crate::scenario::{Body, Conduction, Face, Scenario, Shape, ToolKind};
+use crate::tool::{box_mesh, grain_mesh, load_stl, wedge_mesh, TriMesh};
+use glam::DVec3;
+use std::path::Path;
+
+/// A rigid tool: a mesh in its own frame, placed at `position`, moving at `velocity`.
+#[derive(Debug, Clone)]
+pub struct ToolState {
+    pub mesh: TriMesh,
+    pub position: DVec3,
+    pub velocity: DVec3,
+}
+
+/// Everything about a run that does not change from step to step.
+#[derive(Debug, Clone)]
+pub struct Model {
+    pub dim: u32,
+    pub spacing: f64,
+    pub kernel: Kernel,
+    pub material: Material,
+    pub tool: Option<ToolState>,
+    /// Multiplier from per-metre plane-strain forces to forces (m); 1 in 3-D.
+    pub force_scale: f64,
+    pub end_time: f64,
+    pub max_steps: u64,
+    /// Particles beyond this box have left the domain.
+    pub domain: (DVec3, DVec3),
+    /// Height of the uncut surface (m).
+    pub surface_y: f64,
+    pub depth_of_cut: f64,
+    /// Width of the cut across the cutting direction (m).
+    pub cut_width: f64,
+    pub scenario: Scenario,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum SetupError {
+    #[error("tool.mesh: {0}")]
+    Mesh(String),
+    #[error("{0}")]
+    Tool(String),
+}
+
+/// Build the particles and the model of a scenario. `base_dir` resolves relative mesh paths.
+pub fn build(s: &Scenario, base_dir: &Path) -> Result<(Particles, Model), SetupError> {
+    let dim = if s.is_3d() { 3 } else { 2 };
+    let dx = s.workpiece.spacing;
+    let material = Material::from_scenario(&s.material, s.solver.mass_scaling, s.solver.time_scaling);
+    let kernel = Kernel::new(s.solver.kernel, s.solver.h_over_dx * dx, dim);
+    let mut particles = Particles::default();
+    let t0 = s.workpiece.initial_temperature;
+    let mut bodies = vec![&s.workpiece.body];
+    bodies.extend(s.extra_bodies.iter());
+    for (bi, body) in bodies.iter().enumerate() {
+        fill_body(&mut particles, bi as u16, body, dim, dx, material.rho0, t0);
+    }
+    let (lo, hi) = bounds(&particles);
+    let wp = &s.workpiece.body;
+    let surface_y = match wp.shape {
+        Shape::Box => wp.origin[1] + wp.size[1],
+        _ => hi.y,
+    };
+    let plane_width = s.workpiece.width.unwrap_or(1.0);
+    let doc = s.kinematics.depth_of_cut;
+    let speed = s.kinematics.cutting_speed * s.solver.time_scaling;
+    let query_radius = 4.0 * dx;
+    let tool = match &s.tool {
+        None => None,
+        Some(t) => {
+            let height = t.height.unwrap_or_else(|| (hi.y - lo.y).max(3.0 * doc));
+            let length = t.length.unwrap_or(hi.y - lo.y);
+            let mesh = match t.kind {
+                ToolKind::Wedge => wedge_mesh(
+                    t.rake_angle_deg.to_radians(),
+                    t.clearance_angle_deg.to_radians(),
+                    t.edge_radius,
+                    height,
+                    length,
+                    if dim == 2 {
+                        t.width.unwrap_or(plane_width).max(8.0 * dx)
+                    } else {
+                        t.width.unwrap_or(hi.z - lo.z + 4.0 * dx)
+                    },
+                    query_radius,
+                )
+                .map_err(|e| SetupError::Tool(format!("tool: cannot build the wedge: {e}")))?,
+                ToolKind::Grain => grain_mesh(
+                    t.flat_length,
+                    t.flat_width,
+                    t.rake_angle_deg.to_radians(),
+                    t.flank_angle_deg.to_radians(),
+                    t.height.unwrap_or(10e-6),
+                    query_radius,
+                )
+                .map_err(|e| SetupError::Tool(format!("tool: cannot build the grain: {e}")))?,
+                ToolKind::Box => box_mesh(
+                    DVec3::from_array(t.box_min),
+                    DVec3::from_array(t.box_max),
+                    query_radius,
+                ),
+                ToolKind::Mesh => {
+                    let path = base_dir.join(t.mesh.as_deref().unwrap_or_default());
+                    load_stl(&path, t.mesh_scale, query_radius).map_err(SetupError::Mesh)?
+                }
+            };
+            let position = if t.kind == ToolKind::Box {
+                DVec3::ZERO
+            } else {
+                let (mlo, mhi) = mesh.bounds();
+                let gap = s.kinematics.start_gap.unwrap_or(dx);
+                let z = if dim == 3 {
+                    0.5 * (lo.z + hi.z) - 0.5 * (mlo.z + mhi.z)
+                } else {
+                    0.0
+                };
+                DVec3::new(hi.x + 0.5 * dx + gap - mlo.x, surface_y - doc - mlo.y, z)
+            };
+            Some(ToolState {
+                mesh,
+                position,
+                velocity: DVec3::new(-speed, 0.0, 0.0),
+            })
+        }
+    };
+    let end_time = match (s.kinematics.end_time, s.kinematics.travel) {
+        (Some(t), _) => t,
+        (None, Some(travel)) => travel / speed,
+        (None, None) => unreachable!("validated: end_time or travel"),
+    };
+    let ext = (hi - lo).max_element();
+    let mut dlo = lo - DVec3::splat(ext);
+    let mut dhi = hi + DVec3::splat(ext);
+    if let Some(t) = &tool {
+        let travel = t.velocity * end_time;
+        let (mlo, mhi) = t.mesh.bounds();
+        dlo = dlo.min(t.position + mlo + travel.min(DVec3::ZERO) - DVec3::splat(ext));
+        dhi = dhi.max(t.position + mhi + travel.max(DVec3::ZERO) + DVec3::splat(ext));
+    }
+    let cut_width = if dim == 2 {
+        plane_width
+    } else {
+        s.tool.as_ref().map_or(hi.z - lo.z, |t| {
+            t.width.unwrap_or(if t.kind == ToolKind::Grain {
+                t.flat_width
+            } else {
+                hi.z - lo.z
+            })
+        })
+    };
+    if s.thermal.enabled && s.thermal.conduction == Conduction::None && s.solver.mechanics == false {
+        return Err(SetupError::Tool(
+            "thermal.conduction = none with solver.mechanics = false leaves nothing to simulate".into(),
+        ));
+    }
+    Ok((
+        particles,
+        Model {
+            dim,
+            spacing: dx,
+            kernel,
+            material,
+            tool,
+            force_scale: if dim == 2 { plane_width } else { 1.0 },
+            end_time,
+            max_steps: s.solver.max_steps,
+            domain: (dlo, dhi),
+            surface_y,
+            depth_of_cut: doc,
+            cut_width,
+            scenario: s.clone(),
+        },
+    ))
+}
+
+fn bounds(p: &Particles) -> (DVec3, DVec3) {
+    let mut lo = DVec3::splat(f64::INFINITY);
+    let mut hi = DVec3::splat(f64::NEG_INFINITY);
+    for x in &p.x {
+        lo = lo.min(*x);
+        hi = hi.max(*x);
+    }
+    (lo, hi)
+}
+
+/// Fill a body with particles on a square (cubic) lattice of spacing dx.
+fn fill_body(p: &mut Particles, bi: u16, b: &Body, dim: u32, dx: f64, rho: f64, t0: f64) {
+    let o = DVec3::from_array(b.origin);
+    let mass = rho * dx.powi(dim as i32);
+    let v = DVec3::from_array(b.velocity);
+    let v = if dim == 2 { v.with_z(0.0) } else { v };
+    let mut pts = Vec::new();
+    match b.shape {
+        Shape::Box => {
+            let n = |e: f64| ((e / dx).round() as usize).max(1);
+            let (nx, ny) = (n(b.size[0]), n(b.size[1]));
+            let nz = if dim == 3 { n(b.size[2]) } else { 1 };
+            for k in 0..nz {
+                for j in 0..ny {
+                    for i in 0..nx {
+                        let z = if dim == 3 { o.z + (k as f64 + 0.5) * dx } else { 0.0 };
+                        pts.push(DVec3::new(
+                            o.x + (i as f64 + 0.5) * dx,
+                            o.y + (j as f64 + 0.5) * dx,
+                            z,
+                        ));
+                    }
+                }
+            }
+        }
+        Shape::Annulus => {
+            let n = (b.outer_radius / dx).ceil() as i64 + 1;
+            for j in -n..=n {
+                for i in -n..=n {
+                    let d = DVec3::new((i as f64) * dx, (j as f64) * dx, 0.0);
+                    let r = d.length();
+                    if r <= b.outer_radius && r >= b.inner_radius {
+                        pts.push(DVec3::new(o.x + d.x, o.y + d.y, 0.0));
+                    }
+                }
+            }
+        }
+        Shape::Cylinder => {
+            let n = (b.outer_radius / dx).ceil() as i64 + 1;
+            let ny = ((b.size[1] / dx).round() as usize).max(1);
+            for j in 0..ny {
+                for k in -n..=n {
+                    for i in -n..=n {
+                        let (ox, oz) = ((i as f64 + 0.5) * dx, (k as f64 + 0.5) * dx);
+                        let r = (ox * ox + oz * oz).sqrt();
+                        if r <= b.outer_radius && r >= b.inner_radius {
+                            pts.push(DVec3::new(o.x + ox, o.y + (j as f64 + 0.5) * dx, o.z + oz));
+                        }
+                    }
+                }
+            }
+        }
+    }
+    let (lo, hi) = pts.iter().fold(
+        (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
+        |(l, h), x| (l.min(*x), h.max(*x)),
+    );
+    let band = (b.fixed_layers as f64 - 0.5) * dx;
+    let on_face = |x: DVec3, f: Face| match f {
+        Face::Left => x.x <= lo.x + band,
+        Face::Right => x.x >= hi.x - band,
+        Face::Bottom => x.y <= lo.y + band,
+        Face::Top => x.y >= hi.y - band,
+        Face::Back => dim == 3 && x.z <= lo.z + band,
+        Face::Front => dim == 3 && x.z >= hi.z - band,
+    };
+    for x in pts {
+        let mut f = if dim == 2 { flags::FIX_Z } else { 0 };
+        if b.fixed_faces.iter().any(|&face| on_face(x, face)) {
+            f |= flags::FIX_ALL;
+        }
+        if b.fixed_temperature_faces.iter().any(|&face| on_face(x, face)) {
+            f |= flags::FIX_T;
+        }
+        let vel = if f & flags::FIX_ALL == flags::FIX_ALL { DVec3::ZERO } else { v };
+        p.push(bi, x, vel, mass, rho, t0, f);
+    }
+}

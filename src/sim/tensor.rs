@@ -1,0 +1,75 @@
+//! Small symmetric-tensor helpers.
+
+use glam::{DMat3, DVec3};
+
+/// Outer product a ⊗ b, (a ⊗ b)_rc = a_r b_c.
+#[inline(always)]
+pub fn outer(a: DVec3, b: DVec3) -> DMat3 {
+    DMat3::from_cols(a * b.x, a * b.y, a * b.z)
+}
+
+/// Eigen-decomposition of a symmetric matrix by cyclic Jacobi rotations:
+/// returns (eigenvalues, matrix whose columns are the eigenvectors).
+pub fn eigen_sym(a: &DMat3) -> (DVec3, DMat3) {
+    let mut m = [
+        [a.x_axis.x, a.y_axis.x, a.z_axis.x],
+        [a.x_axis.y, a.y_axis.y, a.z_axis.y],
+        [a.x_axis.z, a.y_axis.z, a.z_axis.z],
+    ];
+    let mut v = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+    for _sweep in 0..12 {
+        let off = m[0][1].abs() + m[0][2].abs() + m[1][2].abs();
+        let diag = m[0][0].abs() + m[1][1].abs() + m[2][2].abs();
+        if off <= 1e-15 * diag || off == 0.0 {
+            break;
+        }
+        for (p, q) in [(0, 1), (0, 2), (1, 2)] {
+            if m[p][q].abs() < 1e-300 {
+                continue;
+            }
+            let theta = (m[q][q] - m[p][p]) / (2.0 * m[p][q]);
+            let t = theta.signum() / (theta.abs() + (theta * theta + 1.0).sqrt());
+            let t = if theta == 0.0 { 1.0 } else { t };
+            let c = 1.0 / (t * t + 1.0).sqrt();
+            let s = t * c;
+            for k in 0..3 {
+                let (mkp, mkq) = (m[k][p], m[k][q]);
+                m[k][p] = c * mkp - s * mkq;
+                m[k][q] = s * mkp + c * mkq;
+            }
+            for k in 0..3 {
+                let (mpk, mqk) = (m[p][k], m[q][k]);
+                m[p][k] = c * mpk - s * mqk;
+                m[q][k] = s * mpk + c * mqk;
+            }
+            for row in v.iter_mut() {
+                let (vp, vq) = (row[p], row[q]);
+                row[p] = c * vp - s * vq;
+                row[q] = s * vp + c * vq;
+            }
+        }
+    }
+    let vals = DVec3::new(m[0][0], m[1][1], m[2][2]);
+    let vecs = DMat3::from_cols(
+        DVec3::new(v[0][0], v[1][0], v[2][0]),
+        DVec3::new(v[0][1], v[1][1], v[2][1]),
+        DVec3::new(v[0][2], v[1][2], v[2][2]),
+    );
+    (vals, vecs)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn jacobi_reconstructs_the_matrix() {
+        let r = DMat3::from_rotation_y(0.7) * DMat3::from_rotation_z(-0.3);
+        let a = r * DMat3::from_diagonal(DVec3::new(5.0, -2.0, 1.0)) * r.transpose();
+        let (l, q) = eigen_sym(&a);
+        let back = q * DMat3::from_diagonal(l) * q.transpose();
+        for c in 0..3 {
+            assert!((back.col(c) - a.col(c)).length() < 1e-10);
+        }
+    }
+}

@@ -1,0 +1,9 @@
+//! Rigid tools: triangle meshes with signed-distance queries, parametric shapes, mesh import.
+
+mod mesh;
+mod parametric;
+mod stl;
+
+pub use mesh::{Contact, TriMesh};
+pub use parametric::{box_mesh, grain_mesh, wedge_profile, wedge_mesh};
+pub use stl::load_stl;

@@ -1,0 +1,649 @@
+//! The verification cases themselves.
+
+use super::{scenario_from, solver_for, step_until, Check, Mode, Size};
+use crate::sim::analysis::chip_geometry;
+use crate::sim::flags;
+use crate::sim::Solver;
+use glam::DVec3;
+use std::time::Instant;
+
+fn check(
+    case: &'static str,
+    quantity: &str,
+    measured: f64,
+    expected: f64,
+    unit: &'static str,
+    tolerance: f64,
+    solver: &crate::sim::cpu::CpuSolver,
+    started: Instant,
+) -> Check {
+    Check {
+        case,
+        quantity: quantity.to_string(),
+        measured,
+        expected,
+        unit,
+        tolerance,
+        mode: Mode::Relative,
+        particles: solver.particles.len(),
+        steps: solver.steps_done(),
+        wall_seconds: started.elapsed().as_secs_f64(),
+    }
+}
+
+/// Gray, Monaghan & Swift (2001) oscillating plate: a cantilever plate clamped over its
+/// first 0.04 m, given the first bending mode's velocity. Period against thin-plate theory.
+pub fn oscillating_plate(size: Size) -> Vec<Check> {
+    let (l, hgt) = (0.2, 0.02);
+    let per_h = if size == Size::Fast { 6.0 } else { 12.0 };
+    let dx = hgt / per_h;
+    let clamp: f64 = 0.04;
+    let layers = (clamp / dx).round() as usize;
+    let (rho, e, nu) = (1000.0, 2.0e6, 0.3975);
+    let text = format!(
+        r#"
+name = "plate"
+[workpiece]
+dimension = "plane-strain"
+origin = [{ox}, 0.0, 0.0]
+size = [{sx}, {hgt}, 0.0]
+spacing = {dx}
+fixed_faces = ["left"]
+fixed_layers = {layers}
+[material]
+density = {rho}
+youngs_modulus = {e}
+poisson_ratio = {nu}
+law = "elastic"
+[kinematics]
+end_time = 1.0
+[solver]
+av_alpha = 0.05
+av_beta = 0.0
+xsph = 0.0
+"#,
+        ox = -clamp,
+        sx = l + clamp,
+    );
+    let s = scenario_from(&text, &[]);
+    let kl = 1.875f64;
+    let k = kl / l;
+    let omega = (e * hgt * hgt * k.powi(4) / (12.0 * rho * (1.0 - nu * nu))).sqrt();
+    let period = 2.0 * std::f64::consts::PI / omega;
+    let mut solver = solver_for(&s);
+    let c0 = solver.model.material.wave_speed(293.15);
+    let amp = 0.01 * c0;
+    let f = |x: f64| {
+        (kl.sin() + kl.sinh()) * ((k * x).cos() - (k * x).cosh())
+            - (kl.cos() + kl.cosh()) * ((k * x).sin() - (k * x).sinh())
+    };
+    let fl = f(l);
+    for i in 0..solver.particles.len() {
+        let x = solver.particles.x[i].x;
+        if x > 0.0 && solver.particles.flags[i] & flags::FIX_X == 0 {
+            solver.particles.v[i].y = amp * f(x) / fl;
+        }
+    }
+    // Tip particle: the free end, mid-height.
+    let tip = (0..solver.particles.len())
+        .max_by(|&a, &b| {
+            let pa = solver.particles.x[a];
+            let pb = solver.particles.x[b];
+            (pa.x - (pa.y - hgt / 2.0).abs()).total_cmp(&(pb.x - (pb.y - hgt / 2.0).abs()))
+        })
+        .unwrap();
+    let tip_id = solver.particles.id[tip];
+    let started = Instant::now();
+    let mut crossings = Vec::new();
+    let mut last_v = f64::NAN;
+    let mut last_t = 0.0;
+    step_until(&mut solver, 1.3 * period, |s, st| {
+        let i = s.particles.id.iter().position(|&id| id == tip_id).unwrap();
+        let v = s.particles.v[i].y;
+        if last_v.is_finite() && last_v > 0.0 && v <= 0.0 || last_v < 0.0 && v >= 0.0 {
+            let tc = last_t + (st.time - last_t) * last_v / (last_v - v);
+            crossings.push(tc);
+        }
+        last_v = v;
+        last_t = st.time;
+    });
+    let measured = if crossings.len() >= 2 {
+        2.0 * (crossings[1] - crossings[0])
+    } else {
+        f64::NAN
+    };
+    vec![check(
+        "plate",
+        "first-mode period",
+        measured,
+        period,
+        "s",
+        0.05,
+        &solver,
+        started,
+    )]
+}
+
+/// A free body with a rotating, shearing velocity field: total momentum must not change.
+pub fn momentum_free_body(size: Size) -> Vec<Check> {
+    let n = if size == Size::Fast { 20.0 } else { 40.0 };
+    let dx = 1e-3 / n;
+    let text = format!(
+        r#"
+name = "momentum"
+[workpiece]
+dimension = "plane-strain"
+size = [1e-3, 1e-3, 0.0]
+spacing = {dx}
+[material]
+density = 7800.0
+youngs_modulus = 200e9
+poisson_ratio = 0.3
+law = "bilinear"
+[material.bilinear]
+yield_stress = 300e6
+tangent_modulus = 1e9
+[kinematics]
+end_time = 1.0
+"#
+    );
+    let s = scenario_from(&text, &[]);
+    let mut solver = solver_for(&s);
+    let mut seed: u64 = 99;
+    for i in 0..solver.particles.len() {
+        let x = solver.particles.x[i] - DVec3::new(5e-4, 5e-4, 0.0);
+        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1);
+        let r = (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
+        solver.particles.v[i] = DVec3::new(-x.y, x.x, 0.0) * 2e5 + DVec3::new(x.y * 1e5, 30.0 * r, 0.0);
+    }
+    let p0: DVec3 = (0..solver.particles.len())
+        .map(|i| solver.particles.v[i] * solver.particles.m[i])
+        .sum();
+    let scale: f64 = (0..solver.particles.len())
+        .map(|i| solver.particles.v[i].length() * solver.particles.m[i])
+        .sum();
+    let started = Instant::now();
+    let mut steps = 0;
+    while steps < 200 {
+        solver.step().unwrap_or_else(|e| panic!("{e}"));
+        steps += 1;
+    }
+    let p1: DVec3 = (0..solver.particles.len())
+        .map(|i| solver.particles.v[i] * solver.particles.m[i])
+        .sum();
+    let mut c = check(
+        "momentum",
+        "|P(200 steps) - P(0)| / sum m|v|",
+        (p1 - p0).length() / scale,
+        0.0,
+        "",
+        1e-12,
+        &solver,
+        started,
+    );
+    c.mode = Mode::Absolute;
+    vec![c]
+}
+
+/// Gray, Monaghan & Swift (2001) colliding rubber rings: total energy through the collision.
+pub fn rubber_rings(size: Size) -> Vec<Check> {
+    let (ri, ro) = (0.03, 0.04);
+    let dx = if size == Size::Fast { 1.25e-3 } else { 0.625e-3 };
+    let (rho, e, nu): (f64, f64, f64) = (1200.0, 1.0e7, 0.3975);
+    let k = e / (3.0 * (1.0 - 2.0 * nu));
+    let g = e / (2.0 * (1.0 + nu));
+    let c = ((k + 4.0 / 3.0 * g) / rho).sqrt();
+    let v = 0.059 * c;
+    let gap = ro + 1.5 * dx;
+    let t_end = 2.5 * (2.0 * ro) / v;
+    let text = format!(
+        r#"
+name = "rings"
+[workpiece]
+dimension = "plane-strain"
+shape = "annulus"
+origin = [{a}, 0.0, 0.0]
+inner_radius = {ri}
+outer_radius = {ro}
+velocity = [{v}, 0.0, 0.0]
+spacing = {dx}
+[[extra_bodies]]
+shape = "annulus"
+origin = [{b}, 0.0, 0.0]
+inner_radius = {ri}
+outer_radius = {ro}
+velocity = [{mv}, 0.0, 0.0]
+[material]
+density = {rho}
+youngs_modulus = {e}
+poisson_ratio = {nu}
+law = "elastic"
+[kinematics]
+end_time = {t_end}
+[solver]
+correction = false
+"#,
+        a = -gap,
+        b = gap,
+        mv = -v,
+    );
+    let s = scenario_from(&text, &[]);
+    let mut solver = solver_for(&s);
+    let started = Instant::now();
+    let e0: f64 = (0..solver.particles.len())
+        .map(|i| 0.5 * solver.particles.m[i] * solver.particles.v[i].length_squared())
+        .sum();
+    let mut worst: f64 = 0.0;
+    let mut min_ke = f64::INFINITY;
+    let hist = step_until(&mut solver, t_end, |_, st| {
+        let total = st.kinetic + st.internal;
+        if (total - e0).abs() > worst.abs() {
+            worst = total - e0;
+        }
+        min_ke = min_ke.min(st.kinetic);
+    });
+    let _ = hist;
+    let mut out = vec![check(
+        "rings",
+        "max |E_total - E_0| / E_0 through the collision",
+        (e0 + worst) / e0,
+        1.0,
+        "",
+        0.02,
+        &solver,
+        started,
+    )];
+    // The rings must actually collide: kinetic energy drops well below its initial value.
+    let mut collided = check(
+        "rings",
+        "min kinetic / initial kinetic (< 0.8 shows a collision)",
+        min_ke / e0,
+        0.4,
+        "",
+        0.4,
+        &solver,
+        started,
+    );
+    collided.mode = Mode::Absolute;
+    out.push(collided);
+    out
+}
+
+/// Homogeneous uniaxial compression of a block between frictionless platens: the axial
+/// stress against the flow law's curve at three strains.
+pub fn compression(
+    size: Size,
+    label: &'static str,
+    material: &str,
+    rate: f64,
+    temperature: f64,
+    theory: &dyn Fn(f64, f64) -> f64,
+) -> Vec<Check> {
+    let n = if size == Size::Fast { 8.0 } else { 14.0 };
+    let l = 4e-6;
+    let dx = l / n;
+    let base = format!(
+        r#"
+name = "compression"
+[workpiece]
+dimension = "3d"
+size = [{l}, {l}, {l}]
+spacing = {dx}
+initial_temperature = {temperature}
+{material}
+[kinematics]
+end_time = 1.0
+[solver]
+xsph = 0.0
+artificial_stress = 0.0
+"#
+    );
+    let s0 = scenario_from(&base, &[]);
+    let c = crate::material::Material::from_scenario(&s0.material, 1.0, 1.0).wave_speed(temperature);
+    let eps_end = 0.16;
+    // Mass scaling keeps the loading at least 50 elastic transits long.
+    let ms = ((eps_end * c / (50.0 * l * rate)).powi(2)).clamp(1.0, 1e6);
+    let s = scenario_from(&base, &[format!("solver.mass_scaling={ms}")]);
+    let mut solver = solver_for(&s);
+    let young = solver.model.material.youngs_at(temperature);
+    let nu = solver.model.material.poisson;
+    let p = &mut solver.particles;
+    let (ymin, ymax) = p.x.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(x.y), b.max(x.y)));
+    let centre = DVec3::new(0.5 * l, 0.0, 0.5 * l);
+    let top_speed = rate * l;
+    for i in 0..p.len() {
+        let x = p.x[i];
+        let rel = x - centre;
+        p.v[i] = DVec3::new(nu * rate * rel.x, -rate * (x.y - ymin), nu * rate * rel.z) * (l / (ymax - ymin + dx));
+        if x.y >= ymax - 0.5 * dx {
+            p.flags[i] |= flags::FIX_Y;
+            p.v_fixed[i] = DVec3::new(0.0, -top_speed * (ymax - ymin) / (ymax - ymin + dx), 0.0);
+            p.v[i].y = p.v_fixed[i].y;
+        } else if x.y <= ymin + 0.5 * dx {
+            p.flags[i] |= flags::FIX_Y;
+            p.v_fixed[i] = DVec3::ZERO;
+            p.v[i].y = 0.0;
+        }
+    }
+    let top_ids: Vec<bool> = (0..p.len()).map(|i| p.v_fixed[i].y < 0.0).collect();
+    let total_volume: f64 = (0..p.len()).map(|i| p.m[i] / p.rho[i]).sum();
+    let _ = top_ids;
+    let started = Instant::now();
+    let l0 = ymax - ymin + dx;
+    let targets = [0.06, 0.10, 0.14];
+    let mut samples: Vec<(f64, f64)> = Vec::new();
+    let speed = top_speed * (ymax - ymin) / (ymax - ymin + dx);
+    let t_end = l0 * (1.0 - (-eps_end).exp()) / speed;
+    let mut window: Vec<(f64, f64)> = Vec::new();
+    step_until(&mut solver, t_end, |s, st| {
+        let length = l0 - speed * st.time;
+        let strain = (l0 / length).ln();
+        let area = total_volume / length;
+        // Reaction on the moving platen is the force the block exerts on it.
+        let stress = -st.reaction_moving.y / area;
+        let _ = s;
+        window.push((strain, stress));
+    });
+    // Average the stress in a small strain window around each target to remove ringing.
+    for &t in &targets {
+        let pts: Vec<f64> = window
+            .iter()
+            .filter(|(e, _)| (e - t).abs() < 0.01)
+            .map(|(_, s)| *s)
+            .collect();
+        let mean = pts.iter().sum::<f64>() / pts.len().max(1) as f64;
+        samples.push((t, mean));
+    }
+    samples
+        .iter()
+        .map(|&(strain, stress)| {
+            // Flow law at the plastic strain the total strain implies.
+            let mut sig = stress.max(1.0);
+            for _ in 0..50 {
+                sig = theory((strain - sig / young).max(0.0), rate);
+            }
+            check(
+                "compression",
+                &format!("{label}: axial stress at true strain {strain:.2}"),
+                stress,
+                sig,
+                "Pa",
+                0.02,
+                &solver,
+                started,
+            )
+        })
+        .collect()
+}
+
+const SILK: &str = r#"
+[material]
+density = 1400.0
+youngs_modulus = 5.2e9
+poisson_ratio = 0.3
+"#;
+
+/// Every flow law: bilinear, Cowper-Symonds at two rates, Johnson-Cook at two temperatures.
+pub fn compression_all(size: Size) -> Vec<Check> {
+    let mut out = Vec::new();
+    let (sy, et, e) = (70e6, 172.4e6, 5.2e9);
+    let ep = et * e / (e - et);
+    let bilinear = format!(
+        "{SILK}law = \"bilinear\"\n[material.bilinear]\nyield_stress = {sy}\ntangent_modulus = {et}\nbeta = 1.0\n"
+    );
+    out.extend(compression(size, "bilinear", &bilinear, 1e6, 293.15, &|epsp, _| sy + ep * epsp));
+    let cs = format!(
+        "{SILK}law = \"cowper-symonds\"\n[material.bilinear]\nyield_stress = {sy}\ntangent_modulus = {et}\nbeta = 1.0\n[material.cs]\np = 7.0\nd = 1140.0\n"
+    );
+    for rate in [1e4, 1e6] {
+        let label = if rate < 1e5 {
+            "Cowper-Symonds at 1e4 1/s"
+        } else {
+            "Cowper-Symonds at 1e6 1/s"
+        };
+        out.extend(compression(size, label, &cs, rate, 293.15, &|epsp, r| {
+            (1.0 + (r / 1140.0).powf(1.0 / 7.0)) * (sy + ep * epsp)
+        }));
+    }
+    let jc = r#"
+[material]
+density = 2328.0
+youngs_modulus = 129.09e9
+poisson_ratio = 0.273
+law = "johnson-cook"
+[material.jc]
+a = 896.394e6
+b = 529.273e6
+n = 0.3758
+c = 0.4242
+m = 1.0
+reference_strain_rate = 1.0
+reference_temperature = 300.0
+melting_temperature = 1688.15
+"#;
+    for temp in [300.0, 900.0] {
+        let label = if temp < 500.0 {
+            "Johnson-Cook at 300 K"
+        } else {
+            "Johnson-Cook at 900 K"
+        };
+        out.extend(compression(size, label, jc, 1e5, temp, &|epsp, r| {
+            let ts = ((temp - 300.0) / (1688.15 - 300.0)).clamp(0.0, 1.0);
+            (896.394e6 + 529.273e6 * epsp.powf(0.3758)) * (1.0 + 0.4242 * r.ln()) * (1.0 - ts)
+        }));
+    }
+    out
+}
+
+/// Taylor bar impact, copper (Wilkins & Guinan 1973 conditions): final length 0.66 L0.
+pub fn taylor_bar(size: Size) -> Vec<Check> {
+    let (r0, l0, v) = (3.2e-3, 32.4e-3, 227.0);
+    let dx = if size == Size::Fast { r0 / 3.0 } else { r0 / 6.0 };
+    let text = format!(
+        r#"
+name = "taylor"
+[workpiece]
+dimension = "3d"
+shape = "cylinder"
+origin = [0.0, {y0}, 0.0]
+outer_radius = {r0}
+size = [0.0, {l0}, 0.0]
+velocity = [0.0, {mv}, 0.0]
+spacing = {dx}
+[material]
+density = 8930.0
+youngs_modulus = 117e9
+poisson_ratio = 0.35
+law = "bilinear"
+[material.bilinear]
+yield_stress = 0.4e9
+tangent_modulus = 0.1e9
+beta = 1.0
+[tool]
+kind = "box"
+box_min = [-0.03, -0.01, -0.03]
+box_max = [0.03, 0.0, 0.03]
+[kinematics]
+end_time = 100e-6
+[contact]
+friction = 0.0
+"#,
+        y0 = 0.5 * dx,
+        mv = -v,
+    );
+    let s = scenario_from(&text, &[]);
+    let mut solver = solver_for(&s);
+    let started = Instant::now();
+    step_until(&mut solver, 100e-6, |_, _| {});
+    let p = &solver.particles;
+    let (lo, hi) = p
+        .x
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(x.y), b.max(x.y)));
+    let length = hi - lo + dx;
+    vec![check(
+        "taylor",
+        "final length / L0",
+        length / l0,
+        0.66,
+        "",
+        0.05,
+        &solver,
+        started,
+    )]
+}
+
+/// 1-D transient conduction: a sine temperature profile decays as exp(-alpha pi^2 t / L^2).
+/// The boundary layers are held at the analytic solution; interior against theory.
+pub fn heat_conduction(size: Size) -> Vec<Check> {
+    let l = 0.01;
+    let n = if size == Size::Fast { 40.0 } else { 80.0 };
+    let dx = l / n;
+    let mut out = Vec::new();
+    for scheme in ["brookshaw", "pse"] {
+        let layers = 4usize;
+        let pad = layers as f64 * dx;
+        let text = format!(
+            r#"
+name = "heat"
+[workpiece]
+dimension = "plane-strain"
+origin = [{ox}, {ox}, 0.0]
+size = [{sx}, {sy}, 0.0]
+spacing = {dx}
+fixed_temperature_faces = ["left", "right", "bottom", "top"]
+fixed_layers = {layers}
+initial_temperature = 300.0
+[material]
+density = 1000.0
+youngs_modulus = 1e9
+poisson_ratio = 0.3
+law = "elastic"
+specific_heat = {{ form = "constant", value = 1000.0 }}
+conductivity = {{ form = "constant", value = 1.0 }}
+[kinematics]
+end_time = 1.0
+[thermal]
+enabled = true
+conduction = "{scheme}"
+[solver]
+mechanics = false
+"#,
+            ox = -pad,
+            sx = l + 2.0 * pad,
+            sy = 10.0 * dx + 2.0 * pad,
+        );
+        let s = scenario_from(&text, &[]);
+        let mut solver = solver_for(&s);
+        let alpha = 1.0 / (1000.0 * 1000.0);
+        let exact = |x: f64, t: f64| {
+            300.0 + 100.0 * (std::f64::consts::PI * x / l).sin() * (-alpha * std::f64::consts::PI.powi(2) * t / (l * l)).exp()
+        };
+        for i in 0..solver.particles.len() {
+            solver.particles.temp[i] = exact(solver.particles.x[i].x, 0.0);
+        }
+        let t_end = l * l / (alpha * std::f64::consts::PI.powi(2));
+        let started = Instant::now();
+        step_until(&mut solver, t_end, |s, st| {
+            for i in 0..s.particles.len() {
+                if s.particles.flags[i] & flags::FIX_T != 0 {
+                    s.particles.temp[i] = exact(s.particles.x[i].x, st.time);
+                }
+            }
+        });
+        let t = solver.time();
+        let p = &solver.particles;
+        let mut worst: f64 = 0.0;
+        for i in 0..p.len() {
+            if p.flags[i] & flags::FIX_T == 0 {
+                worst = worst.max((p.temp[i] - exact(p.x[i].x, t)).abs());
+            }
+        }
+        let amplitude = exact(0.5 * l, t) - 300.0;
+        let label = if scheme == "pse" {
+            "PSE: max interior error / current amplitude"
+        } else {
+            "Brookshaw: max interior error / current amplitude"
+        };
+        let mut c = check("heat", label, worst / amplitude, 0.0, "", 0.02, &solver, started);
+        c.mode = Mode::Absolute;
+        out.push(c);
+    }
+    out
+}
+
+/// The silk scenario at coarse resolution: a chip forms above the uncut surface ahead of
+/// the tool, and the cutting force is positive and steady within ±30 % after entry.
+pub fn silk_cut(size: Size) -> Vec<Check> {
+    let (dx, travel) = if size == Size::Fast {
+        ("0.4e-6", "8e-6")
+    } else {
+        ("0.25e-6", "14.85e-6")
+    };
+    let loaded = crate::scenario::load(
+        "silk-orthogonal",
+        &[
+            format!("workpiece.spacing={dx}"),
+            format!("kinematics.travel={travel}"),
+            "workpiece.size=[16e-6, 8e-6, 0.0]".into(),
+        ],
+    )
+    .unwrap_or_else(|e| panic!("{e}"));
+    let mut solver = solver_for(&loaded.scenario);
+    let started = Instant::now();
+    let end = solver.model.end_time;
+    let hist = step_until(&mut solver, end, |_, _| {});
+    let doc = solver.model.depth_of_cut;
+    let v = solver.model.tool.as_ref().unwrap().velocity.length();
+    // Entry: the tool has travelled two depths of cut into the workpiece.
+    let entry = (2.0 * doc + solver.model.spacing) / v;
+    let after: Vec<f64> = hist.iter().filter(|h| h.time > entry).map(|h| h.tool_force.x).collect();
+    let mean = after.iter().sum::<f64>() / after.len().max(1) as f64;
+    let blocks = 8;
+    let per = after.len() / blocks;
+    let worst_block = (0..blocks)
+        .map(|b| {
+            let s = &after[b * per..(b + 1) * per];
+            (s.iter().sum::<f64>() / s.len() as f64 - mean).abs() / mean.abs()
+        })
+        .fold(0.0, f64::max);
+    let chip = chip_geometry(&solver.model, &solver.particles);
+    let p = &solver.particles;
+    let tool_x = solver.model.tool.as_ref().unwrap().position.x;
+    let above = (0..p.len())
+        .filter(|&i| p.x[i].y > solver.model.surface_y + 0.5 * doc && p.x[i].x < tool_x + 2.0 * doc)
+        .count();
+    let at_least = |quantity: &str, measured: f64, bound: f64, unit: &'static str| {
+        let mut c = check("silk-cut", quantity, measured, bound, unit, 0.0, &solver, started);
+        c.mode = Mode::AtLeast;
+        c
+    };
+    let mut out = vec![
+        at_least(
+            "particles above the uncut surface + doc/2 ahead of the tool",
+            above as f64,
+            20.0,
+            "",
+        ),
+        at_least("mean cutting force after entry", mean, 1e-12, "N"),
+        at_least(
+            "chip thickness ratio (a chip was found in front of the rake face)",
+            chip.as_ref().map_or(f64::NAN, |c| c.thickness / doc),
+            1.0,
+            "",
+        ),
+    ];
+    let mut c = check(
+        "silk-cut",
+        "largest block-mean deviation of cutting force from its mean",
+        worst_block,
+        0.0,
+        "",
+        0.3,
+        &solver,
+        started,
+    );
+    c.mode = Mode::Absolute;
+    out.push(c);
+    out
+}

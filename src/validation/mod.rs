@@ -1,0 +1,163 @@
+//! Verification cases with analytic or published answers, shared by the test suite
+//! (fast sizes) and `swarf validate` (full sizes). Each returns measured against expected.
+
+mod cases;
+pub use cases::*;
+
+use crate::scenario::{self, Scenario};
+use crate::sim::cpu::CpuSolver;
+use crate::sim::{build, Solver, StepStats};
+
+/// One measured quantity against its expected value.
+#[derive(Debug, Clone)]
+pub struct Check {
+    pub case: &'static str,
+    pub quantity: String,
+    pub measured: f64,
+    pub expected: f64,
+    pub unit: &'static str,
+    /// Allowed deviation, read according to `mode`.
+    pub tolerance: f64,
+    pub mode: Mode,
+    pub particles: usize,
+    pub steps: u64,
+    pub wall_seconds: f64,
+}
+
+/// How a check compares measured with expected.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Mode {
+    /// |measured - expected| / |expected| <= tolerance
+    Relative,
+    /// |measured - expected| <= tolerance
+    Absolute,
+    /// measured >= expected (tolerance unused)
+    AtLeast,
+}
+
+impl Check {
+    pub fn deviation(&self) -> f64 {
+        match self.mode {
+            Mode::Absolute | Mode::AtLeast => (self.measured - self.expected).abs(),
+            Mode::Relative => ((self.measured - self.expected) / self.expected).abs(),
+        }
+    }
+
+    pub fn passed(&self) -> bool {
+        self.measured.is_finite()
+            && match self.mode {
+                Mode::AtLeast => self.measured >= self.expected,
+                _ => self.deviation() <= self.tolerance,
+            }
+    }
+
+    pub fn line(&self) -> String {
+        let dev = match self.mode {
+            Mode::Absolute => {
+                format!("|diff| {:.3e} (allowed {:.1e})", self.deviation(), self.tolerance)
+            }
+            Mode::AtLeast => "(must be at least the expected value)".to_string(),
+            Mode::Relative => format!(
+                "{:+.2} % (allowed ±{:.1} %)",
+                100.0 * (self.measured - self.expected) / self.expected,
+                100.0 * self.tolerance
+            ),
+        };
+        format!(
+            "{} {}: {}: measured {:.5e} {}, expected {:.5e} {}, {} [{} particles, {} steps, {:.1} s]",
+            if self.passed() { "PASS" } else { "FAIL" },
+            self.case,
+            self.quantity,
+            self.measured,
+            self.unit,
+            self.expected,
+            self.unit,
+            dev,
+            self.particles,
+            self.steps,
+            self.wall_seconds
+        )
+    }
+}
+
+/// Resolution of a case.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Size {
+    Fast,
+    Full,
+}
+
+/// Parse a scenario from TOML text (the cases are written as scenarios too).
+pub fn scenario_from(text: &str, overrides: &[String]) -> Scenario {
+    scenario::parse(text, "validation case", overrides).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// Build a CPU solver for a scenario.
+pub fn solver_for(s: &Scenario) -> CpuSolver {
+    let (p, m) = build(s, std::path::Path::new(".")).unwrap_or_else(|e| panic!("{e}"));
+    CpuSolver::new(m, p)
+}
+
+/// Step until `end` (s), calling `each` after every step; panics with the solver's message on a fault.
+pub fn step_until(
+    solver: &mut CpuSolver,
+    end: f64,
+    mut each: impl FnMut(&mut CpuSolver, &StepStats),
+) -> Vec<StepStats> {
+    let mut out = Vec::new();
+    while solver.time() < end {
+        let st = solver
+            .step()
+            .unwrap_or_else(|e| panic!("validation run failed: {e}"));
+        each(solver, &st);
+        out.push(st);
+    }
+    out
+}
+
+pub const CASES: &[&str] = &[
+    "plate",
+    "momentum",
+    "rings",
+    "compression",
+    "taylor",
+    "heat",
+    "silk-cut",
+];
+
+/// Run one case (or "all") and print the checks; returns whether all passed.
+pub fn run_named(name: &str, size: &str) -> Result<bool, String> {
+    let size = match size {
+        "fast" => Size::Fast,
+        "full" => Size::Full,
+        other => return Err(format!("--size {other}: allowed values are fast, full")),
+    };
+    let names: Vec<&str> = if name == "all" {
+        CASES.to_vec()
+    } else if CASES.contains(&name) {
+        vec![name]
+    } else {
+        return Err(format!(
+            "unknown validation case `{name}`; allowed: all, {}",
+            CASES.join(", ")
+        ));
+    };
+    let mut all = true;
+    for n in names {
+        let checks = match n {
+            "plate" => oscillating_plate(size),
+            "momentum" => momentum_free_body(size),
+            "rings" => rubber_rings(size),
+            "compression" => compression_all(size),
+            "taylor" => taylor_bar(size),
+            "heat" => heat_conduction(size),
+            "silk-cut" => silk_cut(size),
+            _ => unreachable!(),
+        };
+        for c in &checks {
+            println!("{}", c.line());
+            all &= c.passed();
+        }
+    }
+    Ok(all)
+}
