@@ -53,6 +53,9 @@ enum Command {
         /// Resolution: fast (the test-suite size) or full.
         #[arg(long, default_value = "full")]
         size: String,
+        /// Override a field of every case scenario (sensitivity studies; repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
     },
 }
 
@@ -123,7 +126,9 @@ fn main() -> ExitCode {
                 ExitCode::from(2)
             }
         },
-        Some(Command::Validate { name, size }) => match swarf::validation::run_named(&name, &size) {
+        Some(Command::Validate { name, size, set }) => {
+            swarf::validation::set_extra_overrides(set);
+            match swarf::validation::run_named(&name, &size) {
             Ok(all_pass) => {
                 if all_pass {
                     ExitCode::SUCCESS
@@ -135,6 +140,7 @@ fn main() -> ExitCode {
                 eprintln!("error: {e}");
                 ExitCode::from(2)
             }
-        },
+        }
+        }
     }
 }

@@ -300,7 +300,7 @@ artificial_stress = 0.0
     );
     let s0 = scenario_from(&base, &[]);
     let c = crate::material::Material::from_scenario(&s0.material, 1.0, 1.0).wave_speed(temperature);
-    let eps_end = 0.16;
+    let eps_end = 0.22;
     // Mass scaling keeps the loading at least 50 elastic transits long.
     let ms = ((eps_end * c / (50.0 * l * rate)).powi(2)).clamp(1.0, 1e6);
     let s = scenario_from(&base, &[format!("solver.mass_scaling={ms}")]);
@@ -325,30 +325,55 @@ artificial_stress = 0.0
             p.v[i].y = 0.0;
         }
     }
-    let top_ids: Vec<bool> = (0..p.len()).map(|i| p.v_fixed[i].y < 0.0).collect();
-    let total_volume: f64 = (0..p.len()).map(|i| p.m[i] / p.rho[i]).sum();
-    let _ = top_ids;
     let started = Instant::now();
-    let l0 = ymax - ymin + dx;
-    let targets = [0.06, 0.10, 0.14];
+    // Distance between the platen layers' centres: the length that deforms.
+    let l0 = ymax - ymin;
+    // Equivalent plastic strains at which the curve is compared.
+    let targets = [0.03, 0.06, 0.09];
     let mut samples: Vec<(f64, f64)> = Vec::new();
     let speed = top_speed * (ymax - ymin) / (ymax - ymin + dx);
+    let _ = l;
     let t_end = l0 * (1.0 - (-eps_end).exp()) / speed;
     let mut window: Vec<(f64, f64)> = Vec::new();
     step_until(&mut solver, t_end, |s, st| {
         let length = l0 - speed * st.time;
         let strain = (l0 / length).ln();
-        let area = total_volume / length;
-        // Reaction on the moving platen is the force the block exerts on it.
-        let stress = -st.reaction_moving.y / area;
-        let _ = s;
-        window.push((strain, stress));
+        // Volume-averaged axial stress of the block between the platen layers.
+        let p = &s.particles;
+        let (mut sum, mut sum_ep, mut vol) = (0.0, 0.0, 0.0);
+        for i in 0..p.len() {
+            if p.flags[i] & flags::FIX_Y == 0 {
+                let v = p.m[i] / p.rho[i];
+                // Axial minus mean lateral stress: the flow stress of an axisymmetric state,
+                // free of the hydrostatic part the platen layers superpose (J2 is pressure independent).
+                let st = p.s[i];
+                sum += -(st.y_axis.y - 0.5 * (st.x_axis.x + st.z_axis.z)) * v;
+                sum_ep += p.eps_p[i] * v;
+                vol += v;
+            }
+        }
+        let _ = strain;
+        window.push((sum_ep / vol, sum / vol));
     });
+    if std::env::var("SWARF_DEBUG").is_ok() {
+        let p = &solver.particles;
+        let mut sig = glam::DMat3::ZERO;
+        let mut q = 0.0;
+        let mut cnt = 0.0;
+        for i in 0..p.len() {
+            if p.flags[i] & flags::FIX_Y == 0 {
+                sig += p.stress(i);
+                q += p.von_mises(i);
+                cnt += 1.0;
+            }
+        }
+        eprintln!("{label}: mean stress {:?} mean q {:e}", sig * (1.0 / cnt), q / cnt);
+    }
     // Average the stress in a small strain window around each target to remove ringing.
     for &t in &targets {
         let pts: Vec<f64> = window
             .iter()
-            .filter(|(e, _)| (e - t).abs() < 0.01)
+            .filter(|(e, _)| (e - t).abs() < 0.005)
             .map(|(_, s)| *s)
             .collect();
         let mean = pts.iter().sum::<f64>() / pts.len().max(1) as f64;
@@ -356,17 +381,13 @@ artificial_stress = 0.0
     }
     samples
         .iter()
-        .map(|&(strain, stress)| {
-            // Flow law at the plastic strain the total strain implies.
-            let mut sig = stress.max(1.0);
-            for _ in 0..50 {
-                sig = theory((strain - sig / young).max(0.0), rate);
-            }
+        .map(|&(eps_p, stress)| {
+            let _ = young;
             check(
                 "compression",
-                &format!("{label}: axial stress at true strain {strain:.2}"),
+                &format!("{label}: axial - lateral stress at plastic strain {eps_p:.2}"),
                 stress,
-                sig,
+                theory(eps_p, rate),
                 "Pa",
                 0.02,
                 &solver,

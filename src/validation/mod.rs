@@ -87,9 +87,18 @@ pub enum Size {
     Full,
 }
 
+static EXTRA_OVERRIDES: std::sync::OnceLock<Vec<String>> = std::sync::OnceLock::new();
+
+/// Overrides applied to every case scenario (`swarf validate --set`), for sensitivity studies.
+pub fn set_extra_overrides(sets: Vec<String>) {
+    let _ = EXTRA_OVERRIDES.set(sets);
+}
+
 /// Parse a scenario from TOML text (the cases are written as scenarios too).
 pub fn scenario_from(text: &str, overrides: &[String]) -> Scenario {
-    scenario::parse(text, "validation case", overrides).unwrap_or_else(|e| panic!("{e}"))
+    let mut all = overrides.to_vec();
+    all.extend(EXTRA_OVERRIDES.get().cloned().unwrap_or_default());
+    scenario::parse(text, "validation case", &all).unwrap_or_else(|e| panic!("{e}"))
 }
 
 /// Build a CPU solver for a scenario.

@@ -173,23 +173,30 @@ impl CpuSolver {
         let nb = &self.nb;
         let minv = &self.minv;
         let eps = self.model.scenario.solver.xsph;
+        self.grad_v_energy.resize(n, DMat3::ZERO);
         self.grad_v
             .par_iter_mut()
+            .zip(self.grad_v_energy.par_iter_mut())
             .zip(self.xsph.par_iter_mut())
             .enumerate()
-            .for_each(|(i, (gv, xs))| {
+            .for_each(|(i, ((gv, ge), xs))| {
                 let vi = p.v[i];
                 let mut g = DMat3::ZERO;
+                let mut g_energy = DMat3::ZERO;
                 let mut dv = DVec3::ZERO;
                 for k in nb.neighbours_of(i) {
                     let j = nb.j[k] as usize;
                     let vji = p.v[j] - vi;
                     g += outer(vji * (p.m[j] / p.rho[j]), nb.grad[k]);
+                    g_energy += outer(vji * p.m[j], nb.grad[k]);
                     if eps > 0.0 {
                         dv += vji * (2.0 * p.m[j] / (p.rho[i] + p.rho[j]) * nb.w[k]);
                     }
                 }
                 *gv = g * minv[i];
+                // The gradient the momentum equation is the dual of: stress power with it
+                // conserves total energy exactly in the semi-discrete equations.
+                *ge = g_energy * (1.0 / p.rho[i]);
                 *xs = dv * eps;
             });
     }

@@ -35,6 +35,8 @@ pub struct CpuSolver {
     /// Viscous/artificial-stress heating rate (W/kg).
     visc_heat: Vec<f64>,
     grad_v: Vec<DMat3>,
+    /// Uncorrected velocity gradient with m_j / rho_i weights, for the energy equation.
+    grad_v_energy: Vec<DMat3>,
     xsph: Vec<DVec3>,
     time: f64,
     step: u64,
@@ -71,6 +73,7 @@ impl CpuSolver {
             heat: vec![0.0; n],
             visc_heat: vec![0.0; n],
             grad_v: vec![DMat3::ZERO; n],
+            grad_v_energy: vec![DMat3::ZERO; n],
             xsph: vec![DVec3::ZERO; n],
             time: 0.0,
             step: 0,
@@ -81,12 +84,19 @@ impl CpuSolver {
             initial_energy: 0.0,
             pool,
         };
-        s.initial_energy = (0..n)
-            .map(|i| 0.5 * s.particles.m[i] * s.particles.v[i].length_squared())
-            .sum::<f64>()
-            * s.model.force_scale;
+        s.initial_energy = s.kinetic_energy();
         s.dt = s.stable_dt();
         s
+    }
+
+    /// Kinetic energy of the current velocities (J; plane strain: times the width).
+    pub fn kinetic_energy(&self) -> f64 {
+        let p = &self.particles;
+        (0..p.len())
+            .into_par_iter()
+            .map(|i| 0.5 * p.m[i] * p.v[i].length_squared())
+            .sum::<f64>()
+            * self.model.force_scale
     }
 
     /// Mean neighbour count of the last neighbour build.
@@ -142,6 +152,11 @@ impl CpuSolver {
     }
 
     fn do_step(&mut self) -> Result<StepStats, SimError> {
+        if self.step == 0 {
+            // The state may have been edited after construction (initial fields).
+            self.initial_energy = self.kinetic_energy();
+            self.dt = self.stable_dt();
+        }
         let dt = self.dt;
         let mech = self.model.scenario.solver.mechanics;
         if self.step % self.model.scenario.solver.resort_every == 0 {

@@ -17,6 +17,7 @@ impl CpuSolver {
         let thermal = th.enabled;
         let tq = th.taylor_quinney;
         let grad_v = &self.grad_v;
+        let grad_e = &self.grad_v_energy;
         let heat = &self.heat;
         let visc = &self.visc_heat;
         let p = &mut self.particles;
@@ -93,7 +94,9 @@ impl CpuSolver {
                         d_wp = if d_eps > 0.0 { sy * d_eps / *rho } else { 0.0 };
                         // Internal energy from the stress power at the mid-step stress.
                         let sigma_mid = (s_old + s_new) * 0.5 - DMat3::IDENTITY * *pr;
-                        *e += dt * (ddot(&sigma_mid, &d) / *rho + visc[i]);
+                        let ge = grad_e[i];
+                        let d_energy = (ge + ge.transpose()) * 0.5;
+                        *e += dt * (ddot(&sigma_mid, &d_energy) / *rho + visc[i]);
                         let mut p_new = mat.eos.pressure(*rho, mat.rho0, k, *e);
                         if !failed && mat.damage.is_active() {
                             let q = crate::material::flow_von_mises(&s_new);

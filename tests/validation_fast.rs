@@ -1,0 +1,51 @@
+//! The verification cases of issue 2 at their fast sizes. `swarf validate NAME --size full`
+//! runs the same code at full resolution (docs/validation.md).
+
+use swarf::validation::{self, Check, Size};
+
+fn assert_all(checks: Vec<Check>) {
+    assert!(!checks.is_empty(), "a case produced no checks");
+    let mut failed = Vec::new();
+    for c in &checks {
+        println!("{}", c.line());
+        if !c.passed() {
+            failed.push(c.line());
+        }
+    }
+    assert!(failed.is_empty(), "failed checks:\n{}", failed.join("\n"));
+}
+
+#[test]
+fn elastic_oscillating_plate_period() {
+    assert_all(validation::oscillating_plate(Size::Fast));
+}
+
+#[test]
+fn momentum_is_conserved_for_a_free_body() {
+    assert_all(validation::momentum_free_body(Size::Fast));
+}
+
+#[test]
+fn rubber_ring_collision_conserves_energy() {
+    assert_all(validation::rubber_rings(Size::Fast));
+}
+
+#[test]
+fn homogeneous_compression_follows_every_flow_law() {
+    assert_all(validation::compression_all(Size::Fast));
+}
+
+#[test]
+fn taylor_bar_final_length() {
+    assert_all(validation::taylor_bar(Size::Fast));
+}
+
+#[test]
+fn transient_heat_conduction() {
+    assert_all(validation::heat_conduction(Size::Fast));
+}
+
+#[test]
+fn silk_cut_forms_a_chip_with_steady_force() {
+    assert_all(validation::silk_cut(Size::Fast));
+}
