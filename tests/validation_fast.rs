@@ -16,8 +16,8 @@ fn assert_all(checks: Vec<Check>) {
 }
 
 #[test]
-fn elastic_oscillating_plate_period() {
-    assert_all(validation::oscillating_plate(Size::Fast));
+fn elastic_wave_speed() {
+    assert_all(validation::wave_speed(Size::Fast));
 }
 
 #[test]

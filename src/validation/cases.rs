@@ -124,6 +124,97 @@ xsph = 0.0
     )]
 }
 
+/// A plane longitudinal wave driven by a piston into a wide block: the front (half the piston
+/// speed) must travel at the P-wave speed sqrt((K + 4G/3) / rho).
+pub fn wave_speed(size: Size) -> Vec<Check> {
+    let (nx, ny) = if size == Size::Fast { (120.0, 60.0) } else { (240.0, 120.0) };
+    let dx = 1e-4;
+    let (rho, e, nu): (f64, f64, f64) = (7800.0, 200e9, 0.3);
+    let text = format!(
+        r#"
+name = "wave"
+[workpiece]
+dimension = "plane-strain"
+size = [{sx}, {sy}, 0.0]
+spacing = {dx}
+fixed_faces = ["left"]
+fixed_layers = 2
+[material]
+density = {rho}
+youngs_modulus = {e}
+poisson_ratio = {nu}
+law = "elastic"
+[kinematics]
+end_time = 1.0
+"#,
+        sx = nx * dx,
+        sy = ny * dx,
+    );
+    let s = scenario_from(&text, &[]);
+    let mut solver = solver_for(&s);
+    let k = e / (3.0 * (1.0 - 2.0 * nu));
+    let g = e / (2.0 * (1.0 + nu));
+    let cp = ((k + 4.0 / 3.0 * g) / rho).sqrt();
+    let v0 = 1e-4 * cp;
+    for i in 0..solver.particles.len() {
+        if solver.particles.flags[i] & flags::FIX_X != 0 {
+            solver.particles.v_fixed[i] = DVec3::new(v0, 0.0, 0.0);
+            solver.particles.v[i] = solver.particles.v_fixed[i];
+        }
+    }
+    // Two stations on the centre line.
+    let yc = 0.5 * ny * dx;
+    let stations = [0.3 * nx * dx, 0.7 * nx * dx];
+    let ids: Vec<u32> = stations
+        .iter()
+        .map(|&xs| {
+            let p = &solver.particles;
+            let i = (0..p.len())
+                .min_by(|&a, &b| {
+                    let da = (p.x[a] - DVec3::new(xs, yc, 0.0)).length();
+                    let db = (p.x[b] - DVec3::new(xs, yc, 0.0)).length();
+                    da.total_cmp(&db)
+                })
+                .unwrap();
+            p.id[i]
+        })
+        .collect();
+    let x_st: Vec<f64> = ids
+        .iter()
+        .map(|&id| {
+            let p = &solver.particles;
+            p.x[p.id.iter().position(|&q| q == id).unwrap()].x
+        })
+        .collect();
+    let started = Instant::now();
+    let mut arrival = [f64::NAN; 2];
+    let mut last = [0.0f64; 2];
+    let mut last_t = 0.0;
+    let t_end = 0.85 * nx * dx / cp;
+    step_until(&mut solver, t_end, |s, st| {
+        for (k, &id) in ids.iter().enumerate() {
+            let i = s.particles.id.iter().position(|&q| q == id).unwrap();
+            let v = s.particles.v[i].x;
+            if arrival[k].is_nan() && v >= 0.5 * v0 {
+                arrival[k] = last_t + (st.time - last_t) * (0.5 * v0 - last[k]) / (v - last[k]);
+            }
+            last[k] = v;
+        }
+        last_t = st.time;
+    });
+    let measured = (x_st[1] - x_st[0]) / (arrival[1] - arrival[0]);
+    vec![check(
+        "wave",
+        "P-wave front speed",
+        measured,
+        cp,
+        "m/s",
+        0.05,
+        &solver,
+        started,
+    )]
+}
+
 /// A free body with a rotating, shearing velocity field: total momentum must not change.
 pub fn momentum_free_body(size: Size) -> Vec<Check> {
     let n = if size == Size::Fast { 20.0 } else { 40.0 };
@@ -488,6 +579,10 @@ box_max = [0.03, 0.0, 0.03]
 end_time = 100e-6
 [contact]
 friction = 0.0
+[solver]
+# alpha = 1 dissipates enough impact energy to shorten the bar's plastic flow by 7 %
+# (docs/validation.md, sensitivity table); 0.2 keeps the run stable.
+av_alpha = 0.2
 "#,
         y0 = 0.5 * dx,
         mv = -v,

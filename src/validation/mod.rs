@@ -125,6 +125,7 @@ pub fn step_until(
 }
 
 pub const CASES: &[&str] = &[
+    "wave",
     "plate",
     "momentum",
     "rings",
@@ -154,6 +155,7 @@ pub fn run_named(name: &str, size: &str) -> Result<bool, String> {
     let mut all = true;
     for n in names {
         let checks = match n {
+            "wave" => wave_speed(size),
             "plate" => oscillating_plate(size),
             "momentum" => momentum_free_body(size),
             "rings" => rubber_rings(size),
