@@ -83,7 +83,9 @@ fn main() -> ExitCode {
                     return ExitCode::from(2);
                 }
             };
-            let out = out.unwrap_or_else(|| PathBuf::from("out").join(&loaded.scenario.name));
+            let out = out
+                .or_else(|| loaded.scenario.output.dir.as_ref().map(PathBuf::from))
+                .unwrap_or_else(|| PathBuf::from("out").join(&loaded.scenario.name));
             eprintln!(
                 "swarf: running {} ({}) into {}",
                 loaded.scenario.name,

@@ -109,9 +109,9 @@ pub fn chip_geometry(model: &Model, p: &Particles) -> Option<Chip> {
         let b = (du / bin) as usize;
         thick[b] = thick[b].max(dn + 0.5 * dx);
     }
-    // Use the part of the chip above the surface band and below its curled top.
-    let lo = ((model.surface_y + doc - origin.y).max(0.0) / bin) as usize;
-    let hi = nbins.saturating_sub((doc / bin) as usize);
+    // Use the part of the chip from half a depth of cut above the surface to 2 spacings below its top.
+    let lo = ((model.surface_y + 0.5 * doc - origin.y).max(0.0) / bin) as usize;
+    let hi = nbins.saturating_sub((2.0 * dx / bin) as usize);
     if hi <= lo + 2 {
         return None;
     }

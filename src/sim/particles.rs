@@ -13,6 +13,8 @@ pub mod flags {
     pub const FIX_T: u8 = 8;
     /// Failed: carries no tension and no shear.
     pub const FAILED: u8 = 16;
+    /// In contact with the tool during the current step.
+    pub const CONTACT: u8 = 32;
 }
 
 #[derive(Debug, Clone, Default)]

@@ -64,7 +64,13 @@ impl CpuSolver {
             })
             .collect();
         let mut out = ContactResult::default();
+        self.particles
+            .flags
+            .par_iter_mut()
+            .for_each(|f| *f &= !flags::CONTACT);
+        let p = &mut self.particles;
         for &(i, f, power, stored, m) in &results {
+            p.flags[i] |= flags::CONTACT;
             self.acc[i] += f / m;
             out.force_on_tool -= f;
             out.dissipated += power * dt;

@@ -193,7 +193,10 @@ impl CpuSolver {
                         dv += vji * (2.0 * p.m[j] / (p.rho[i] + p.rho[j]) * nb.w[k]);
                     }
                 }
-                *gv = g * minv[i];
+                // At the penalty wall the velocity field is not smooth enough for the
+                // one-sided correction: it amplifies the contact jitter into spurious
+                // compression. Contact particles keep the plain SPH gradient.
+                *gv = if p.flags[i] & flags::CONTACT != 0 { g } else { g * minv[i] };
                 // The gradient the momentum equation is the dual of: stress power with it
                 // conserves total energy exactly in the semi-discrete equations.
                 *ge = g_energy * (1.0 / p.rho[i]);

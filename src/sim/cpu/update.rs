@@ -67,6 +67,7 @@ impl CpuSolver {
                         let tr = d.x_axis.x + d.y_axis.y + d.z_axis.z;
                         let dev = d - DMat3::IDENTITY * (tr / 3.0);
                         *rho *= 1.0 - dt * tr;
+                        let ge = grad_e[i];
                         let (g, k) = mat.moduli(t0);
                         let rate = (2.0 / 3.0 * ddot(&dev, &dev)).sqrt();
                         *sr = rate;
@@ -94,7 +95,6 @@ impl CpuSolver {
                         d_wp = if d_eps > 0.0 { sy * d_eps / *rho } else { 0.0 };
                         // Internal energy from the stress power at the mid-step stress.
                         let sigma_mid = (s_old + s_new) * 0.5 - DMat3::IDENTITY * *pr;
-                        let ge = grad_e[i];
                         let d_energy = (ge + ge.transpose()) * 0.5;
                         *e += dt * (ddot(&sigma_mid, &d_energy) / *rho + visc[i]);
                         let mut p_new = mat.eos.pressure(*rho, mat.rho0, k, *e);
