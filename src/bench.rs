@@ -14,12 +14,54 @@ struct Case {
 }
 
 const CASES: &[(&str, Case)] = &[
-    ("small", Case { label: "plane strain ~10k", dimension: "plane-strain", n: [160, 64, 1] }),
-    ("medium", Case { label: "plane strain ~40k", dimension: "plane-strain", n: [320, 128, 1] }),
-    ("large", Case { label: "plane strain ~160k", dimension: "plane-strain", n: [640, 256, 1] }),
-    ("small", Case { label: "3-D ~10k", dimension: "3d", n: [32, 12, 26] }),
-    ("medium", Case { label: "3-D ~40k", dimension: "3d", n: [50, 16, 50] }),
-    ("large", Case { label: "3-D ~160k", dimension: "3d", n: [80, 25, 80] }),
+    (
+        "small",
+        Case {
+            label: "plane strain ~10k",
+            dimension: "plane-strain",
+            n: [160, 64, 1],
+        },
+    ),
+    (
+        "medium",
+        Case {
+            label: "plane strain ~40k",
+            dimension: "plane-strain",
+            n: [320, 128, 1],
+        },
+    ),
+    (
+        "large",
+        Case {
+            label: "plane strain ~160k",
+            dimension: "plane-strain",
+            n: [640, 256, 1],
+        },
+    ),
+    (
+        "small",
+        Case {
+            label: "3-D ~10k",
+            dimension: "3d",
+            n: [32, 12, 26],
+        },
+    ),
+    (
+        "medium",
+        Case {
+            label: "3-D ~40k",
+            dimension: "3d",
+            n: [50, 16, 50],
+        },
+    ),
+    (
+        "large",
+        Case {
+            label: "3-D ~160k",
+            dimension: "3d",
+            n: [80, 25, 80],
+        },
+    ),
 ];
 
 fn machine() -> String {
@@ -32,7 +74,10 @@ fn machine() -> String {
                 .map(|s| s.trim().to_string())
         })
         .unwrap_or_else(|| "unknown CPU".into());
-    format!("{cpu}, {} logical cores", std::thread::available_parallelism().map_or(1, |n| n.get()))
+    format!(
+        "{cpu}, {} logical cores",
+        std::thread::available_parallelism().map_or(1, |n| n.get())
+    )
 }
 
 /// Run the benchmark cases named by `sizes` (small, medium, large, all).
@@ -43,7 +88,9 @@ pub fn run(sizes: &str, steps: u64, threads: usize) -> Result<(), String> {
     };
     for w in &wanted {
         if !["small", "medium", "large"].contains(w) {
-            return Err(format!("--sizes {w}: allowed values are small, medium, large, all"));
+            return Err(format!(
+                "--sizes {w}: allowed values are small, medium, large, all"
+            ));
         }
     }
     println!("machine: {}", machine());

@@ -2,6 +2,7 @@
 //!
 //! The physics core (`scenario`, `material`, `sim`, `tool`, `io`) has no engine dependencies.
 
+pub mod bench;
 pub mod io;
 pub mod material;
 pub mod run;
@@ -9,4 +10,3 @@ pub mod scenario;
 pub mod sim;
 pub mod tool;
 pub mod validation;
-pub mod bench;

@@ -6,7 +6,11 @@ use std::process::ExitCode;
 use swarf::scenario;
 
 #[derive(Parser)]
-#[command(name = "swarf", version, about = "SPH chip-formation workbench: ultra-precision cutting and single-grain scratching")]
+#[command(
+    name = "swarf",
+    version,
+    about = "SPH chip-formation workbench: ultra-precision cutting and single-grain scratching"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Option<Command>,
@@ -107,7 +111,10 @@ fn main() -> ExitCode {
                 }
             }
         }
-        Some(Command::Check { scenario: spec, set }) => match scenario::load(&spec, &set) {
+        Some(Command::Check {
+            scenario: spec,
+            set,
+        }) => match scenario::load(&spec, &set) {
             Ok(l) => {
                 println!("{}", l.scenario.to_toml());
                 ExitCode::SUCCESS
@@ -131,18 +138,18 @@ fn main() -> ExitCode {
         Some(Command::Validate { name, size, set }) => {
             swarf::validation::set_extra_overrides(set);
             match swarf::validation::run_named(&name, &size) {
-            Ok(all_pass) => {
-                if all_pass {
-                    ExitCode::SUCCESS
-                } else {
-                    ExitCode::from(1)
+                Ok(all_pass) => {
+                    if all_pass {
+                        ExitCode::SUCCESS
+                    } else {
+                        ExitCode::from(1)
+                    }
+                }
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    ExitCode::from(2)
                 }
             }
-            Err(e) => {
-                eprintln!("error: {e}");
-                ExitCode::from(2)
-            }
-        }
         }
     }
 }

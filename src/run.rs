@@ -39,9 +39,8 @@ fn io_err(path: &Path) -> impl Fn(std::io::Error) -> RunError + '_ {
 /// Run a scenario on the CPU back end, writing outputs under `out`.
 pub fn run(loaded: &LoadedScenario, out: &Path, progress: bool) -> Result<RunReport, RunError> {
     let s = &loaded.scenario;
-    let (particles, model) = build(s, &loaded.base_dir).map_err(|e| {
-        RunError::Setup(format!("{}: {e}", loaded.source))
-    })?;
+    let (particles, model) = build(s, &loaded.base_dir)
+        .map_err(|e| RunError::Setup(format!("{}: {e}", loaded.source)))?;
     let mut solver = CpuSolver::new(model, particles);
     let mut dir = RunDir::create(out).map_err(io_err(out))?;
     RunDir::write_atomic(&out.join("scenario-used.toml"), s.to_toml().as_bytes())
@@ -76,8 +75,8 @@ pub fn run(loaded: &LoadedScenario, out: &Path, progress: bool) -> Result<RunRep
     let started = Instant::now();
     let mut history = Vec::new();
     let snapshot = |solver: &mut CpuSolver,
-                        pvd_entries: &mut Vec<(f64, String)>,
-                        store: &mut Option<SnapshotWriter>|
+                    pvd_entries: &mut Vec<(f64, String)>,
+                    store: &mut Option<SnapshotWriter>|
      -> Result<(), RunError> {
         let k = pvd_entries.len();
         let t = solver.time();
@@ -149,9 +148,7 @@ pub fn run(loaded: &LoadedScenario, out: &Path, progress: bool) -> Result<RunRep
         });
     }
     let reached = if solver.time() < end * (1.0 - 1e-12) {
-        format!(
-            "stopped at solver.max_steps = {max_steps} before the end time {end:e} s"
-        )
+        format!("stopped at solver.max_steps = {max_steps} before the end time {end:e} s")
     } else {
         "reached the end time".to_string()
     };
@@ -173,7 +170,9 @@ pub fn run(loaded: &LoadedScenario, out: &Path, progress: bool) -> Result<RunRep
 pub fn format_summary(r: &RunReport) -> String {
     let s = &r.summary;
     let opt = |v: Option<f64>, scale: f64, unit: &str| {
-        v.map_or("not found".to_string(), |v| format!("{:.3} {unit}", v * scale))
+        v.map_or("not found".to_string(), |v| {
+            format!("{:.3} {unit}", v * scale)
+        })
     };
     format!(
         "particles: {}\nsteps: {} in {:.1} s wall ({:.3e} particle-steps/s, {})\n\

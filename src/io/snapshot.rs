@@ -112,10 +112,12 @@ impl SnapshotReader {
         let mut header = 20u64;
         for _ in 0..nf {
             let mut l = [0u8; 2];
-            file.read_exact(&mut l).map_err(|_| err("truncated header"))?;
+            file.read_exact(&mut l)
+                .map_err(|_| err("truncated header"))?;
             let l = u16::from_le_bytes(l) as usize;
             let mut name = vec![0u8; l];
-            file.read_exact(&mut name).map_err(|_| err("truncated header"))?;
+            file.read_exact(&mut name)
+                .map_err(|_| err("truncated header"))?;
             fields.push(String::from_utf8(name).map_err(|_| err("corrupt field name"))?);
             header += 2 + l as u64;
         }

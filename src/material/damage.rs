@@ -8,9 +8,7 @@ use glam::DMat3;
 pub enum DamageModel {
     None,
     FailureStrain(f64),
-    JohnsonCook {
-        d: [f64; 5],
-    },
+    JohnsonCook { d: [f64; 5] },
     Tensile(f64),
 }
 
@@ -96,7 +94,9 @@ mod tests {
         let r = DMat3::from_rotation_z(0.4) * DMat3::from_rotation_x(0.3);
         let a = r * d * r.transpose();
         let e = eigenvalues_sym(&a);
-        assert!((e[0] - 3.0).abs() < 1e-9 && (e[1] - 2.0).abs() < 1e-9 && (e[2] + 1.0).abs() < 1e-9);
+        assert!(
+            (e[0] - 3.0).abs() < 1e-9 && (e[1] - 2.0).abs() < 1e-9 && (e[2] + 1.0).abs() < 1e-9
+        );
     }
 
     #[test]

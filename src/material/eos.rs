@@ -53,6 +53,9 @@ mod tests {
         let rho = rho0 * 1.0001;
         let p = eos.pressure(rho, rho0, 0.0, 0.0);
         assert!((p / (k0 * 1e-4) - 1.0).abs() < 1e-3);
-        assert!(eos.pressure(rho0 * 1.1, rho0, 0.0, 0.0) > k0 * 0.1, "stiffens in compression");
+        assert!(
+            eos.pressure(rho0 * 1.1, rho0, 0.0, 0.0) > k0 * 0.1,
+            "stiffens in compression"
+        );
     }
 }

@@ -235,11 +235,14 @@ mod tests {
         ];
         for law in laws {
             let g = 2e9;
-            let s = uniaxial_dev(5e9);
+            let s = uniaxial_dev(20e9);
             let r = law.radial_return(s, DMat3::ZERO, 0.01, 1e5, 400.0, g);
             let q = von_mises(&(r.s - r.back));
             assert!(r.d_eps_p > 0.0);
-            assert!((q - r.yield_stress).abs() < 1e-6 * r.yield_stress, "{law:?}");
+            assert!(
+                (q - r.yield_stress).abs() < 1e-6 * r.yield_stress,
+                "{law:?}"
+            );
         }
     }
 

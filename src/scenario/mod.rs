@@ -149,7 +149,9 @@ mod tests {
 
     #[test]
     fn unknown_key_is_named() {
-        let text = BUILTIN[0].1.replace("[material]", "[material]\nyoungs_modulos = 1.0");
+        let text = BUILTIN[0]
+            .1
+            .replace("[material]", "[material]\nyoungs_modulos = 1.0");
         let err = parse(&text, "x.toml", &[]).unwrap_err().to_string();
         assert!(err.contains("youngs_modulos"), "{err}");
         assert!(err.contains("x.toml"), "{err}");
@@ -157,7 +159,9 @@ mod tests {
 
     #[test]
     fn unknown_key_in_workpiece_is_named() {
-        let text = BUILTIN[0].1.replace("[workpiece]", "[workpiece]\nspacingg = 1.0");
+        let text = BUILTIN[0]
+            .1
+            .replace("[workpiece]", "[workpiece]\nspacingg = 1.0");
         let err = parse(&text, "x.toml", &[]).unwrap_err().to_string();
         assert!(err.contains("spacingg"), "{err}");
     }
@@ -167,7 +171,10 @@ mod tests {
         let err = parse("[workpiece\nspacing = 1", "bad.toml", &[])
             .unwrap_err()
             .to_string();
-        assert!(err.contains("bad.toml") && err.contains("malformed TOML"), "{err}");
+        assert!(
+            err.contains("bad.toml") && err.contains("malformed TOML"),
+            "{err}"
+        );
     }
 
     #[test]
@@ -186,7 +193,12 @@ mod tests {
     fn override_changes_value() {
         let s = parse(BUILTIN[0].1, "x", &["material.cs.p=5".into()]).unwrap();
         assert_eq!(s.material.cs.unwrap().p, 5.0);
-        let s = parse(BUILTIN[0].1, "x", &["kinematics.depth_of_cut=1.5e-6".into()]).unwrap();
+        let s = parse(
+            BUILTIN[0].1,
+            "x",
+            &["kinematics.depth_of_cut=1.5e-6".into()],
+        )
+        .unwrap();
         assert_eq!(s.kinematics.depth_of_cut, 1.5e-6);
     }
 

@@ -69,13 +69,12 @@ pub enum Face {
     Back,
 }
 
-/// Unknown keys are rejected by the flattened [`Body`].
+/// The workpiece: a body plus the fields that hold for every body of the run.
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
 pub struct Workpiece {
     #[serde(default)]
     pub dimension: Dimension,
-    #[serde(flatten)]
-    pub body: Body,
     /// Particle spacing (m).
     pub spacing: f64,
     /// Out-of-plane width used to turn plane-strain forces per metre into forces (m).
@@ -84,6 +83,41 @@ pub struct Workpiece {
     /// Initial temperature (K).
     #[serde(default = "default_temperature")]
     pub initial_temperature: f64,
+    #[serde(default)]
+    pub shape: Shape,
+    #[serde(default)]
+    pub origin: [f64; 3],
+    #[serde(default)]
+    pub size: [f64; 3],
+    #[serde(default)]
+    pub inner_radius: f64,
+    #[serde(default)]
+    pub outer_radius: f64,
+    #[serde(default)]
+    pub velocity: [f64; 3],
+    #[serde(default)]
+    pub fixed_faces: Vec<Face>,
+    #[serde(default)]
+    pub fixed_temperature_faces: Vec<Face>,
+    #[serde(default = "default_fixed_layers")]
+    pub fixed_layers: usize,
+}
+
+impl Workpiece {
+    /// The workpiece's own body (shape, placement, boundary conditions).
+    pub fn body(&self) -> Body {
+        Body {
+            shape: self.shape,
+            origin: self.origin,
+            size: self.size,
+            inner_radius: self.inner_radius,
+            outer_radius: self.outer_radius,
+            velocity: self.velocity,
+            fixed_faces: self.fixed_faces.clone(),
+            fixed_temperature_faces: self.fixed_temperature_faces.clone(),
+            fixed_layers: self.fixed_layers,
+        }
+    }
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
@@ -266,7 +300,11 @@ pub enum Property {
         value: f64,
     },
     /// a - b T exp(-c / T)  (seed 001 Table 2, Young's modulus of Si <100>)
-    ExpDecay { a: f64, b: f64, c: f64 },
+    ExpDecay {
+        a: f64,
+        b: f64,
+        c: f64,
+    },
     /// a (T + offset)^b  (seed 001 Table 2, specific heat)
     Power {
         a: f64,
@@ -282,7 +320,9 @@ pub enum Property {
         offset: f64,
     },
     /// Piecewise linear through (T, value) points, constant outside.
-    Table { points: Vec<[f64; 2]> },
+    Table {
+        points: Vec<[f64; 2]>,
+    },
 }
 
 #[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq, Default)]

@@ -61,7 +61,7 @@ pub fn validate(s: &Scenario, file: &str) -> Result<(), ScenarioError> {
     let w = &s.workpiece;
     let three_d = w.dimension == Dimension::ThreeD;
     c.positive("workpiece.spacing", w.spacing, "m")?;
-    check_body(&c, "workpiece", &w.body, three_d, w.spacing)?;
+    check_body(&c, "workpiece", &w.body(), three_d, w.spacing)?;
     for (i, b) in s.extra_bodies.iter().enumerate() {
         check_body(&c, &format!("extra_bodies[{i}]"), b, three_d, w.spacing)?;
     }
@@ -100,14 +100,7 @@ pub fn validate(s: &Scenario, file: &str) -> Result<(), ScenarioError> {
                 "Pa",
                 (true, false),
             )?;
-            c.range(
-                "material.bilinear.beta",
-                b.beta,
-                0.0,
-                1.0,
-                "",
-                (true, true),
-            )?;
+            c.range("material.bilinear.beta", b.beta, 0.0, 1.0, "", (true, true))?;
             if m.law == Law::CowperSymonds {
                 let cs = m.cs.as_ref().ok_or_else(|| {
                     c.fail(
@@ -153,7 +146,12 @@ pub fn validate(s: &Scenario, file: &str) -> Result<(), ScenarioError> {
             )?;
         }
     }
-    if let Eos::MieGruneisen { c0, s: slope, gamma0 } = m.eos {
+    if let Eos::MieGruneisen {
+        c0,
+        s: slope,
+        gamma0,
+    } = m.eos
+    {
         c.positive("material.eos.c0", c0, "m/s")?;
         c.range("material.eos.s", slope, 0.0, 10.0, "", (true, false))?;
         c.range("material.eos.gamma0", gamma0, 0.0, 10.0, "", (true, false))?;
@@ -179,7 +177,11 @@ pub fn validate(s: &Scenario, file: &str) -> Result<(), ScenarioError> {
     for (field, prop, unit) in [
         ("material.specific_heat", Some(&m.specific_heat), "J/(kg K)"),
         ("material.conductivity", Some(&m.conductivity), "W/(m K)"),
-        ("material.elastic_temperature", m.elastic_temperature.as_ref(), "Pa"),
+        (
+            "material.elastic_temperature",
+            m.elastic_temperature.as_ref(),
+            "Pa",
+        ),
     ] {
         if let Some(p) = prop {
             check_property(&c, field, p, unit)?;
@@ -209,8 +211,22 @@ pub fn validate(s: &Scenario, file: &str) -> Result<(), ScenarioError> {
     }
 
     c.non_negative("contact.friction", s.contact.friction, "")?;
-    c.range("contact.penalty", s.contact.penalty, 0.0, 1.0, "", (false, true))?;
-    c.range("contact.offset", s.contact.offset, 0.0, 2.0, "", (true, true))?;
+    c.range(
+        "contact.penalty",
+        s.contact.penalty,
+        0.0,
+        1.0,
+        "",
+        (false, true),
+    )?;
+    c.range(
+        "contact.offset",
+        s.contact.offset,
+        0.0,
+        2.0,
+        "",
+        (true, true),
+    )?;
 
     let th = &s.thermal;
     c.range(
@@ -360,12 +376,7 @@ fn check_body(
     Ok(())
 }
 
-fn check_property(
-    c: &Checker,
-    field: &str,
-    p: &Property,
-    unit: &str,
-) -> Result<(), ScenarioError> {
+fn check_property(c: &Checker, field: &str, p: &Property, unit: &str) -> Result<(), ScenarioError> {
     // A property must be positive and finite over the temperatures a run can see.
     for t in [200.0, 300.0, 600.0, 1000.0, 1700.0] {
         let v = crate::material::Props::eval(p, t);
@@ -437,7 +448,7 @@ fn check_tool(c: &Checker, t: &Tool, s: &Scenario) -> Result<(), ScenarioError> 
                     ),
                 ));
             }
-            if doc >= s.workpiece.body.size[1] {
+            if doc >= s.workpiece.size[1] {
                 return Err(c.fail(
                     "kinematics.depth_of_cut",
                     format!("{doc} m"),

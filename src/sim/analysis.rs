@@ -51,7 +51,10 @@ pub fn summarise(model: &Model, history: &[StepStats], p: &Particles) -> Summary
         } else {
             0.0
         };
-        s.peak_temperature = history.iter().map(|h| h.max_temperature).fold(f64::NAN, f64::max);
+        s.peak_temperature = history
+            .iter()
+            .map(|h| h.max_temperature)
+            .fold(f64::NAN, f64::max);
         s.peak_von_mises = history.iter().map(|h| h.max_von_mises).fold(0.0, f64::max);
         s.peak_pressure = history.iter().map(|h| h.max_pressure).fold(0.0, f64::max);
     }
@@ -131,7 +134,13 @@ pub fn chip_geometry(model: &Model, p: &Particles) -> Option<Chip> {
         }
     }
     let profile: Vec<f64> = (lo..hi)
-        .map(|b| if cnt[b] > 0 { sum[b] / cnt[b] as f64 } else { f64::NAN })
+        .map(|b| {
+            if cnt[b] > 0 {
+                sum[b] / cnt[b] as f64
+            } else {
+                f64::NAN
+            }
+        })
         .collect();
     Some(Chip {
         thickness,
@@ -160,7 +169,11 @@ pub fn band_spacing(profile: &[f64], bin: f64) -> Option<f64> {
     let mean = y.iter().sum::<f64>() / n as f64;
     // Remove a linear trend.
     let xm = (n as f64 - 1.0) / 2.0;
-    let sxy: f64 = y.iter().enumerate().map(|(i, v)| (i as f64 - xm) * (v - mean)).sum();
+    let sxy: f64 = y
+        .iter()
+        .enumerate()
+        .map(|(i, v)| (i as f64 - xm) * (v - mean))
+        .sum();
     let sxx: f64 = (0..n).map(|i| (i as f64 - xm).powi(2)).sum();
     let slope = sxy / sxx;
     let z: Vec<f64> = y
@@ -191,7 +204,11 @@ pub fn band_spacing(profile: &[f64], bin: f64) -> Option<f64> {
     // Parabolic refinement of the peak.
     let (a, b, c) = (ac[best_lag - 1], ac[best_lag], ac[best_lag + 1]);
     let denom = a - 2.0 * b + c;
-    let shift = if denom.abs() > 1e-12 { 0.5 * (a - c) / denom } else { 0.0 };
+    let shift = if denom.abs() > 1e-12 {
+        0.5 * (a - c) / denom
+    } else {
+        0.0
+    };
     Some((best_lag as f64 + shift) * bin)
 }
 

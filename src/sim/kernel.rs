@@ -108,7 +108,10 @@ mod tests {
                 for r in [0.1, 0.5, 0.9, 1.2, 1.9] {
                     let e = 1e-6;
                     let fd = (k.w(r + e) - k.w(r - e)) / (2.0 * e);
-                    assert!((fd - k.eval(r).1).abs() < 1e-5 * k.eval(0.0).0, "{kind:?} {r}");
+                    assert!(
+                        (fd - k.eval(r).1).abs() < 1e-5 * k.eval(0.0).0,
+                        "{kind:?} {r}"
+                    );
                 }
             }
         }

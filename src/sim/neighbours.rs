@@ -161,7 +161,9 @@ mod tests {
         let mut s: u64 = 7;
         for _ in 0..600 {
             let mut r = || {
-                s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                s = s
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
                 (s >> 11) as f64 / (1u64 << 53) as f64
             };
             x.push(DVec3::new(r(), r(), r()));

@@ -50,17 +50,18 @@ pub enum SetupError {
 pub fn build(s: &Scenario, base_dir: &Path) -> Result<(Particles, Model), SetupError> {
     let dim = if s.is_3d() { 3 } else { 2 };
     let dx = s.workpiece.spacing;
-    let material = Material::from_scenario(&s.material, s.solver.mass_scaling, s.solver.time_scaling);
+    let material =
+        Material::from_scenario(&s.material, s.solver.mass_scaling, s.solver.time_scaling);
     let kernel = Kernel::new(s.solver.kernel, s.solver.h_over_dx * dx, dim);
     let mut particles = Particles::default();
     let t0 = s.workpiece.initial_temperature;
-    let mut bodies = vec![&s.workpiece.body];
-    bodies.extend(s.extra_bodies.iter());
+    let mut bodies = vec![s.workpiece.body()];
+    bodies.extend(s.extra_bodies.iter().cloned());
     for (bi, body) in bodies.iter().enumerate() {
         fill_body(&mut particles, bi as u16, body, dim, dx, material.rho0, t0);
     }
     let (lo, hi) = bounds(&particles);
-    let wp = &s.workpiece.body;
+    let wp = s.workpiece.body();
     let surface_y = match wp.shape {
         Shape::Box => wp.origin[1] + wp.size[1],
         _ => hi.y,
@@ -152,9 +153,11 @@ pub fn build(s: &Scenario, base_dir: &Path) -> Result<(Particles, Model), SetupE
             })
         })
     };
-    if s.thermal.enabled && s.thermal.conduction == Conduction::None && s.solver.mechanics == false {
+    if s.thermal.enabled && s.thermal.conduction == Conduction::None && s.solver.mechanics == false
+    {
         return Err(SetupError::Tool(
-            "thermal.conduction = none with solver.mechanics = false leaves nothing to simulate".into(),
+            "thermal.conduction = none with solver.mechanics = false leaves nothing to simulate"
+                .into(),
         ));
     }
     Ok((
@@ -202,7 +205,11 @@ fn fill_body(p: &mut Particles, bi: u16, b: &Body, dim: u32, dx: f64, rho: f64, 
             for k in 0..nz {
                 for j in 0..ny {
                     for i in 0..nx {
-                        let z = if dim == 3 { o.z + (k as f64 + 0.5) * dx } else { 0.0 };
+                        let z = if dim == 3 {
+                            o.z + (k as f64 + 0.5) * dx
+                        } else {
+                            0.0
+                        };
                         pts.push(DVec3::new(
                             o.x + (i as f64 + 0.5) * dx,
                             o.y + (j as f64 + 0.5) * dx,
@@ -258,10 +265,17 @@ fn fill_body(p: &mut Particles, bi: u16, b: &Body, dim: u32, dx: f64, rho: f64, 
         if b.fixed_faces.iter().any(|&face| on_face(x, face)) {
             f |= flags::FIX_ALL;
         }
-        if b.fixed_temperature_faces.iter().any(|&face| on_face(x, face)) {
+        if b.fixed_temperature_faces
+            .iter()
+            .any(|&face| on_face(x, face))
+        {
             f |= flags::FIX_T;
         }
-        let vel = if f & flags::FIX_ALL == flags::FIX_ALL { DVec3::ZERO } else { v };
+        let vel = if f & flags::FIX_ALL == flags::FIX_ALL {
+            DVec3::ZERO
+        } else {
+            v
+        };
         p.push(bi, x, vel, mass, rho, t0, f);
     }
 }

@@ -42,7 +42,9 @@ pub enum MeshError {
     NotClosed(u32, u32, usize),
     #[error("the mesh has a non-finite vertex coordinate at vertex {0}")]
     NonFinite(usize),
-    #[error("the mesh encloses no volume (signed volume {0:e} m^3); check its orientation and units")]
+    #[error(
+        "the mesh encloses no volume (signed volume {0:e} m^3); check its orientation and units"
+    )]
     NoVolume(f64),
 }
 
@@ -157,7 +159,10 @@ impl TriMesh {
         // Aim for about 4 triangles per cell, never cells smaller than the query radius.
         let target = (self.triangles.len() as f64 / 4.0).max(1.0);
         let vol = ext.x.max(1e-30) * ext.y.max(1e-30) * ext.z.max(1e-30);
-        let mut cell = (vol / target).cbrt().max(query_radius).max(ext.max_element() / 256.0);
+        let mut cell = (vol / target)
+            .cbrt()
+            .max(query_radius)
+            .max(ext.max_element() / 256.0);
         if !(cell.is_finite() && cell > 0.0) {
             cell = ext.max_element().max(1e-12);
         }
@@ -168,8 +173,14 @@ impl TriMesh {
             let (a, b, c) = tri(&self.vertices, t);
             let tlo = a.min(b).min(c) - DVec3::splat(query_radius);
             let thi = a.max(b).max(c) + DVec3::splat(query_radius);
-            let c0 = ((tlo - lo) / cell).floor().as_ivec3().clamp(IVec3::ZERO, dims - 1);
-            let c1 = ((thi - lo) / cell).floor().as_ivec3().clamp(IVec3::ZERO, dims - 1);
+            let c0 = ((tlo - lo) / cell)
+                .floor()
+                .as_ivec3()
+                .clamp(IVec3::ZERO, dims - 1);
+            let c1 = ((thi - lo) / cell)
+                .floor()
+                .as_ivec3()
+                .clamp(IVec3::ZERO, dims - 1);
             for z in c0.z..=c1.z {
                 for y in c0.y..=c1.y {
                     for x in c0.x..=c1.x {

@@ -5,5 +5,5 @@ mod parametric;
 mod stl;
 
 pub use mesh::{Contact, TriMesh};
-pub use parametric::{box_mesh, grain_mesh, wedge_profile, wedge_mesh};
+pub use parametric::{box_mesh, grain_mesh, wedge_mesh, wedge_profile};
 pub use stl::load_stl;

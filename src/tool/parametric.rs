@@ -8,7 +8,13 @@ use glam::{DVec2, DVec3};
 
 /// Orthogonal-cutting wedge profile, counter-clockwise, lowest edge point at the origin.
 /// Angles in radians; `height` of the rake face, `length` of the clearance face (m).
-pub fn wedge_profile(rake: f64, clearance: f64, edge_radius: f64, height: f64, length: f64) -> Vec<DVec2> {
+pub fn wedge_profile(
+    rake: f64,
+    clearance: f64,
+    edge_radius: f64,
+    height: f64,
+    length: f64,
+) -> Vec<DVec2> {
     let r = edge_radius;
     let centre = DVec2::new(0.0, r);
     let rake_dir = DVec2::new(rake.sin(), rake.cos());
@@ -161,7 +167,10 @@ mod tests {
         let m = wedge_mesh(0.0, 15f64.to_radians(), 60e-9, 5e-6, 5e-6, 1e-6, 1e-7).unwrap();
         let (lo, _) = m.bounds();
         assert!(lo.y.abs() < 1e-15, "lowest point at y = 0: {lo}");
-        assert!((lo.x + 60e-9).abs() < 1e-12, "rake face at x = -r for zero rake: {lo}");
+        assert!(
+            (lo.x + 60e-9).abs() < 1e-12,
+            "rake face at x = -r for zero rake: {lo}"
+        );
         assert!(m.volume() > 0.0);
         // A point just below the edge is outside, one just above it inside.
         assert!(m.query(DVec3::new(0.0, -1e-8, 0.0)).unwrap().distance > 0.0);

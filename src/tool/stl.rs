@@ -7,7 +7,8 @@ use std::path::Path;
 
 /// Read an STL file (ASCII or binary), scale its coordinates to metres and weld duplicate vertices.
 pub fn load_stl(path: &Path, scale: f64, query_radius: f64) -> Result<TriMesh, String> {
-    let mut f = std::fs::File::open(path).map_err(|e| format!("{}: cannot open: {e}", path.display()))?;
+    let mut f =
+        std::fs::File::open(path).map_err(|e| format!("{}: cannot open: {e}", path.display()))?;
     let mesh = stl_io::read_stl(&mut f)
         .map_err(|e| format!("{}: not a readable STL file: {e}", path.display()))?;
     let mut index: HashMap<[u64; 3], u32> = HashMap::new();
@@ -25,7 +26,13 @@ pub fn load_stl(path: &Path, scale: f64, query_radius: f64) -> Result<TriMesh, S
     let triangles: Vec<[u32; 3]> = mesh
         .faces
         .iter()
-        .map(|f| [remap[f.vertices[0]], remap[f.vertices[1]], remap[f.vertices[2]]])
+        .map(|f| {
+            [
+                remap[f.vertices[0]],
+                remap[f.vertices[1]],
+                remap[f.vertices[2]],
+            ]
+        })
         .collect();
     TriMesh::new(vertices, triangles, query_radius)
         .map_err(|e| format!("{}: unusable as a tool: {e}", path.display()))

@@ -127,7 +127,11 @@ xsph = 0.0
 /// A plane longitudinal wave driven by a piston into a wide block: the front (half the piston
 /// speed) must travel at the P-wave speed sqrt((K + 4G/3) / rho).
 pub fn wave_speed(size: Size) -> Vec<Check> {
-    let (nx, ny) = if size == Size::Fast { (120.0, 60.0) } else { (240.0, 120.0) };
+    let (nx, ny) = if size == Size::Fast {
+        (120.0, 60.0)
+    } else {
+        (240.0, 120.0)
+    };
     let dx = 1e-4;
     let (rho, e, nu): (f64, f64, f64) = (7800.0, 200e9, 0.3);
     let text = format!(
@@ -245,7 +249,8 @@ end_time = 1.0
         let x = solver.particles.x[i] - DVec3::new(5e-4, 5e-4, 0.0);
         seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1);
         let r = (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
-        solver.particles.v[i] = DVec3::new(-x.y, x.x, 0.0) * 2e5 + DVec3::new(x.y * 1e5, 30.0 * r, 0.0);
+        solver.particles.v[i] =
+            DVec3::new(-x.y, x.x, 0.0) * 2e5 + DVec3::new(x.y * 1e5, 30.0 * r, 0.0);
     }
     let p0: DVec3 = (0..solver.particles.len())
         .map(|i| solver.particles.v[i] * solver.particles.m[i])
@@ -279,7 +284,11 @@ end_time = 1.0
 /// Gray, Monaghan & Swift (2001) colliding rubber rings: total energy through the collision.
 pub fn rubber_rings(size: Size) -> Vec<Check> {
     let (ri, ro) = (0.03, 0.04);
-    let dx = if size == Size::Fast { 1.25e-3 } else { 0.625e-3 };
+    let dx = if size == Size::Fast {
+        1.25e-3
+    } else {
+        0.625e-3
+    };
     let (rho, e, nu): (f64, f64, f64) = (1200.0, 1.0e7, 0.3975);
     let k = e / (3.0 * (1.0 - 2.0 * nu));
     let g = e / (2.0 * (1.0 + nu));
@@ -390,7 +399,8 @@ artificial_stress = 0.0
 "#
     );
     let s0 = scenario_from(&base, &[]);
-    let c = crate::material::Material::from_scenario(&s0.material, 1.0, 1.0).wave_speed(temperature);
+    let c =
+        crate::material::Material::from_scenario(&s0.material, 1.0, 1.0).wave_speed(temperature);
     let eps_end = 0.22;
     // Mass scaling keeps the loading at least 50 elastic transits long.
     let ms = ((eps_end * c / (50.0 * l * rate)).powi(2)).clamp(1.0, 1e6);
@@ -399,13 +409,18 @@ artificial_stress = 0.0
     let young = solver.model.material.youngs_at(temperature);
     let nu = solver.model.material.poisson;
     let p = &mut solver.particles;
-    let (ymin, ymax) = p.x.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(x.y), b.max(x.y)));
+    let (ymin, ymax) =
+        p.x.iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+                (a.min(x.y), b.max(x.y))
+            });
     let centre = DVec3::new(0.5 * l, 0.0, 0.5 * l);
     let top_speed = rate * l;
     for i in 0..p.len() {
         let x = p.x[i];
         let rel = x - centre;
-        p.v[i] = DVec3::new(nu * rate * rel.x, -rate * (x.y - ymin), nu * rate * rel.z) * (l / (ymax - ymin + dx));
+        p.v[i] = DVec3::new(nu * rate * rel.x, -rate * (x.y - ymin), nu * rate * rel.z)
+            * (l / (ymax - ymin + dx));
         if x.y >= ymax - 0.5 * dx {
             p.flags[i] |= flags::FIX_Y;
             p.v_fixed[i] = DVec3::new(0.0, -top_speed * (ymax - ymin) / (ymax - ymin + dx), 0.0);
@@ -458,7 +473,11 @@ artificial_stress = 0.0
                 cnt += 1.0;
             }
         }
-        eprintln!("{label}: mean stress {:?} mean q {:e}", sig * (1.0 / cnt), q / cnt);
+        eprintln!(
+            "{label}: mean stress {:?} mean q {:e}",
+            sig * (1.0 / cnt),
+            q / cnt
+        );
     }
     // Average the stress in a small strain window around each target to remove ringing.
     for &t in &targets {
@@ -503,7 +522,14 @@ pub fn compression_all(size: Size) -> Vec<Check> {
     let bilinear = format!(
         "{SILK}law = \"bilinear\"\n[material.bilinear]\nyield_stress = {sy}\ntangent_modulus = {et}\nbeta = 1.0\n"
     );
-    out.extend(compression(size, "bilinear", &bilinear, 1e6, 293.15, &|epsp, _| sy + ep * epsp));
+    out.extend(compression(
+        size,
+        "bilinear",
+        &bilinear,
+        1e6,
+        293.15,
+        &|epsp, _| sy + ep * epsp,
+    ));
     let cs = format!(
         "{SILK}law = \"cowper-symonds\"\n[material.bilinear]\nyield_stress = {sy}\ntangent_modulus = {et}\nbeta = 1.0\n[material.cs]\np = 7.0\nd = 1140.0\n"
     );
@@ -550,7 +576,11 @@ melting_temperature = 1688.15
 /// Taylor bar impact, copper (Wilkins & Guinan 1973 conditions): final length 0.66 L0.
 pub fn taylor_bar(size: Size) -> Vec<Check> {
     let (r0, l0, v) = (3.2e-3, 32.4e-3, 227.0);
-    let dx = if size == Size::Fast { r0 / 3.0 } else { r0 / 6.0 };
+    let dx = if size == Size::Fast {
+        r0 / 3.0
+    } else {
+        r0 / 6.0
+    };
     let text = format!(
         r#"
 name = "taylor"
@@ -592,10 +622,11 @@ av_alpha = 0.2
     let started = Instant::now();
     step_until(&mut solver, 100e-6, |_, _| {});
     let p = &solver.particles;
-    let (lo, hi) = p
-        .x
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(x.y), b.max(x.y)));
+    let (lo, hi) =
+        p.x.iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+                (a.min(x.y), b.max(x.y))
+            });
     let length = hi - lo + dx;
     vec![check(
         "taylor",
@@ -653,7 +684,10 @@ mechanics = false
         let mut solver = solver_for(&s);
         let alpha = 1.0 / (1000.0 * 1000.0);
         let exact = |x: f64, t: f64| {
-            300.0 + 100.0 * (std::f64::consts::PI * x / l).sin() * (-alpha * std::f64::consts::PI.powi(2) * t / (l * l)).exp()
+            300.0
+                + 100.0
+                    * (std::f64::consts::PI * x / l).sin()
+                    * (-alpha * std::f64::consts::PI.powi(2) * t / (l * l)).exp()
         };
         for i in 0..solver.particles.len() {
             solver.particles.temp[i] = exact(solver.particles.x[i].x, 0.0);
@@ -681,7 +715,16 @@ mechanics = false
         } else {
             "Brookshaw: max interior error / current amplitude"
         };
-        let mut c = check("heat", label, worst / amplitude, 0.0, "", 0.02, &solver, started);
+        let mut c = check(
+            "heat",
+            label,
+            worst / amplitude,
+            0.0,
+            "",
+            0.02,
+            &solver,
+            started,
+        );
         c.mode = Mode::Absolute;
         out.push(c);
     }
@@ -713,7 +756,11 @@ pub fn silk_cut(size: Size) -> Vec<Check> {
     let v = solver.model.tool.as_ref().unwrap().velocity.length();
     // Entry: the tool has travelled two depths of cut into the workpiece.
     let entry = (2.0 * doc + solver.model.spacing) / v;
-    let after: Vec<f64> = hist.iter().filter(|h| h.time > entry).map(|h| h.tool_force.x).collect();
+    let after: Vec<f64> = hist
+        .iter()
+        .filter(|h| h.time > entry)
+        .map(|h| h.tool_force.x)
+        .collect();
     let mean = after.iter().sum::<f64>() / after.len().max(1) as f64;
     let blocks = 8;
     let per = after.len() / blocks;
@@ -730,7 +777,9 @@ pub fn silk_cut(size: Size) -> Vec<Check> {
         .filter(|&i| p.x[i].y > solver.model.surface_y + 0.5 * doc && p.x[i].x < tool_x + 2.0 * doc)
         .count();
     let at_least = |quantity: &str, measured: f64, bound: f64, unit: &'static str| {
-        let mut c = check("silk-cut", quantity, measured, bound, unit, 0.0, &solver, started);
+        let mut c = check(
+            "silk-cut", quantity, measured, bound, unit, 0.0, &solver, started,
+        );
         c.mode = Mode::AtLeast;
         c
     };

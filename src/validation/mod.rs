@@ -54,7 +54,11 @@ impl Check {
     pub fn line(&self) -> String {
         let dev = match self.mode {
             Mode::Absolute => {
-                format!("|diff| {:.3e} (allowed {:.1e})", self.deviation(), self.tolerance)
+                format!(
+                    "|diff| {:.3e} (allowed {:.1e})",
+                    self.deviation(),
+                    self.tolerance
+                )
             }
             Mode::AtLeast => "(must be at least the expected value)".to_string(),
             Mode::Relative => format!(

@@ -25,7 +25,11 @@ impl CpuSolver {
         };
         let c = &self.model.scenario.contact;
         let th = &self.model.scenario.thermal;
-        let heat_fraction = if th.enabled { th.friction_heat_fraction } else { 0.0 };
+        let heat_fraction = if th.enabled {
+            th.friction_heat_fraction
+        } else {
+            0.0
+        };
         let offset = c.offset * self.model.spacing;
         let (kappa, mu) = (c.penalty, c.friction);
         let (mlo, mhi) = tool.mesh.bounds();
@@ -38,7 +42,10 @@ impl CpuSolver {
             .into_par_iter()
             .filter_map(|i| {
                 let x = p.x[i];
-                if x.cmplt(lo).any() || x.cmpgt(hi).any() || p.flags[i] & flags::FIX_ALL == flags::FIX_ALL {
+                if x.cmplt(lo).any()
+                    || x.cmpgt(hi).any()
+                    || p.flags[i] & flags::FIX_ALL == flags::FIX_ALL
+                {
                     return None;
                 }
                 let q = tool.mesh.query(x - tool.position)?;

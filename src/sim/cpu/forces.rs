@@ -80,7 +80,11 @@ impl CpuSolver {
         let sv = &self.model.scenario.solver;
         let th = &self.model.scenario.thermal;
         let mech = sv.mechanics;
-        let conduction = if th.enabled { th.conduction } else { Conduction::None };
+        let conduction = if th.enabled {
+            th.conduction
+        } else {
+            Conduction::None
+        };
         let (alpha, beta) = (sv.av_alpha, sv.av_beta);
         let h = self.model.kernel.h;
         let eta2 = 0.01 * h * h;
@@ -196,7 +200,11 @@ impl CpuSolver {
                 // At the penalty wall the velocity field is not smooth enough for the
                 // one-sided correction: it amplifies the contact jitter into spurious
                 // compression. Contact particles keep the plain SPH gradient.
-                *gv = if p.flags[i] & flags::CONTACT != 0 { g } else { g * minv[i] };
+                *gv = if p.flags[i] & flags::CONTACT != 0 {
+                    g
+                } else {
+                    g * minv[i]
+                };
                 // The gradient the momentum equation is the dual of: stress power with it
                 // conserves total energy exactly in the semi-discrete equations.
                 *ge = g_energy * (1.0 / p.rho[i]);

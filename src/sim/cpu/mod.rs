@@ -115,11 +115,17 @@ impl CpuSolver {
         let p = &self.particles;
         let mat = &self.model.material;
         let h = self.model.kernel.h;
-        let vt = self.model.tool.as_ref().map_or(0.0, |t| t.velocity.length());
+        let vt = self
+            .model
+            .tool
+            .as_ref()
+            .map_or(0.0, |t| t.velocity.length());
         let m = &self.model.scenario.solver;
         let max_speed = (0..p.len())
             .into_par_iter()
-            .map(|i| mat.wave_speed(p.temp[i]) * (p.rho[i] / mat.rho0).max(1.0).sqrt() + p.v[i].length())
+            .map(|i| {
+                mat.wave_speed(p.temp[i]) * (p.rho[i] / mat.rho0).max(1.0).sqrt() + p.v[i].length()
+            })
             .reduce(|| 0.0, f64::max)
             .max(vt);
         let mut dt = m.cfl * h / max_speed.max(1e-30);
@@ -168,7 +174,11 @@ impl CpuSolver {
             self.artificial_stress();
         }
         self.forces();
-        let contact = if mech { self.contact(dt) } else { Default::default() };
+        let contact = if mech {
+            self.contact(dt)
+        } else {
+            Default::default()
+        };
         let (kinetic, reaction_moving, constraint_power) = self.kick(dt);
         if mech {
             self.velocity_gradient();
@@ -178,9 +188,9 @@ impl CpuSolver {
         self.drift(dt);
         let scale = self.model.force_scale;
         self.contact_work += contact.dissipated * scale;
-        let tool_power = contact.force_on_tool.dot(
-            self.model.tool.as_ref().map_or(DVec3::ZERO, |t| t.velocity),
-        );
+        let tool_power = contact
+            .force_on_tool
+            .dot(self.model.tool.as_ref().map_or(DVec3::ZERO, |t| t.velocity));
         self.external_work += -(tool_power * scale) * dt + constraint_power * scale * dt;
         if let Some(t) = self.model.tool.as_mut() {
             t.position += t.velocity * dt;
@@ -264,7 +274,13 @@ impl CpuSolver {
         });
     }
 
-    fn reduce(&self, dt: f64, kinetic: f64, c: contact::ContactResult, reaction: DVec3) -> StepStats {
+    fn reduce(
+        &self,
+        dt: f64,
+        kinetic: f64,
+        c: contact::ContactResult,
+        reaction: DVec3,
+    ) -> StepStats {
         let p = &self.particles;
         let (internal, tmax, vm, pmax) = (0..p.len())
             .into_par_iter()
@@ -304,7 +320,11 @@ impl CpuSolver {
         let p = &self.particles;
         let (lo, hi) = self.model.domain;
         let bad = (0..p.len()).into_par_iter().find_first(|&i| {
-            !(p.x[i].is_finite() && p.v[i].is_finite() && p.s[i].is_finite() && p.rho[i].is_finite() && p.temp[i].is_finite())
+            !(p.x[i].is_finite()
+                && p.v[i].is_finite()
+                && p.s[i].is_finite()
+                && p.rho[i].is_finite()
+                && p.temp[i].is_finite())
                 || p.x[i].cmplt(lo).any()
                 || p.x[i].cmpgt(hi).any()
         });
@@ -331,11 +351,19 @@ impl CpuSolver {
                     z: x.z,
                 });
             };
-            return Err(SimError::NonFinite { step, time, id, field });
+            return Err(SimError::NonFinite {
+                step,
+                time,
+                id,
+                field,
+            });
         }
         let energy = stats.kinetic + stats.internal + stats.contact;
         let input = self.initial_energy + stats.external.max(0.0);
-        if self.step > 50 && energy > 1.5 * input + 1e-3 * self.initial_energy.abs() + 1e-30 && energy > 1e-300 {
+        if self.step > 50
+            && energy > 1.5 * input + 1e-3 * self.initial_energy.abs() + 1e-30
+            && energy > 1e-300
+        {
             return Err(SimError::EnergyGrowth {
                 step: self.step,
                 time: self.time,

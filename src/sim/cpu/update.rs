@@ -103,7 +103,13 @@ impl CpuSolver {
                             let t_star = jc_temps
                                 .map_or(0.0, |(tr, tm)| ((t0 - tr) / (tm - tr)).clamp(0.0, 1.0));
                             *dmg = (*dmg
-                                + mat.damage.increment(d_eps, p_new, q, rate / mat.rate_divisor, t_star))
+                                + mat.damage.increment(
+                                    d_eps,
+                                    p_new,
+                                    q,
+                                    rate / mat.rate_divisor,
+                                    t_star,
+                                ))
                             .min(1.0);
                             let sigma = s_new - DMat3::IDENTITY * p_new;
                             if *dmg >= 1.0 || mat.damage.fails_in_tension(&sigma) {
@@ -128,4 +134,3 @@ impl CpuSolver {
             .sum::<f64>()
     }
 }
-
