@@ -89,7 +89,9 @@ impl CpuSolver {
         let h = self.model.kernel.h;
         let eta2 = 0.01 * h * h;
         let n_exp = sv.artificial_stress_exponent;
+        let n_int = (n_exp.fract() == 0.0).then_some(n_exp as i32);
         let use_art = sv.artificial_stress > 0.0;
+        let has_art: Vec<bool> = art.par_iter().map(|a| *a != DMat3::ZERO).collect();
         let w_dp = self.w_dp;
         let pse = self.pse_factor;
         let sound: Vec<f64> = (0..n)
@@ -135,8 +137,12 @@ impl CpuSolver {
                             let pi = (-alpha * c * mu + beta * mu * mu) / rho;
                             t_extra -= DMat3::IDENTITY * pi;
                         }
-                        if use_art {
-                            let f = (nb.w[k] / w_dp).powf(n_exp);
+                        if use_art && (has_art[i] || has_art[j]) {
+                            let ratio = nb.w[k] / w_dp;
+                            let f = match n_int {
+                                Some(n) => ratio.powi(n),
+                                None => ratio.powf(n_exp),
+                            };
                             t_extra += (art[i] + art[j]) * f;
                         }
                         t += t_extra;
