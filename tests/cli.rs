@@ -26,7 +26,10 @@ fn stderr(o: &Output) -> String {
 fn assert_clean_failure(o: &Output, must_contain: &[&str]) {
     let err = stderr(o);
     assert!(!o.status.success(), "expected failure, got success: {err}");
-    assert!(!err.contains("panicked"), "panic instead of a message: {err}");
+    assert!(
+        !err.contains("panicked"),
+        "panic instead of a message: {err}"
+    );
     for m in must_contain {
         assert!(err.contains(m), "message lacks `{m}`: {err}");
     }
@@ -78,10 +81,26 @@ fn non_physical_values_name_field_and_range() {
     let d = scratch("ranges");
     std::fs::write(d.join("s.toml"), SMALL).unwrap();
     for (set, field, range) in [
-        ("material.youngs_modulus=-5", "material.youngs_modulus", "allowed range"),
-        ("material.poisson_ratio=0.5", "material.poisson_ratio", "(-1, 0.5)"),
-        ("kinematics.depth_of_cut=0", "kinematics.depth_of_cut", "> 0"),
-        ("workpiece.spacing=0.4e-6", "workpiece.spacing", "too coarse for the depth of cut"),
+        (
+            "material.youngs_modulus=-5",
+            "material.youngs_modulus",
+            "allowed range",
+        ),
+        (
+            "material.poisson_ratio=0.5",
+            "material.poisson_ratio",
+            "(-1, 0.5)",
+        ),
+        (
+            "kinematics.depth_of_cut=0",
+            "kinematics.depth_of_cut",
+            "> 0",
+        ),
+        (
+            "workpiece.spacing=0.4e-6",
+            "workpiece.spacing",
+            "too coarse for the depth of cut",
+        ),
     ] {
         let o = swarf(&["run", "s.toml", "--quiet", "--set", set], &d);
         assert_clean_failure(&o, &["s.toml", field, range]);
@@ -91,7 +110,10 @@ fn non_physical_values_name_field_and_range() {
 #[test]
 fn unreadable_mesh_is_reported() {
     let d = scratch("mesh");
-    let text = SMALL.replace("kind = \"wedge\"", "kind = \"mesh\"\nmesh = \"missing.stl\"");
+    let text = SMALL.replace(
+        "kind = \"wedge\"",
+        "kind = \"mesh\"\nmesh = \"missing.stl\"",
+    );
     std::fs::write(d.join("s.toml"), &text).unwrap();
     let o = swarf(&["run", "s.toml", "--quiet"], &d);
     assert_clean_failure(&o, &["missing.stl", "cannot open"]);
@@ -108,20 +130,38 @@ fn a_complete_run_writes_every_output_under_its_final_name() {
     let o = swarf(&["run", "s.toml", "--quiet", "--out", "o"], &d);
     assert!(o.status.success(), "{}", stderr(&o));
     let out = d.join("o");
-    for f in ["steps.csv", "particles.pvd", "frames.swarfsnap", "summary.toml", "status.toml"] {
+    for f in [
+        "steps.csv",
+        "particles.pvd",
+        "frames.swarfsnap",
+        "summary.toml",
+        "status.toml",
+    ] {
         assert!(out.join(f).exists(), "{f} missing");
     }
     let status = std::fs::read_to_string(out.join("status.toml")).unwrap();
     assert!(status.contains("state = \"complete\""), "{status}");
-    assert!(std::fs::read_dir(&out)
+    assert!(std::fs::read_dir(&out).unwrap().all(|e| !e
         .unwrap()
-        .all(|e| !e.unwrap().file_name().to_string_lossy().ends_with(".partial")));
+        .file_name()
+        .to_string_lossy()
+        .ends_with(".partial")));
     let stdout = String::from_utf8_lossy(&o.stdout);
-    assert!(stdout.contains("specific cutting force") && stdout.contains("MPa"), "{stdout}");
+    assert!(
+        stdout.contains("specific cutting force") && stdout.contains("MPa"),
+        "{stdout}"
+    );
     // The VTK files are readable by a VTK reader and hold every field.
     let vtu = vtkio::Vtk::import(out.join("particles_0000.vtu")).expect("readable .vtu");
     let text = format!("{:?}", vtu.data);
-    for field in ["velocity_m_s", "von_mises_Pa", "plastic_strain", "temperature_K", "damage", "pressure_Pa"] {
+    for field in [
+        "velocity_m_s",
+        "von_mises_Pa",
+        "plastic_strain",
+        "temperature_K",
+        "damage",
+        "pressure_Pa",
+    ] {
         assert!(text.contains(field), "{field} missing from the .vtu");
     }
     // The snapshot store holds the frames the run wrote.
@@ -138,10 +178,23 @@ fn an_unstable_run_stops_with_the_step_and_keeps_its_results_marked_incomplete()
     std::fs::write(d.join("s.toml"), SMALL).unwrap();
     let o = swarf(
         &[
-            "run", "s.toml", "--quiet", "--out", "o",
-            "--set", "solver.cfl=1.0", "--set", "solver.av_alpha=0", "--set", "solver.av_beta=0",
-            "--set", "contact.penalty=1.0", "--set", "kinematics.travel=3e-6",
-            "--set", "kinematics.cutting_speed=2000",
+            "run",
+            "s.toml",
+            "--quiet",
+            "--out",
+            "o",
+            "--set",
+            "solver.cfl=1.0",
+            "--set",
+            "solver.av_alpha=0",
+            "--set",
+            "solver.av_beta=0",
+            "--set",
+            "contact.penalty=1.0",
+            "--set",
+            "kinematics.travel=3e-6",
+            "--set",
+            "kinematics.cutting_speed=2000",
         ],
         &d,
     );
@@ -151,7 +204,10 @@ fn an_unstable_run_stops_with_the_step_and_keeps_its_results_marked_incomplete()
     let status = std::fs::read_to_string(out.join("status.toml")).unwrap();
     assert!(status.contains("state = \"failed\""), "{status}");
     assert!(out.join("steps-incomplete.csv").exists());
-    assert!(!out.join("steps.csv").exists(), "a failed run must not leave a complete-looking CSV");
+    assert!(
+        !out.join("steps.csv").exists(),
+        "a failed run must not leave a complete-looking CSV"
+    );
 }
 
 #[test]
@@ -159,7 +215,15 @@ fn a_killed_run_leaves_only_partial_files() {
     let d = scratch("killed");
     std::fs::write(d.join("s.toml"), SMALL).unwrap();
     let mut child = Command::new(env!("CARGO_BIN_EXE_swarf"))
-        .args(["run", "s.toml", "--quiet", "--out", "o", "--set", "kinematics.travel=1e-3"])
+        .args([
+            "run",
+            "s.toml",
+            "--quiet",
+            "--out",
+            "o",
+            "--set",
+            "kinematics.travel=1e-3",
+        ])
         .current_dir(&d)
         .spawn()
         .unwrap();

@@ -49,3 +49,13 @@ fn transient_heat_conduction() {
 fn silk_cut_forms_a_chip_with_steady_force() {
     assert_all(validation::silk_cut(Size::Fast));
 }
+
+#[test]
+fn plastic_heating_matches_the_work_of_the_flow_law() {
+    assert_all(validation::adiabatic_heating(Size::Fast));
+}
+
+#[test]
+fn failed_particles_carry_no_shear_or_tension() {
+    assert_all(validation::damage_failure(Size::Fast));
+}

@@ -21,9 +21,8 @@ pub struct RunDir {
 impl RunDir {
     pub fn create(root: &Path) -> std::io::Result<Self> {
         std::fs::create_dir_all(root)?;
-        for stale in ["status.toml"] {
-            let _ = std::fs::remove_file(root.join(stale));
-        }
+        // A status file from an earlier run in the same directory would vouch for this one.
+        let _ = std::fs::remove_file(root.join("status.toml"));
         Ok(RunDir {
             root: root.to_path_buf(),
             files: Vec::new(),

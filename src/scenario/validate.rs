@@ -473,7 +473,7 @@ fn check_tool(c: &Checker, t: &Tool, s: &Scenario) -> Result<(), ScenarioError> 
         }
         ToolKind::Box => {
             for i in 0..3 {
-                if !(t.box_max[i] > t.box_min[i]) {
+                if t.box_max[i].partial_cmp(&t.box_min[i]) != Some(std::cmp::Ordering::Greater) {
                     return Err(c.fail(
                         &format!("tool.box_max[{i}]"),
                         t.box_max[i],

@@ -153,8 +153,7 @@ pub fn build(s: &Scenario, base_dir: &Path) -> Result<(Particles, Model), SetupE
             })
         })
     };
-    if s.thermal.enabled && s.thermal.conduction == Conduction::None && s.solver.mechanics == false
-    {
+    if s.thermal.enabled && s.thermal.conduction == Conduction::None && !s.solver.mechanics {
         return Err(SetupError::Tool(
             "thermal.conduction = none with solver.mechanics = false leaves nothing to simulate"
                 .into(),

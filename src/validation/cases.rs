@@ -7,6 +7,7 @@ use crate::sim::Solver;
 use glam::DVec3;
 use std::time::Instant;
 
+#[allow(clippy::too_many_arguments)]
 fn check(
     case: &'static str,
     quantity: &str,
@@ -505,6 +506,148 @@ artificial_stress = 0.0
             )
         })
         .collect()
+}
+
+/// Adiabatic compression with plastic heating: every particle's temperature rise must equal
+/// eta_TQ / (rho c_p) * integral of sigma_y d eps_p for the bilinear law, (sigma0 eps + E_p eps^2 / 2).
+pub fn adiabatic_heating(size: Size) -> Vec<Check> {
+    let n = if size == Size::Fast { 8.0 } else { 14.0 };
+    let l = 4e-6;
+    let (sy, et, e, rho, cp): (f64, f64, f64, f64, f64) = (70e6, 172.4e6, 5.2e9, 1400.0, 1500.0);
+    let ep = et * e / (e - et);
+    let text = format!(
+        r#"
+name = "heating"
+[workpiece]
+dimension = "3d"
+size = [{l}, {l}, {l}]
+spacing = {dx}
+fixed_faces = ["bottom"]
+fixed_layers = 1
+[material]
+density = {rho}
+youngs_modulus = {e}
+poisson_ratio = 0.3
+law = "bilinear"
+specific_heat = {{ form = "constant", value = {cp} }}
+[material.bilinear]
+yield_stress = {sy}
+tangent_modulus = {et}
+beta = 1.0
+[tool]
+kind = "box"
+box_min = [-1e-6, {top}, -1e-6]
+box_max = [5e-6, 6e-6, 5e-6]
+[kinematics]
+end_time = 1.0
+[thermal]
+enabled = true
+taylor_quinney = 0.9
+"#,
+        dx = l / n,
+        top = l + 0.3 * l / n,
+    );
+    let s = scenario_from(&text, &[]);
+    let mut solver = solver_for(&s);
+    // Drive the platen (the box tool) down at 20 m/s for 0.4 um.
+    solver.model.tool.as_mut().unwrap().velocity = DVec3::new(0.0, -20.0, 0.0);
+    let started = Instant::now();
+    step_until(&mut solver, 0.8e-6 / 20.0, |_, _| {});
+    let p = &solver.particles;
+    // The heating uses the density of each step; elastic waves make it differ from the final
+    // density by about p/K, so compare the mean error over the plastically deformed particles.
+    let (mut err, mut hot): (f64, usize) = (0.0, 0);
+    for i in 0..p.len() {
+        let epsp = p.eps_p[i];
+        if epsp > 0.01 {
+            hot += 1;
+            let expect = 0.9 / (p.rho[i] * cp) * (sy * epsp + 0.5 * ep * epsp * epsp);
+            err += ((p.temp[i] - 293.15) - expect).abs() / expect;
+        }
+    }
+    let mut c = check(
+        "heating",
+        "mean relative error of the plastic temperature rise (particles with eps_p > 0.01)",
+        if hot > 0 { err / hot as f64 } else { f64::NAN },
+        0.0,
+        "",
+        0.02,
+        &solver,
+        started,
+    );
+    c.mode = Mode::Absolute;
+    vec![c]
+}
+
+/// Failure strain damage: particles that pass it fail, and a failed particle carries no
+/// deviatoric stress and no tension.
+pub fn damage_failure(size: Size) -> Vec<Check> {
+    let n = if size == Size::Fast { 8.0 } else { 14.0 };
+    let l = 4e-6;
+    let text = format!(
+        r#"
+name = "damage"
+[workpiece]
+dimension = "3d"
+size = [{l}, {l}, {l}]
+spacing = {dx}
+fixed_faces = ["bottom"]
+fixed_layers = 1
+[material]
+density = 1400.0
+youngs_modulus = 5.2e9
+poisson_ratio = 0.3
+law = "bilinear"
+damage = {{ kind = "failure-strain", failure_strain = 0.08 }}
+[material.bilinear]
+yield_stress = 70e6
+[tool]
+kind = "box"
+box_min = [-1e-6, {top}, -1e-6]
+box_max = [5e-6, 6e-6, 5e-6]
+[kinematics]
+end_time = 1.0
+"#,
+        dx = l / n,
+        top = l + 0.3 * l / n,
+    );
+    let s = scenario_from(&text, &[]);
+    let mut solver = solver_for(&s);
+    solver.model.tool.as_mut().unwrap().velocity = DVec3::new(0.0, -20.0, 0.0);
+    let started = Instant::now();
+    step_until(&mut solver, 0.8e-6 / 20.0, |_, _| {});
+    let p = &solver.particles;
+    let failed: Vec<usize> = (0..p.len()).filter(|&i| p.flags[i] & flags::FAILED != 0).collect();
+    let worst_shear = failed.iter().map(|&i| p.von_mises(i)).fold(0.0, f64::max);
+    let most_tension = failed.iter().map(|&i| -p.p[i]).fold(0.0, f64::max);
+    let unfailed_over = (0..p.len())
+        .filter(|&i| p.flags[i] & flags::FAILED == 0 && p.eps_p[i] > 0.08 + 1e-9)
+        .count();
+    let mut a = check("damage", "failed particles", failed.len() as f64, 1.0, "", 0.0, &solver, started);
+    a.mode = Mode::AtLeast;
+    let mut b = check(
+        "damage",
+        "largest von Mises stress + tension in a failed particle",
+        worst_shear + most_tension,
+        0.0,
+        "Pa",
+        0.0,
+        &solver,
+        started,
+    );
+    b.mode = Mode::Absolute;
+    let mut c = check(
+        "damage",
+        "particles past the failure strain that did not fail",
+        unfailed_over as f64,
+        0.0,
+        "",
+        0.0,
+        &solver,
+        started,
+    );
+    c.mode = Mode::Absolute;
+    vec![a, b, c]
 }
 
 const SILK: &str = r#"
