@@ -59,3 +59,8 @@ fn plastic_heating_matches_the_work_of_the_flow_law() {
 fn failed_particles_carry_no_shear_or_tension() {
     assert_all(validation::damage_failure(Size::Fast));
 }
+
+#[test]
+fn friction_heat_is_the_set_fraction_of_friction_work() {
+    assert_all(validation::friction_heating(Size::Fast));
+}

@@ -100,6 +100,17 @@ mod tests {
     }
 
     #[test]
+    fn tensile_failure_uses_the_largest_principal_stress() {
+        let m = DamageModel::Tensile(100e6);
+        let r = DMat3::from_rotation_z(0.5);
+        let pull = r * DMat3::from_diagonal(DVec3::new(120e6, -300e6, 0.0)) * r.transpose();
+        let push = r * DMat3::from_diagonal(DVec3::new(80e6, -300e6, 0.0)) * r.transpose();
+        assert!(m.fails_in_tension(&pull));
+        assert!(!m.fails_in_tension(&push));
+        assert!(!DamageModel::None.fails_in_tension(&pull));
+    }
+
+    #[test]
     fn johnson_cook_damage_grows_faster_in_tension() {
         let m = DamageModel::JohnsonCook {
             d: [0.05, 3.44, -2.12, 0.002, 0.61],

@@ -37,6 +37,8 @@ pub struct StepStats {
     pub plastic: f64,
     /// Friction work plus stored penalty energy (J).
     pub contact: f64,
+    /// Friction work alone, accumulated (J).
+    pub friction: f64,
     /// Work done by the tool and moving constraints (J).
     pub external: f64,
     pub max_temperature: f64,

@@ -579,6 +579,73 @@ taylor_quinney = 0.9
     vec![c]
 }
 
+/// Friction heating: an elastic block under a box sliding over it with friction; the heat
+/// the workpiece gains must be the set fraction of the friction work.
+pub fn friction_heating(size: Size) -> Vec<Check> {
+    let n = if size == Size::Fast { 10.0 } else { 20.0 };
+    let (l, dx) = (4e-6, 4e-6 / n);
+    let text = format!(
+        r#"
+name = "friction"
+[workpiece]
+dimension = "plane-strain"
+size = [{l}, {h}, 0.0]
+spacing = {dx}
+width = 1e-6
+fixed_faces = ["bottom", "left"]
+fixed_layers = 2
+[material]
+density = 2000.0
+youngs_modulus = 10e9
+poisson_ratio = 0.3
+law = "elastic"
+specific_heat = {{ form = "constant", value = 700.0 }}
+[tool]
+kind = "box"
+box_min = [-2e-6, {lo}, -1e-6]
+box_max = [6e-6, 3e-6, 1e-6]
+[kinematics]
+end_time = 1.0
+[contact]
+friction = 0.4
+[thermal]
+enabled = true
+friction_heat_fraction = 0.3
+"#,
+        h = l / 2.0,
+        lo = l / 2.0 + 0.1 * dx,
+    );
+    let s = scenario_from(&text, &[]);
+    let mut solver = solver_for(&s);
+    solver.model.tool.as_mut().unwrap().velocity = DVec3::new(-5.0, -2.0, 0.0);
+    let started = Instant::now();
+    let hist = step_until(&mut solver, 0.1e-6, |s, st| {
+        if st.time > 0.05e-6 {
+            s.model.tool.as_mut().unwrap().velocity.y = 0.0;
+        }
+    });
+    let p = &solver.particles;
+    let heat: f64 = (0..p.len())
+        .map(|i| p.m[i] * 700.0 * (p.temp[i] - 293.15))
+        .sum::<f64>()
+        * solver.model.force_scale;
+    let friction = hist.last().map_or(0.0, |h| h.friction);
+    let mut c = check(
+        "friction",
+        "heat gained / (0.3 x friction work)",
+        heat / (0.3 * friction),
+        1.0,
+        "",
+        0.01,
+        &solver,
+        started,
+    );
+    if friction <= 0.0 {
+        c.measured = f64::NAN;
+    }
+    vec![c]
+}
+
 /// Failure strain damage: particles that pass it fail, and a failed particle carries no
 /// deviatoric stress and no tension.
 pub fn damage_failure(size: Size) -> Vec<Check> {

@@ -308,6 +308,7 @@ impl CpuSolver {
             internal: internal * scale,
             plastic: self.plastic_work * scale,
             contact: self.contact_work + c.stored * scale,
+            friction: self.contact_work,
             external: self.external_work,
             max_temperature: tmax,
             max_von_mises: vm,
