@@ -107,23 +107,46 @@ pub fn chip_geometry(model: &Model, p: &Particles) -> Option<Chip> {
     let bin = 0.5 * dx;
     let top = pts.iter().map(|q| q.1).fold(0.0, f64::max);
     let nbins = (top / bin).ceil() as usize + 1;
-    let mut thick = vec![0.0f64; nbins];
+    // Per slice, the chip is the contiguous run of particles from the rake face outwards:
+    // a gap of more than 1.5 spacings ends it (a curled chip's far side does not count).
+    // Slices two spacings high hold enough particles for the gap test.
+    let slice = 2.0 * dx;
+    let mut per_bin: Vec<Vec<f64>> = vec![Vec::new(); nbins];
     for &(dn, du, _) in &pts {
-        let b = (du / bin) as usize;
-        thick[b] = thick[b].max(dn + 0.5 * dx);
+        let b = ((du / slice).floor() * slice / bin) as usize;
+        per_bin[b.min(nbins - 1)].push(dn);
     }
+    let thick: Vec<f64> = per_bin
+        .iter_mut()
+        .map(|v| {
+            v.sort_by(f64::total_cmp);
+            match v.first() {
+                Some(&first) if first < 1.5 * dx => {
+                    let mut end = first;
+                    for &d in v.iter().skip(1) {
+                        if d - end > 2.0 * dx {
+                            break;
+                        }
+                        end = d;
+                    }
+                    end + 0.5 * dx
+                }
+                _ => 0.0,
+            }
+        })
+        .collect();
     // Use the part of the chip from half a depth of cut above the surface to 2 spacings below its top.
     let lo = ((model.surface_y + 0.5 * doc - origin.y).max(0.0) / bin) as usize;
     let hi = nbins.saturating_sub((2.0 * dx / bin) as usize);
     if hi <= lo + 2 {
         return None;
     }
-    let mut slice: Vec<f64> = thick[lo..hi].iter().copied().filter(|&v| v > 0.0).collect();
-    if slice.is_empty() {
+    let mut widths: Vec<f64> = thick[lo..hi].iter().copied().filter(|&v| v > 0.0).collect();
+    if widths.is_empty() {
         return None;
     }
-    slice.sort_by(f64::total_cmp);
-    let thickness = slice[slice.len() / 2];
+    widths.sort_by(f64::total_cmp);
+    let thickness = widths[widths.len() / 2];
     let mut sum = vec![0.0; nbins];
     let mut cnt = vec![0usize; nbins];
     for &(dn, du, e) in &pts {
@@ -234,5 +257,62 @@ mod tests {
     #[test]
     fn flat_profile_has_no_bands() {
         assert!(band_spacing(&vec![1.0; 100], 1e-7).is_none());
+    }
+}
+
+#[cfg(test)]
+mod chip_tests {
+    use super::*;
+    use crate::sim::{build, flags};
+
+    /// A straight chip of known thickness against the rake face (and a curled-back tail that
+    /// must not count) gives back that thickness.
+    #[test]
+    fn chip_thickness_of_a_synthetic_chip() {
+        let loaded =
+            crate::scenario::load("silk-orthogonal", &["workpiece.spacing=0.2e-6".into()]).unwrap();
+        let (_, model) = build(&loaded.scenario, &loaded.base_dir).unwrap();
+        let dx = model.spacing;
+        let tool = model.tool.as_ref().unwrap();
+        let r = loaded.scenario.tool.as_ref().unwrap().edge_radius;
+        let rake_x = tool.position.x - r;
+        let thickness = 3.0e-6;
+        let mut p = Particles::default();
+        let mut y = model.surface_y + 0.5 * dx;
+        while y < model.surface_y + 8e-6 {
+            let mut x = rake_x - 0.5 * dx;
+            while x > rake_x - thickness {
+                p.push(
+                    0,
+                    DVec3::new(x, y, 0.0),
+                    DVec3::ZERO,
+                    1.0,
+                    1.0,
+                    300.0,
+                    flags::FIX_Z,
+                );
+                x -= dx;
+            }
+            // A curled tail far from the chip, beyond a gap.
+            if y > model.surface_y + 5e-6 {
+                p.push(
+                    0,
+                    DVec3::new(rake_x - thickness - 3e-6, y, 0.0),
+                    DVec3::ZERO,
+                    1.0,
+                    1.0,
+                    300.0,
+                    0,
+                );
+            }
+            y += dx;
+        }
+        let chip = chip_geometry(&model, &p).expect("chip found");
+        let ratio = chip.thickness / model.depth_of_cut;
+        let expect = thickness / model.depth_of_cut;
+        assert!(
+            (ratio - expect).abs() <= dx / model.depth_of_cut,
+            "ratio {ratio}, expected {expect}"
+        );
     }
 }

@@ -684,13 +684,24 @@ end_time = 1.0
     let started = Instant::now();
     step_until(&mut solver, 0.8e-6 / 20.0, |_, _| {});
     let p = &solver.particles;
-    let failed: Vec<usize> = (0..p.len()).filter(|&i| p.flags[i] & flags::FAILED != 0).collect();
+    let failed: Vec<usize> = (0..p.len())
+        .filter(|&i| p.flags[i] & flags::FAILED != 0)
+        .collect();
     let worst_shear = failed.iter().map(|&i| p.von_mises(i)).fold(0.0, f64::max);
     let most_tension = failed.iter().map(|&i| -p.p[i]).fold(0.0, f64::max);
     let unfailed_over = (0..p.len())
         .filter(|&i| p.flags[i] & flags::FAILED == 0 && p.eps_p[i] > 0.08 + 1e-9)
         .count();
-    let mut a = check("damage", "failed particles", failed.len() as f64, 1.0, "", 0.0, &solver, started);
+    let mut a = check(
+        "damage",
+        "failed particles",
+        failed.len() as f64,
+        1.0,
+        "",
+        0.0,
+        &solver,
+        started,
+    );
     a.mode = Mode::AtLeast;
     let mut b = check(
         "damage",
