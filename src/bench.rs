@@ -103,8 +103,8 @@ pub fn run(sizes: &str, steps: u64, threads: usize) -> Result<(), String> {
             case.n[1] as f64 * dx,
             if three { case.n[2] as f64 * dx } else { 0.0 },
         ];
-        // The silk cut at the bench size, h/dx = 1.5 in plane strain (about 28 neighbours).
-        let h = if three { 1.3 } else { 1.5 };
+        // The silk cut at the bench size, h/dx = 1.55 in plane strain (28 lattice neighbours).
+        let h = if three { 1.3 } else { 1.55 };
         let overrides = vec![
             format!("workpiece.dimension=\"{}\"", case.dimension),
             format!("workpiece.size=[{}, {}, {}]", size3[0], size3[1], size3[2]),

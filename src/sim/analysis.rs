@@ -135,9 +135,14 @@ pub fn chip_geometry(model: &Model, p: &Particles) -> Option<Chip> {
             }
         })
         .collect();
-    // Use the part of the chip from half a depth of cut above the surface to 2 spacings below its top.
+    // The chip root against the rake face: from 0.5 to 2 depths of cut above the uncut
+    // surface (and 2 spacings below the chip's top); higher up a curled chip's roof would
+    // read as thickness.
     let lo = ((model.surface_y + 0.5 * doc - origin.y).max(0.0) / bin) as usize;
-    let hi = nbins.saturating_sub((2.0 * dx / bin) as usize);
+    let root_top = ((model.surface_y + 2.0 * doc - origin.y).max(0.0) / bin) as usize;
+    let hi = nbins
+        .saturating_sub((2.0 * dx / bin) as usize)
+        .min(root_top);
     if hi <= lo + 2 {
         return None;
     }
