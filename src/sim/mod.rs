@@ -4,6 +4,7 @@
 
 pub mod analysis;
 pub mod cpu;
+pub mod gpu;
 pub mod kernel;
 pub mod neighbours;
 pub mod particles;

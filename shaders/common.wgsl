@@ -1,0 +1,108 @@
+// Shared declarations of every SPH pass: parameters, particle buffers, grid, kernel, helpers.
+// Concatenated in front of each pass file by src/sim/gpu/mod.rs.
+
+struct Params {
+    u0: vec4<u32>,  // n, dim, kernel (0 cubic spline, 1 Wendland), law (0 elastic, 1 bilinear, 2 Johnson-Cook)
+    u1: vec4<u32>,  // correction, eos (0 linear, 1 Mie-Gruneisen), damage (0 none, 1 strain, 2 JC, 3 tensile), has_cs
+    u2: vec4<u32>,  // grid dims x, y, z, cell count
+    u3: vec4<u32>,  // thermal on, workgroups of the particle passes, 0, 0
+    f0: vec4<f32>,  // h, support, kernel norm, W(dx)
+    f1: vec4<f32>,  // grid origin xyz, cell size
+    f2: vec4<f32>,  // dt, rho0, G, K
+    f3: vec4<f32>,  // av alpha, av beta, artificial stress eps, exponent
+    f4: vec4<f32>,  // xsph, rate divisor, Taylor-Quinney, c_p
+    f5: vec4<f32>,  // bilinear sigma0, E_p, beta, 0
+    f6: vec4<f32>,  // CS p, CS D, EOS c0, EOS s
+    f7: vec4<f32>,  // JC A, B, n, C
+    f8: vec4<f32>,  // JC m, eps0, T_ref, T_melt
+    f9: vec4<f32>,  // EOS gamma0, d1, d2, d3
+    f10: vec4<f32>, // d4, d5, failure strain or tensile strength, 0
+}
+
+@group(0) @binding(0) var<uniform> P: Params;
+@group(0) @binding(1) var<storage, read_write> pos: array<vec4<f32>>;    // xyz (local frame), mass
+@group(0) @binding(2) var<storage, read_write> vel: array<vec4<f32>>;    // xyz, density
+@group(0) @binding(3) var<storage, read_write> s_a: array<vec4<f32>>;    // S xx, yy, zz, xy
+@group(0) @binding(4) var<storage, read_write> s_b: array<vec4<f32>>;    // S xz, yz, pressure, eps_p
+@group(0) @binding(5) var<storage, read_write> back_a: array<vec4<f32>>; // back stress xx, yy, zz, xy
+@group(0) @binding(6) var<storage, read_write> back_b: array<vec4<f32>>; // back stress xz, yz, eps_p rate, strain rate
+@group(0) @binding(7) var<storage, read_write> aux: array<vec4<f32>>;    // temperature, e, damage, flags (bits)
+@group(0) @binding(8) var<storage, read_write> vfix: array<vec4<f32>>;   // prescribed velocity
+@group(0) @binding(9) var<storage, read_write> acc: array<vec4<f32>>;    // acceleration, viscous heating
+@group(0) @binding(10) var<storage, read_write> minv: array<mat3x3<f32>>;
+@group(0) @binding(11) var<storage, read_write> art: array<mat3x3<f32>>;
+@group(0) @binding(12) var<storage, read_write> gradv: array<mat3x3<f32>>;
+@group(0) @binding(13) var<storage, read_write> grade: array<mat3x3<f32>>;
+@group(0) @binding(14) var<storage, read_write> xsph: array<vec4<f32>>;
+@group(0) @binding(15) var<storage, read_write> cell_count: array<atomic<u32>>;
+@group(0) @binding(16) var<storage, read_write> cell_start: array<u32>;
+@group(0) @binding(17) var<storage, read_write> sorted: array<u32>;
+@group(0) @binding(18) var<storage, read_write> cell_of: array<u32>;
+@group(0) @binding(19) var<storage, read_write> red: array<atomic<u32>>;  // [0] max signal speed (f32 bits)
+@group(0) @binding(20) var<storage, read_write> partials: array<vec4<f32>>; // per workgroup: KE, IE, plastic work
+
+const FIX_X: u32 = 1u;
+const FIX_Y: u32 = 2u;
+const FIX_Z: u32 = 4u;
+const FIX_T: u32 = 8u;
+const FAILED: u32 = 16u;
+
+fn n_particles() -> u32 { return P.u0.x; }
+fn flags_of(i: u32) -> u32 { return bitcast<u32>(aux[i].w); }
+
+// Kernel value and dW/dr (support 2h).
+fn kernel(r: f32) -> vec2<f32> {
+    let h = P.f0.x;
+    let q = r / h;
+    if (q >= 2.0) { return vec2<f32>(0.0, 0.0); }
+    let nrm = P.f0.z;
+    if (P.u0.z == 0u) {
+        if (q < 1.0) {
+            return vec2<f32>(nrm * (1.0 - 1.5 * q * q + 0.75 * q * q * q), nrm / h * (-3.0 * q + 2.25 * q * q));
+        }
+        let t = 2.0 - q;
+        return vec2<f32>(nrm * 0.25 * t * t * t, -nrm / h * 0.75 * t * t);
+    }
+    let t = 1.0 - 0.5 * q;
+    let t3 = t * t * t;
+    return vec2<f32>(nrm * t3 * t * (2.0 * q + 1.0), -nrm / h * 5.0 * q * t3);
+}
+
+fn cell_coord(x: vec3<f32>) -> vec3<i32> {
+    let c = vec3<i32>(floor((x - P.f1.xyz) / P.f1.w));
+    let d = vec3<i32>(P.u2.xyz);
+    return clamp(c, vec3<i32>(0), d - vec3<i32>(1));
+}
+
+fn cell_index(c: vec3<i32>) -> u32 {
+    let d = vec3<i32>(P.u2.xyz);
+    return u32(c.x + d.x * (c.y + d.y * c.z));
+}
+
+fn sym_a(a: vec4<f32>, b: vec4<f32>) -> mat3x3<f32> {
+    return mat3x3<f32>(vec3<f32>(a.x, a.w, b.x), vec3<f32>(a.w, a.y, b.y), vec3<f32>(b.x, b.y, a.z));
+}
+
+fn stress_of(i: u32) -> mat3x3<f32> {
+    let s = sym_a(s_a[i], s_b[i]);
+    let p = s_b[i].z;
+    return s - mat3x3<f32>(vec3<f32>(p, 0.0, 0.0), vec3<f32>(0.0, p, 0.0), vec3<f32>(0.0, 0.0, p));
+}
+
+fn outer3(a: vec3<f32>, b: vec3<f32>) -> mat3x3<f32> {
+    return mat3x3<f32>(a * b.x, a * b.y, a * b.z);
+}
+
+fn ddot3(a: mat3x3<f32>, b: mat3x3<f32>) -> f32 {
+    return dot(a[0], b[0]) + dot(a[1], b[1]) + dot(a[2], b[2]);
+}
+
+fn ident() -> mat3x3<f32> {
+    return mat3x3<f32>(vec3<f32>(1.0, 0.0, 0.0), vec3<f32>(0.0, 1.0, 0.0), vec3<f32>(0.0, 0.0, 1.0));
+}
+
+// Neighbour cell range for the 3^dim block around particle cell c: returns z extent.
+fn z_range() -> vec2<i32> {
+    if (P.u0.y == 3u) { return vec2<i32>(-1, 1); }
+    return vec2<i32>(0, 0);
+}

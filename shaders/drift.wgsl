@@ -1,0 +1,17 @@
+// Pass: x^{n+1} = x^n + dt (v^{n+1/2} + XSPH), and the largest signal speed c sqrt(rho/rho0) + |v|
+// as f32 bits in red[0] (non-negative floats order like their bit patterns).
+@compute @workgroup_size(256)
+fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let i = gid.x;
+    if (i >= n_particles()) { return; }
+    let f = flags_of(i);
+    var dv = xsph[i].xyz;
+    if ((f & FIX_X) != 0u) { dv.x = 0.0; }
+    if ((f & FIX_Y) != 0u) { dv.y = 0.0; }
+    if ((f & FIX_Z) != 0u) { dv.z = 0.0; }
+    let v = vel[i].xyz;
+    pos[i] = vec4<f32>(pos[i].xyz + (v + dv) * P.f2.x, pos[i].w);
+    let c = sqrt((P.f2.w + 4.0 / 3.0 * P.f2.z) / P.f2.y) * sqrt(max(vel[i].w / P.f2.y, 1.0));
+    let speed = c + length(v);
+    atomicMax(&red[0], bitcast<u32>(speed));
+}

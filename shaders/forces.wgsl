@@ -1,0 +1,68 @@
+// Pass: momentum rate from sigma^n with artificial viscosity and artificial stress, and the
+// viscous / artificial-stress heating rate (acc.w).
+fn sound_speed(i: u32) -> f32 {
+    return sqrt((P.f2.w + 4.0 / 3.0 * P.f2.z) / P.f2.y);
+}
+
+@compute @workgroup_size(256)
+fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let i = gid.x;
+    if (i >= n_particles()) { return; }
+    let xi = pos[i].xyz;
+    let vi = vel[i].xyz;
+    let rhoi = vel[i].w;
+    let ai = stress_of(i) * (1.0 / (rhoi * rhoi));
+    let arti = art[i];
+    let h = P.f0.x;
+    let eta2 = 0.01 * h * h;
+    let alpha = P.f3.x;
+    let beta = P.f3.y;
+    let nexp = P.f3.w;
+    let use_art = P.f3.z > 0.0;
+    let ci = sound_speed(i);
+    var a = vec3<f32>(0.0);
+    var de = 0.0;
+    let c = cell_coord(xi);
+    let zr = z_range();
+    let sup2 = P.f0.y * P.f0.y;
+    for (var dz = zr.x; dz <= zr.y; dz = dz + 1) {
+        for (var dy = -1; dy <= 1; dy = dy + 1) {
+            for (var dx = -1; dx <= 1; dx = dx + 1) {
+                let cc = c + vec3<i32>(dx, dy, dz);
+                if (any(cc < vec3<i32>(0)) || any(cc >= vec3<i32>(P.u2.xyz))) { continue; }
+                let l = cell_index(cc);
+                for (var k = cell_start[l]; k < cell_start[l + 1u]; k = k + 1u) {
+                    let j = sorted[k];
+                    if (j == i) { continue; }
+                    let xij = xi - pos[j].xyz;
+                    let r2 = dot(xij, xij);
+                    if (r2 >= sup2) { continue; }
+                    let r = sqrt(r2);
+                    let kw = kernel(r);
+                    let g = xij * (kw.y / max(r, 1e-30));
+                    let rhoj = vel[j].w;
+                    let vij = vi - vel[j].xyz;
+                    var t = ai + stress_of(j) * (1.0 / (rhoj * rhoj));
+                    var extra = mat3x3<f32>(vec3<f32>(0.0), vec3<f32>(0.0), vec3<f32>(0.0));
+                    let vx = dot(vij, xij);
+                    if (vx < 0.0) {
+                        let mu = h * vx / (r2 + eta2);
+                        let cbar = 0.5 * (ci + sound_speed(j));
+                        let rbar = 0.5 * (rhoi + rhoj);
+                        let pi = (-alpha * cbar * mu + beta * mu * mu) / rbar;
+                        extra = extra - ident() * pi;
+                    }
+                    if (use_art) {
+                        let f = pow(kw.x / P.f0.w, nexp);
+                        extra = extra + (arti + art[j]) * f;
+                    }
+                    t = t + extra;
+                    let mj = pos[j].w;
+                    a = a + (t * g) * mj;
+                    de = de - 0.5 * mj * dot(vij, extra * g);
+                }
+            }
+        }
+    }
+    acc[i] = vec4<f32>(a, de);
+}

@@ -1,0 +1,170 @@
+// Pass: continuity, Jaumann stress rate, radial return (bilinear / Cowper-Symonds / Johnson-Cook),
+// damage, equation of state, plastic heating; internal energy and plastic work per workgroup.
+var<workgroup> sums: array<vec2<f32>, 256>;
+
+fn cs_factor(rate: f32) -> f32 {
+    if (P.u1.w == 1u && rate > 0.0) { return 1.0 + pow(rate / P.f6.y, 1.0 / P.f6.x); }
+    return 1.0;
+}
+
+fn yield_stress(eps: f32, rate: f32, t: f32) -> f32 {
+    if (P.u0.w == 1u) {
+        return cs_factor(rate) * (P.f5.x + P.f5.z * P.f5.y * eps);
+    }
+    // Johnson-Cook
+    let hard = P.f7.x + P.f7.y * pow(max(eps, 0.0), P.f7.z);
+    let rate_f = 1.0 + P.f7.w * log(max(rate / P.f8.y, 1.0));
+    let ts = clamp((t - P.f8.z) / (P.f8.w - P.f8.z), 0.0, 1.0);
+    let therm = max(1.0 - pow(ts, P.f8.x), 0.0);
+    return hard * rate_f * therm;
+}
+
+fn von_mises(s: mat3x3<f32>) -> f32 {
+    return sqrt(1.5 * ddot3(s, s));
+}
+
+@compute @workgroup_size(256)
+fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(local_invocation_id) lid: vec3<u32>,
+        @builtin(workgroup_id) wid: vec3<u32>) {
+    let i = gid.x;
+    var contrib = vec2<f32>(0.0, 0.0);
+    if (i < n_particles()) {
+        let dt = P.f2.x;
+        let g_mod = P.f2.z;
+        let k_mod = P.f2.w;
+        var ax = aux[i];
+        var f = bitcast<u32>(ax.w);
+        let t0 = ax.x;
+        let l = gradv[i];
+        let d = (l + transpose(l)) * 0.5;
+        let w = (l - transpose(l)) * 0.5;
+        let tr = d[0].x + d[1].y + d[2].z;
+        let dev = d - ident() * (tr / 3.0);
+        var rho = vel[i].w * (1.0 - dt * tr);
+        let rate = sqrt(2.0 / 3.0 * ddot3(dev, dev));
+        let s_old = sym_a(s_a[i], s_b[i]);
+        let s_trial = s_old + (dev * (2.0 * g_mod) + w * s_old - s_old * w) * dt;
+        var back = sym_a(back_a[i], back_b[i]);
+        back = back + (w * back - back * w) * dt;
+        var eps_p = s_b[i].w;
+        var s_new = s_trial;
+        var d_eps = 0.0;
+        var sy = 0.0;
+        let failed = (f & FAILED) != 0u;
+        let mrate = rate / P.f4.y;
+        if (failed) {
+            s_new = mat3x3<f32>(vec3<f32>(0.0), vec3<f32>(0.0), vec3<f32>(0.0));
+            back = s_new;
+        } else if (P.u0.w != 0u) {
+            let sy_now = yield_stress(eps_p, mrate, t0);
+            let xi = s_trial - back;
+            let q = von_mises(xi);
+            if (q > sy_now) {
+                var h_kin = 0.0;
+                if (P.u0.w == 1u) {
+                    let r = cs_factor(mrate);
+                    h_kin = (1.0 - P.f5.z) * P.f5.y;
+                    let h_iso = r * P.f5.z * P.f5.y;
+                    d_eps = (q - sy_now) / (3.0 * g_mod + h_kin + h_iso);
+                } else {
+                    // Safeguarded Newton on q - 3 G d - sigma_y(eps + d) = 0.
+                    var lo = 0.0;
+                    var hi = q / (3.0 * g_mod);
+                    var dd = 0.5 * (q - sy_now) / (3.0 * g_mod);
+                    for (var it = 0; it < 40; it = it + 1) {
+                        let fd = q - 3.0 * g_mod * dd - yield_stress(eps_p + dd, mrate, t0);
+                        if (abs(fd) <= 1e-6 * q) { break; }
+                        if (fd > 0.0) { lo = dd; } else { hi = dd; }
+                        let step = max(1e-4 * (eps_p + dd), 1e-9);
+                        let slope = (q - 3.0 * g_mod * (dd + step) - yield_stress(eps_p + dd + step, mrate, t0) - fd) / step;
+                        let newton = dd - fd / slope;
+                        if (slope < 0.0 && newton > lo && newton < hi) { dd = newton; } else { dd = 0.5 * (lo + hi); }
+                    }
+                    d_eps = max(dd, 0.0);
+                }
+                let n = xi * (1.0 / q);
+                s_new = s_trial - n * (3.0 * g_mod * d_eps);
+                back = back + n * (h_kin * d_eps);
+                eps_p = eps_p + d_eps;
+                sy = yield_stress(eps_p, mrate, t0);
+            }
+        }
+        var d_wp = 0.0;
+        if (d_eps > 0.0) { d_wp = sy * d_eps / rho; }
+        let p_old = s_b[i].z;
+        let ge = grade[i];
+        let de = (ge + transpose(ge)) * 0.5;
+        let sigma_mid = (s_old + s_new) * 0.5 - ident() * p_old;
+        var e = ax.y + dt * (ddot3(sigma_mid, de) / rho + acc[i].w);
+        let mu = rho / P.f2.y - 1.0;
+        var p_new = k_mod * mu;
+        if (P.u1.y == 1u) {
+            let k0 = P.f2.y * P.f6.z * P.f6.z;
+            let g0 = P.f9.x;
+            if (mu > 0.0) {
+                let den = 1.0 - (P.f6.w - 1.0) * mu;
+                p_new = k0 * mu * (1.0 + (1.0 - 0.5 * g0) * mu) / (den * den) + g0 * P.f2.y * e;
+            } else {
+                p_new = k0 * mu + g0 * P.f2.y * e;
+            }
+        }
+        var dmg = ax.z;
+        if (!failed && P.u1.z != 0u) {
+            if (P.u1.z == 1u) {
+                dmg = min(dmg + d_eps / P.f10.z, 1.0);
+            } else if (P.u1.z == 2u && d_eps > 0.0) {
+                let q = von_mises(s_new);
+                var triax = 0.0;
+                if (q > 0.0) { triax = -p_new / q; }
+                var tstar = 0.0;
+                if (P.u0.w == 2u) { tstar = clamp((t0 - P.f8.z) / (P.f8.w - P.f8.z), 0.0, 1.0); }
+                let ef = (P.f9.y + P.f9.z * exp(P.f9.w * triax)) * (1.0 + P.f10.x * log(max(mrate, 1.0))) * (1.0 + P.f10.y * tstar);
+                dmg = min(dmg + d_eps / max(ef, 1e-6), 1.0);
+            }
+            var fails = dmg >= 1.0;
+            if (P.u1.z == 3u) {
+                // Largest principal stress (closed form for symmetric 3x3).
+                let sig = s_new - ident() * p_new;
+                let p1 = sig[1].x * sig[1].x + sig[2].x * sig[2].x + sig[2].y * sig[2].y;
+                let qm = (sig[0].x + sig[1].y + sig[2].z) / 3.0;
+                var e1 = max(sig[0].x, max(sig[1].y, sig[2].z));
+                if (p1 > 0.0) {
+                    let p2 = (sig[0].x - qm) * (sig[0].x - qm) + (sig[1].y - qm) * (sig[1].y - qm) + (sig[2].z - qm) * (sig[2].z - qm) + 2.0 * p1;
+                    let pp = sqrt(p2 / 6.0);
+                    let b = (sig - ident() * qm) * (1.0 / pp);
+                    let rr = clamp(determinant(b) / 2.0, -1.0, 1.0);
+                    e1 = qm + 2.0 * pp * cos(acos(rr) / 3.0);
+                }
+                fails = fails || e1 > P.f10.z;
+            }
+            if (fails) {
+                dmg = 1.0;
+                f = f | FAILED;
+                s_new = mat3x3<f32>(vec3<f32>(0.0), vec3<f32>(0.0), vec3<f32>(0.0));
+                back = s_new;
+            }
+        }
+        if ((f & FAILED) != 0u) { p_new = max(p_new, 0.0); }
+        var t = t0;
+        if (P.u3.x == 1u && (f & FIX_T) == 0u) {
+            t = t0 + P.f4.z * d_wp / P.f4.w;
+        }
+        vel[i].w = rho;
+        s_a[i] = vec4<f32>(s_new[0].x, s_new[1].y, s_new[2].z, s_new[1].x);
+        s_b[i] = vec4<f32>(s_new[2].x, s_new[2].y, p_new, eps_p);
+        back_a[i] = vec4<f32>(back[0].x, back[1].y, back[2].z, back[1].x);
+        back_b[i] = vec4<f32>(back[2].x, back[2].y, d_eps / dt, rate);
+        aux[i] = vec4<f32>(t, e, dmg, bitcast<f32>(f));
+        contrib = vec2<f32>(pos[i].w * e, pos[i].w * d_wp);
+    }
+    sums[lid.x] = contrib;
+    workgroupBarrier();
+    for (var s = 128u; s > 0u; s = s >> 1u) {
+        if (lid.x < s) { sums[lid.x] = sums[lid.x] + sums[lid.x + s]; }
+        workgroupBarrier();
+    }
+    if (lid.x == 0u) {
+        partials[wid.x].y = sums[0].x;
+        partials[wid.x].z = sums[0].y;
+    }
+}

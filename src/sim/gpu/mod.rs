@@ -1,0 +1,511 @@
+//! The GPU back end: the SPH step as WGSL compute passes (`shaders/`) through wgpu.
+//!
+//! Particle state stays in storage buffers between steps; each step reads back only the
+//! reduced statistics (largest signal speed, kinetic and internal energy, plastic work).
+//! Whole fields come back only when [`Solver::particles`] is called (output intervals).
+//!
+//! Present scope (issue 3 is open): plane strain and 3-D, every flow law, damage, both
+//! equations of state, artificial viscosity and stress, XSPH, the Randles-Libersky correction,
+//! plastic heating with constant properties. Not yet on the GPU: tool contact and friction,
+//! heat conduction, temperature-dependent E and c_p; a model that needs them is refused with
+//! a message naming the field.
+
+mod context;
+
+pub use context::{GpuContext, GpuError};
+
+use super::particles::{flags, Particles};
+use super::setup::Model;
+use super::{SimError, Solver, StepStats};
+use crate::material::{DamageModel, EquationOfState, FlowLaw};
+use crate::scenario::{Conduction, KernelKind, Property};
+use glam::{DMat3, DVec3};
+use wgpu::util::DeviceExt;
+
+const WG: u32 = 256;
+
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct Params {
+    u: [[u32; 4]; 4],
+    f: [[f32; 4]; 11],
+}
+
+const PASSES: &[(&str, &str)] = &[
+    ("grid_count", include_str!("../../../shaders/grid_count.wgsl")),
+    ("grid_scan", include_str!("../../../shaders/grid_scan.wgsl")),
+    ("grid_scatter", include_str!("../../../shaders/grid_scatter.wgsl")),
+    ("correction", include_str!("../../../shaders/correction.wgsl")),
+    ("forces", include_str!("../../../shaders/forces.wgsl")),
+    ("kick", include_str!("../../../shaders/kick.wgsl")),
+    ("velocity_gradient", include_str!("../../../shaders/velocity_gradient.wgsl")),
+    ("update", include_str!("../../../shaders/update.wgsl")),
+    ("drift", include_str!("../../../shaders/drift.wgsl")),
+];
+const COMMON: &str = include_str!("../../../shaders/common.wgsl");
+
+pub struct GpuSolver {
+    model: Model,
+    particles: Particles,
+    device: wgpu::Device,
+    queue: wgpu::Queue,
+    adapter: String,
+    params: Params,
+    params_buf: wgpu::Buffer,
+    buffers: Vec<wgpu::Buffer>,
+    pipelines: Vec<wgpu::ComputePipeline>,
+    bind_group: wgpu::BindGroup,
+    staging: wgpu::Buffer,
+    n: u32,
+    groups: u32,
+    ncells: u32,
+    origin: DVec3,
+    time: f64,
+    step: u64,
+    dt: f64,
+    plastic_work: f64,
+    dirty: bool,
+}
+
+fn unsupported(field: &str, why: &str) -> GpuError {
+    GpuError::Unsupported(format!("`{field}`: {why} is not on the GPU back end yet (issue 3); run without --gpu"))
+}
+
+impl GpuSolver {
+    /// Build the GPU solver on a device and queue (the workbench passes Bevy's own).
+    pub fn new(
+        device: wgpu::Device,
+        queue: wgpu::Queue,
+        adapter: String,
+        model: Model,
+        particles: Particles,
+    ) -> Result<Self, GpuError> {
+        let s = &model.scenario;
+        if model.tool.is_some() {
+            return Err(unsupported("tool", "tool contact"));
+        }
+        if s.thermal.enabled && s.thermal.conduction != Conduction::None {
+            return Err(unsupported("thermal.conduction", "heat conduction"));
+        }
+        if model.material.youngs_of_t.is_some() {
+            return Err(unsupported("material.elastic_temperature", "a temperature-dependent Young's modulus"));
+        }
+        if s.thermal.enabled && !matches!(model.material.specific_heat, Property::Constant { .. }) {
+            return Err(unsupported("material.specific_heat", "a temperature-dependent specific heat"));
+        }
+        if !s.solver.mechanics {
+            return Err(unsupported("solver.mechanics", "a heat-only run"));
+        }
+        let n = particles.len() as u32;
+        let groups = n.div_ceil(WG).max(1);
+        let k = model.kernel;
+        let (lo, hi) = model.domain;
+        let cell = k.support();
+        let mut dims = ((hi - lo) / cell).ceil().as_uvec3().max(glam::UVec3::ONE);
+        if model.dim == 2 {
+            dims.z = 1;
+        }
+        let ncells = dims.x * dims.y * dims.z;
+        let origin = lo;
+        let mat = &model.material;
+        let (g, kb) = mat.moduli(s.workpiece.initial_temperature);
+        let (law, f5, f6a, f7, f8, has_cs) = match mat.flow {
+            FlowLaw::Elastic => (0, [0.0; 4], [0.0, 0.0], [0.0; 4], [0.0; 4], 0),
+            FlowLaw::Bilinear { sigma0, ep, beta, cs } => (
+                1,
+                [sigma0 as f32, ep as f32, beta as f32, 0.0],
+                cs.map_or([1.0, 1.0], |(p, d)| [p as f32, d as f32]),
+                [0.0; 4],
+                [0.0; 4],
+                cs.is_some() as u32,
+            ),
+            FlowLaw::JohnsonCook { a, b, n, c, m, eps0, t_ref, t_melt } => (
+                2,
+                [0.0; 4],
+                [1.0, 1.0],
+                [a as f32, b as f32, n as f32, c as f32],
+                [m as f32, eps0 as f32, t_ref as f32, t_melt as f32],
+                0,
+            ),
+        };
+        let (eos, c0, slope, gamma0) = match mat.eos {
+            EquationOfState::Linear => (0, 0.0, 0.0, 0.0),
+            EquationOfState::MieGruneisen { c0, s, gamma0 } => (1, c0, s, gamma0),
+        };
+        let (dmg, d, dlim) = match mat.damage {
+            DamageModel::None => (0, [0.0; 5], 0.0),
+            DamageModel::FailureStrain(e) => (1, [0.0; 5], e),
+            DamageModel::JohnsonCook { d } => (2, d, 0.0),
+            DamageModel::Tensile(st) => (3, [0.0; 5], st),
+        };
+        let cp = match mat.specific_heat {
+            Property::Constant { value } => value,
+            _ => 1.0,
+        };
+        // Both kernels' shape functions are 1 at r = 0, so W(0) is the normalisation.
+        let norm = k.eval(0.0).0;
+        let sv = &s.solver;
+        let params = Params {
+            u: [
+                [n, model.dim, (k.kind == KernelKind::Wendland) as u32, law],
+                [sv.correction as u32, eos, dmg, has_cs],
+                [dims.x, dims.y, dims.z, ncells],
+                [s.thermal.enabled as u32, groups, 0, 0],
+            ],
+            f: [
+                [k.h as f32, cell as f32, norm as f32, k.w(model.spacing) as f32],
+                [0.0, 0.0, 0.0, cell as f32],
+                [0.0, mat.rho0 as f32, g as f32, kb as f32],
+                [
+                    sv.av_alpha as f32,
+                    sv.av_beta as f32,
+                    sv.artificial_stress as f32,
+                    sv.artificial_stress_exponent as f32,
+                ],
+                [
+                    sv.xsph as f32,
+                    mat.rate_divisor as f32,
+                    s.thermal.taylor_quinney as f32,
+                    cp as f32,
+                ],
+                f5,
+                [f6a[0], f6a[1], c0 as f32, slope as f32],
+                f7,
+                f8,
+                [gamma0 as f32, d[0] as f32, d[1] as f32, d[2] as f32],
+                [d[3] as f32, d[4] as f32, dlim as f32, 0.0],
+            ],
+        };
+        let params_buf = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("params"),
+            contents: bytemuck::bytes_of(&params),
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+        });
+        let p = &particles;
+        let v4 = |f: &dyn Fn(usize) -> [f32; 4]| -> Vec<[f32; 4]> { (0..p.len()).map(f).collect() };
+        let rel = |x: DVec3| (x - origin).as_vec3();
+        let init: Vec<(&str, Vec<u8>)> = vec![
+            ("pos", bytemuck::cast_slice(&v4(&|i| { let x = rel(p.x[i]); [x.x, x.y, x.z, p.m[i] as f32] })).to_vec()),
+            ("vel", bytemuck::cast_slice(&v4(&|i| { let v = p.v[i].as_vec3(); [v.x, v.y, v.z, p.rho[i] as f32] })).to_vec()),
+            ("s_a", bytemuck::cast_slice(&v4(&|i| sym_a(&p.s[i]))).to_vec()),
+            ("s_b", bytemuck::cast_slice(&v4(&|i| { let s = &p.s[i]; [s.z_axis.x as f32, s.z_axis.y as f32, p.p[i] as f32, p.eps_p[i] as f32] })).to_vec()),
+            ("back_a", bytemuck::cast_slice(&v4(&|i| sym_a(&p.back[i]))).to_vec()),
+            ("back_b", bytemuck::cast_slice(&v4(&|i| { let s = &p.back[i]; [s.z_axis.x as f32, s.z_axis.y as f32, p.eps_p_rate[i] as f32, p.strain_rate[i] as f32] })).to_vec()),
+            ("aux", bytemuck::cast_slice(&v4(&|i| [p.temp[i] as f32, p.e[i] as f32, p.damage[i] as f32, f32::from_bits(p.flags[i] as u32)])).to_vec()),
+            ("vfix", bytemuck::cast_slice(&v4(&|i| { let v = p.v_fixed[i].as_vec3(); [v.x, v.y, v.z, 0.0] })).to_vec()),
+        ];
+        let storage = wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::COPY_SRC;
+        let mut buffers: Vec<wgpu::Buffer> = init
+            .iter()
+            .map(|(name, bytes)| {
+                device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: Some(name),
+                    contents: bytes,
+                    usage: storage,
+                })
+            })
+            .collect();
+        let nn = n.max(1) as u64;
+        let sizes: [(&str, u64); 12] = [
+            ("acc", 16 * nn),
+            ("minv", 48 * nn),
+            ("art", 48 * nn),
+            ("gradv", 48 * nn),
+            ("grade", 48 * nn),
+            ("xsph", 16 * nn),
+            ("cell_count", 4 * (ncells as u64 + 1)),
+            ("cell_start", 4 * (ncells as u64 + 1)),
+            ("sorted", 4 * nn),
+            ("cell_of", 4 * nn),
+            ("red", 16),
+            ("partials", 16 * groups as u64),
+        ];
+        for (name, size) in sizes {
+            buffers.push(device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(name),
+                size,
+                usage: storage,
+                mapped_at_creation: false,
+            }));
+        }
+        let mut entries = vec![wgpu::BindGroupLayoutEntry {
+            binding: 0,
+            visibility: wgpu::ShaderStages::COMPUTE,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Uniform,
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        }];
+        for b in 1..=buffers.len() as u32 {
+            entries.push(wgpu::BindGroupLayoutEntry {
+                binding: b,
+                visibility: wgpu::ShaderStages::COMPUTE,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Storage { read_only: false },
+                    has_dynamic_offset: false,
+                    min_binding_size: None,
+                },
+                count: None,
+            });
+        }
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("sph"),
+            entries: &entries,
+        });
+        let mut bind = vec![wgpu::BindGroupEntry {
+            binding: 0,
+            resource: params_buf.as_entire_binding(),
+        }];
+        for (k, b) in buffers.iter().enumerate() {
+            bind.push(wgpu::BindGroupEntry {
+                binding: k as u32 + 1,
+                resource: b.as_entire_binding(),
+            });
+        }
+        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("sph"),
+            layout: &layout,
+            entries: &bind,
+        });
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("sph"),
+            bind_group_layouts: &[Some(&layout)],
+            immediate_size: 0,
+        });
+        let pipelines = PASSES
+            .iter()
+            .map(|(name, src)| {
+                let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+                    label: Some(name),
+                    source: wgpu::ShaderSource::Wgsl(format!("{COMMON}\n{src}").into()),
+                });
+                device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                    label: Some(name),
+                    layout: Some(&pipeline_layout),
+                    module: &module,
+                    entry_point: Some("main"),
+                    compilation_options: Default::default(),
+                    cache: None,
+                })
+            })
+            .collect();
+        let staging = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("staging"),
+            size: (48 * nn).max(16 * groups as u64 + 16),
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let mut solver = GpuSolver {
+            model,
+            particles,
+            device,
+            queue,
+            adapter,
+            params,
+            params_buf,
+            buffers,
+            pipelines,
+            bind_group,
+            staging,
+            n,
+            groups,
+            ncells,
+            origin,
+            time: 0.0,
+            step: 0,
+            dt: 0.0,
+            plastic_work: 0.0,
+            dirty: false,
+        };
+        solver.dt = solver.initial_dt();
+        Ok(solver)
+    }
+
+    /// Open the default adapter (see [`GpuContext::new`]) and build the solver on it.
+    pub fn with_default_adapter(model: Model, particles: Particles) -> Result<Self, GpuError> {
+        let ctx = GpuContext::new()?;
+        let name = ctx.describe();
+        Self::new(ctx.device, ctx.queue, name, model, particles)
+    }
+
+    fn initial_dt(&self) -> f64 {
+        let p = &self.particles;
+        let mat = &self.model.material;
+        let c = (0..p.len())
+            .map(|i| mat.wave_speed(p.temp[i]) * (p.rho[i] / mat.rho0).max(1.0).sqrt() + p.v[i].length())
+            .fold(0.0, f64::max);
+        self.model.scenario.solver.cfl * self.model.kernel.h / c.max(1e-30)
+    }
+
+    fn buffer(&self, name: &str) -> &wgpu::Buffer {
+        let names = [
+            "pos", "vel", "s_a", "s_b", "back_a", "back_b", "aux", "vfix", "acc", "minv", "art", "gradv",
+            "grade", "xsph", "cell_count", "cell_start", "sorted", "cell_of", "red", "partials",
+        ];
+        &self.buffers[names.iter().position(|n| *n == name).expect("buffer name")]
+    }
+
+    /// Copy `size` bytes of a buffer back to the host (blocking).
+    fn read(&self, name: &str, size: u64) -> Result<Vec<u8>, GpuError> {
+        let mut enc = self.device.create_command_encoder(&Default::default());
+        enc.copy_buffer_to_buffer(self.buffer(name), 0, &self.staging, 0, size);
+        self.queue.submit([enc.finish()]);
+        self.map_staging(size)
+    }
+
+    fn map_staging(&self, size: u64) -> Result<Vec<u8>, GpuError> {
+        let slice = self.staging.slice(0..size);
+        let (tx, rx) = std::sync::mpsc::channel();
+        slice.map_async(wgpu::MapMode::Read, move |r| {
+            let _ = tx.send(r);
+        });
+        self.device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map_err(|e| GpuError::Readback(e.to_string()))?;
+        rx.recv()
+            .map_err(|e| GpuError::Readback(e.to_string()))?
+            .map_err(|e| GpuError::Readback(e.to_string()))?;
+        let out = slice.get_mapped_range().to_vec();
+        self.staging.unmap();
+        Ok(out)
+    }
+
+    fn do_step(&mut self) -> Result<StepStats, SimError> {
+        let dt = self.dt;
+        self.params.f[2][0] = dt as f32;
+        self.queue.write_buffer(&self.params_buf, 0, bytemuck::bytes_of(&self.params));
+        let mut enc = self.device.create_command_encoder(&Default::default());
+        enc.clear_buffer(self.buffer("cell_count"), 0, None);
+        enc.clear_buffer(self.buffer("red"), 0, None);
+        {
+            let mut pass = enc.begin_compute_pass(&Default::default());
+            pass.set_bind_group(0, &self.bind_group, &[]);
+            for (k, (name, _)) in PASSES.iter().enumerate() {
+                pass.set_pipeline(&self.pipelines[k]);
+                let groups = if *name == "grid_scan" { 1 } else { self.groups };
+                pass.dispatch_workgroups(groups, 1, 1);
+            }
+        }
+        let partial_bytes = 16 * self.groups as u64;
+        enc.copy_buffer_to_buffer(self.buffer("partials"), 0, &self.staging, 0, partial_bytes);
+        enc.copy_buffer_to_buffer(self.buffer("red"), 0, &self.staging, partial_bytes, 16);
+        self.queue.submit([enc.finish()]);
+        let bytes = self.map_staging(partial_bytes + 16).map_err(|e| SimError::Neighbours {
+            step: self.step,
+            time: self.time,
+            message: e.to_string(),
+        })?;
+        let parts: &[[f32; 4]] = bytemuck::cast_slice(&bytes[..partial_bytes as usize]);
+        let (mut ke, mut ie, mut dwp) = (0.0f64, 0.0f64, 0.0f64);
+        for p in parts {
+            ke += p[0] as f64;
+            ie += p[1] as f64;
+            dwp += p[2] as f64;
+        }
+        let max_speed = f32::from_bits(u32::from_le_bytes(
+            bytes[partial_bytes as usize..partial_bytes as usize + 4].try_into().unwrap(),
+        )) as f64;
+        self.time += dt;
+        self.step += 1;
+        self.dirty = true;
+        if !max_speed.is_finite() || !ke.is_finite() || !ie.is_finite() {
+            return Err(SimError::NonFinite {
+                step: self.step,
+                time: self.time,
+                id: u32::MAX,
+                field: "velocity or energy (GPU reduction)",
+            });
+        }
+        self.plastic_work += dwp;
+        self.dt = self.model.scenario.solver.cfl * self.model.kernel.h / max_speed.max(1e-30);
+        let scale = self.model.force_scale;
+        Ok(StepStats {
+            step: self.step,
+            time: self.time,
+            dt,
+            kinetic: ke * scale,
+            internal: ie * scale,
+            plastic: self.plastic_work * scale,
+            ..Default::default()
+        })
+    }
+
+    /// Bring the host copy of the particles up to date.
+    fn sync(&mut self) -> Result<(), GpuError> {
+        if !self.dirty {
+            return Ok(());
+        }
+        let n = self.n as u64;
+        let f4 = |bytes: Vec<u8>| -> Vec<[f32; 4]> { bytemuck::cast_slice(&bytes).to_vec() };
+        let pos = f4(self.read("pos", 16 * n)?);
+        let vel = f4(self.read("vel", 16 * n)?);
+        let sa = f4(self.read("s_a", 16 * n)?);
+        let sb = f4(self.read("s_b", 16 * n)?);
+        let ba = f4(self.read("back_a", 16 * n)?);
+        let bb = f4(self.read("back_b", 16 * n)?);
+        let aux = f4(self.read("aux", 16 * n)?);
+        let o = self.origin;
+        let p = &mut self.particles;
+        for i in 0..p.len() {
+            p.x[i] = o + DVec3::new(pos[i][0] as f64, pos[i][1] as f64, pos[i][2] as f64);
+            p.v[i] = DVec3::new(vel[i][0] as f64, vel[i][1] as f64, vel[i][2] as f64);
+            p.rho[i] = vel[i][3] as f64;
+            p.s[i] = sym_from(sa[i], sb[i]);
+            p.p[i] = sb[i][2] as f64;
+            p.eps_p[i] = sb[i][3] as f64;
+            p.back[i] = sym_from(ba[i], bb[i]);
+            p.eps_p_rate[i] = bb[i][2] as f64;
+            p.strain_rate[i] = bb[i][3] as f64;
+            p.temp[i] = aux[i][0] as f64;
+            p.e[i] = aux[i][1] as f64;
+            p.damage[i] = aux[i][2] as f64;
+            p.flags[i] = (aux[i][3].to_bits() & 0xff) as u8 | (p.flags[i] & flags::CONTACT);
+        }
+        self.dirty = false;
+        Ok(())
+    }
+
+    /// GPU memory held by this solver's buffers (bytes).
+    pub fn gpu_bytes(&self) -> u64 {
+        self.buffers.iter().map(|b| b.size()).sum::<u64>() + self.staging.size() + self.params_buf.size()
+    }
+
+    pub fn cells(&self) -> u32 {
+        self.ncells
+    }
+}
+
+fn sym_a(s: &DMat3) -> [f32; 4] {
+    [s.x_axis.x as f32, s.y_axis.y as f32, s.z_axis.z as f32, s.y_axis.x as f32]
+}
+
+fn sym_from(a: [f32; 4], b: [f32; 4]) -> DMat3 {
+    let (xx, yy, zz, xy, xz, yz) = (a[0] as f64, a[1] as f64, a[2] as f64, a[3] as f64, b[0] as f64, b[1] as f64);
+    DMat3::from_cols(DVec3::new(xx, xy, xz), DVec3::new(xy, yy, yz), DVec3::new(xz, yz, zz))
+}
+
+impl Solver for GpuSolver {
+    fn step(&mut self) -> Result<StepStats, SimError> {
+        self.do_step()
+    }
+    fn time(&self) -> f64 {
+        self.time
+    }
+    fn steps_done(&self) -> u64 {
+        self.step
+    }
+    fn particles(&mut self) -> &Particles {
+        if let Err(e) = self.sync() {
+            eprintln!("warning: {e}");
+        }
+        &self.particles
+    }
+    fn model(&self) -> &Model {
+        &self.model
+    }
+    fn backend_name(&self) -> String {
+        format!("gpu ({})", self.adapter)
+    }
+}

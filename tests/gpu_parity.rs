@@ -1,0 +1,163 @@
+//! CPU/GPU parity: the same scenario on both back ends for 200 steps. Needs a GPU adapter;
+//! on a machine without one, Mesa's lavapipe (apt-get install mesa-vulkan-drivers libvulkan1).
+//! A missing adapter fails the test with that message; it never passes silently.
+
+use glam::DVec3;
+use swarf::sim::cpu::CpuSolver;
+use swarf::sim::gpu::GpuSolver;
+use swarf::sim::{build, Particles, Solver};
+use swarf::validation::scenario_from;
+
+fn rel_l2(a: &[f64], b: &[f64]) -> f64 {
+    let num: f64 = a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum();
+    let den: f64 = b.iter().map(|y| y * y).sum();
+    (num / den.max(1e-300)).sqrt()
+}
+
+fn flat_v(v: &[DVec3]) -> Vec<f64> {
+    v.iter().flat_map(|x| [x.x, x.y, x.z]).collect()
+}
+
+struct Parity {
+    displacement: f64,
+    velocity: f64,
+    stress: f64,
+    plastic: f64,
+    temperature: f64,
+    heated: bool,
+    failed: (usize, usize),
+}
+
+/// Run both back ends from the same start; `init` sets initial fields on the particles.
+fn run_pair(text: &str, overrides: &[String], init: &dyn Fn(&mut Particles)) -> Parity {
+    let s = scenario_from(text, overrides);
+    let (mut p, m) = build(&s, std::path::Path::new(".")).unwrap();
+    init(&mut p);
+    let x0 = p.x.clone();
+    let mut cpu = CpuSolver::new(m.clone(), p.clone());
+    let mut gpu = GpuSolver::with_default_adapter(m, p).unwrap_or_else(|e| {
+        panic!("GPU back end unavailable: {e}")
+    });
+    for _ in 0..200 {
+        cpu.step().unwrap();
+        gpu.step().unwrap();
+    }
+    // The CPU back end re-sorts its particles; compare in id order.
+    let c = cpu.particles().clone();
+    let order = c.index_of_ids();
+    let g = gpu.particles().clone();
+    let pick = |v: &Vec<DVec3>| -> Vec<DVec3> { order.iter().map(|&k| v[k as usize]).collect() };
+    let cx = pick(&c.x);
+    let disp_c: Vec<DVec3> = cx.iter().zip(&x0).map(|(a, b)| *a - *b).collect();
+    let disp_g: Vec<DVec3> = g.x.iter().zip(&x0).map(|(a, b)| *a - *b).collect();
+    let stress = |p: &Particles, idx: &dyn Fn(usize) -> usize| -> Vec<f64> {
+        (0..p.len())
+            .flat_map(|k| {
+                let s = p.stress(idx(k));
+                [s.x_axis.x, s.y_axis.y, s.z_axis.z, s.y_axis.x, s.z_axis.x, s.z_axis.y]
+            })
+            .collect()
+    };
+    let sc = stress(&c, &|k| order[k] as usize);
+    let sg = stress(&g, &|k| k);
+    let epc: Vec<f64> = order.iter().map(|&k| c.eps_p[k as usize]).collect();
+    Parity {
+        displacement: rel_l2(&flat_v(&disp_g), &flat_v(&disp_c)),
+        velocity: rel_l2(&flat_v(&g.v), &flat_v(&pick(&c.v))),
+        stress: rel_l2(&sg, &sc),
+        plastic: if epc.iter().any(|&e| e > 0.0) { rel_l2(&g.eps_p, &epc) } else { 0.0 },
+        temperature: {
+            let tc: Vec<f64> = order.iter().map(|&k| c.temp[k as usize] - 293.15).collect();
+            let tg: Vec<f64> = g.temp.iter().map(|t| t - 293.15).collect();
+            if tc.iter().any(|&t| t != 0.0) { rel_l2(&tg, &tc) } else { 0.0 }
+        },
+        heated: c.temp.iter().any(|&t| t > 293.15 + 1e-9),
+        failed: (
+            c.flags.iter().filter(|&&f| f & swarf::sim::flags::FAILED != 0).count(),
+            g.flags.iter().filter(|&&f| f & swarf::sim::flags::FAILED != 0).count(),
+        ),
+    }
+}
+
+fn block(dim: &str, law: &str) -> String {
+    let size = if dim == "3d" { "[12e-6, 12e-6, 12e-6]" } else { "[40e-6, 40e-6, 0.0]" };
+    format!(
+        r#"
+name = "parity"
+[workpiece]
+dimension = "{dim}"
+size = {size}
+spacing = 1e-6
+fixed_faces = ["bottom"]
+fixed_layers = 2
+[material]
+density = 2700.0
+youngs_modulus = 70e9
+poisson_ratio = 0.33
+{law}
+[kinematics]
+end_time = 1.0
+"#
+    )
+}
+
+const BILINEAR: &str = "law = \"bilinear\"\n[material.bilinear]\nyield_stress = 200e6\ntangent_modulus = 1e9\nbeta = 0.5\n";
+const CS: &str = "law = \"cowper-symonds\"\n[material.bilinear]\nyield_stress = 200e6\ntangent_modulus = 1e9\n[material.cs]\np = 7.0\nd = 1140.0\n";
+const JC: &str = "law = \"johnson-cook\"\n[material.jc]\na = 300e6\nb = 400e6\nn = 0.4\nc = 0.02\nm = 1.0\nreference_temperature = 293.15\nmelting_temperature = 900.0\n";
+const ELASTIC: &str = "law = \"elastic\"\n";
+
+/// A swirling, compressing velocity field that drives every particle plastic within 200 steps.
+fn swirl(p: &mut Particles) {
+    let c = p.x.iter().fold(DVec3::ZERO, |a, b| a + *b) / p.len() as f64;
+    for i in 0..p.len() {
+        if p.flags[i] & swarf::sim::flags::FIX_X != 0 {
+            continue;
+        }
+        let r = p.x[i] - c;
+        let v = DVec3::new(-r.y, r.x, 0.0) * 2e7 + DVec3::new(0.0, -r.y, 0.0) * 3e7;
+        p.v[i] = if p.x[i].z == 0.0 && c.z == 0.0 { v.with_z(0.0) } else { v + DVec3::new(0.0, 0.0, r.x * 1e7) };
+    }
+}
+
+fn assert_parity(label: &str, r: Parity) {
+    println!(
+        "{label}: displacement {:.2e}, velocity {:.2e}, stress {:.2e}, plastic strain {:.2e}, temperature rise {:.2e}, failed cpu/gpu {}/{}",
+        r.displacement, r.velocity, r.stress, r.plastic, r.temperature, r.failed.0, r.failed.1
+    );
+    let (fc, fg) = r.failed;
+    assert!(
+        (fc as f64 - fg as f64).abs() <= 0.01 * fc.max(1) as f64 + 1.0,
+        "{label}: {fc} particles failed on the CPU, {fg} on the GPU"
+    );
+    for (what, v) in [
+        ("displacement", r.displacement),
+        ("velocity", r.velocity),
+        ("stress", r.stress),
+        ("plastic strain", r.plastic),
+        ("temperature rise", r.temperature),
+    ] {
+        assert!(v < 1e-3, "{label}: relative L2 difference of {what} is {v:.3e} (allowed 1e-3)");
+    }
+}
+
+#[test]
+fn parity_every_flow_law_plane_strain_and_3d() {
+    for dim in ["plane-strain", "3d"] {
+        for (name, law) in [("elastic", ELASTIC), ("bilinear", BILINEAR), ("cowper-symonds", CS), ("johnson-cook", JC)] {
+            assert_parity(&format!("{dim} {name}"), run_pair(&block(dim, law), &[], &swirl));
+        }
+    }
+}
+
+#[test]
+fn parity_with_damage_and_thermal() {
+    let damage = vec!["material.damage={ kind = \"failure-strain\", failure_strain = 0.02 }".to_string()];
+    let r = run_pair(&block("plane-strain", BILINEAR), &damage, &swirl);
+    assert!(r.failed.0 > 0, "the damage case must fail some particles");
+    assert_parity("plane-strain bilinear + failure strain", r);
+    let thermal = vec!["thermal.enabled=true".to_string()];
+    let r = run_pair(&block("plane-strain", JC), &thermal, &swirl);
+    assert!(r.heated, "plastic heating must raise the temperature in the thermal case");
+    assert_parity("plane-strain johnson-cook + plastic heating", r);
+    assert_parity("3d johnson-cook + plastic heating", run_pair(&block("3d", JC), &thermal, &swirl));
+}
