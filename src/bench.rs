@@ -137,3 +137,100 @@ pub fn run(sizes: &str, steps: u64, threads: usize) -> Result<(), String> {
     }
     Ok(())
 }
+
+/// `swarf bench --gpu`: a free plastic block (no tool: contact is not on the GPU yet) at about
+/// 10k, 100k and 1M particles in plane strain and 3-D, with the time split by pass and the
+/// GPU memory per particle. The same block runs on the CPU at the smallest size for comparison.
+pub fn run_gpu(sizes: &str, steps: u64) -> Result<(), String> {
+    use crate::sim::gpu::{GpuContext, GpuSolver};
+    let wanted: Vec<&str> = match sizes {
+        "all" => vec!["small", "medium", "large"],
+        s => s.split(',').map(str::trim).collect(),
+    };
+    let ctx = GpuContext::new().map_err(|e| e.to_string())?;
+    println!("machine: {}", machine());
+    println!("adapter: {}", ctx.describe());
+    let cases: &[(&str, &str, [usize; 3])] = &[
+        ("small", "plane-strain", [100, 100, 1]),
+        ("medium", "plane-strain", [320, 320, 1]),
+        ("large", "plane-strain", [1000, 1000, 1]),
+        ("small", "3d", [22, 22, 22]),
+        ("medium", "3d", [46, 46, 46]),
+        ("large", "3d", [100, 100, 100]),
+    ];
+    println!("case, particles, steps, wall s, particle-steps/s, GPU bytes/particle, pass split (ms/step)");
+    for (size, dim, n) in cases.iter().filter(|(s, _, _)| wanted.contains(s)) {
+        let dx = 1e-6;
+        let three = *dim == "3d";
+        let text = format!(
+            r#"
+name = "gpu-bench"
+[workpiece]
+dimension = "{dim}"
+size = [{}, {}, {}]
+spacing = {dx}
+fixed_faces = ["bottom"]
+[material]
+density = 2700.0
+youngs_modulus = 70e9
+poisson_ratio = 0.33
+law = "cowper-symonds"
+[material.bilinear]
+yield_stress = 200e6
+tangent_modulus = 1e9
+[material.cs]
+p = 7.0
+d = 1140.0
+[kinematics]
+end_time = 1.0
+"#,
+            n[0] as f64 * dx,
+            n[1] as f64 * dx,
+            if three { n[2] as f64 * dx } else { 0.0 }
+        );
+        let s = scenario::parse(&text, "gpu bench", &[]).map_err(|e| e.to_string())?;
+        let (mut p, m) = build(&s, std::path::Path::new(".")).map_err(|e| e.to_string())?;
+        let c = p.x.iter().fold(glam::DVec3::ZERO, |a, b| a + *b) / p.len() as f64;
+        for i in 0..p.len() {
+            let r = p.x[i] - c;
+            p.v[i] = glam::DVec3::new(-r.y, r.x, if three { 0.3 * r.x } else { 0.0 }) * 2e6;
+        }
+        let count = p.len();
+        if *size == "small" {
+            let mut cpu = CpuSolver::new(m.clone(), p.clone());
+            let t0 = Instant::now();
+            for _ in 0..steps {
+                cpu.step().map_err(|e| e.to_string())?;
+            }
+            let w = t0.elapsed().as_secs_f64();
+            println!(
+                "{dim} {size} on {}, {count}, {steps}, {w:.3}, {:.3e}, -, -",
+                cpu.backend_name(),
+                count as f64 * steps as f64 / w
+            );
+        }
+        let mut gpu = GpuSolver::new(ctx.device.clone(), ctx.queue.clone(), ctx.describe(), m, p)
+            .map_err(|e| e.to_string())?;
+        for _ in 0..3 {
+            gpu.step().map_err(|e| e.to_string())?;
+        }
+        let t0 = Instant::now();
+        for _ in 0..steps {
+            gpu.step().map_err(|e| e.to_string())?;
+        }
+        let wall = t0.elapsed().as_secs_f64();
+        let split_steps = (steps / 5).max(2) as u32;
+        let split = gpu.profile_passes(split_steps).map_err(|e| e.to_string())?;
+        let split_text: Vec<String> = split
+            .iter()
+            .map(|(name, t)| format!("{name} {:.3}", 1e3 * t / split_steps as f64))
+            .collect();
+        println!(
+            "{dim} {size} on gpu, {count}, {steps}, {wall:.3}, {:.3e}, {:.0}, {}",
+            count as f64 * steps as f64 / wall,
+            gpu.gpu_bytes() as f64 / count as f64,
+            split_text.join(" ")
+        );
+    }
+    Ok(())
+}

@@ -31,6 +31,9 @@ enum Command {
         /// No progress bar.
         #[arg(long)]
         quiet: bool,
+        /// Run the step on the GPU back end (see docs/perf.md for what it covers).
+        #[arg(long)]
+        gpu: bool,
     },
     /// Check a scenario file and print it with every default filled in.
     Check {
@@ -49,6 +52,9 @@ enum Command {
         /// Worker threads (0: all cores).
         #[arg(long, default_value_t = 0)]
         threads: usize,
+        /// Benchmark the GPU back end instead (about 10k, 100k and 1M particles).
+        #[arg(long)]
+        gpu: bool,
     },
     /// Run a validation case and print measured against expected (see docs/validation.md).
     Validate {
@@ -79,6 +85,7 @@ fn main() -> ExitCode {
             out,
             set,
             quiet,
+            gpu,
         }) => {
             let loaded = match scenario::load(&spec, &set) {
                 Ok(l) => l,
@@ -96,7 +103,12 @@ fn main() -> ExitCode {
                 loaded.source,
                 out.display()
             );
-            match swarf::run::run(&loaded, &out, !quiet) {
+            let backend = if gpu {
+                swarf::run::Backend::Gpu
+            } else {
+                swarf::run::Backend::Cpu
+            };
+            match swarf::run::run(&loaded, &out, !quiet, backend) {
                 Ok(report) => {
                     println!("{}", swarf::run::format_summary(&report));
                     println!("outputs: {}", out.display());
@@ -128,7 +140,12 @@ fn main() -> ExitCode {
             sizes,
             steps,
             threads,
-        }) => match swarf::bench::run(&sizes, steps, threads) {
+            gpu,
+        }) => match if gpu {
+            swarf::bench::run_gpu(&sizes, steps)
+        } else {
+            swarf::bench::run(&sizes, steps, threads)
+        } {
             Ok(()) => ExitCode::SUCCESS,
             Err(e) => {
                 eprintln!("error: {e}");

@@ -5,6 +5,7 @@ use crate::io::{write_pvd, write_vtu, RunDir, RunStatus, SnapshotWriter, StepCsv
 use crate::scenario::LoadedScenario;
 use crate::sim::analysis::{summarise, Summary};
 use crate::sim::cpu::CpuSolver;
+use crate::sim::gpu::GpuSolver;
 use crate::sim::{build, SimError, Solver, StepStats};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -36,18 +37,41 @@ fn io_err(path: &Path) -> impl Fn(std::io::Error) -> RunError + '_ {
     }
 }
 
-/// Run a scenario on the CPU back end, writing outputs under `out`.
-pub fn run(loaded: &LoadedScenario, out: &Path, progress: bool) -> Result<RunReport, RunError> {
-    let s = &loaded.scenario;
-    let (particles, model) = build(s, &loaded.base_dir)
+/// Which back end runs the step.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Backend {
+    Cpu,
+    Gpu,
+}
+
+/// Build the solver of a back end.
+pub fn make_solver(loaded: &LoadedScenario, backend: Backend) -> Result<Box<dyn Solver>, RunError> {
+    let (particles, model) = build(&loaded.scenario, &loaded.base_dir)
         .map_err(|e| RunError::Setup(format!("{}: {e}", loaded.source)))?;
-    let mut solver = CpuSolver::new(model, particles);
+    Ok(match backend {
+        Backend::Cpu => Box::new(CpuSolver::new(model, particles)),
+        Backend::Gpu => Box::new(
+            GpuSolver::with_default_adapter(model, particles)
+                .map_err(|e| RunError::Setup(format!("{}: {e}", loaded.source)))?,
+        ),
+    })
+}
+
+/// Run a scenario, writing outputs under `out`.
+pub fn run(
+    loaded: &LoadedScenario,
+    out: &Path,
+    progress: bool,
+    backend: Backend,
+) -> Result<RunReport, RunError> {
+    let s = &loaded.scenario;
+    let mut solver = make_solver(loaded, backend)?;
     let mut dir = RunDir::create(out).map_err(io_err(out))?;
     RunDir::write_atomic(&out.join("scenario-used.toml"), s.to_toml().as_bytes())
         .map_err(io_err(out))?;
     let csv_path = dir.partial("steps.csv");
     let mut csv = StepCsv::create(&csv_path).map_err(io_err(&csv_path))?;
-    let n = solver.particles.len();
+    let n = solver.particles().len();
     let store_path = dir.partial("frames.swarfsnap");
     let mut store = if s.output.store {
         Some(SnapshotWriter::create(&store_path, n).map_err(io_err(&store_path))?)
@@ -56,8 +80,8 @@ pub fn run(loaded: &LoadedScenario, out: &Path, progress: bool) -> Result<RunRep
     };
     let pvd_path = dir.partial("particles.pvd");
     let mut pvd_entries: Vec<(f64, String)> = Vec::new();
-    let end = solver.model.end_time;
-    let max_steps = solver.model.max_steps;
+    let end = solver.model().end_time;
+    let max_steps = solver.model().max_steps;
     let snap_every = end / s.output.snapshots.max(1) as f64;
     let mut next_snap = 0.0;
     let bar = if progress {
@@ -74,7 +98,7 @@ pub fn run(loaded: &LoadedScenario, out: &Path, progress: bool) -> Result<RunRep
     };
     let started = Instant::now();
     let mut history = Vec::new();
-    let snapshot = |solver: &mut CpuSolver,
+    let snapshot = |solver: &mut Box<dyn Solver>,
                     pvd_entries: &mut Vec<(f64, String)>,
                     store: &mut Option<SnapshotWriter>|
      -> Result<(), RunError> {
@@ -84,7 +108,7 @@ pub fn run(loaded: &LoadedScenario, out: &Path, progress: bool) -> Result<RunRep
         if s.output.vtk {
             let name = format!("particles_{k:04}.vtu");
             let path = out.join(&name);
-            write_vtu(&path, &solver.particles, t).map_err(|m| RunError::Io {
+            write_vtu(&path, solver.particles(), t).map_err(|m| RunError::Io {
                 path: path.display().to_string(),
                 message: m,
             })?;
@@ -94,7 +118,7 @@ pub fn run(loaded: &LoadedScenario, out: &Path, progress: bool) -> Result<RunRep
             pvd_entries.push((t, String::new()));
         }
         if let Some(st) = store.as_mut() {
-            st.frame(&solver.particles, t, step)
+            st.frame(solver.particles(), t, step)
                 .map_err(io_err(&store_path))?;
         }
         Ok(())
@@ -134,7 +158,8 @@ pub fn run(loaded: &LoadedScenario, out: &Path, progress: bool) -> Result<RunRep
     if let Some(b) = &bar {
         b.finish_and_clear();
     }
-    let summary = summarise(&solver.model, &history, &solver.particles);
+    let final_particles = solver.particles().clone();
+    let summary = summarise(solver.model(), &history, &final_particles);
     let summary_path = dir.partial("summary.toml");
     let text = toml::to_string_pretty(&summary).unwrap_or_default();
     std::fs::write(&summary_path, text).map_err(io_err(&summary_path))?;

@@ -467,6 +467,44 @@ impl GpuSolver {
         Ok(())
     }
 
+    /// Wall time of each pass over `steps` steps, each pass submitted alone and waited for
+    /// (for the benchmark's split; slower than `step`, which submits a step at once).
+    pub fn profile_passes(&mut self, steps: u32) -> Result<Vec<(&'static str, f64)>, GpuError> {
+        let mut times = vec![0.0; PASSES.len() + 1];
+        for _ in 0..steps {
+            self.params.f[2][0] = self.dt as f32;
+            self.queue
+                .write_buffer(&self.params_buf, 0, bytemuck::bytes_of(&self.params));
+            for k in 0..=PASSES.len() {
+                let t0 = std::time::Instant::now();
+                let mut enc = self.device.create_command_encoder(&Default::default());
+                if k == 0 {
+                    enc.clear_buffer(self.buffer("cell_count"), 0, None);
+                    enc.clear_buffer(self.buffer("red"), 0, None);
+                } else {
+                    let mut pass = enc.begin_compute_pass(&Default::default());
+                    pass.set_bind_group(0, &self.bind_group, &[]);
+                    pass.set_pipeline(&self.pipelines[k - 1]);
+                    let groups = if PASSES[k - 1].0 == "grid_scan" { 1 } else { self.groups };
+                    pass.dispatch_workgroups(groups, 1, 1);
+                }
+                self.queue.submit([enc.finish()]);
+                self.device
+                    .poll(wgpu::PollType::wait_indefinitely())
+                    .map_err(|e| GpuError::Readback(e.to_string()))?;
+                times[k] += t0.elapsed().as_secs_f64();
+            }
+            self.time += self.dt;
+            self.step += 1;
+            self.dirty = true;
+        }
+        let mut out = vec![("clear", times[0])];
+        for (k, (name, _)) in PASSES.iter().enumerate() {
+            out.push((name, times[k + 1]));
+        }
+        Ok(out)
+    }
+
     /// GPU memory held by this solver's buffers (bytes).
     pub fn gpu_bytes(&self) -> u64 {
         self.buffers.iter().map(|b| b.size()).sum::<u64>() + self.staging.size() + self.params_buf.size()
