@@ -35,9 +35,8 @@ fn run_pair(text: &str, overrides: &[String], init: &dyn Fn(&mut Particles)) -> 
     init(&mut p);
     let x0 = p.x.clone();
     let mut cpu = CpuSolver::new(m.clone(), p.clone());
-    let mut gpu = GpuSolver::with_default_adapter(m, p).unwrap_or_else(|e| {
-        panic!("GPU back end unavailable: {e}")
-    });
+    let mut gpu = GpuSolver::with_default_adapter(m, p)
+        .unwrap_or_else(|e| panic!("GPU back end unavailable: {e}"));
     for _ in 0..200 {
         cpu.step().unwrap();
         gpu.step().unwrap();
@@ -54,7 +53,9 @@ fn run_pair(text: &str, overrides: &[String], init: &dyn Fn(&mut Particles)) -> 
         (0..p.len())
             .flat_map(|k| {
                 let s = p.stress(idx(k));
-                [s.x_axis.x, s.y_axis.y, s.z_axis.z, s.y_axis.x, s.z_axis.x, s.z_axis.y]
+                [
+                    s.x_axis.x, s.y_axis.y, s.z_axis.z, s.y_axis.x, s.z_axis.x, s.z_axis.y,
+                ]
             })
             .collect()
     };
@@ -65,22 +66,40 @@ fn run_pair(text: &str, overrides: &[String], init: &dyn Fn(&mut Particles)) -> 
         displacement: rel_l2(&flat_v(&disp_g), &flat_v(&disp_c)),
         velocity: rel_l2(&flat_v(&g.v), &flat_v(&pick(&c.v))),
         stress: rel_l2(&sg, &sc),
-        plastic: if epc.iter().any(|&e| e > 0.0) { rel_l2(&g.eps_p, &epc) } else { 0.0 },
+        plastic: if epc.iter().any(|&e| e > 0.0) {
+            rel_l2(&g.eps_p, &epc)
+        } else {
+            0.0
+        },
         temperature: {
             let tc: Vec<f64> = order.iter().map(|&k| c.temp[k as usize] - 293.15).collect();
             let tg: Vec<f64> = g.temp.iter().map(|t| t - 293.15).collect();
-            if tc.iter().any(|&t| t != 0.0) { rel_l2(&tg, &tc) } else { 0.0 }
+            if tc.iter().any(|&t| t != 0.0) {
+                rel_l2(&tg, &tc)
+            } else {
+                0.0
+            }
         },
         heated: c.temp.iter().any(|&t| t > 293.15 + 1e-9),
         failed: (
-            c.flags.iter().filter(|&&f| f & swarf::sim::flags::FAILED != 0).count(),
-            g.flags.iter().filter(|&&f| f & swarf::sim::flags::FAILED != 0).count(),
+            c.flags
+                .iter()
+                .filter(|&&f| f & swarf::sim::flags::FAILED != 0)
+                .count(),
+            g.flags
+                .iter()
+                .filter(|&&f| f & swarf::sim::flags::FAILED != 0)
+                .count(),
         ),
     }
 }
 
 fn block(dim: &str, law: &str) -> String {
-    let size = if dim == "3d" { "[12e-6, 12e-6, 12e-6]" } else { "[40e-6, 40e-6, 0.0]" };
+    let size = if dim == "3d" {
+        "[12e-6, 12e-6, 12e-6]"
+    } else {
+        "[40e-6, 40e-6, 0.0]"
+    };
     format!(
         r#"
 name = "parity"
@@ -115,7 +134,11 @@ fn swirl(p: &mut Particles) {
         }
         let r = p.x[i] - c;
         let v = DVec3::new(-r.y, r.x, 0.0) * 2e7 + DVec3::new(0.0, -r.y, 0.0) * 3e7;
-        p.v[i] = if p.x[i].z == 0.0 && c.z == 0.0 { v.with_z(0.0) } else { v + DVec3::new(0.0, 0.0, r.x * 1e7) };
+        p.v[i] = if p.x[i].z == 0.0 && c.z == 0.0 {
+            v.with_z(0.0)
+        } else {
+            v + DVec3::new(0.0, 0.0, r.x * 1e7)
+        };
     }
 }
 
@@ -136,28 +159,46 @@ fn assert_parity(label: &str, r: Parity) {
         ("plastic strain", r.plastic),
         ("temperature rise", r.temperature),
     ] {
-        assert!(v < 1e-3, "{label}: relative L2 difference of {what} is {v:.3e} (allowed 1e-3)");
+        assert!(
+            v < 1e-3,
+            "{label}: relative L2 difference of {what} is {v:.3e} (allowed 1e-3)"
+        );
     }
 }
 
 #[test]
 fn parity_every_flow_law_plane_strain_and_3d() {
     for dim in ["plane-strain", "3d"] {
-        for (name, law) in [("elastic", ELASTIC), ("bilinear", BILINEAR), ("cowper-symonds", CS), ("johnson-cook", JC)] {
-            assert_parity(&format!("{dim} {name}"), run_pair(&block(dim, law), &[], &swirl));
+        for (name, law) in [
+            ("elastic", ELASTIC),
+            ("bilinear", BILINEAR),
+            ("cowper-symonds", CS),
+            ("johnson-cook", JC),
+        ] {
+            assert_parity(
+                &format!("{dim} {name}"),
+                run_pair(&block(dim, law), &[], &swirl),
+            );
         }
     }
 }
 
 #[test]
 fn parity_with_damage_and_thermal() {
-    let damage = vec!["material.damage={ kind = \"failure-strain\", failure_strain = 0.02 }".to_string()];
+    let damage =
+        vec!["material.damage={ kind = \"failure-strain\", failure_strain = 0.02 }".to_string()];
     let r = run_pair(&block("plane-strain", BILINEAR), &damage, &swirl);
     assert!(r.failed.0 > 0, "the damage case must fail some particles");
     assert_parity("plane-strain bilinear + failure strain", r);
     let thermal = vec!["thermal.enabled=true".to_string()];
     let r = run_pair(&block("plane-strain", JC), &thermal, &swirl);
-    assert!(r.heated, "plastic heating must raise the temperature in the thermal case");
+    assert!(
+        r.heated,
+        "plastic heating must raise the temperature in the thermal case"
+    );
     assert_parity("plane-strain johnson-cook + plastic heating", r);
-    assert_parity("3d johnson-cook + plastic heating", run_pair(&block("3d", JC), &thermal, &swirl));
+    assert_parity(
+        "3d johnson-cook + plastic heating",
+        run_pair(&block("3d", JC), &thermal, &swirl),
+    );
 }

@@ -165,7 +165,10 @@ impl CpuSolver {
         }
         let dt = self.dt;
         let mech = self.model.scenario.solver.mechanics;
-        if self.step % self.model.scenario.solver.resort_every == 0 {
+        if self
+            .step
+            .is_multiple_of(self.model.scenario.solver.resort_every)
+        {
             self.resort()?;
         }
         self.build_neighbours()?;

@@ -32,13 +32,25 @@ struct Params {
 }
 
 const PASSES: &[(&str, &str)] = &[
-    ("grid_count", include_str!("../../../shaders/grid_count.wgsl")),
+    (
+        "grid_count",
+        include_str!("../../../shaders/grid_count.wgsl"),
+    ),
     ("grid_scan", include_str!("../../../shaders/grid_scan.wgsl")),
-    ("grid_scatter", include_str!("../../../shaders/grid_scatter.wgsl")),
-    ("correction", include_str!("../../../shaders/correction.wgsl")),
+    (
+        "grid_scatter",
+        include_str!("../../../shaders/grid_scatter.wgsl"),
+    ),
+    (
+        "correction",
+        include_str!("../../../shaders/correction.wgsl"),
+    ),
     ("forces", include_str!("../../../shaders/forces.wgsl")),
     ("kick", include_str!("../../../shaders/kick.wgsl")),
-    ("velocity_gradient", include_str!("../../../shaders/velocity_gradient.wgsl")),
+    (
+        "velocity_gradient",
+        include_str!("../../../shaders/velocity_gradient.wgsl"),
+    ),
     ("update", include_str!("../../../shaders/update.wgsl")),
     ("drift", include_str!("../../../shaders/drift.wgsl")),
 ];
@@ -68,7 +80,9 @@ pub struct GpuSolver {
 }
 
 fn unsupported(field: &str, why: &str) -> GpuError {
-    GpuError::Unsupported(format!("`{field}`: {why} is not on the GPU back end yet (issue 3); run without --gpu"))
+    GpuError::Unsupported(format!(
+        "`{field}`: {why} is not on the GPU back end yet (issue 3); run without --gpu"
+    ))
 }
 
 impl GpuSolver {
@@ -88,10 +102,16 @@ impl GpuSolver {
             return Err(unsupported("thermal.conduction", "heat conduction"));
         }
         if model.material.youngs_of_t.is_some() {
-            return Err(unsupported("material.elastic_temperature", "a temperature-dependent Young's modulus"));
+            return Err(unsupported(
+                "material.elastic_temperature",
+                "a temperature-dependent Young's modulus",
+            ));
         }
         if s.thermal.enabled && !matches!(model.material.specific_heat, Property::Constant { .. }) {
-            return Err(unsupported("material.specific_heat", "a temperature-dependent specific heat"));
+            return Err(unsupported(
+                "material.specific_heat",
+                "a temperature-dependent specific heat",
+            ));
         }
         if !s.solver.mechanics {
             return Err(unsupported("solver.mechanics", "a heat-only run"));
@@ -111,7 +131,12 @@ impl GpuSolver {
         let (g, kb) = mat.moduli(s.workpiece.initial_temperature);
         let (law, f5, f6a, f7, f8, has_cs) = match mat.flow {
             FlowLaw::Elastic => (0, [0.0; 4], [0.0, 0.0], [0.0; 4], [0.0; 4], 0),
-            FlowLaw::Bilinear { sigma0, ep, beta, cs } => (
+            FlowLaw::Bilinear {
+                sigma0,
+                ep,
+                beta,
+                cs,
+            } => (
                 1,
                 [sigma0 as f32, ep as f32, beta as f32, 0.0],
                 cs.map_or([1.0, 1.0], |(p, d)| [p as f32, d as f32]),
@@ -119,7 +144,16 @@ impl GpuSolver {
                 [0.0; 4],
                 cs.is_some() as u32,
             ),
-            FlowLaw::JohnsonCook { a, b, n, c, m, eps0, t_ref, t_melt } => (
+            FlowLaw::JohnsonCook {
+                a,
+                b,
+                n,
+                c,
+                m,
+                eps0,
+                t_ref,
+                t_melt,
+            } => (
                 2,
                 [0.0; 4],
                 [1.0, 1.0],
@@ -153,7 +187,12 @@ impl GpuSolver {
                 [s.thermal.enabled as u32, groups, 0, 0],
             ],
             f: [
-                [k.h as f32, cell as f32, norm as f32, k.w(model.spacing) as f32],
+                [
+                    k.h as f32,
+                    cell as f32,
+                    norm as f32,
+                    k.w(model.spacing) as f32,
+                ],
                 [0.0, 0.0, 0.0, cell as f32],
                 [0.0, mat.rho0 as f32, g as f32, kb as f32],
                 [
@@ -185,16 +224,80 @@ impl GpuSolver {
         let v4 = |f: &dyn Fn(usize) -> [f32; 4]| -> Vec<[f32; 4]> { (0..p.len()).map(f).collect() };
         let rel = |x: DVec3| (x - origin).as_vec3();
         let init: Vec<(&str, Vec<u8>)> = vec![
-            ("pos", bytemuck::cast_slice(&v4(&|i| { let x = rel(p.x[i]); [x.x, x.y, x.z, p.m[i] as f32] })).to_vec()),
-            ("vel", bytemuck::cast_slice(&v4(&|i| { let v = p.v[i].as_vec3(); [v.x, v.y, v.z, p.rho[i] as f32] })).to_vec()),
-            ("s_a", bytemuck::cast_slice(&v4(&|i| sym_a(&p.s[i]))).to_vec()),
-            ("s_b", bytemuck::cast_slice(&v4(&|i| { let s = &p.s[i]; [s.z_axis.x as f32, s.z_axis.y as f32, p.p[i] as f32, p.eps_p[i] as f32] })).to_vec()),
-            ("back_a", bytemuck::cast_slice(&v4(&|i| sym_a(&p.back[i]))).to_vec()),
-            ("back_b", bytemuck::cast_slice(&v4(&|i| { let s = &p.back[i]; [s.z_axis.x as f32, s.z_axis.y as f32, p.eps_p_rate[i] as f32, p.strain_rate[i] as f32] })).to_vec()),
-            ("aux", bytemuck::cast_slice(&v4(&|i| [p.temp[i] as f32, p.e[i] as f32, p.damage[i] as f32, f32::from_bits(p.flags[i] as u32)])).to_vec()),
-            ("vfix", bytemuck::cast_slice(&v4(&|i| { let v = p.v_fixed[i].as_vec3(); [v.x, v.y, v.z, 0.0] })).to_vec()),
+            (
+                "pos",
+                bytemuck::cast_slice(&v4(&|i| {
+                    let x = rel(p.x[i]);
+                    [x.x, x.y, x.z, p.m[i] as f32]
+                }))
+                .to_vec(),
+            ),
+            (
+                "vel",
+                bytemuck::cast_slice(&v4(&|i| {
+                    let v = p.v[i].as_vec3();
+                    [v.x, v.y, v.z, p.rho[i] as f32]
+                }))
+                .to_vec(),
+            ),
+            (
+                "s_a",
+                bytemuck::cast_slice(&v4(&|i| sym_a(&p.s[i]))).to_vec(),
+            ),
+            (
+                "s_b",
+                bytemuck::cast_slice(&v4(&|i| {
+                    let s = &p.s[i];
+                    [
+                        s.z_axis.x as f32,
+                        s.z_axis.y as f32,
+                        p.p[i] as f32,
+                        p.eps_p[i] as f32,
+                    ]
+                }))
+                .to_vec(),
+            ),
+            (
+                "back_a",
+                bytemuck::cast_slice(&v4(&|i| sym_a(&p.back[i]))).to_vec(),
+            ),
+            (
+                "back_b",
+                bytemuck::cast_slice(&v4(&|i| {
+                    let s = &p.back[i];
+                    [
+                        s.z_axis.x as f32,
+                        s.z_axis.y as f32,
+                        p.eps_p_rate[i] as f32,
+                        p.strain_rate[i] as f32,
+                    ]
+                }))
+                .to_vec(),
+            ),
+            (
+                "aux",
+                bytemuck::cast_slice(&v4(&|i| {
+                    [
+                        p.temp[i] as f32,
+                        p.e[i] as f32,
+                        p.damage[i] as f32,
+                        f32::from_bits(p.flags[i] as u32),
+                    ]
+                }))
+                .to_vec(),
+            ),
+            (
+                "vfix",
+                bytemuck::cast_slice(&v4(&|i| {
+                    let v = p.v_fixed[i].as_vec3();
+                    [v.x, v.y, v.z, 0.0]
+                }))
+                .to_vec(),
+            ),
         ];
-        let storage = wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::COPY_SRC;
+        let storage = wgpu::BufferUsages::STORAGE
+            | wgpu::BufferUsages::COPY_DST
+            | wgpu::BufferUsages::COPY_SRC;
         let mut buffers: Vec<wgpu::Buffer> = init
             .iter()
             .map(|(name, bytes)| {
@@ -334,15 +437,35 @@ impl GpuSolver {
         let p = &self.particles;
         let mat = &self.model.material;
         let c = (0..p.len())
-            .map(|i| mat.wave_speed(p.temp[i]) * (p.rho[i] / mat.rho0).max(1.0).sqrt() + p.v[i].length())
+            .map(|i| {
+                mat.wave_speed(p.temp[i]) * (p.rho[i] / mat.rho0).max(1.0).sqrt() + p.v[i].length()
+            })
             .fold(0.0, f64::max);
         self.model.scenario.solver.cfl * self.model.kernel.h / c.max(1e-30)
     }
 
     fn buffer(&self, name: &str) -> &wgpu::Buffer {
         let names = [
-            "pos", "vel", "s_a", "s_b", "back_a", "back_b", "aux", "vfix", "acc", "minv", "art", "gradv",
-            "grade", "xsph", "cell_count", "cell_start", "sorted", "cell_of", "red", "partials",
+            "pos",
+            "vel",
+            "s_a",
+            "s_b",
+            "back_a",
+            "back_b",
+            "aux",
+            "vfix",
+            "acc",
+            "minv",
+            "art",
+            "gradv",
+            "grade",
+            "xsph",
+            "cell_count",
+            "cell_start",
+            "sorted",
+            "cell_of",
+            "red",
+            "partials",
         ];
         &self.buffers[names.iter().position(|n| *n == name).expect("buffer name")]
     }
@@ -375,7 +498,8 @@ impl GpuSolver {
     fn do_step(&mut self) -> Result<StepStats, SimError> {
         let dt = self.dt;
         self.params.f[2][0] = dt as f32;
-        self.queue.write_buffer(&self.params_buf, 0, bytemuck::bytes_of(&self.params));
+        self.queue
+            .write_buffer(&self.params_buf, 0, bytemuck::bytes_of(&self.params));
         let mut enc = self.device.create_command_encoder(&Default::default());
         enc.clear_buffer(self.buffer("cell_count"), 0, None);
         enc.clear_buffer(self.buffer("red"), 0, None);
@@ -392,11 +516,13 @@ impl GpuSolver {
         enc.copy_buffer_to_buffer(self.buffer("partials"), 0, &self.staging, 0, partial_bytes);
         enc.copy_buffer_to_buffer(self.buffer("red"), 0, &self.staging, partial_bytes, 16);
         self.queue.submit([enc.finish()]);
-        let bytes = self.map_staging(partial_bytes + 16).map_err(|e| SimError::Neighbours {
-            step: self.step,
-            time: self.time,
-            message: e.to_string(),
-        })?;
+        let bytes = self
+            .map_staging(partial_bytes + 16)
+            .map_err(|e| SimError::Neighbours {
+                step: self.step,
+                time: self.time,
+                message: e.to_string(),
+            })?;
         let parts: &[[f32; 4]] = bytemuck::cast_slice(&bytes[..partial_bytes as usize]);
         let (mut ke, mut ie, mut dwp) = (0.0f64, 0.0f64, 0.0f64);
         for p in parts {
@@ -405,7 +531,9 @@ impl GpuSolver {
             dwp += p[2] as f64;
         }
         let max_speed = f32::from_bits(u32::from_le_bytes(
-            bytes[partial_bytes as usize..partial_bytes as usize + 4].try_into().unwrap(),
+            bytes[partial_bytes as usize..partial_bytes as usize + 4]
+                .try_into()
+                .unwrap(),
         )) as f64;
         self.time += dt;
         self.step += 1;
@@ -485,7 +613,11 @@ impl GpuSolver {
                     let mut pass = enc.begin_compute_pass(&Default::default());
                     pass.set_bind_group(0, &self.bind_group, &[]);
                     pass.set_pipeline(&self.pipelines[k - 1]);
-                    let groups = if PASSES[k - 1].0 == "grid_scan" { 1 } else { self.groups };
+                    let groups = if PASSES[k - 1].0 == "grid_scan" {
+                        1
+                    } else {
+                        self.groups
+                    };
                     pass.dispatch_workgroups(groups, 1, 1);
                 }
                 self.queue.submit([enc.finish()]);
@@ -507,7 +639,9 @@ impl GpuSolver {
 
     /// GPU memory held by this solver's buffers (bytes).
     pub fn gpu_bytes(&self) -> u64 {
-        self.buffers.iter().map(|b| b.size()).sum::<u64>() + self.staging.size() + self.params_buf.size()
+        self.buffers.iter().map(|b| b.size()).sum::<u64>()
+            + self.staging.size()
+            + self.params_buf.size()
     }
 
     pub fn cells(&self) -> u32 {
@@ -516,12 +650,28 @@ impl GpuSolver {
 }
 
 fn sym_a(s: &DMat3) -> [f32; 4] {
-    [s.x_axis.x as f32, s.y_axis.y as f32, s.z_axis.z as f32, s.y_axis.x as f32]
+    [
+        s.x_axis.x as f32,
+        s.y_axis.y as f32,
+        s.z_axis.z as f32,
+        s.y_axis.x as f32,
+    ]
 }
 
 fn sym_from(a: [f32; 4], b: [f32; 4]) -> DMat3 {
-    let (xx, yy, zz, xy, xz, yz) = (a[0] as f64, a[1] as f64, a[2] as f64, a[3] as f64, b[0] as f64, b[1] as f64);
-    DMat3::from_cols(DVec3::new(xx, xy, xz), DVec3::new(xy, yy, yz), DVec3::new(xz, yz, zz))
+    let (xx, yy, zz, xy, xz, yz) = (
+        a[0] as f64,
+        a[1] as f64,
+        a[2] as f64,
+        a[3] as f64,
+        b[0] as f64,
+        b[1] as f64,
+    );
+    DMat3::from_cols(
+        DVec3::new(xx, xy, xz),
+        DVec3::new(xy, yy, yz),
+        DVec3::new(xz, yz, zz),
+    )
 }
 
 impl Solver for GpuSolver {
