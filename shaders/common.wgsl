@@ -17,6 +17,11 @@ struct Params {
     f8: vec4<f32>,  // JC m, eps0, T_ref, T_melt
     f9: vec4<f32>,  // EOS gamma0, d1, d2, d3
     f10: vec4<f32>, // d4, d5, failure strain or tensile strength, 0
+    u4: vec4<u32>,  // tool on, triangle count, 0, 0
+    f11: vec4<f32>, // tool offset from the local origin xyz, contact offset (m)
+    f12: vec4<f32>, // tool velocity xyz, penalty factor
+    f13: vec4<f32>, // tool mesh lower corner (tool frame) xyz, friction coefficient
+    f14: vec4<f32>, // tool mesh upper corner (tool frame) xyz, friction heat fraction
 }
 
 @group(0) @binding(0) var<uniform> P: Params;
@@ -38,14 +43,17 @@ struct Params {
 @group(0) @binding(16) var<storage, read_write> cell_start: array<u32>;
 @group(0) @binding(17) var<storage, read_write> sorted: array<u32>;
 @group(0) @binding(18) var<storage, read_write> cell_of: array<u32>;
-@group(0) @binding(19) var<storage, read_write> red: array<atomic<u32>>;  // [0] max signal speed (f32 bits)
+@group(0) @binding(19) var<storage, read_write> red: array<atomic<u32>>;  // max signal speed, von Mises, temperature, pressure (f32 bits)
 @group(0) @binding(20) var<storage, read_write> partials: array<vec4<f32>>; // per workgroup: KE, IE, plastic work
+@group(0) @binding(21) var<storage, read_write> tri: array<vec4<f32>>;      // per triangle: a, b, c, n_face, n_e0..2, n_v0..2
+@group(0) @binding(22) var<storage, read_write> cpart: array<vec4<f32>>;    // per workgroup: force on tool xyz + friction work, stored energy + count
 
 const FIX_X: u32 = 1u;
 const FIX_Y: u32 = 2u;
 const FIX_Z: u32 = 4u;
 const FIX_T: u32 = 8u;
 const FAILED: u32 = 16u;
+const CONTACT: u32 = 32u;
 
 fn n_particles() -> u32 { return P.u0.x; }
 fn flags_of(i: u32) -> u32 { return bitcast<u32>(aux[i].w); }

@@ -156,6 +156,10 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(local_invocation
         back_b[i] = vec4<f32>(back[2].x, back[2].y, d_eps / dt, rate);
         aux[i] = vec4<f32>(t, e, dmg, bitcast<f32>(f));
         contrib = vec2<f32>(pos[i].w * e, pos[i].w * d_wp);
+        // Peaks as f32 bits (non-negative values order like their bit patterns).
+        atomicMax(&red[1], bitcast<u32>(von_mises(s_new)));
+        atomicMax(&red[2], bitcast<u32>(max(t, 0.0)));
+        atomicMax(&red[3], bitcast<u32>(max(p_new, 0.0)));
     }
     sums[lid.x] = contrib;
     workgroupBarrier();

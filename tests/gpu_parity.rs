@@ -202,3 +202,143 @@ fn parity_with_damage_and_thermal() {
         run_pair(&block("3d", JC), &thermal, &swirl),
     );
 }
+
+/// Tool contact and friction: the silk cut at coarse resolution with the tool moving fast
+/// into the workpiece; state and tool-force history on both back ends.
+fn cut_pair(scenario: &str, overrides: &[&str], steps: usize) -> (Parity, f64, f64) {
+    let mut sets: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
+    sets.push("kinematics.start_gap=0.0".into());
+    let loaded = swarf::scenario::load(scenario, &sets).unwrap();
+    let (p, m) = build(&loaded.scenario, &loaded.base_dir).unwrap();
+    let x0 = p.x.clone();
+    let mut cpu = CpuSolver::new(m.clone(), p.clone());
+    let mut gpu = GpuSolver::with_default_adapter(m, p)
+        .unwrap_or_else(|e| panic!("GPU back end unavailable: {e}"));
+    let (mut fc, mut fg) = (Vec::new(), Vec::new());
+    for k in 0..steps {
+        let _ = k;
+        let (a, b) = (cpu.step().unwrap(), gpu.step().unwrap());
+        if k == steps - 1 {
+            let rel = |x: f64, y: f64| (x - y).abs() / x.abs().max(1e-300);
+            assert!(
+                rel(a.max_von_mises, b.max_von_mises) < 1e-3,
+                "peak von Mises {} vs {}",
+                a.max_von_mises,
+                b.max_von_mises
+            );
+            assert!(
+                a.particles_in_contact.abs_diff(b.particles_in_contact) <= 1,
+                "contact counts differ"
+            );
+        }
+        fc.push(a.tool_force);
+        fg.push(b.tool_force);
+    }
+    // Force history: the largest difference of the running mean over the last half, relative
+    // to the mean cutting force.
+    let half = steps / 2;
+    let mean = |f: &[DVec3]| f.iter().fold(DVec3::ZERO, |a, b| a + *b) / f.len() as f64;
+    let (mc, mg) = (mean(&fc[half..]), mean(&fg[half..]));
+    let force_diff = (mc - mg).length() / mc.length();
+    let c = cpu.particles().clone();
+    let order = c.index_of_ids();
+    let g = gpu.particles().clone();
+    let cx: Vec<DVec3> = order.iter().map(|&k| c.x[k as usize]).collect();
+    let cv: Vec<DVec3> = order.iter().map(|&k| c.v[k as usize]).collect();
+    let dc: Vec<DVec3> = cx.iter().zip(&x0).map(|(a, b)| *a - *b).collect();
+    let dg: Vec<DVec3> = g.x.iter().zip(&x0).map(|(a, b)| *a - *b).collect();
+    let sc: Vec<f64> = order
+        .iter()
+        .flat_map(|&k| {
+            let s = c.stress(k as usize);
+            [s.x_axis.x, s.y_axis.y, s.z_axis.z, s.y_axis.x]
+        })
+        .collect();
+    let sg: Vec<f64> = (0..g.len())
+        .flat_map(|k| {
+            let s = g.stress(k);
+            [s.x_axis.x, s.y_axis.y, s.z_axis.z, s.y_axis.x]
+        })
+        .collect();
+    let epc: Vec<f64> = order.iter().map(|&k| c.eps_p[k as usize]).collect();
+    let tc: Vec<f64> = order
+        .iter()
+        .map(|&k| c.temp[k as usize] - c.temp[k as usize].min(293.15))
+        .collect();
+    let tg: Vec<f64> = g.temp.iter().map(|t| t - t.min(293.15)).collect();
+    let r = Parity {
+        displacement: rel_l2(&flat_v(&dg), &flat_v(&dc)),
+        velocity: rel_l2(&flat_v(&g.v), &flat_v(&cv)),
+        stress: rel_l2(&sg, &sc),
+        plastic: rel_l2(&g.eps_p, &epc),
+        temperature: if tc.iter().any(|&t| t > 0.0) {
+            rel_l2(&tg, &tc)
+        } else {
+            0.0
+        },
+        heated: tc.iter().any(|&t| t > 0.0),
+        failed: (0, 0),
+    };
+    (r, force_diff, mc.x)
+}
+
+#[test]
+fn parity_with_tool_contact_friction_and_friction_heat() {
+    let (r, force_diff, fc) = cut_pair(
+        "silk-orthogonal",
+        &[
+            "workpiece.spacing=0.4e-6",
+            "workpiece.size=[8e-6, 6e-6, 0.0]",
+            "kinematics.cutting_speed=50",
+            "thermal.enabled=true",
+            "thermal.friction_heat_fraction=0.5",
+        ],
+        200,
+    );
+    println!("cut: force history difference {force_diff:.2e}, mean cutting force {fc:.3e} N");
+    assert!(
+        fc > 0.0,
+        "the tool must be cutting: mean cutting force {fc}"
+    );
+    assert!(r.heated, "friction must heat the workpiece");
+    assert!(
+        force_diff < 0.01,
+        "tool-force histories differ by {:.2} %",
+        100.0 * force_diff
+    );
+    assert_parity("plane-strain cut with contact and friction", r);
+}
+
+#[test]
+fn parity_3d_scratch_with_a_grain() {
+    let (r, force_diff, fc) = cut_pair(
+        "silk-orthogonal",
+        &[
+            "workpiece.dimension=\"3d\"",
+            "workpiece.size=[8e-6, 4e-6, 6e-6]",
+            "workpiece.spacing=0.5e-6",
+            "workpiece.fixed_faces=[\"bottom\", \"left\"]",
+            "tool.kind=\"grain\"",
+            "tool.flat_width=2e-6",
+            "tool.flat_length=3e-6",
+            "tool.rake_angle_deg=-20",
+            "tool.height=3e-6",
+            "kinematics.depth_of_cut=1e-6",
+            "kinematics.cutting_speed=50",
+        ],
+        200,
+    );
+    println!(
+        "3-D scratch: force history difference {force_diff:.2e}, mean cutting force {fc:.3e} N"
+    );
+    assert!(
+        fc > 0.0,
+        "the grain must be cutting: mean cutting force {fc}"
+    );
+    assert!(
+        force_diff < 0.01,
+        "tool-force histories differ by {:.2} %",
+        100.0 * force_diff
+    );
+    assert_parity("3-D scratch with a grain", r);
+}

@@ -262,6 +262,27 @@ impl TriMesh {
         hits % 2 == 1
     }
 
+    /// Ten vec4 per triangle for the GPU contact pass: the three vertices, the face normal,
+    /// the three edge pseudonormals (edges a-b, b-c, c-a... in the order the closest-point
+    /// features are numbered: ab, bc, ca) and the three vertex pseudonormals.
+    pub fn gpu_records(&self) -> Vec<[f32; 4]> {
+        let v4 = |v: DVec3| [v.x as f32, v.y as f32, v.z as f32, 0.0];
+        let mut out = Vec::with_capacity(10 * self.triangles.len());
+        for (ti, t) in self.triangles.iter().enumerate() {
+            for &k in t {
+                out.push(v4(self.vertices[k as usize]));
+            }
+            out.push(v4(self.face_normal[ti]));
+            for k in 0..3 {
+                out.push(v4(self.edge_normal[3 * ti + k]));
+            }
+            for &k in t {
+                out.push(v4(self.vertex_normal[k as usize]));
+            }
+        }
+        out
+    }
+
     pub fn translated(&self, by: DVec3) -> Vec<DVec3> {
         self.vertices.iter().map(|v| *v + by).collect()
     }

@@ -6,15 +6,16 @@
 //!
 //! Present scope (issue 3 is open): plane strain and 3-D, every flow law, damage, both
 //! equations of state, artificial viscosity and stress, XSPH, the Randles-Libersky correction,
-//! plastic heating with constant properties. Not yet on the GPU: tool contact and friction,
-//! heat conduction, temperature-dependent E and c_p; a model that needs them is refused with
-//! a message naming the field.
+//! penalty contact with Coulomb friction against the tool mesh (brute force over its
+//! triangles), plastic and friction heating with constant properties. Not yet on the GPU: heat
+//! conduction and temperature-dependent E and c_p; a model that needs them is refused with a
+//! message naming the field.
 
 mod context;
 
 pub use context::{GpuContext, GpuError};
 
-use super::particles::{flags, Particles};
+use super::particles::Particles;
 use super::setup::Model;
 use super::{SimError, Solver, StepStats};
 use crate::material::{DamageModel, EquationOfState, FlowLaw};
@@ -29,6 +30,8 @@ const WG: u32 = 256;
 struct Params {
     u: [[u32; 4]; 4],
     f: [[f32; 4]; 11],
+    u4: [u32; 4],
+    tool: [[f32; 4]; 4],
 }
 
 const PASSES: &[(&str, &str)] = &[
@@ -46,6 +49,7 @@ const PASSES: &[(&str, &str)] = &[
         include_str!("../../../shaders/correction.wgsl"),
     ),
     ("forces", include_str!("../../../shaders/forces.wgsl")),
+    ("contact", include_str!("../../../shaders/contact.wgsl")),
     ("kick", include_str!("../../../shaders/kick.wgsl")),
     (
         "velocity_gradient",
@@ -76,6 +80,8 @@ pub struct GpuSolver {
     step: u64,
     dt: f64,
     plastic_work: f64,
+    friction_work: f64,
+    external_work: f64,
     dirty: bool,
 }
 
@@ -95,9 +101,6 @@ impl GpuSolver {
         particles: Particles,
     ) -> Result<Self, GpuError> {
         let s = &model.scenario;
-        if model.tool.is_some() {
-            return Err(unsupported("tool", "tool contact"));
-        }
         if s.thermal.enabled && s.thermal.conduction != Conduction::None {
             return Err(unsupported("thermal.conduction", "heat conduction"));
         }
@@ -214,6 +217,16 @@ impl GpuSolver {
                 [gamma0 as f32, d[0] as f32, d[1] as f32, d[2] as f32],
                 [d[3] as f32, d[4] as f32, dlim as f32, 0.0],
             ],
+            u4: [
+                model.tool.is_some() as u32,
+                model
+                    .tool
+                    .as_ref()
+                    .map_or(0, |t| t.mesh.triangles.len() as u32),
+                0,
+                0,
+            ],
+            tool: tool_params(&model, origin),
         };
         let params_buf = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("params"),
@@ -295,6 +308,10 @@ impl GpuSolver {
                 .to_vec(),
             ),
         ];
+        let tri_records = model
+            .tool
+            .as_ref()
+            .map_or_else(|| vec![[0.0f32; 4]; 10], |t| t.mesh.gpu_records());
         let storage = wgpu::BufferUsages::STORAGE
             | wgpu::BufferUsages::COPY_DST
             | wgpu::BufferUsages::COPY_SRC;
@@ -309,7 +326,7 @@ impl GpuSolver {
             })
             .collect();
         let nn = n.max(1) as u64;
-        let sizes: [(&str, u64); 12] = [
+        let sizes: [(&str, u64); 13] = [
             ("acc", 16 * nn),
             ("minv", 48 * nn),
             ("art", 48 * nn),
@@ -322,8 +339,19 @@ impl GpuSolver {
             ("cell_of", 4 * nn),
             ("red", 16),
             ("partials", 16 * groups as u64),
+            ("cpart", 32 * groups as u64),
         ];
         for (name, size) in sizes {
+            if name == "cpart" {
+                // The tool's triangles sit between `partials` and `cpart` (binding 21).
+                buffers.push(
+                    device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                        label: Some("tri"),
+                        contents: bytemuck::cast_slice(&tri_records),
+                        usage: storage,
+                    }),
+                );
+            }
             buffers.push(device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some(name),
                 size,
@@ -396,7 +424,7 @@ impl GpuSolver {
             .collect();
         let staging = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("staging"),
-            size: (48 * nn).max(16 * groups as u64 + 16),
+            size: (48 * nn).max(48 * groups as u64 + 16),
             usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
@@ -420,6 +448,8 @@ impl GpuSolver {
             step: 0,
             dt: 0.0,
             plastic_work: 0.0,
+            friction_work: 0.0,
+            external_work: 0.0,
             dirty: false,
         };
         solver.dt = solver.initial_dt();
@@ -466,7 +496,10 @@ impl GpuSolver {
             "cell_of",
             "red",
             "partials",
+            "tri",
+            "cpart",
         ];
+        debug_assert_eq!(names.len(), self.buffers.len());
         &self.buffers[names.iter().position(|n| *n == name).expect("buffer name")]
     }
 
@@ -498,6 +531,7 @@ impl GpuSolver {
     fn do_step(&mut self) -> Result<StepStats, SimError> {
         let dt = self.dt;
         self.params.f[2][0] = dt as f32;
+        self.params.tool = tool_params(&self.model, self.origin);
         self.queue
             .write_buffer(&self.params_buf, 0, bytemuck::bytes_of(&self.params));
         let mut enc = self.device.create_command_encoder(&Default::default());
@@ -515,9 +549,16 @@ impl GpuSolver {
         let partial_bytes = 16 * self.groups as u64;
         enc.copy_buffer_to_buffer(self.buffer("partials"), 0, &self.staging, 0, partial_bytes);
         enc.copy_buffer_to_buffer(self.buffer("red"), 0, &self.staging, partial_bytes, 16);
+        enc.copy_buffer_to_buffer(
+            self.buffer("cpart"),
+            0,
+            &self.staging,
+            partial_bytes + 16,
+            2 * partial_bytes,
+        );
         self.queue.submit([enc.finish()]);
         let bytes = self
-            .map_staging(partial_bytes + 16)
+            .map_staging(3 * partial_bytes + 16)
             .map_err(|e| SimError::Neighbours {
                 step: self.step,
                 time: self.time,
@@ -530,11 +571,26 @@ impl GpuSolver {
             ie += p[1] as f64;
             dwp += p[2] as f64;
         }
+        let cparts: &[[f32; 4]] = bytemuck::cast_slice(
+            &bytes[partial_bytes as usize + 16..(3 * partial_bytes + 16) as usize],
+        );
+        let (mut force, mut friction, mut stored, mut count) =
+            (DVec3::ZERO, 0.0f64, 0.0f64, 0.0f64);
+        for pair in cparts.chunks_exact(2) {
+            force += DVec3::new(pair[0][0] as f64, pair[0][1] as f64, pair[0][2] as f64);
+            friction += pair[0][3] as f64;
+            stored += pair[1][0] as f64;
+            count += pair[1][1] as f64;
+        }
         let max_speed = f32::from_bits(u32::from_le_bytes(
             bytes[partial_bytes as usize..partial_bytes as usize + 4]
                 .try_into()
                 .unwrap(),
         )) as f64;
+        let peak = |k: usize| {
+            let o = partial_bytes as usize + 4 * k;
+            f32::from_bits(u32::from_le_bytes(bytes[o..o + 4].try_into().unwrap())) as f64
+        };
         self.time += dt;
         self.step += 1;
         self.dirty = true;
@@ -547,16 +603,38 @@ impl GpuSolver {
             });
         }
         self.plastic_work += dwp;
-        self.dt = self.model.scenario.solver.cfl * self.model.kernel.h / max_speed.max(1e-30);
+        self.friction_work += friction;
         let scale = self.model.force_scale;
+        let tool_v = self.model.tool.as_ref().map_or(DVec3::ZERO, |t| t.velocity);
+        self.external_work += -force.dot(tool_v) * scale * dt;
+        if let Some(t) = self.model.tool.as_mut() {
+            t.position += t.velocity * dt;
+        }
+        let vt = self
+            .model
+            .tool
+            .as_ref()
+            .map_or(0.0, |t| t.velocity.length());
+        self.dt =
+            self.model.scenario.solver.cfl * self.model.kernel.h / max_speed.max(vt).max(1e-30);
         Ok(StepStats {
             step: self.step,
             time: self.time,
             dt,
+            tool_position: self.model.tool.as_ref().map_or(DVec3::ZERO, |t| t.position),
+            tool_force: force * scale,
             kinetic: ke * scale,
             internal: ie * scale,
             plastic: self.plastic_work * scale,
-            ..Default::default()
+            contact: (self.friction_work + stored) * scale,
+            friction: self.friction_work * scale,
+            external: self.external_work,
+            particles_in_contact: count.round() as u32,
+            max_von_mises: peak(1),
+            max_temperature: peak(2),
+            max_pressure: peak(3),
+            // Not reduced on the GPU yet (only the compression validation reads it, on the CPU).
+            reaction_moving: DVec3::ZERO,
         })
     }
 
@@ -589,7 +667,7 @@ impl GpuSolver {
             p.temp[i] = aux[i][0] as f64;
             p.e[i] = aux[i][1] as f64;
             p.damage[i] = aux[i][2] as f64;
-            p.flags[i] = (aux[i][3].to_bits() & 0xff) as u8 | (p.flags[i] & flags::CONTACT);
+            p.flags[i] = (aux[i][3].to_bits() & 0xff) as u8;
         }
         self.dirty = false;
         Ok(())
@@ -601,6 +679,7 @@ impl GpuSolver {
         let mut times = vec![0.0; PASSES.len() + 1];
         for _ in 0..steps {
             self.params.f[2][0] = self.dt as f32;
+            self.params.tool = tool_params(&self.model, self.origin);
             self.queue
                 .write_buffer(&self.params_buf, 0, bytemuck::bytes_of(&self.params));
             for k in 0..=PASSES.len() {
@@ -646,6 +725,32 @@ impl GpuSolver {
 
     pub fn cells(&self) -> u32 {
         self.ncells
+    }
+}
+
+/// Tool rows of the parameters: offset of the tool frame from the local origin, contact offset,
+/// velocity, penalty, mesh bounds, friction and friction heat fraction.
+fn tool_params(model: &Model, origin: DVec3) -> [[f32; 4]; 4] {
+    let c = &model.scenario.contact;
+    let th = &model.scenario.thermal;
+    match &model.tool {
+        None => [[0.0; 4]; 4],
+        Some(t) => {
+            let off = (t.position - origin).as_vec3();
+            let v = t.velocity.as_vec3();
+            let (lo, hi) = t.mesh.bounds();
+            let heat = if th.enabled {
+                th.friction_heat_fraction
+            } else {
+                0.0
+            };
+            [
+                [off.x, off.y, off.z, (c.offset * model.spacing) as f32],
+                [v.x, v.y, v.z, c.penalty as f32],
+                [lo.x as f32, lo.y as f32, lo.z as f32, c.friction as f32],
+                [hi.x as f32, hi.y as f32, hi.z as f32, heat as f32],
+            ]
+        }
     }
 }
 
