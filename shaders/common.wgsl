@@ -5,7 +5,7 @@ struct Params {
     u0: vec4<u32>,  // n, dim, kernel (0 cubic spline, 1 Wendland), law (0 elastic, 1 bilinear, 2 Johnson-Cook)
     u1: vec4<u32>,  // correction, eos (0 linear, 1 Mie-Gruneisen), damage (0 none, 1 strain, 2 JC, 3 tensile), has_cs
     u2: vec4<u32>,  // grid dims x, y, z, cell count
-    u3: vec4<u32>,  // thermal on, workgroups of the particle passes, 0, 0
+    u3: vec4<u32>,  // thermal on, workgroups of the particle passes, conduction (0 none, 1 Brookshaw, 2 PSE), 0
     f0: vec4<f32>,  // h, support, kernel norm, W(dx)
     f1: vec4<f32>,  // grid origin xyz, cell size
     f2: vec4<f32>,  // dt, rho0, G, K
@@ -22,6 +22,32 @@ struct Params {
     f12: vec4<f32>, // tool velocity xyz, penalty factor
     f13: vec4<f32>, // tool mesh lower corner (tool frame) xyz, friction coefficient
     f14: vec4<f32>, // tool mesh upper corner (tool frame) xyz, friction heat fraction
+    pe: vec4<f32>,  // E(T): form (0 constant, 1 exp-decay, 2 power, 3 logarithmic), a, b, c or offset
+    pc: vec4<f32>,  // c_p(T), same encoding
+    pk: vec4<f32>,  // conductivity(T), same encoding
+    f15: vec4<f32>, // Poisson ratio, PSE factor 2/(m2 h^2), 0, 0
+}
+
+// A temperature-dependent property (T clamped to [1, 1700] K as on the CPU).
+fn prop(p: vec4<f32>, t_in: f32) -> f32 {
+    let t = clamp(t_in, 1.0, 1700.0);
+    let form = u32(p.x + 0.5);
+    if (form == 1u) { return p.y - p.z * t * exp(-p.w / t); }
+    if (form == 2u) { return p.y * pow(t + p.w, p.z); }
+    if (form == 3u) { return p.y * log(t + p.w) + p.z; }
+    return p.y;
+}
+
+// Shear and bulk modulus at temperature t.
+fn moduli(t: f32) -> vec2<f32> {
+    let e = prop(P.pe, t);
+    let nu = P.f15.x;
+    return vec2<f32>(e / (2.0 * (1.0 + nu)), e / (3.0 * (1.0 - 2.0 * nu)));
+}
+
+fn wave_speed(t: f32) -> f32 {
+    let gk = moduli(t);
+    return sqrt((gk.y + 4.0 / 3.0 * gk.x) / P.f2.y);
 }
 
 @group(0) @binding(0) var<uniform> P: Params;
@@ -43,7 +69,7 @@ struct Params {
 @group(0) @binding(16) var<storage, read_write> cell_start: array<u32>;
 @group(0) @binding(17) var<storage, read_write> sorted: array<u32>;
 @group(0) @binding(18) var<storage, read_write> cell_of: array<u32>;
-@group(0) @binding(19) var<storage, read_write> red: array<atomic<u32>>;  // max signal speed, von Mises, temperature, pressure (f32 bits)
+@group(0) @binding(19) var<storage, read_write> red: array<atomic<u32>>;  // max signal speed, von Mises, temperature, pressure, diffusivity (f32 bits)
 @group(0) @binding(20) var<storage, read_write> partials: array<vec4<f32>>; // per workgroup: KE, IE, plastic work
 @group(0) @binding(21) var<storage, read_write> tri: array<vec4<f32>>;      // per triangle: a, b, c, n_face, n_e0..2, n_v0..2
 @group(0) @binding(22) var<storage, read_write> cpart: array<vec4<f32>>;    // per workgroup: force on tool xyz + friction work, stored energy + count

@@ -94,7 +94,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(local_invocation
                 acc[i] = vec4<f32>(acc[i].xyz + f / m, acc[i].w);
                 fl = fl | CONTACT;
                 if (P.u3.x == 1u && P.f14.w > 0.0 && (fl & FIX_T) == 0u) {
-                    ax.x = ax.x + dt * P.f14.w * power / (m * P.f4.w);
+                    xsph[i].w = xsph[i].w + P.f14.w * power / (m * prop(P.pc, ax.x));
                 }
                 f_tool = vec4<f32>(-f, power * dt);
                 e_sum = vec2<f32>(0.5 * fn_ * delta, 1.0);

@@ -11,7 +11,12 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     if ((f & FIX_Z) != 0u) { dv.z = 0.0; }
     let v = vel[i].xyz;
     pos[i] = vec4<f32>(pos[i].xyz + (v + dv) * P.f2.x, pos[i].w);
-    let c = sqrt((P.f2.w + 4.0 / 3.0 * P.f2.z) / P.f2.y) * sqrt(max(vel[i].w / P.f2.y, 1.0));
+    let t = aux[i].x;
+    let c = wave_speed(t) * sqrt(max(vel[i].w / P.f2.y, 1.0));
     let speed = c + length(v);
     atomicMax(&red[0], bitcast<u32>(speed));
+    if (P.u3.z != 0u) {
+        // Thermal diffusivity for the explicit diffusion limit.
+        atomicMax(&red[4], bitcast<u32>(prop(P.pk, t) / (vel[i].w * prop(P.pc, t))));
+    }
 }

@@ -1,7 +1,7 @@
 // Pass: momentum rate from sigma^n with artificial viscosity and artificial stress, and the
 // viscous / artificial-stress heating rate (acc.w).
 fn sound_speed(i: u32) -> f32 {
-    return sqrt((P.f2.w + 4.0 / 3.0 * P.f2.z) / P.f2.y);
+    return wave_speed(aux[i].x);
 }
 
 @compute @workgroup_size(256)
@@ -22,6 +22,11 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let ci = sound_speed(i);
     var a = vec3<f32>(0.0);
     var de = 0.0;
+    var lap = 0.0;
+    let cond = P.u3.z;
+    let ti = aux[i].x;
+    var ki = 0.0;
+    if (cond != 0u) { ki = prop(P.pk, ti); }
     let c = cell_coord(xi);
     let zr = z_range();
     let sup2 = P.f0.y * P.f0.y;
@@ -60,9 +65,23 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
                     let mj = pos[j].w;
                     a = a + (t * g) * mj;
                     de = de - 0.5 * mj * dot(vij, extra * g);
+                    if (cond != 0u) {
+                        let kj = prop(P.pk, aux[j].x);
+                        let vj = mj / rhoj;
+                        let dtemp = aux[j].x - ti;
+                        if (cond == 1u) {
+                            lap = lap - vj * (ki + kj) * dtemp * dot(xij, g) / (r2 + eta2);
+                        } else {
+                            lap = lap + vj * (2.0 * ki * kj / (ki + kj)) * dtemp * P.f15.y * kw.x;
+                        }
+                    }
                 }
             }
         }
     }
     acc[i] = vec4<f32>(a, de);
+    // Conduction heating rate (K/s), kept in xsph.w until the update pass.
+    var heat = 0.0;
+    if (cond != 0u && (flags_of(i) & FIX_T) == 0u) { heat = lap / (rhoi * prop(P.pc, ti)); }
+    xsph[i] = vec4<f32>(0.0, 0.0, 0.0, heat);
 }

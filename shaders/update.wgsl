@@ -30,9 +30,10 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(local_invocation
     var contrib = vec2<f32>(0.0, 0.0);
     if (i < n_particles()) {
         let dt = P.f2.x;
-        let g_mod = P.f2.z;
-        let k_mod = P.f2.w;
         var ax = aux[i];
+        let gk = moduli(ax.x);
+        let g_mod = gk.x;
+        let k_mod = gk.y;
         var f = bitcast<u32>(ax.w);
         let t0 = ax.x;
         let l = gradv[i];
@@ -147,7 +148,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(local_invocation
         if ((f & FAILED) != 0u) { p_new = max(p_new, 0.0); }
         var t = t0;
         if (P.u3.x == 1u && (f & FIX_T) == 0u) {
-            t = t0 + P.f4.z * d_wp / P.f4.w;
+            t = t0 + dt * xsph[i].w + P.f4.z * d_wp / prop(P.pc, t0);
         }
         vel[i].w = rho;
         s_a[i] = vec4<f32>(s_new[0].x, s_new[1].y, s_new[2].z, s_new[1].x);

@@ -39,5 +39,5 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     // Particles at the penalty wall keep the plain SPH gradient (as on the CPU).
     if ((flags_of(i) & CONTACT) != 0u) { gradv[i] = g; } else { gradv[i] = g * minv[i]; }
     grade[i] = ge * (1.0 / rhoi);
-    xsph[i] = vec4<f32>(dv * P.f4.x, 0.0);
+    xsph[i] = vec4<f32>(dv * P.f4.x, xsph[i].w);
 }

@@ -228,7 +228,11 @@ fn cut_pair(scenario: &str, overrides: &[&str], steps: usize) -> (Parity, f64, f
             );
             assert!(
                 a.particles_in_contact.abs_diff(b.particles_in_contact) <= 1,
-                "contact counts differ"
+                "contact counts differ: cpu {} gpu {}, forces {:?} {:?}",
+                a.particles_in_contact,
+                b.particles_in_contact,
+                a.tool_force,
+                b.tool_force
             );
         }
         fc.push(a.tool_force);
@@ -341,4 +345,58 @@ fn parity_3d_scratch_with_a_grain() {
         100.0 * force_diff
     );
     assert_parity("3-D scratch with a grain", r);
+}
+
+#[test]
+fn parity_silicon_scratch_with_temperature_dependent_properties_and_pse_conduction() {
+    let (r, force_diff, fc) = cut_pair(
+        "silicon-scratch",
+        &[
+            "workpiece.size=[10e-6, 4e-6, 8e-6]",
+            "workpiece.spacing=1e-6",
+            "tool.flat_length=4e-6",
+            "tool.height=2e-6",
+            "kinematics.cutting_speed=200",
+        ],
+        200,
+    );
+    println!("silicon: force history difference {force_diff:.2e}, mean cutting force {fc:.3e} N");
+    assert!(
+        fc > 0.0,
+        "the grain must be cutting: mean cutting force {fc}"
+    );
+    assert!(
+        r.heated,
+        "plastic and friction heat must raise the temperature"
+    );
+    assert!(
+        force_diff < 0.01,
+        "tool-force histories differ by {:.2} %",
+        100.0 * force_diff
+    );
+    assert_parity("3-D silicon scratch, JC with E(T), c_p(T), k(T), PSE", r);
+}
+
+#[test]
+fn parity_plane_strain_cut_with_brookshaw_conduction() {
+    let (r, force_diff, _) = cut_pair(
+        "silk-orthogonal",
+        &[
+            "workpiece.spacing=0.4e-6",
+            "workpiece.size=[8e-6, 6e-6, 0.0]",
+            "kinematics.cutting_speed=50",
+            "thermal.enabled=true",
+            "thermal.conduction=\"brookshaw\"",
+            "thermal.friction_heat_fraction=0.5",
+            "material.conductivity={ form = \"constant\", value = 50.0 }",
+        ],
+        200,
+    );
+    assert!(r.heated, "friction must heat the workpiece");
+    assert!(
+        force_diff < 0.01,
+        "tool-force histories differ by {:.2} %",
+        100.0 * force_diff
+    );
+    assert_parity("plane-strain cut with Brookshaw conduction", r);
 }

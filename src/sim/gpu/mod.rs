@@ -7,9 +7,10 @@
 //! Present scope (issue 3 is open): plane strain and 3-D, every flow law, damage, both
 //! equations of state, artificial viscosity and stress, XSPH, the Randles-Libersky correction,
 //! penalty contact with Coulomb friction against the tool mesh (brute force over its
-//! triangles), plastic and friction heating with constant properties. Not yet on the GPU: heat
-//! conduction and temperature-dependent E and c_p; a model that needs them is refused with a
-//! message naming the field.
+//! triangles), plastic and friction heating, Brookshaw and PSE conduction, temperature-dependent
+//! E, c_p and conductivity (the analytic forms). Not yet on the GPU: properties given as tables,
+//! heat-only runs (`solver.mechanics = false`), the reaction on moving constraints; a model that
+//! needs them is refused with a message naming the field.
 
 mod context;
 
@@ -32,6 +33,19 @@ struct Params {
     f: [[f32; 4]; 11],
     u4: [u32; 4],
     tool: [[f32; 4]; 4],
+    props: [[f32; 4]; 3],
+    f15: [f32; 4],
+}
+
+/// A property as (form, a, b, c) for the shaders; None for a table (not on the GPU yet).
+fn encode_property(p: &Property) -> Option<[f32; 4]> {
+    Some(match *p {
+        Property::Constant { value } => [0.0, value as f32, 0.0, 0.0],
+        Property::ExpDecay { a, b, c } => [1.0, a as f32, b as f32, c as f32],
+        Property::Power { a, b, offset } => [2.0, a as f32, b as f32, offset as f32],
+        Property::Logarithmic { a, b, offset } => [3.0, a as f32, b as f32, offset as f32],
+        Property::Table { .. } => return None,
+    })
 }
 
 const PASSES: &[(&str, &str)] = &[
@@ -101,21 +115,15 @@ impl GpuSolver {
         particles: Particles,
     ) -> Result<Self, GpuError> {
         let s = &model.scenario;
-        if s.thermal.enabled && s.thermal.conduction != Conduction::None {
-            return Err(unsupported("thermal.conduction", "heat conduction"));
-        }
-        if model.material.youngs_of_t.is_some() {
-            return Err(unsupported(
-                "material.elastic_temperature",
-                "a temperature-dependent Young's modulus",
-            ));
-        }
-        if s.thermal.enabled && !matches!(model.material.specific_heat, Property::Constant { .. }) {
-            return Err(unsupported(
-                "material.specific_heat",
-                "a temperature-dependent specific heat",
-            ));
-        }
+        let table = |field: &str| unsupported(field, "a property given as a table");
+        let pe = match &model.material.youngs_of_t {
+            Some(p) => encode_property(p).ok_or_else(|| table("material.elastic_temperature"))?,
+            None => [0.0, model.material.youngs as f32, 0.0, 0.0],
+        };
+        let pc = encode_property(&model.material.specific_heat)
+            .ok_or_else(|| table("material.specific_heat"))?;
+        let pk = encode_property(&model.material.conductivity)
+            .ok_or_else(|| table("material.conductivity"))?;
         if !s.solver.mechanics {
             return Err(unsupported("solver.mechanics", "a heat-only run"));
         }
@@ -187,7 +195,20 @@ impl GpuSolver {
                 [n, model.dim, (k.kind == KernelKind::Wendland) as u32, law],
                 [sv.correction as u32, eos, dmg, has_cs],
                 [dims.x, dims.y, dims.z, ncells],
-                [s.thermal.enabled as u32, groups, 0, 0],
+                [
+                    s.thermal.enabled as u32,
+                    groups,
+                    if s.thermal.enabled {
+                        match s.thermal.conduction {
+                            Conduction::None => 0,
+                            Conduction::Brookshaw => 1,
+                            Conduction::Pse => 2,
+                        }
+                    } else {
+                        0
+                    },
+                    0,
+                ],
             ],
             f: [
                 [
@@ -227,6 +248,13 @@ impl GpuSolver {
                 0,
             ],
             tool: tool_params(&model, origin),
+            props: [pe, pc, pk],
+            f15: [
+                model.material.poisson as f32,
+                (2.0 / (k.second_moment() * k.h * k.h)) as f32,
+                0.0,
+                0.0,
+            ],
         };
         let params_buf = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("params"),
@@ -337,7 +365,7 @@ impl GpuSolver {
             ("cell_start", 4 * (ncells as u64 + 1)),
             ("sorted", 4 * nn),
             ("cell_of", 4 * nn),
-            ("red", 16),
+            ("red", 32),
             ("partials", 16 * groups as u64),
             ("cpart", 32 * groups as u64),
         ];
@@ -548,17 +576,17 @@ impl GpuSolver {
         }
         let partial_bytes = 16 * self.groups as u64;
         enc.copy_buffer_to_buffer(self.buffer("partials"), 0, &self.staging, 0, partial_bytes);
-        enc.copy_buffer_to_buffer(self.buffer("red"), 0, &self.staging, partial_bytes, 16);
+        enc.copy_buffer_to_buffer(self.buffer("red"), 0, &self.staging, partial_bytes, 32);
         enc.copy_buffer_to_buffer(
             self.buffer("cpart"),
             0,
             &self.staging,
-            partial_bytes + 16,
+            partial_bytes + 32,
             2 * partial_bytes,
         );
         self.queue.submit([enc.finish()]);
         let bytes = self
-            .map_staging(3 * partial_bytes + 16)
+            .map_staging(3 * partial_bytes + 32)
             .map_err(|e| SimError::Neighbours {
                 step: self.step,
                 time: self.time,
@@ -572,7 +600,7 @@ impl GpuSolver {
             dwp += p[2] as f64;
         }
         let cparts: &[[f32; 4]] = bytemuck::cast_slice(
-            &bytes[partial_bytes as usize + 16..(3 * partial_bytes + 16) as usize],
+            &bytes[partial_bytes as usize + 32..(3 * partial_bytes + 32) as usize],
         );
         let (mut force, mut friction, mut stored, mut count) =
             (DVec3::ZERO, 0.0f64, 0.0f64, 0.0f64);
