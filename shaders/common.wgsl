@@ -59,20 +59,17 @@ fn wave_speed(t: f32) -> f32 {
 @group(0) @binding(6) var<storage, read_write> back_b: array<vec4<f32>>; // back stress xz, yz, eps_p rate, strain rate
 @group(0) @binding(7) var<storage, read_write> aux: array<vec4<f32>>;    // temperature, e, damage, flags (bits)
 @group(0) @binding(8) var<storage, read_write> vfix: array<vec4<f32>>;   // prescribed velocity
-@group(0) @binding(9) var<storage, read_write> acc: array<vec4<f32>>;    // acceleration, viscous heating
-@group(0) @binding(10) var<storage, read_write> minv: array<mat3x3<f32>>;
-@group(0) @binding(11) var<storage, read_write> art: array<mat3x3<f32>>;
-@group(0) @binding(12) var<storage, read_write> gradv: array<mat3x3<f32>>;
-@group(0) @binding(13) var<storage, read_write> grade: array<mat3x3<f32>>;
-@group(0) @binding(14) var<storage, read_write> xsph: array<vec4<f32>>;
-@group(0) @binding(15) var<storage, read_write> cell_count: array<atomic<u32>>;
-@group(0) @binding(16) var<storage, read_write> cell_start: array<u32>;
-@group(0) @binding(17) var<storage, read_write> sorted: array<u32>;
-@group(0) @binding(18) var<storage, read_write> cell_of: array<u32>;
-@group(0) @binding(19) var<storage, read_write> red: array<atomic<u32>>;  // max signal speed, von Mises, temperature, pressure, diffusivity (f32 bits)
-@group(0) @binding(20) var<storage, read_write> partials: array<vec4<f32>>; // per workgroup: KE, IE, plastic work
-@group(0) @binding(21) var<storage, read_write> tri: array<vec4<f32>>;      // per triangle: a, b, c, n_face, n_e0..2, n_v0..2
-@group(0) @binding(22) var<storage, read_write> cpart: array<vec4<f32>>;    // per workgroup: force on tool xyz + friction work, stored energy + count
+@group(0) @binding(9) var<storage, read_write> acc: array<vec4<f32>>;    // acceleration, viscous heating (then the new density)
+@group(0) @binding(10) var<storage, read_write> minv: array<vec4<f32>>;   // symmetric M^-1: 2 per particle (xx yy zz xy, xz yz)
+@group(0) @binding(11) var<storage, read_write> art: array<vec4<f32>>;    // artificial stress, symmetric, 2 per particle
+@group(0) @binding(12) var<storage, read_write> xsph: array<vec4<f32>>;   // XSPH velocity, heating rate (K/s)
+@group(0) @binding(13) var<storage, read_write> cell_count: array<atomic<u32>>;
+@group(0) @binding(14) var<storage, read_write> cell_start: array<u32>;
+@group(0) @binding(15) var<storage, read_write> sorted: array<u32>;
+@group(0) @binding(16) var<storage, read_write> red: array<atomic<u32>>;  // max signal speed, von Mises, temperature, pressure, diffusivity (f32 bits)
+@group(0) @binding(17) var<storage, read_write> partials: array<vec4<f32>>; // per workgroup: KE, IE, plastic work
+@group(0) @binding(18) var<storage, read_write> tri: array<vec4<f32>>;      // per triangle: a, b, c, n_face, n_e0..2, n_v0..2
+@group(0) @binding(19) var<storage, read_write> cpart: array<vec4<f32>>;    // per workgroup: force on tool xyz + friction work, stored energy + count
 
 const FIX_X: u32 = 1u;
 const FIX_Y: u32 = 2u;
@@ -140,3 +137,10 @@ fn z_range() -> vec2<i32> {
     if (P.u0.y == 3u) { return vec2<i32>(-1, 1); }
     return vec2<i32>(0, 0);
 }
+
+fn sym_pack_a(m: mat3x3<f32>) -> vec4<f32> { return vec4<f32>(m[0].x, m[1].y, m[2].z, m[1].x); }
+fn sym_pack_b(m: mat3x3<f32>) -> vec4<f32> { return vec4<f32>(m[2].x, m[2].y, 0.0, 0.0); }
+fn minv_get(i: u32) -> mat3x3<f32> { return sym_a(minv[2u * i], minv[2u * i + 1u]); }
+fn minv_set(i: u32, m: mat3x3<f32>) { minv[2u * i] = sym_pack_a(m); minv[2u * i + 1u] = sym_pack_b(m); }
+fn art_get(i: u32) -> mat3x3<f32> { return sym_a(art[2u * i], art[2u * i + 1u]); }
+fn art_set(i: u32, m: mat3x3<f32>) { art[2u * i] = sym_pack_a(m); art[2u * i + 1u] = sym_pack_b(m); }

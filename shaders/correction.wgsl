@@ -88,12 +88,12 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
                 vec3<f32>(a[1].y * a[2].z - a[2].y * a[1].z, a[2].y * a[0].z - a[0].y * a[2].z, a[0].y * a[1].z - a[1].y * a[0].z),
                 vec3<f32>(a[2].x * a[1].z - a[1].x * a[2].z, a[0].x * a[2].z - a[2].x * a[0].z, a[1].x * a[0].z - a[0].x * a[1].z),
                 vec3<f32>(a[1].x * a[2].y - a[2].x * a[1].y, a[2].x * a[0].y - a[0].x * a[2].y, a[0].x * a[1].y - a[1].x * a[0].y));
-            minv[i] = inv * (1.0 / det);
+            minv_set(i, inv * (1.0 / det));
         } else {
-            minv[i] = ident();
+            minv_set(i, ident());
         }
     } else {
-        minv[i] = ident();
+        minv_set(i, ident());
     }
     let eps = P.f3.z;
     var r_art = mat3x3<f32>(vec3<f32>(0.0), vec3<f32>(0.0), vec3<f32>(0.0));
@@ -108,5 +108,5 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         let dmat = mat3x3<f32>(vec3<f32>(rr.x, 0.0, 0.0), vec3<f32>(0.0, rr.y, 0.0), vec3<f32>(0.0, 0.0, rr.z));
         r_art = q * dmat * transpose(q);
     }
-    art[i] = r_art;
+    art_set(i, r_art);
 }

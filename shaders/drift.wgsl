@@ -11,6 +11,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     if ((f & FIX_Z) != 0u) { dv.z = 0.0; }
     let v = vel[i].xyz;
     pos[i] = vec4<f32>(pos[i].xyz + (v + dv) * P.f2.x, pos[i].w);
+    vel[i].w = acc[i].w; // the density the update pass computed
     let t = aux[i].x;
     let c = wave_speed(t) * sqrt(max(vel[i].w / P.f2.y, 1.0));
     let speed = c + length(v);

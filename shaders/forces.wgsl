@@ -12,7 +12,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let vi = vel[i].xyz;
     let rhoi = vel[i].w;
     let ai = stress_of(i) * (1.0 / (rhoi * rhoi));
-    let arti = art[i];
+    let arti = art_get(i);
     let h = P.f0.x;
     let eta2 = 0.01 * h * h;
     let alpha = P.f3.x;
@@ -59,7 +59,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
                     }
                     if (use_art) {
                         let f = pow(kw.x / P.f0.w, nexp);
-                        extra = extra + (arti + art[j]) * f;
+                        extra = extra + (arti + art_get(j)) * f;
                     }
                     t = t + extra;
                     let mj = pos[j].w;

@@ -36,7 +36,45 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(local_invocation
         let k_mod = gk.y;
         var f = bitcast<u32>(ax.w);
         let t0 = ax.x;
-        let l = gradv[i];
+        // Velocity gradient from v^{n+1/2} (neighbours' densities are still those of step n:
+        // the new density goes to acc.w and into vel.w only in the drift pass).
+        let xi = pos[i].xyz;
+        let vi = vel[i].xyz;
+        let rhoi = vel[i].w;
+        var g = mat3x3<f32>(vec3<f32>(0.0), vec3<f32>(0.0), vec3<f32>(0.0));
+        var ge = mat3x3<f32>(vec3<f32>(0.0), vec3<f32>(0.0), vec3<f32>(0.0));
+        var dv = vec3<f32>(0.0);
+        let c = cell_coord(xi);
+        let zr = z_range();
+        let sup2 = P.f0.y * P.f0.y;
+        for (var dz = zr.x; dz <= zr.y; dz = dz + 1) {
+            for (var dy = -1; dy <= 1; dy = dy + 1) {
+                for (var dx = -1; dx <= 1; dx = dx + 1) {
+                    let cc = c + vec3<i32>(dx, dy, dz);
+                    if (any(cc < vec3<i32>(0)) || any(cc >= vec3<i32>(P.u2.xyz))) { continue; }
+                    let l = cell_index(cc);
+                    for (var k = cell_start[l]; k < cell_start[l + 1u]; k = k + 1u) {
+                        let j = sorted[k];
+                        if (j == i) { continue; }
+                        let xij = xi - pos[j].xyz;
+                        let r2 = dot(xij, xij);
+                        if (r2 >= sup2) { continue; }
+                        let r = sqrt(r2);
+                        let kw = kernel(r);
+                        let grad = xij * (kw.y / max(r, 1e-30));
+                        let mj = pos[j].w;
+                        let vji = vel[j].xyz - vi;
+                        g = g + outer3(vji * (mj / vel[j].w), grad);
+                        ge = ge + outer3(vji * mj, grad);
+                        dv = dv + vji * (2.0 * mj / (rhoi + vel[j].w) * kw.x);
+                    }
+                }
+            }
+        }
+        // Particles at the penalty wall keep the plain SPH gradient (as on the CPU).
+        var l = g;
+        if ((f & CONTACT) == 0u) { l = g * minv_get(i); }
+        xsph[i] = vec4<f32>(dv * P.f4.x, xsph[i].w);
         let d = (l + transpose(l)) * 0.5;
         let w = (l - transpose(l)) * 0.5;
         let tr = d[0].x + d[1].y + d[2].z;
@@ -93,8 +131,8 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(local_invocation
         var d_wp = 0.0;
         if (d_eps > 0.0) { d_wp = sy * d_eps / rho; }
         let p_old = s_b[i].z;
-        let ge = grade[i];
-        let de = (ge + transpose(ge)) * 0.5;
+        let gen = ge * (1.0 / rhoi);
+        let de = (gen + transpose(gen)) * 0.5;
         let sigma_mid = (s_old + s_new) * 0.5 - ident() * p_old;
         var e = ax.y + dt * (ddot3(sigma_mid, de) / rho + acc[i].w);
         let mu = rho / P.f2.y - 1.0;
@@ -150,7 +188,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(local_invocation
         if (P.u3.x == 1u && (f & FIX_T) == 0u) {
             t = t0 + dt * xsph[i].w + P.f4.z * d_wp / prop(P.pc, t0);
         }
-        vel[i].w = rho;
+        acc[i].w = rho;
         s_a[i] = vec4<f32>(s_new[0].x, s_new[1].y, s_new[2].z, s_new[1].x);
         s_b[i] = vec4<f32>(s_new[2].x, s_new[2].y, p_new, eps_p);
         back_a[i] = vec4<f32>(back[0].x, back[1].y, back[2].z, back[1].x);

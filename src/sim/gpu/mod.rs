@@ -65,10 +65,6 @@ const PASSES: &[(&str, &str)] = &[
     ("forces", include_str!("../../../shaders/forces.wgsl")),
     ("contact", include_str!("../../../shaders/contact.wgsl")),
     ("kick", include_str!("../../../shaders/kick.wgsl")),
-    (
-        "velocity_gradient",
-        include_str!("../../../shaders/velocity_gradient.wgsl"),
-    ),
     ("update", include_str!("../../../shaders/update.wgsl")),
     ("drift", include_str!("../../../shaders/drift.wgsl")),
 ];
@@ -354,17 +350,14 @@ impl GpuSolver {
             })
             .collect();
         let nn = n.max(1) as u64;
-        let sizes: [(&str, u64); 13] = [
+        let sizes: [(&str, u64); 10] = [
             ("acc", 16 * nn),
-            ("minv", 48 * nn),
-            ("art", 48 * nn),
-            ("gradv", 48 * nn),
-            ("grade", 48 * nn),
+            ("minv", 32 * nn),
+            ("art", 32 * nn),
             ("xsph", 16 * nn),
             ("cell_count", 4 * (ncells as u64 + 1)),
             ("cell_start", 4 * (ncells as u64 + 1)),
             ("sorted", 4 * nn),
-            ("cell_of", 4 * nn),
             ("red", 32),
             ("partials", 16 * groups as u64),
             ("cpart", 32 * groups as u64),
@@ -452,7 +445,8 @@ impl GpuSolver {
             .collect();
         let staging = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("staging"),
-            size: (48 * nn).max(48 * groups as u64 + 16),
+            // Whole fields are read back one 16-byte-per-particle array at a time.
+            size: (16 * nn).max(48 * groups as u64 + 32),
             usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
@@ -515,13 +509,10 @@ impl GpuSolver {
             "acc",
             "minv",
             "art",
-            "gradv",
-            "grade",
             "xsph",
             "cell_count",
             "cell_start",
             "sorted",
-            "cell_of",
             "red",
             "partials",
             "tri",
