@@ -109,4 +109,6 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         r_art = q * dmat * transpose(q);
     }
     art_set(i, r_art);
+    // Per-particle sound speed for the forces pass (xsph.xyz is free until the update pass).
+    xsph[i].x = wave_speed(aux[i].x);
 }

@@ -1,7 +1,8 @@
 // Pass: momentum rate from sigma^n with artificial viscosity and artificial stress, and the
 // viscous / artificial-stress heating rate (acc.w).
+// Sound speed at the particle's temperature, left in xsph.x by the correction pass.
 fn sound_speed(i: u32) -> f32 {
-    return wave_speed(aux[i].x);
+    return xsph[i].x;
 }
 
 @compute @workgroup_size(256)
@@ -83,5 +84,5 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     // Conduction heating rate (K/s), kept in xsph.w until the update pass.
     var heat = 0.0;
     if (cond != 0u && (flags_of(i) & FIX_T) == 0u) { heat = lap / (rhoi * prop(P.pc, ti)); }
-    xsph[i] = vec4<f32>(0.0, 0.0, 0.0, heat);
+    xsph[i].w = heat;
 }
