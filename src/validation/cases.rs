@@ -508,23 +508,50 @@ artificial_stress = 0.0
         .collect()
 }
 
-/// Adiabatic compression with plastic heating: every particle's temperature rise must equal
-/// eta_TQ / (rho c_p) * integral of sigma_y d eps_p for the bilinear law, (sigma0 eps + E_p eps^2 / 2).
-pub fn adiabatic_heating(size: Size) -> Vec<Check> {
+/// A 4 um cube on a fixed bottom layer, compressed by a rigid box platen moving down at
+/// 20 m/s for 0.8 um; `material` is the [material] table (and any further tables).
+fn platen_compression(
+    size: Size,
+    name: &str,
+    material: &str,
+) -> (crate::sim::cpu::CpuSolver, Instant) {
     let n = if size == Size::Fast { 8.0 } else { 14.0 };
     let l = 4e-6;
-    let (sy, et, e, rho, cp): (f64, f64, f64, f64, f64) = (70e6, 172.4e6, 5.2e9, 1400.0, 1500.0);
-    let ep = et * e / (e - et);
     let text = format!(
         r#"
-name = "heating"
+name = "{name}"
 [workpiece]
 dimension = "3d"
 size = [{l}, {l}, {l}]
 spacing = {dx}
 fixed_faces = ["bottom"]
 fixed_layers = 1
-[material]
+{material}
+[tool]
+kind = "box"
+box_min = [-1e-6, {top}, -1e-6]
+box_max = [5e-6, 6e-6, 5e-6]
+[kinematics]
+end_time = 1.0
+"#,
+        dx = l / n,
+        top = l + 0.3 * l / n,
+    );
+    let s = scenario_from(&text, &[]);
+    let mut solver = solver_for(&s);
+    solver.model.tool.as_mut().unwrap().velocity = DVec3::new(0.0, -20.0, 0.0);
+    let started = Instant::now();
+    step_until(&mut solver, 0.8e-6 / 20.0, |_, _| {});
+    (solver, started)
+}
+
+/// Adiabatic compression with plastic heating: every particle's temperature rise must equal
+/// eta_TQ / (rho c_p) * integral of sigma_y d eps_p for the bilinear law, (sigma0 eps + E_p eps^2 / 2).
+pub fn adiabatic_heating(size: Size) -> Vec<Check> {
+    let (sy, et, e, rho, cp): (f64, f64, f64, f64, f64) = (70e6, 172.4e6, 5.2e9, 1400.0, 1500.0);
+    let ep = et * e / (e - et);
+    let material = format!(
+        r#"[material]
 density = {rho}
 youngs_modulus = {e}
 poisson_ratio = 0.3
@@ -534,25 +561,11 @@ specific_heat = {{ form = "constant", value = {cp} }}
 yield_stress = {sy}
 tangent_modulus = {et}
 beta = 1.0
-[tool]
-kind = "box"
-box_min = [-1e-6, {top}, -1e-6]
-box_max = [5e-6, 6e-6, 5e-6]
-[kinematics]
-end_time = 1.0
 [thermal]
 enabled = true
-taylor_quinney = 0.9
-"#,
-        dx = l / n,
-        top = l + 0.3 * l / n,
+taylor_quinney = 0.9"#
     );
-    let s = scenario_from(&text, &[]);
-    let mut solver = solver_for(&s);
-    // Drive the platen (the box tool) down at 20 m/s for 0.4 um.
-    solver.model.tool.as_mut().unwrap().velocity = DVec3::new(0.0, -20.0, 0.0);
-    let started = Instant::now();
-    step_until(&mut solver, 0.8e-6 / 20.0, |_, _| {});
+    let (solver, started) = platen_compression(size, "heating", &material);
     let p = &solver.particles;
     // The heating uses the density of each step; elastic waves make it differ from the final
     // density by about p/K, so compare the mean error over the plastically deformed particles.
@@ -649,40 +662,15 @@ friction_heat_fraction = 0.3
 /// Failure strain damage: particles that pass it fail, and a failed particle carries no
 /// deviatoric stress and no tension.
 pub fn damage_failure(size: Size) -> Vec<Check> {
-    let n = if size == Size::Fast { 8.0 } else { 14.0 };
-    let l = 4e-6;
-    let text = format!(
-        r#"
-name = "damage"
-[workpiece]
-dimension = "3d"
-size = [{l}, {l}, {l}]
-spacing = {dx}
-fixed_faces = ["bottom"]
-fixed_layers = 1
-[material]
+    let material = r#"[material]
 density = 1400.0
 youngs_modulus = 5.2e9
 poisson_ratio = 0.3
 law = "bilinear"
-damage = {{ kind = "failure-strain", failure_strain = 0.08 }}
+damage = { kind = "failure-strain", failure_strain = 0.08 }
 [material.bilinear]
-yield_stress = 70e6
-[tool]
-kind = "box"
-box_min = [-1e-6, {top}, -1e-6]
-box_max = [5e-6, 6e-6, 5e-6]
-[kinematics]
-end_time = 1.0
-"#,
-        dx = l / n,
-        top = l + 0.3 * l / n,
-    );
-    let s = scenario_from(&text, &[]);
-    let mut solver = solver_for(&s);
-    solver.model.tool.as_mut().unwrap().velocity = DVec3::new(0.0, -20.0, 0.0);
-    let started = Instant::now();
-    step_until(&mut solver, 0.8e-6 / 20.0, |_, _| {});
+yield_stress = 70e6"#;
+    let (solver, started) = platen_compression(size, "damage", material);
     let p = &solver.particles;
     let failed: Vec<usize> = (0..p.len())
         .filter(|&i| p.flags[i] & flags::FAILED != 0)
