@@ -380,6 +380,13 @@ impl GpuSolver {
                 mapped_at_creation: false,
             }));
         }
+        let max_binding = device.limits().max_storage_buffer_binding_size as u64;
+        if let Some(b) = buffers.iter().find(|b| b.size() > max_binding) {
+            return Err(GpuError::Unsupported(format!(
+                "buffer of {} bytes exceeds the adapter's storage binding limit of {max_binding} bytes; use fewer particles or a coarser domain",
+                b.size()
+            )));
+        }
         let mut entries = vec![wgpu::BindGroupLayoutEntry {
             binding: 0,
             visibility: wgpu::ShaderStages::COMPUTE,
@@ -426,7 +433,10 @@ impl GpuSolver {
             bind_group_layouts: &[Some(&layout)],
             immediate_size: 0,
         });
-        let pipelines = PASSES
+        // Shader and pipeline errors are captured and returned, not left to wgpu's panicking
+        // default handler.
+        let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let pipelines: Vec<wgpu::ComputePipeline> = PASSES
             .iter()
             .map(|(name, src)| {
                 let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
@@ -443,6 +453,11 @@ impl GpuSolver {
                 })
             })
             .collect();
+        if let Some(err) = pollster::block_on(scope.pop()) {
+            return Err(GpuError::Unsupported(format!(
+                "the adapter `{adapter}` rejected the compute shaders: {err}"
+            )));
+        }
         let staging = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("staging"),
             // Whole fields are read back one 16-byte-per-particle array at a time.
