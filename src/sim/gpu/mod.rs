@@ -380,7 +380,7 @@ impl GpuSolver {
                 mapped_at_creation: false,
             }));
         }
-        let max_binding = device.limits().max_storage_buffer_binding_size as u64;
+        let max_binding = device.limits().max_storage_buffer_binding_size;
         if let Some(b) = buffers.iter().find(|b| b.size() > max_binding) {
             return Err(GpuError::Unsupported(format!(
                 "buffer of {} bytes exceeds the adapter's storage binding limit of {max_binding} bytes; use fewer particles or a coarser domain",
