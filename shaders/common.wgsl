@@ -5,7 +5,7 @@ struct Params {
     u0: vec4<u32>,  // n, dim, kernel (0 cubic spline, 1 Wendland), law (0 elastic, 1 bilinear, 2 Johnson-Cook)
     u1: vec4<u32>,  // correction, eos (0 linear, 1 Mie-Gruneisen), damage (0 none, 1 strain, 2 JC, 3 tensile), has_cs
     u2: vec4<u32>,  // grid dims x, y, z, cell count
-    u3: vec4<u32>,  // thermal on, workgroups of the particle passes, conduction (0 none, 1 Brookshaw, 2 PSE), 0
+    u3: vec4<u32>,  // thermal on, workgroups of the particle passes, conduction (0 none, 1 Brookshaw, 2 PSE), mechanics on
     f0: vec4<f32>,  // h, support, kernel norm, W(dx)
     f1: vec4<f32>,  // grid origin xyz, cell size
     f2: vec4<f32>,  // dt, rho0, G, K
@@ -67,7 +67,7 @@ fn wave_speed(t: f32) -> f32 {
 @group(0) @binding(14) var<storage, read_write> cell_start: array<u32>;
 @group(0) @binding(15) var<storage, read_write> sorted: array<u32>;
 @group(0) @binding(16) var<storage, read_write> red: array<atomic<u32>>;  // max signal speed, von Mises, temperature, pressure, diffusivity (f32 bits)
-@group(0) @binding(17) var<storage, read_write> partials: array<vec4<f32>>; // per workgroup: KE, IE, plastic work
+@group(0) @binding(17) var<storage, read_write> partials: array<vec4<f32>>; // per workgroup: [KE, IE, plastic work, constraint power], [moving reaction xyz, 0]
 @group(0) @binding(18) var<storage, read_write> tri: array<vec4<f32>>;      // per triangle: a, b, c, n_face, n_e0..2, n_v0..2
 @group(0) @binding(19) var<storage, read_write> cpart: array<vec4<f32>>;    // per workgroup: force on tool xyz + friction work, stored energy + count
 

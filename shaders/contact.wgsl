@@ -42,7 +42,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(local_invocation
     let i = gid.x;
     var f_tool = vec4<f32>(0.0);
     var e_sum = vec2<f32>(0.0);
-    if (i < n_particles() && P.u4.x == 1u) {
+    if (i < n_particles() && P.u4.x == 1u && P.u3.w == 1u) {
         var ax = aux[i];
         var fl = bitcast<u32>(ax.w) & ~CONTACT;
         let offset = P.f11.w;

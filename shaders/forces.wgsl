@@ -47,25 +47,27 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
                     let kw = kernel(r);
                     let g = xij * (kw.y / max(r, 1e-30));
                     let rhoj = vel[j].w;
-                    let vij = vi - vel[j].xyz;
-                    var t = ai + stress_of(j) * (1.0 / (rhoj * rhoj));
-                    var extra = mat3x3<f32>(vec3<f32>(0.0), vec3<f32>(0.0), vec3<f32>(0.0));
-                    let vx = dot(vij, xij);
-                    if (vx < 0.0) {
-                        let mu = h * vx / (r2 + eta2);
-                        let cbar = 0.5 * (ci + sound_speed(j));
-                        let rbar = 0.5 * (rhoi + rhoj);
-                        let pi = (-alpha * cbar * mu + beta * mu * mu) / rbar;
-                        extra = extra - ident() * pi;
-                    }
-                    if (use_art) {
-                        let f = pow(kw.x / P.f0.w, nexp);
-                        extra = extra + (arti + art_get(j)) * f;
-                    }
-                    t = t + extra;
                     let mj = pos[j].w;
-                    a = a + (t * g) * mj;
-                    de = de - 0.5 * mj * dot(vij, extra * g);
+                    if (P.u3.w == 1u) {
+                        let vij = vi - vel[j].xyz;
+                        var t = ai + stress_of(j) * (1.0 / (rhoj * rhoj));
+                        var extra = mat3x3<f32>(vec3<f32>(0.0), vec3<f32>(0.0), vec3<f32>(0.0));
+                        let vx = dot(vij, xij);
+                        if (vx < 0.0) {
+                            let mu = h * vx / (r2 + eta2);
+                            let cbar = 0.5 * (ci + sound_speed(j));
+                            let rbar = 0.5 * (rhoi + rhoj);
+                            let pi = (-alpha * cbar * mu + beta * mu * mu) / rbar;
+                            extra = extra - ident() * pi;
+                        }
+                        if (use_art) {
+                            let f = pow(kw.x / P.f0.w, nexp);
+                            extra = extra + (arti + art_get(j)) * f;
+                        }
+                        t = t + extra;
+                        a = a + (t * g) * mj;
+                        de = de - 0.5 * mj * dot(vij, extra * g);
+                    }
                     if (cond != 0u) {
                         let kj = prop(P.pk, aux[j].x);
                         let vj = mj / rhoj;

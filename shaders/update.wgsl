@@ -28,7 +28,16 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(local_invocation
         @builtin(workgroup_id) wid: vec3<u32>) {
     let i = gid.x;
     var contrib = vec2<f32>(0.0, 0.0);
-    if (i < n_particles()) {
+    if (i < n_particles() && P.u3.w == 0u) {
+        // Heat only (solver.mechanics = false): conduction, nothing mechanical.
+        var ax = aux[i];
+        if (P.u3.x == 1u && (bitcast<u32>(ax.w) & FIX_T) == 0u) { ax.x = ax.x + P.f2.x * xsph[i].w; }
+        aux[i] = ax;
+        acc[i].w = vel[i].w;
+        // No XSPH (xsph.x still holds the sound speed the correction pass left there).
+        xsph[i] = vec4<f32>(0.0, 0.0, 0.0, xsph[i].w);
+        contrib = vec2<f32>(pos[i].w * ax.y, 0.0);
+    } else if (i < n_particles()) {
         let dt = P.f2.x;
         var ax = aux[i];
         let gk = moduli(ax.x);
@@ -207,7 +216,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(local_invocation
         workgroupBarrier();
     }
     if (lid.x == 0u) {
-        partials[wid.x].y = sums[0].x;
-        partials[wid.x].z = sums[0].y;
+        partials[2u * wid.x].y = sums[0].x;
+        partials[2u * wid.x].z = sums[0].y;
     }
 }

@@ -11,7 +11,11 @@ use swarf::validation::scenario_from;
 fn rel_l2(a: &[f64], b: &[f64]) -> f64 {
     let num: f64 = a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum();
     let den: f64 = b.iter().map(|y| y * y).sum();
-    (num / den.max(1e-300)).sqrt()
+    if den == 0.0 {
+        // A field that stays zero on the reference: its absolute norm must be round-off.
+        return if num.sqrt() < 1e-9 { 0.0 } else { num.sqrt() };
+    }
+    (num / den).sqrt()
 }
 
 fn flat_v(v: &[DVec3]) -> Vec<f64> {
@@ -41,6 +45,11 @@ fn run_pair(text: &str, overrides: &[String], init: &dyn Fn(&mut Particles)) -> 
         cpu.step().unwrap();
         gpu.step().unwrap();
     }
+    let (tc, tg) = (cpu.time(), gpu.time());
+    assert!(
+        (tc - tg).abs() <= 1e-3 * tc,
+        "simulated times differ: cpu {tc:e} s, gpu {tg:e} s"
+    );
     // The CPU back end re-sorts its particles; compare in id order.
     let c = cpu.particles().clone();
     let order = c.index_of_ids();
@@ -399,4 +408,75 @@ fn parity_plane_strain_cut_with_brookshaw_conduction() {
         100.0 * force_diff
     );
     assert_parity("plane-strain cut with Brookshaw conduction", r);
+}
+
+#[test]
+fn parity_heat_only_and_moving_constraint_reaction() {
+    // Heat only: a strip with a sine temperature profile, PSE conduction, ends held.
+    let text = r#"
+name = "heat-parity"
+[workpiece]
+dimension = "plane-strain"
+size = [40e-6, 8e-6, 0.0]
+spacing = 1e-6
+fixed_temperature_faces = ["left", "right"]
+fixed_layers = 2
+initial_temperature = 300.0
+[material]
+density = 2000.0
+youngs_modulus = 1e9
+poisson_ratio = 0.3
+law = "elastic"
+specific_heat = { form = "power", a = 498.243, b = 0.0978, offset = 273.0 }
+conductivity = { form = "logarithmic", a = -32.98, b = 251.62, offset = 273.0 }
+[kinematics]
+end_time = 1.0
+[thermal]
+enabled = true
+conduction = "pse"
+[solver]
+mechanics = false
+"#;
+    let r = run_pair(text, &[], &|p: &mut Particles| {
+        for i in 0..p.len() {
+            p.temp[i] = 300.0 + 200.0 * (std::f64::consts::PI * p.x[i].x / 40e-6).sin();
+        }
+    });
+    assert_parity("heat only, PSE with T-dependent c_p and k", r);
+
+    // A platen layer driven down: the reaction on the moving constraint on both back ends.
+    let s = scenario_from(&block("3d", BILINEAR), &[]);
+    let (mut p, m) = build(&s, std::path::Path::new(".")).unwrap();
+    let top = p.x.iter().map(|x| x.y).fold(f64::NEG_INFINITY, f64::max);
+    for i in 0..p.len() {
+        if p.x[i].y > top - 0.5e-6 {
+            p.flags[i] |= swarf::sim::flags::FIX_Y;
+            p.v_fixed[i] = DVec3::new(0.0, -20.0, 0.0);
+            p.v[i].y = -20.0;
+        }
+    }
+    let mut cpu = CpuSolver::new(m.clone(), p.clone());
+    let mut gpu = GpuSolver::with_default_adapter(m, p)
+        .unwrap_or_else(|e| panic!("GPU back end unavailable: {e}"));
+    let (mut a, mut b) = (Default::default(), Default::default());
+    for _ in 0..200 {
+        a = cpu.step().unwrap();
+        b = gpu.step().unwrap();
+    }
+    let (a, b): (swarf::sim::StepStats, swarf::sim::StepStats) = (a, b);
+    let diff = (a.reaction_moving - b.reaction_moving).length() / a.reaction_moving.length();
+    println!(
+        "moving reaction: cpu {:?} gpu {:?} ({diff:.2e}); external work {:.4e} / {:.4e} J",
+        a.reaction_moving, b.reaction_moving, a.external, b.external
+    );
+    // The block pushes the platen layer up, so the constraint holding it pushes down.
+    assert!(
+        a.reaction_moving.y < 0.0,
+        "the block must push back on the platen"
+    );
+    assert!(diff < 0.01, "reactions differ by {:.2} %", 100.0 * diff);
+    assert!(
+        (a.external - b.external).abs() / a.external.abs() < 0.01,
+        "external work differs"
+    );
 }

@@ -10,6 +10,7 @@ pub mod neighbours;
 pub mod particles;
 pub mod setup;
 mod tensor;
+pub mod timestep;
 
 pub use particles::{flags, Particles};
 pub use setup::{build, Model, SetupError, ToolState};

@@ -112,38 +112,7 @@ impl CpuSolver {
 
     /// The CFL time step: cfl * h / (c + |v|) over all particles, with the speed of the tool.
     fn stable_dt(&self) -> f64 {
-        let p = &self.particles;
-        let mat = &self.model.material;
-        let h = self.model.kernel.h;
-        let vt = self
-            .model
-            .tool
-            .as_ref()
-            .map_or(0.0, |t| t.velocity.length());
-        let m = &self.model.scenario.solver;
-        let max_speed = (0..p.len())
-            .into_par_iter()
-            .map(|i| {
-                mat.wave_speed(p.temp[i]) * (p.rho[i] / mat.rho0).max(1.0).sqrt() + p.v[i].length()
-            })
-            .reduce(|| 0.0, f64::max)
-            .max(vt);
-        let mut dt = m.cfl * h / max_speed.max(1e-30);
-        if !m.mechanics || self.model.scenario.thermal.enabled {
-            // Explicit diffusion limit dt < 0.1 h^2 rho c_p / k.
-            let th = &self.model.scenario.thermal;
-            if th.enabled && th.conduction != crate::scenario::Conduction::None {
-                let lim = (0..p.len())
-                    .into_par_iter()
-                    .map(|i| {
-                        let t = p.temp[i];
-                        0.1 * h * h * p.rho[i] * mat.cp(t) / mat.conductivity_at(t)
-                    })
-                    .reduce(|| f64::INFINITY, f64::min);
-                dt = if m.mechanics { dt.min(lim) } else { lim };
-            }
-        }
-        dt
+        crate::sim::timestep::stable_dt(&self.model, &self.particles)
     }
 
     fn in_pool<R: Send>(&mut self, f: impl FnOnce(&mut Self) -> R + Send) -> R {

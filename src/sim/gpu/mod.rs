@@ -8,9 +8,9 @@
 //! equations of state, artificial viscosity and stress, XSPH, the Randles-Libersky correction,
 //! penalty contact with Coulomb friction against the tool mesh (brute force over its
 //! triangles), plastic and friction heating, Brookshaw and PSE conduction, temperature-dependent
-//! E, c_p and conductivity (the analytic forms). Not yet on the GPU: properties given as tables,
-//! heat-only runs (`solver.mechanics = false`), the reaction on moving constraints; a model that
-//! needs them is refused with a message naming the field.
+//! E, c_p and conductivity (the analytic forms), heat-only runs, the reaction on moving
+//! constraints. Not yet on the GPU: properties given as tables; a model that needs them is
+//! refused with a message naming the field.
 
 mod context;
 
@@ -120,9 +120,6 @@ impl GpuSolver {
             .ok_or_else(|| table("material.specific_heat"))?;
         let pk = encode_property(&model.material.conductivity)
             .ok_or_else(|| table("material.conductivity"))?;
-        if !s.solver.mechanics {
-            return Err(unsupported("solver.mechanics", "a heat-only run"));
-        }
         let n = particles.len() as u32;
         let groups = n.div_ceil(WG).max(1);
         let k = model.kernel;
@@ -203,7 +200,7 @@ impl GpuSolver {
                     } else {
                         0
                     },
-                    0,
+                    sv.mechanics as u32,
                 ],
             ],
             f: [
@@ -359,7 +356,7 @@ impl GpuSolver {
             ("cell_start", 4 * (ncells as u64 + 1)),
             ("sorted", 4 * nn),
             ("red", 32),
-            ("partials", 16 * groups as u64),
+            ("partials", 32 * groups as u64),
             ("cpart", 32 * groups as u64),
         ];
         for (name, size) in sizes {
@@ -461,7 +458,7 @@ impl GpuSolver {
         let staging = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("staging"),
             // Whole fields are read back one 16-byte-per-particle array at a time.
-            size: (16 * nn).max(48 * groups as u64 + 32),
+            size: (16 * nn).max(64 * groups as u64 + 32),
             usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
@@ -501,14 +498,7 @@ impl GpuSolver {
     }
 
     fn initial_dt(&self) -> f64 {
-        let p = &self.particles;
-        let mat = &self.model.material;
-        let c = (0..p.len())
-            .map(|i| {
-                mat.wave_speed(p.temp[i]) * (p.rho[i] / mat.rho0).max(1.0).sqrt() + p.v[i].length()
-            })
-            .fold(0.0, f64::max);
-        self.model.scenario.solver.cfl * self.model.kernel.h / c.max(1e-30)
+        super::timestep::stable_dt(&self.model, &self.particles)
     }
 
     fn buffer(&self, name: &str) -> &wgpu::Buffer {
@@ -580,7 +570,8 @@ impl GpuSolver {
                 pass.dispatch_workgroups(groups, 1, 1);
             }
         }
-        let partial_bytes = 16 * self.groups as u64;
+        // partials: two vec4 per workgroup; cpart: two vec4 per workgroup.
+        let partial_bytes = 32 * self.groups as u64;
         enc.copy_buffer_to_buffer(self.buffer("partials"), 0, &self.staging, 0, partial_bytes);
         enc.copy_buffer_to_buffer(self.buffer("red"), 0, &self.staging, partial_bytes, 32);
         enc.copy_buffer_to_buffer(
@@ -588,25 +579,28 @@ impl GpuSolver {
             0,
             &self.staging,
             partial_bytes + 32,
-            2 * partial_bytes,
+            partial_bytes,
         );
         self.queue.submit([enc.finish()]);
         let bytes = self
-            .map_staging(3 * partial_bytes + 32)
+            .map_staging(2 * partial_bytes + 32)
             .map_err(|e| SimError::Neighbours {
                 step: self.step,
                 time: self.time,
                 message: e.to_string(),
             })?;
         let parts: &[[f32; 4]] = bytemuck::cast_slice(&bytes[..partial_bytes as usize]);
-        let (mut ke, mut ie, mut dwp) = (0.0f64, 0.0f64, 0.0f64);
-        for p in parts {
-            ke += p[0] as f64;
-            ie += p[1] as f64;
-            dwp += p[2] as f64;
+        let (mut ke, mut ie, mut dwp, mut power) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
+        let mut reaction = DVec3::ZERO;
+        for pair in parts.chunks_exact(2) {
+            ke += pair[0][0] as f64;
+            ie += pair[0][1] as f64;
+            dwp += pair[0][2] as f64;
+            power += pair[0][3] as f64;
+            reaction += DVec3::new(pair[1][0] as f64, pair[1][1] as f64, pair[1][2] as f64);
         }
         let cparts: &[[f32; 4]] = bytemuck::cast_slice(
-            &bytes[partial_bytes as usize + 32..(3 * partial_bytes + 32) as usize],
+            &bytes[partial_bytes as usize + 32..(2 * partial_bytes + 32) as usize],
         );
         let (mut force, mut friction, mut stored, mut count) =
             (DVec3::ZERO, 0.0f64, 0.0f64, 0.0f64);
@@ -640,7 +634,7 @@ impl GpuSolver {
         self.friction_work += friction;
         let scale = self.model.force_scale;
         let tool_v = self.model.tool.as_ref().map_or(DVec3::ZERO, |t| t.velocity);
-        self.external_work += -force.dot(tool_v) * scale * dt;
+        self.external_work += -force.dot(tool_v) * scale * dt + power * scale * dt;
         if let Some(t) = self.model.tool.as_mut() {
             t.position += t.velocity * dt;
         }
@@ -649,8 +643,18 @@ impl GpuSolver {
             .tool
             .as_ref()
             .map_or(0.0, |t| t.velocity.length());
-        self.dt =
-            self.model.scenario.solver.cfl * self.model.kernel.h / max_speed.max(vt).max(1e-30);
+        let h = self.model.kernel.h;
+        self.dt = self.model.scenario.solver.cfl * h / max_speed.max(vt).max(1e-30);
+        let diffusivity = peak(4);
+        if diffusivity > 0.0 {
+            // Explicit diffusion limit, as on the CPU: dt <= 0.1 h^2 rho c_p / k.
+            let limit = 0.1 * h * h / diffusivity;
+            self.dt = if self.model.scenario.solver.mechanics {
+                self.dt.min(limit)
+            } else {
+                limit
+            };
+        }
         Ok(StepStats {
             step: self.step,
             time: self.time,
@@ -667,8 +671,7 @@ impl GpuSolver {
             max_von_mises: peak(1),
             max_temperature: peak(2),
             max_pressure: peak(3),
-            // Not reduced on the GPU yet (only the compression validation reads it, on the CPU).
-            reaction_moving: DVec3::ZERO,
+            reaction_moving: reaction * scale,
         })
     }
 
