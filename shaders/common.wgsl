@@ -26,12 +26,28 @@ struct Params {
     pc: vec4<f32>,  // c_p(T), same encoding
     pk: vec4<f32>,  // conductivity(T), same encoding
     f15: vec4<f32>, // Poisson ratio, PSE factor 2/(m2 h^2), 0, 0
+    tab: array<vec4<f32>, 12>, // tables: 8 (T, value) points per property, 2 per vec4; property k at 4k
 }
 
 // A temperature-dependent property (T clamped to [1, 1700] K as on the CPU).
 fn prop(p: vec4<f32>, t_in: f32) -> f32 {
     let t = clamp(t_in, 1.0, 1700.0);
     let form = u32(p.x + 0.5);
+    if (form == 4u) {
+        // Piecewise linear through up to 8 points, constant outside (p.y: table, p.z: count).
+        let base = 4u * u32(p.y + 0.5);
+        let count = u32(p.z + 0.5);
+        var prev = vec2<f32>(P.tab[base].x, P.tab[base].y);
+        if (t <= prev.x) { return prev.y; }
+        for (var k = 1u; k < count; k = k + 1u) {
+            let q = P.tab[base + k / 2u];
+            var pt = q.xy;
+            if (k % 2u == 1u) { pt = q.zw; }
+            if (t <= pt.x) { return prev.y + (t - prev.x) / (pt.x - prev.x) * (pt.y - prev.y); }
+            prev = pt;
+        }
+        return prev.y;
+    }
     if (form == 1u) { return p.y - p.z * t * exp(-p.w / t); }
     if (form == 2u) { return p.y * pow(t + p.w, p.z); }
     if (form == 3u) { return p.y * log(t + p.w) + p.z; }

@@ -443,6 +443,26 @@ mechanics = false
         }
     });
     assert_parity("heat only, PSE with T-dependent c_p and k", r);
+    let tables = text
+        .replace(
+            "specific_heat = { form = \"power\", a = 498.243, b = 0.0978, offset = 273.0 }",
+            "specific_heat = { form = \"table\", points = [[250.0, 600.0], [400.0, 750.0], [600.0, 820.0]] }",
+        )
+        .replace(
+            "conductivity = { form = \"logarithmic\", a = -32.98, b = 251.62, offset = 273.0 }",
+            "conductivity = { form = \"table\", points = [[250.0, 60.0], [350.0, 45.0], [450.0, 38.0], [550.0, 30.0]] }",
+        );
+    assert!(tables.contains("table"), "the table variant of the strip");
+    let r = run_pair(
+        &tables,
+        &["thermal.conduction=\"brookshaw\"".into()],
+        &|p: &mut Particles| {
+            for i in 0..p.len() {
+                p.temp[i] = 300.0 + 200.0 * (std::f64::consts::PI * p.x[i].x / 40e-6).sin();
+            }
+        },
+    );
+    assert_parity("heat only, Brookshaw with tabulated c_p and k", r);
 
     // A platen layer driven down: the reaction on the moving constraint on both back ends.
     let s = scenario_from(&block("3d", BILINEAR), &[]);

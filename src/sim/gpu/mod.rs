@@ -8,9 +8,9 @@
 //! equations of state, artificial viscosity and stress, XSPH, the Randles-Libersky correction,
 //! penalty contact with Coulomb friction against the tool mesh (brute force over its
 //! triangles), plastic and friction heating, Brookshaw and PSE conduction, temperature-dependent
-//! E, c_p and conductivity (the analytic forms), heat-only runs, the reaction on moving
-//! constraints. Not yet on the GPU: properties given as tables; a model that needs them is
-//! refused with a message naming the field.
+//! E, c_p and conductivity (analytic forms and tables of up to 8 points), heat-only runs, the
+//! reaction on moving constraints. A model beyond that (a longer table) is refused with a
+//! message naming the field.
 
 mod context;
 
@@ -35,16 +35,32 @@ struct Params {
     tool: [[f32; 4]; 4],
     props: [[f32; 4]; 3],
     f15: [f32; 4],
+    tables: [[f32; 4]; 12],
 }
 
-/// A property as (form, a, b, c) for the shaders; None for a table (not on the GPU yet).
-fn encode_property(p: &Property) -> Option<[f32; 4]> {
-    Some(match *p {
-        Property::Constant { value } => [0.0, value as f32, 0.0, 0.0],
-        Property::ExpDecay { a, b, c } => [1.0, a as f32, b as f32, c as f32],
-        Property::Power { a, b, offset } => [2.0, a as f32, b as f32, offset as f32],
-        Property::Logarithmic { a, b, offset } => [3.0, a as f32, b as f32, offset as f32],
-        Property::Table { .. } => return None,
+/// Points a table property may have on the GPU.
+const TABLE_POINTS: usize = 8;
+
+/// A property as (form, a, b, c) for the shaders; a table goes into `tables` at slot `k`.
+/// None for a table with more points than the GPU holds.
+fn encode_property(p: &Property, k: usize, tables: &mut [[f32; 4]; 12]) -> Option<[f32; 4]> {
+    Some(match p {
+        Property::Constant { value } => [0.0, *value as f32, 0.0, 0.0],
+        Property::ExpDecay { a, b, c } => [1.0, *a as f32, *b as f32, *c as f32],
+        Property::Power { a, b, offset } => [2.0, *a as f32, *b as f32, *offset as f32],
+        Property::Logarithmic { a, b, offset } => [3.0, *a as f32, *b as f32, *offset as f32],
+        Property::Table { points } => {
+            if points.is_empty() || points.len() > TABLE_POINTS {
+                return None;
+            }
+            for (n, pt) in points.iter().enumerate() {
+                let slot = &mut tables[4 * k + n / 2];
+                let o = 2 * (n % 2);
+                slot[o] = pt[0] as f32;
+                slot[o + 1] = pt[1] as f32;
+            }
+            [4.0, k as f32, points.len() as f32, 0.0]
+        }
     })
 }
 
@@ -111,14 +127,21 @@ impl GpuSolver {
         particles: Particles,
     ) -> Result<Self, GpuError> {
         let s = &model.scenario;
-        let table = |field: &str| unsupported(field, "a property given as a table");
+        let table = |field: &str| {
+            unsupported(
+                field,
+                &format!("a table of more than {TABLE_POINTS} points"),
+            )
+        };
+        let mut tables = [[0.0f32; 4]; 12];
         let pe = match &model.material.youngs_of_t {
-            Some(p) => encode_property(p).ok_or_else(|| table("material.elastic_temperature"))?,
+            Some(p) => encode_property(p, 0, &mut tables)
+                .ok_or_else(|| table("material.elastic_temperature"))?,
             None => [0.0, model.material.youngs as f32, 0.0, 0.0],
         };
-        let pc = encode_property(&model.material.specific_heat)
+        let pc = encode_property(&model.material.specific_heat, 1, &mut tables)
             .ok_or_else(|| table("material.specific_heat"))?;
-        let pk = encode_property(&model.material.conductivity)
+        let pk = encode_property(&model.material.conductivity, 2, &mut tables)
             .ok_or_else(|| table("material.conductivity"))?;
         let n = particles.len() as u32;
         let groups = n.div_ceil(WG).max(1);
@@ -242,6 +265,7 @@ impl GpuSolver {
             ],
             tool: tool_params(&model, origin),
             props: [pe, pc, pk],
+            tables,
             f15: [
                 model.material.poisson as f32,
                 (2.0 / (k.second_moment() * k.h * k.h)) as f32,
