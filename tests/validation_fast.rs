@@ -4,6 +4,9 @@
 use swarf::validation::{self, Check, Size};
 
 fn assert_all(checks: Vec<Check>) {
+    if let Some(e) = validation::take_run_error() {
+        panic!("the case's run stopped: {e}");
+    }
     assert!(!checks.is_empty(), "a case produced no checks");
     let mut failed = Vec::new();
     for c in &checks {

@@ -262,7 +262,10 @@ end_time = 1.0
     let started = Instant::now();
     let mut steps = 0;
     while steps < 200 {
-        solver.step().unwrap_or_else(|e| panic!("{e}"));
+        if let Err(e) = solver.step() {
+            super::set_run_error(e.to_string());
+            break;
+        }
         steps += 1;
     }
     let p1: DVec3 = (0..solver.particles.len())

@@ -111,7 +111,21 @@ pub fn solver_for(s: &Scenario) -> CpuSolver {
     CpuSolver::new(m, p)
 }
 
-/// Step until `end` (s), calling `each` after every step; panics with the solver's message on a fault.
+thread_local! {
+    static RUN_ERROR: std::cell::RefCell<Option<String>> = const { std::cell::RefCell::new(None) };
+}
+
+fn set_run_error(message: String) {
+    RUN_ERROR.with(|r| *r.borrow_mut() = Some(message));
+}
+
+/// The fault that stopped a case's run on this thread, if any (taking it clears it).
+pub fn take_run_error() -> Option<String> {
+    RUN_ERROR.with(|e| e.borrow_mut().take())
+}
+
+/// Step until `end` (s), calling `each` after every step. A numerical fault stops the run and
+/// is kept for [`take_run_error`]; the steps done so far are returned.
 pub fn step_until(
     solver: &mut CpuSolver,
     end: f64,
@@ -119,11 +133,16 @@ pub fn step_until(
 ) -> Vec<StepStats> {
     let mut out = Vec::new();
     while solver.time() < end {
-        let st = solver
-            .step()
-            .unwrap_or_else(|e| panic!("validation run failed: {e}"));
-        each(solver, &st);
-        out.push(st);
+        match solver.step() {
+            Ok(st) => {
+                each(solver, &st);
+                out.push(st);
+            }
+            Err(e) => {
+                set_run_error(e.to_string());
+                break;
+            }
+        }
     }
     out
 }
@@ -161,7 +180,11 @@ pub fn run_named(name: &str, size: &str) -> Result<bool, String> {
     };
     let mut all = true;
     for n in names {
-        let checks = match n {
+        // A case whose set-up is refused (a bad --set) panics inside; report it as a failure
+        // with its message instead of a backtrace.
+        let previous = std::panic::take_hook();
+        std::panic::set_hook(Box::new(|_| {}));
+        let result = std::panic::catch_unwind(|| match n {
             "wave" => wave_speed(size),
             "plate" => oscillating_plate(size),
             "momentum" => momentum_free_body(size),
@@ -174,7 +197,26 @@ pub fn run_named(name: &str, size: &str) -> Result<bool, String> {
             "heat" => heat_conduction(size),
             "silk-cut" => silk_cut(size),
             _ => unreachable!(),
+        });
+        std::panic::set_hook(previous);
+        let checks = match result {
+            Ok(c) => c,
+            Err(payload) => {
+                let msg = payload
+                    .downcast_ref::<String>()
+                    .cloned()
+                    .or_else(|| payload.downcast_ref::<&str>().map(|s| s.to_string()))
+                    .unwrap_or_else(|| "unknown error".into());
+                println!("FAIL {n}: the case could not be set up: {msg}");
+                all = false;
+                continue;
+            }
         };
+        if let Some(e) = take_run_error() {
+            println!("FAIL {n}: the run stopped: {e}");
+            all = false;
+            continue;
+        }
         for c in &checks {
             println!("{}", c.line());
             all &= c.passed();
