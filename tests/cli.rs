@@ -243,3 +243,21 @@ fn a_killed_run_leaves_only_partial_files() {
     assert!(!out.join("status.toml").exists());
     assert!(!out.join("particles.pvd").exists());
 }
+
+#[test]
+fn no_matching_gpu_adapter_is_a_clear_message_and_the_cpu_still_runs() {
+    let d = scratch("noadapter");
+    std::fs::write(d.join("s.toml"), SMALL).unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_swarf"))
+        .args(["run", "s.toml", "--quiet", "--gpu", "--out", "g"])
+        .env("WGPU_ADAPTER_NAME", "no-such-adapter-anywhere")
+        .current_dir(&d)
+        .output()
+        .unwrap();
+    assert_clean_failure(
+        &o,
+        &["no GPU adapter", "mesa-vulkan-drivers", "CPU back end"],
+    );
+    let o = swarf(&["run", "s.toml", "--quiet", "--out", "c"], &d);
+    assert!(o.status.success(), "{}", stderr(&o));
+}
