@@ -10,3 +10,4 @@ pub mod scenario;
 pub mod sim;
 pub mod tool;
 pub mod validation;
+pub mod workbench;

@@ -41,32 +41,29 @@ impl SnapshotWriter {
     }
 
     pub fn frame(&mut self, p: &Particles, time: f64, step: u64) -> std::io::Result<()> {
-        assert_eq!(p.len(), self.n, "particle count is fixed for a run");
-        let order = p.index_of_ids();
-        self.w.write_all(&time.to_le_bytes())?;
-        self.w.write_all(&step.to_le_bytes())?;
+        self.write_frame(&Frame::from_particles(p, time, step))
+    }
+
+    /// Append a frame (positions and every field of [`FIELDS`], particles in id order).
+    pub fn write_frame(&mut self, f: &Frame) -> std::io::Result<()> {
+        assert_eq!(
+            f.positions.len(),
+            self.n,
+            "particle count is fixed for a run"
+        );
+        self.w.write_all(&f.time.to_le_bytes())?;
+        self.w.write_all(&f.step.to_le_bytes())?;
         let mut buf = Vec::with_capacity(12 * self.n);
-        for &i in &order {
-            let x = p.x[i as usize];
-            for c in [x.x, x.y, x.z] {
-                buf.extend_from_slice(&(c as f32).to_le_bytes());
+        for x in &f.positions {
+            for c in x {
+                buf.extend_from_slice(&c.to_le_bytes());
             }
         }
         self.w.write_all(&buf)?;
-        for f in 0..FIELDS.len() {
+        for values in &f.values {
             buf.clear();
-            for &i in &order {
-                let i = i as usize;
-                let v = match f {
-                    0 => p.von_mises(i),
-                    1 => p.eps_p[i],
-                    2 => p.eps_p_rate[i],
-                    3 => p.temp[i],
-                    4 => p.p[i],
-                    5 => p.damage[i],
-                    _ => p.v[i].length(),
-                };
-                buf.extend_from_slice(&(v as f32).to_le_bytes());
+            for v in values {
+                buf.extend_from_slice(&v.to_le_bytes());
             }
             self.w.write_all(&buf)?;
         }
@@ -90,6 +87,50 @@ pub struct SnapshotReader {
     pub fields: Vec<String>,
     header: u64,
     pub frames: usize,
+}
+
+impl Frame {
+    /// The compact frame of a particle state: f32 positions and fields, in id order.
+    pub fn from_particles(p: &Particles, time: f64, step: u64) -> Frame {
+        let order = p.index_of_ids();
+        let positions = order
+            .iter()
+            .map(|&i| {
+                let x = p.x[i as usize];
+                [x.x as f32, x.y as f32, x.z as f32]
+            })
+            .collect();
+        let values = (0..FIELDS.len())
+            .map(|f| {
+                order
+                    .iter()
+                    .map(|&i| {
+                        let i = i as usize;
+                        (match f {
+                            0 => p.von_mises(i),
+                            1 => p.eps_p[i],
+                            2 => p.eps_p_rate[i],
+                            3 => p.temp[i],
+                            4 => p.p[i],
+                            5 => p.damage[i],
+                            _ => p.v[i].length(),
+                        }) as f32
+                    })
+                    .collect()
+            })
+            .collect();
+        Frame {
+            time,
+            step,
+            positions,
+            values,
+        }
+    }
+
+    /// Bytes this frame holds in memory.
+    pub fn bytes(&self) -> usize {
+        16 + 12 * self.positions.len() + self.values.iter().map(|v| 4 * v.len()).sum::<usize>()
+    }
 }
 
 impl SnapshotReader {
