@@ -2,6 +2,8 @@
 //!
 //! The physics core (`scenario`, `material`, `sim`, `tool`, `io`) has no engine dependencies.
 
+#[cfg(feature = "workbench")]
+pub mod app;
 pub mod bench;
 pub mod io;
 pub mod material;

@@ -56,6 +56,22 @@ enum Command {
         #[arg(long)]
         gpu: bool,
     },
+    /// Render a scenario after N steps to a PNG, headless (needs `--features workbench`).
+    Screenshot {
+        scenario: String,
+        #[arg(long, default_value_t = 0)]
+        steps: u64,
+        #[arg(long)]
+        out: PathBuf,
+        /// Image size, WIDTHxHEIGHT in pixels.
+        #[arg(long, default_value = "1024x576")]
+        size: String,
+        /// Field to colour by: von-mises, plastic-strain, plastic-strain-rate, temperature, pressure, damage, speed.
+        #[arg(long, default_value = "von-mises")]
+        field: String,
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+    },
     /// Run a validation case and print measured against expected (see docs/validation.md).
     Validate {
         /// Case name, or "all": plate, momentum, rings, compression, taylor, heat, silk-cut.
@@ -152,6 +168,23 @@ fn main() -> ExitCode {
                 ExitCode::from(2)
             }
         },
+        Some(Command::Screenshot {
+            scenario: spec,
+            steps,
+            out,
+            size,
+            field,
+            set,
+        }) => match screenshot(&spec, steps, &out, &size, &field, &set) {
+            Ok(()) => {
+                println!("wrote {}", out.display());
+                ExitCode::SUCCESS
+            }
+            Err(e) => {
+                eprintln!("error: {e}");
+                ExitCode::from(2)
+            }
+        },
         Some(Command::Validate { name, size, set }) => {
             swarf::validation::set_extra_overrides(set);
             match swarf::validation::run_named(&name, &size) {
@@ -169,4 +202,74 @@ fn main() -> ExitCode {
             }
         }
     }
+}
+
+/// `swarf screenshot`: run the CPU solver N steps, then render headless.
+fn screenshot(
+    spec: &str,
+    steps: u64,
+    out: &std::path::Path,
+    size: &str,
+    field: &str,
+    set: &[String],
+) -> Result<(), String> {
+    let field =
+        swarf::workbench::fields::Field::parse(field).map_err(|e| format!("--field: {e}"))?;
+    let (w, h) = size
+        .split_once('x')
+        .and_then(|(a, b)| Some((a.parse::<u32>().ok()?, b.parse::<u32>().ok()?)))
+        .filter(|(a, b)| (16..=8192).contains(a) && (16..=8192).contains(b))
+        .ok_or_else(|| {
+            format!("--size {size}: expected WIDTHxHEIGHT with 16..8192 pixels each, e.g. 1024x576")
+        })?;
+    let loaded = scenario::load(spec, set).map_err(|e| e.to_string())?;
+    let mut solver =
+        swarf::run::make_solver(&loaded, swarf::run::Backend::Cpu).map_err(|e| e.to_string())?;
+    for _ in 0..steps {
+        solver.step().map_err(|e| e.to_string())?;
+    }
+    let spacing = solver.model().spacing;
+    let tool: Vec<[[f64; 2]; 3]> = solver
+        .model()
+        .tool
+        .as_ref()
+        .map(|t| {
+            t.mesh
+                .triangles
+                .iter()
+                .map(|tri| {
+                    tri.map(|k| {
+                        let v = t.mesh.vertices[k as usize] + t.position;
+                        [v.x, v.y]
+                    })
+                })
+                .collect()
+        })
+        .unwrap_or_default();
+    render(solver.particles(), tool, spacing, field, (w, h), out)
+}
+
+#[cfg(feature = "workbench")]
+fn render(
+    p: &swarf::sim::Particles,
+    tool: Vec<[[f64; 2]; 3]>,
+    spacing: f64,
+    field: swarf::workbench::fields::Field,
+    (w, h): (u32, u32),
+    out: &std::path::Path,
+) -> Result<(), String> {
+    let scene = swarf::app::screenshot::Scene::from_state(p, tool, spacing, field);
+    swarf::app::screenshot::render_png(&scene, w, h, out)
+}
+
+#[cfg(not(feature = "workbench"))]
+fn render(
+    _p: &swarf::sim::Particles,
+    _tool: Vec<[[f64; 2]; 3]>,
+    _spacing: f64,
+    _field: swarf::workbench::fields::Field,
+    _size: (u32, u32),
+    _out: &std::path::Path,
+) -> Result<(), String> {
+    Err("this swarf was built without the workbench; build it with: cargo build --release --features workbench".into())
 }

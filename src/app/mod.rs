@@ -1,0 +1,3 @@
+//! The Bevy workbench (issue 4, in progress). Built only with `--features workbench`.
+
+pub mod screenshot;
