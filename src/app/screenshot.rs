@@ -97,6 +97,8 @@ fn particle_mesh(scene: &Scene, width: u32, height: u32) -> (Mesh, Mesh) {
 
 /// Render `scene` to a `width` x `height` PNG at `out`.
 pub fn render_png(scene: &Scene, width: u32, height: u32, out: &Path) -> Result<(), String> {
+    // Bevy panics when it finds no adapter; ask first and say how to get one.
+    crate::sim::gpu::GpuContext::new().map_err(|e| e.to_string())?;
     let mut app = App::new();
     app.add_plugins(
         DefaultPlugins
