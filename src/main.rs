@@ -246,7 +246,8 @@ fn screenshot(
                 .collect()
         })
         .unwrap_or_default();
-    render(solver.particles(), tool, spacing, field, (w, h), out)
+    let time = solver.time();
+    render(solver.particles(), tool, spacing, field, time, (w, h), out)
 }
 
 #[cfg(feature = "workbench")]
@@ -255,10 +256,11 @@ fn render(
     tool: Vec<[[f64; 2]; 3]>,
     spacing: f64,
     field: swarf::workbench::fields::Field,
+    time: f64,
     (w, h): (u32, u32),
     out: &std::path::Path,
 ) -> Result<(), String> {
-    let scene = swarf::app::screenshot::Scene::from_state(p, tool, spacing, field);
+    let scene = swarf::app::screenshot::Scene::from_state(p, tool, spacing, field, time);
     swarf::app::screenshot::render_png(&scene, w, h, out)
 }
 
@@ -268,6 +270,7 @@ fn render(
     _tool: Vec<[[f64; 2]; 3]>,
     _spacing: f64,
     _field: swarf::workbench::fields::Field,
+    _time: f64,
     _size: (u32, u32),
     _out: &std::path::Path,
 ) -> Result<(), String> {

@@ -23,15 +23,26 @@ pub struct Scene {
     pub values: Vec<f64>,
     pub tool: Vec<[[f64; 2]; 3]>,
     pub spacing: f64,
+    pub field: Field,
+    /// Simulated time of the state (s), printed in the image.
+    pub time: f64,
 }
 
 impl Scene {
-    pub fn from_state(p: &Particles, tool: Vec<[[f64; 2]; 3]>, spacing: f64, field: Field) -> Self {
+    pub fn from_state(
+        p: &Particles,
+        tool: Vec<[[f64; 2]; 3]>,
+        spacing: f64,
+        field: Field,
+        time: f64,
+    ) -> Self {
         Scene {
             positions: p.x.iter().map(|x| [x.x, x.y]).collect(),
             values: field.values(p),
             tool,
             spacing,
+            field,
+            time,
         }
     }
 }
@@ -47,9 +58,17 @@ fn particle_mesh(scene: &Scene, width: u32, height: u32) -> (Mesh, Mesh) {
     }
     let pad = 0.15 * (hi[0] - lo[0]).max(hi[1] - lo[1]);
     let (cx, cy) = (0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]));
-    let scale = ((width as f64) / (hi[0] - lo[0] + 2.0 * pad))
-        .min((height as f64) / (hi[1] - lo[1] + 2.0 * pad));
-    let to_px = |x: f64, y: f64| [((x - cx) * scale) as f32, ((y - cy) * scale) as f32, 0.0];
+    // The right-hand 150 px hold the colour bar and its labels.
+    let avail = width as f64 - 150.0;
+    let scale =
+        (avail / (hi[0] - lo[0] + 2.0 * pad)).min((height as f64) / (hi[1] - lo[1] + 2.0 * pad));
+    let to_px = |x: f64, y: f64| {
+        [
+            ((x - cx) * scale - 75.0) as f32,
+            ((y - cy) * scale) as f32,
+            0.0,
+        ]
+    };
     let r = range(&scene.values);
     let half = (0.5 * scene.spacing * scale).max(0.75) as f32;
     let (mut pos, mut col, mut idx) = (Vec::new(), Vec::new(), Vec::new());
@@ -93,6 +112,45 @@ fn particle_mesh(scene: &Scene, width: u32, height: u32) -> (Mesh, Mesh) {
     .with_inserted_attribute(Mesh::ATTRIBUTE_COLOR, tcol)
     .with_inserted_indices(Indices::U32(tidx));
     (particles, tool)
+}
+
+/// A colour-bar label: four significant digits, scientific outside 0.01..10000.
+fn number(v: f64) -> String {
+    if v != 0.0 && !(1e-2..1e4).contains(&v.abs()) {
+        format!("{v:.3e}")
+    } else {
+        format!("{v:.4}")
+    }
+}
+
+/// A vertical colour bar at the right edge: `segments` quads from the bottom (low) to the top.
+fn colour_bar(width: u32, height: u32) -> (Mesh, [f32; 4]) {
+    let segments = 32;
+    let (x0, x1) = (0.5 * width as f32 - 110.0, 0.5 * width as f32 - 92.0);
+    let (y0, y1) = (-0.3 * height as f32, 0.3 * height as f32);
+    let (mut pos, mut col, mut idx) = (Vec::new(), Vec::new(), Vec::new());
+    for k in 0..segments {
+        let (a, b) = (k as f32 / segments as f32, (k + 1) as f32 / segments as f32);
+        let rgb = colour((a as f64 + b as f64) / 2.0);
+        let lin = Color::srgb_u8(rgb[0], rgb[1], rgb[2])
+            .to_linear()
+            .to_f32_array();
+        let (ya, yb) = (y0 + a * (y1 - y0), y0 + b * (y1 - y0));
+        let base = pos.len() as u32;
+        for p in [[x0, ya], [x1, ya], [x1, yb], [x0, yb]] {
+            pos.push([p[0], p[1], 0.8]);
+            col.push(lin);
+        }
+        idx.extend_from_slice(&[base, base + 1, base + 2, base, base + 2, base + 3]);
+    }
+    let mesh = Mesh::new(
+        PrimitiveTopology::TriangleList,
+        RenderAssetUsages::default(),
+    )
+    .with_inserted_attribute(Mesh::ATTRIBUTE_POSITION, pos)
+    .with_inserted_attribute(Mesh::ATTRIBUTE_COLOR, col)
+    .with_inserted_indices(Indices::U32(idx));
+    (mesh, [x0, x1, y0, y1])
 }
 
 /// Render `scene` to a `width` x `height` PNG at `out`.
@@ -149,9 +207,58 @@ pub fn render_png(scene: &Scene, width: u32, height: u32, out: &Path) -> Result<
     world.spawn((Mesh2d(pm), MeshMaterial2d(mat.clone())));
     world.spawn((
         Mesh2d(tm),
-        MeshMaterial2d(mat),
+        MeshMaterial2d(mat.clone()),
         Transform::from_xyz(0.0, 0.0, 1.0),
     ));
+    // Colour bar with the field's name, unit and range, and the simulated time.
+    let (bar, [_, x1, y0, y1]) = colour_bar(width, height);
+    let bar = world.resource_mut::<Assets<Mesh>>().add(bar);
+    world.spawn((
+        Mesh2d(bar),
+        MeshMaterial2d(mat),
+        Transform::from_xyz(0.0, 0.0, 2.0),
+    ));
+    let (lo, hi) = range(&scene.values);
+    let k = scene.field.display_scale();
+    let font = TextFont {
+        font_size: bevy::text::FontSize::Px(13.0),
+        ..default()
+    };
+    let white = TextColor(Color::srgb(0.92, 0.93, 0.95));
+    for (text, x, y, anchor) in [
+        (
+            number(hi * k),
+            x1 + 4.0,
+            y1,
+            bevy::sprite::Anchor::CENTER_LEFT,
+        ),
+        (
+            number(lo * k),
+            x1 + 4.0,
+            y0,
+            bevy::sprite::Anchor::CENTER_LEFT,
+        ),
+        (
+            scene.field.label().to_string(),
+            0.5 * width as f32 - 8.0,
+            y1 + 22.0,
+            bevy::sprite::Anchor::CENTER_RIGHT,
+        ),
+        (
+            format!("t = {:.4} us", scene.time * 1e6),
+            -0.5 * width as f32 + 12.0,
+            0.5 * height as f32 - 16.0,
+            bevy::sprite::Anchor::CENTER_LEFT,
+        ),
+    ] {
+        world.spawn((
+            Text2d::new(text),
+            font.clone(),
+            white,
+            anchor,
+            Transform::from_xyz(x, y, 3.0),
+        ));
+    }
     let pump = |apps: &mut SubApps| -> Result<(), String> {
         apps.update();
         apps.main
