@@ -47,6 +47,41 @@ impl Scene {
     }
 }
 
+/// Vertex-coloured quads collected into one triangle mesh.
+#[derive(Default)]
+struct Quads {
+    pos: Vec<[f32; 3]>,
+    col: Vec<[f32; 4]>,
+    idx: Vec<u32>,
+}
+
+impl Quads {
+    /// A quad from four corners (counter-clockwise) at depth `z`, coloured by the map at `t`.
+    fn push(&mut self, corners: [[f32; 2]; 4], z: f32, t: f64) {
+        let rgb = colour(t);
+        let lin = Color::srgb_u8(rgb[0], rgb[1], rgb[2])
+            .to_linear()
+            .to_f32_array();
+        let base = self.pos.len() as u32;
+        for c in corners {
+            self.pos.push([c[0], c[1], z]);
+            self.col.push(lin);
+        }
+        self.idx
+            .extend_from_slice(&[base, base + 1, base + 2, base, base + 2, base + 3]);
+    }
+
+    fn mesh(self) -> Mesh {
+        Mesh::new(
+            PrimitiveTopology::TriangleList,
+            RenderAssetUsages::default(),
+        )
+        .with_inserted_attribute(Mesh::ATTRIBUTE_POSITION, self.pos)
+        .with_inserted_attribute(Mesh::ATTRIBUTE_COLOR, self.col)
+        .with_inserted_indices(Indices::U32(self.idx))
+    }
+}
+
 fn particle_mesh(scene: &Scene, width: u32, height: u32) -> (Mesh, Mesh) {
     // Fit the particles (and the tool near them) into the image with a margin.
     let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
@@ -71,28 +106,14 @@ fn particle_mesh(scene: &Scene, width: u32, height: u32) -> (Mesh, Mesh) {
     };
     let r = range(&scene.values);
     let half = (0.5 * scene.spacing * scale).max(0.75) as f32;
-    let (mut pos, mut col, mut idx) = (Vec::new(), Vec::new(), Vec::new());
+    let mut quads = Quads::default();
     for (k, p) in scene.positions.iter().enumerate() {
         let c = to_px(p[0], p[1]);
+        let (x0, x1, y0, y1) = (c[0] - half, c[0] + half, c[1] - half, c[1] + half);
         let t = (scene.values[k] - r.0) / (r.1 - r.0);
-        let rgb = colour(t);
-        let lin = Color::srgb_u8(rgb[0], rgb[1], rgb[2])
-            .to_linear()
-            .to_f32_array();
-        let base = pos.len() as u32;
-        for (dx, dy) in [(-half, -half), (half, -half), (half, half), (-half, half)] {
-            pos.push([c[0] + dx, c[1] + dy, 0.0]);
-            col.push(lin);
-        }
-        idx.extend_from_slice(&[base, base + 1, base + 2, base, base + 2, base + 3]);
+        quads.push([[x0, y0], [x1, y0], [x1, y1], [x0, y1]], 0.0, t);
     }
-    let particles = Mesh::new(
-        PrimitiveTopology::TriangleList,
-        RenderAssetUsages::default(),
-    )
-    .with_inserted_attribute(Mesh::ATTRIBUTE_POSITION, pos)
-    .with_inserted_attribute(Mesh::ATTRIBUTE_COLOR, col)
-    .with_inserted_indices(Indices::U32(idx));
+    let particles = quads.mesh();
     let mut tpos = Vec::new();
     for t in &scene.tool {
         for v in t {
@@ -128,28 +149,17 @@ fn colour_bar(width: u32, height: u32) -> (Mesh, [f32; 4]) {
     let segments = 32;
     let (x0, x1) = (0.5 * width as f32 - 110.0, 0.5 * width as f32 - 92.0);
     let (y0, y1) = (-0.3 * height as f32, 0.3 * height as f32);
-    let (mut pos, mut col, mut idx) = (Vec::new(), Vec::new(), Vec::new());
+    let mut quads = Quads::default();
     for k in 0..segments {
         let (a, b) = (k as f32 / segments as f32, (k + 1) as f32 / segments as f32);
-        let rgb = colour((a as f64 + b as f64) / 2.0);
-        let lin = Color::srgb_u8(rgb[0], rgb[1], rgb[2])
-            .to_linear()
-            .to_f32_array();
         let (ya, yb) = (y0 + a * (y1 - y0), y0 + b * (y1 - y0));
-        let base = pos.len() as u32;
-        for p in [[x0, ya], [x1, ya], [x1, yb], [x0, yb]] {
-            pos.push([p[0], p[1], 0.8]);
-            col.push(lin);
-        }
-        idx.extend_from_slice(&[base, base + 1, base + 2, base, base + 2, base + 3]);
+        quads.push(
+            [[x0, ya], [x1, ya], [x1, yb], [x0, yb]],
+            0.8,
+            (a as f64 + b as f64) / 2.0,
+        );
     }
-    let mesh = Mesh::new(
-        PrimitiveTopology::TriangleList,
-        RenderAssetUsages::default(),
-    )
-    .with_inserted_attribute(Mesh::ATTRIBUTE_POSITION, pos)
-    .with_inserted_attribute(Mesh::ATTRIBUTE_COLOR, col)
-    .with_inserted_indices(Indices::U32(idx));
+    let mesh = quads.mesh();
     (mesh, [x0, x1, y0, y1])
 }
 
