@@ -7,6 +7,7 @@ pub mod app;
 pub mod bench;
 pub mod io;
 pub mod material;
+pub mod recording;
 pub mod run;
 pub mod scenario;
 pub mod sim;

@@ -55,8 +55,18 @@ enum Command {
         /// Benchmark the GPU back end instead (about 10k, 100k and 1M particles).
         #[arg(long)]
         gpu: bool,
+        /// Benchmark the workbench UI instead: frames per second of the whole window, headless,
+        /// while the default scenario plays.
+        #[arg(long)]
+        ui: bool,
+        /// Frames for --ui.
+        #[arg(long, default_value_t = 300)]
+        frames: u32,
+        /// Image size for --ui.
+        #[arg(long, default_value = "1600x960")]
+        size: String,
     },
-    /// Render a scenario after N steps to a PNG, headless (needs `--features workbench`).
+    /// Render the workbench after N GPU steps to a PNG, headless: no window or X server needed.
     Screenshot {
         scenario: String,
         #[arg(long, default_value_t = 0)]
@@ -71,6 +81,19 @@ enum Command {
         field: String,
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
+        /// Include the side panel and plots (the whole workbench window).
+        #[arg(long)]
+        panel: bool,
+    },
+    /// Open the interactive workbench (the default when no subcommand is given).
+    Workbench {
+        #[arg(default_value = scenario::DEFAULT_SCENARIO)]
+        scenario: String,
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+        /// Field to colour by at start.
+        #[arg(long, default_value = "von-mises")]
+        field: String,
     },
     /// Run a validation case and print measured against expected (see docs/validation.md).
     Validate {
@@ -88,14 +111,12 @@ enum Command {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
-        None => {
-            eprintln!(
-                "The interactive workbench is not built yet (see issue 4).\n\
-                 Run the default scenario headless with: swarf run {}",
-                scenario::DEFAULT_SCENARIO
-            );
-            ExitCode::from(2)
-        }
+        None => finish(workbench(scenario::DEFAULT_SCENARIO, &[], "von-mises")),
+        Some(Command::Workbench {
+            scenario: spec,
+            set,
+            field,
+        }) => finish(workbench(&spec, &set, &field)),
         Some(Command::Run {
             scenario: spec,
             out,
@@ -157,7 +178,12 @@ fn main() -> ExitCode {
             steps,
             threads,
             gpu,
-        }) => match if gpu {
+            ui,
+            frames,
+            size,
+        }) => match if ui {
+            bench_ui(scenario::DEFAULT_SCENARIO, frames, &size)
+        } else if gpu {
             swarf::bench::run_gpu(&sizes, steps)
         } else {
             swarf::bench::run(&sizes, steps, threads)
@@ -175,7 +201,8 @@ fn main() -> ExitCode {
             size,
             field,
             set,
-        }) => match screenshot(&spec, steps, &out, &size, &field, &set) {
+            panel,
+        }) => match screenshot(&spec, steps, &out, &size, &field, &set, panel) {
             Ok(()) => {
                 println!("wrote {}", out.display());
                 ExitCode::SUCCESS
@@ -204,7 +231,18 @@ fn main() -> ExitCode {
     }
 }
 
-/// `swarf screenshot`: run the CPU solver N steps, then render headless.
+/// Parse WIDTHxHEIGHT.
+fn parse_size(size: &str) -> Result<(u32, u32), String> {
+    size.split_once('x')
+        .and_then(|(a, b)| Some((a.parse::<u32>().ok()?, b.parse::<u32>().ok()?)))
+        .filter(|(a, b)| (16..=8192).contains(a) && (16..=8192).contains(b))
+        .ok_or_else(|| {
+            format!("--size {size}: expected WIDTHxHEIGHT with 16..8192 pixels each, e.g. 1024x576")
+        })
+}
+
+/// `swarf screenshot`: the workbench headless, N steps on the GPU, then a PNG.
+#[cfg(feature = "workbench")]
 fn screenshot(
     spec: &str,
     steps: u64,
@@ -212,67 +250,79 @@ fn screenshot(
     size: &str,
     field: &str,
     set: &[String],
+    panel: bool,
 ) -> Result<(), String> {
     let field =
         swarf::workbench::fields::Field::parse(field).map_err(|e| format!("--field: {e}"))?;
-    let (w, h) = size
-        .split_once('x')
-        .and_then(|(a, b)| Some((a.parse::<u32>().ok()?, b.parse::<u32>().ok()?)))
-        .filter(|(a, b)| (16..=8192).contains(a) && (16..=8192).contains(b))
-        .ok_or_else(|| {
-            format!("--size {size}: expected WIDTHxHEIGHT with 16..8192 pixels each, e.g. 1024x576")
-        })?;
+    let (w, h) = parse_size(size)?;
     let loaded = scenario::load(spec, set).map_err(|e| e.to_string())?;
-    let mut solver =
-        swarf::run::make_solver(&loaded, swarf::run::Backend::Cpu).map_err(|e| e.to_string())?;
-    for _ in 0..steps {
-        solver.step().map_err(|e| e.to_string())?;
-    }
-    let spacing = solver.model().spacing;
-    let tool: Vec<[[f64; 2]; 3]> = solver
-        .model()
-        .tool
-        .as_ref()
-        .map(|t| {
-            t.mesh
-                .triangles
-                .iter()
-                .map(|tri| {
-                    tri.map(|k| {
-                        let v = t.mesh.vertices[k as usize] + t.position;
-                        [v.x, v.y]
-                    })
-                })
-                .collect()
-        })
-        .unwrap_or_default();
-    let time = solver.time();
-    render(solver.particles(), tool, spacing, field, time, (w, h), out)
+    let mut options = swarf::app::options(loaded);
+    options.field = field;
+    options.panel = panel;
+    swarf::app::screenshot::render_png(options, steps, w, h, out)
 }
 
 #[cfg(feature = "workbench")]
-fn render(
-    p: &swarf::sim::Particles,
-    tool: Vec<[[f64; 2]; 3]>,
-    spacing: f64,
-    field: swarf::workbench::fields::Field,
-    time: f64,
-    (w, h): (u32, u32),
-    out: &std::path::Path,
-) -> Result<(), String> {
-    let scene = swarf::app::screenshot::Scene::from_state(p, tool, spacing, field, time);
-    swarf::app::screenshot::render_png(&scene, w, h, out)
+fn workbench(spec: &str, set: &[String], field: &str) -> Result<(), String> {
+    let field =
+        swarf::workbench::fields::Field::parse(field).map_err(|e| format!("--field: {e}"))?;
+    let loaded = scenario::load(spec, set).map_err(|e| e.to_string())?;
+    let mut options = swarf::app::options(loaded);
+    options.field = field;
+    swarf::app::open(options)
+}
+
+#[cfg(feature = "workbench")]
+fn bench_ui(spec: &str, frames: u32, size: &str) -> Result<(), String> {
+    let (w, h) = parse_size(size)?;
+    let loaded = scenario::load(spec, &[]).map_err(|e| e.to_string())?;
+    let options = swarf::app::options(loaded);
+    let r = swarf::app::screenshot::bench_ui(options, frames, w, h)?;
+    println!(
+        "workbench UI, headless {w}x{h}, scenario {spec}: {} frames in {:.2} s = {:.1} frames/s; \
+         simulation {} steps = {:.0} steps/s, {:.4} us simulated per wall second",
+        r.frames,
+        r.wall_s,
+        r.frames as f64 / r.wall_s,
+        r.steps,
+        r.steps as f64 / r.wall_s,
+        r.simulated_s / r.wall_s * 1e6
+    );
+    Ok(())
 }
 
 #[cfg(not(feature = "workbench"))]
-fn render(
-    _p: &swarf::sim::Particles,
-    _tool: Vec<[[f64; 2]; 3]>,
-    _spacing: f64,
-    _field: swarf::workbench::fields::Field,
-    _time: f64,
-    _size: (u32, u32),
-    _out: &std::path::Path,
+const NO_WORKBENCH: &str = "this swarf was built without the workbench; build it with: cargo build --release --features workbench";
+
+#[cfg(not(feature = "workbench"))]
+fn screenshot(
+    _: &str,
+    _: u64,
+    _: &std::path::Path,
+    _: &str,
+    _: &str,
+    _: &[String],
+    _: bool,
 ) -> Result<(), String> {
-    Err("this swarf was built without the workbench; build it with: cargo build --release --features workbench".into())
+    Err(NO_WORKBENCH.into())
+}
+
+#[cfg(not(feature = "workbench"))]
+fn workbench(_: &str, _: &[String], _: &str) -> Result<(), String> {
+    Err(NO_WORKBENCH.into())
+}
+
+#[cfg(not(feature = "workbench"))]
+fn bench_ui(_: &str, _: u32, _: &str) -> Result<(), String> {
+    Err(NO_WORKBENCH.into())
+}
+
+fn finish(r: Result<(), String>) -> ExitCode {
+    match r {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(2)
+        }
+    }
 }

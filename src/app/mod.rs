@@ -1,3 +1,384 @@
-//! The Bevy workbench (issue 4, in progress). Built only with `--features workbench`.
+//! The Bevy workbench: one plugin per concern (simulation, viewport, panel and plots, dialogs)
+//! over the engine-free model in `crate::workbench`. Built with the `workbench` feature (on
+//! by default).
+//!
+//! Entities: the particle set (drawn from its GPU display buffer), the tool, and one marker per
+//! probe. The SPH step runs on a worker thread on Bevy's own render device; a system asks it
+//! for the frame's sub-steps, so the UI never waits for the GPU.
 
+mod dialogs;
+mod draft;
+mod panel;
+mod plots;
 pub mod screenshot;
+mod sim;
+mod state;
+mod viewport;
+
+use crate::scenario::LoadedScenario;
+use crate::workbench::fields::Field;
+use crate::workbench::probes::Probe;
+use crate::workbench::timeline::Timeline;
+use bevy::ecs::system::SystemParam;
+use bevy::prelude::*;
+use bevy::render::renderer::RenderQueue;
+use bevy_egui::{egui, EguiContexts, EguiPlugin, EguiPrimaryContextPass};
+use dialogs::{Dialogs, Purpose};
+use panel::Action;
+pub use state::Options;
+use state::*;
+
+/// Everything the UI pass reads and edits.
+#[derive(SystemParam)]
+pub struct WorkbenchParams<'w, 's> {
+    session: ResMut<'w, Session>,
+    playback: ResMut<'w, Playback>,
+    history: ResMut<'w, History>,
+    view: ResMut<'w, ViewState>,
+    draft: ResMut<'w, draft::Draft>,
+    dialogs: ResMut<'w, Dialogs>,
+    images: ResMut<'w, Assets<Image>>,
+    queue: Option<Res<'w, RenderQueue>>,
+    options: Res<'w, Options>,
+    sets: Query<'w, 's, &'static ParticleSet>,
+    probes: Query<'w, 's, (Entity, &'static ProbeMarker, &'static Transform)>,
+    commands: Commands<'w, 's>,
+}
+
+/// The workbench's plugins and resources on an app that has Bevy's render plugins.
+pub fn add_workbench(app: &mut App, options: Options) {
+    let loaded = options.loaded.clone();
+    app.add_plugins(EguiPlugin::default())
+        .insert_resource(Session {
+            loaded: loaded.clone(),
+            worker: None,
+            info: None,
+            restart: false,
+            halted: false,
+            notice: None,
+            generation: 0,
+        })
+        .insert_resource(Playback::new(options.substeps, options.autoplay))
+        .insert_resource(History {
+            time: Vec::new(),
+            force: Vec::new(),
+            timeline: Timeline::new(options.frame_budget, &sim::spill_path()),
+            latest: None,
+            scrubbed: None,
+            recording: None,
+        })
+        .insert_resource(ViewState {
+            field: options.field,
+            camera: None,
+            image: None,
+            range: (0.0, 1.0),
+            histogram: Vec::new(),
+            redisplay: false,
+        })
+        .insert_resource(draft::Draft::new(loaded.scenario.clone()))
+        .insert_resource(options)
+        .init_resource::<Dialogs>()
+        .add_plugins((sim::SimPlugin, viewport::ViewportPlugin))
+        .add_systems(EguiPrimaryContextPass, ui_system)
+        .add_systems(Update, (finish_dialogs, measure_fps));
+}
+
+fn ui_system(mut contexts: EguiContexts, mut w: WorkbenchParams) -> Result {
+    let ctx = contexts.ctx_mut()?.clone();
+    let mut root = egui::Ui::new(
+        ctx.clone(),
+        "swarf-root".into(),
+        egui::UiBuilder::new()
+            .layer_id(egui::LayerId::background())
+            .max_rect(ctx.viewport_rect()),
+    );
+    let mut actions = Vec::new();
+    if w.options.panel {
+        actions = panel::panel_ui(&mut root, &mut w);
+        plots::plots_ui(&mut root, &mut w);
+    }
+    let probes: Vec<(usize, Vec3)> = w
+        .probes
+        .iter()
+        .map(|(_, p, t)| (p.label, t.translation))
+        .collect();
+    let picked = viewport::viewport_ui(
+        &mut root,
+        viewport::ViewportCtx {
+            view: &mut w.view,
+            session: &w.session,
+            playback: &w.playback,
+            history: &w.history,
+            images: &mut w.images,
+            textures: &mut contexts,
+            probes,
+        },
+    );
+    if let Some(id) = picked {
+        place_probe(&mut w, id);
+    }
+    for a in actions {
+        act(&mut w, a);
+    }
+    Ok(())
+}
+
+fn place_probe(w: &mut WorkbenchParams, id: u32) {
+    if w.probes.iter().any(|(_, p, _)| p.probe.id == id) {
+        return;
+    }
+    let label = w.probes.iter().map(|(_, p, _)| p.label).max().unwrap_or(0) + 1;
+    let mut probe = Probe::new(id);
+    // The probe's history so far, from the kept frames.
+    for k in 0..w.history.timeline.len() {
+        if let Ok(f) = w.history.timeline.frame(k) {
+            probe.record_frame(&f);
+        }
+    }
+    w.commands.spawn((
+        ProbeMarker { probe, label },
+        Transform::default(),
+        Name::new(format!("probe P{label}")),
+    ));
+    w.session
+        .notify(format!("Probe P{label} on particle {id}."), false);
+}
+
+/// Show timeline frame `k` in place of the live state.
+fn scrub_to(w: &mut WorkbenchParams, k: usize) {
+    match w.history.timeline.frame(k) {
+        Ok(f) => {
+            w.playback.playing = false;
+            w.playback.scrub = Some(k);
+            upload_frame(w, &f);
+            sim::set_range(&mut w.view, &f);
+            w.history.scrubbed = Some(f);
+        }
+        Err(e) => w.session.notify(format!("timeline: {e}"), true),
+    }
+}
+
+/// Write a kept frame into the particle set's display buffer (the worker is idle while the
+/// timeline is scrubbed).
+fn upload_frame(w: &WorkbenchParams, f: &crate::io::Frame) {
+    let (Some(queue), Some(set), Some(info)) = (&w.queue, w.sets.iter().next(), &w.session.info)
+    else {
+        return;
+    };
+    let o = info.origin;
+    let values = &f.values[w.view.field.store_index()];
+    let data: Vec<[f32; 4]> = f
+        .positions
+        .iter()
+        .zip(values)
+        .take(set.count as usize)
+        .map(|(x, v)| {
+            [
+                (x[0] as f64 - o.x) as f32,
+                (x[1] as f64 - o.y) as f32,
+                (x[2] as f64 - o.z) as f32,
+                *v,
+            ]
+        })
+        .collect();
+    queue.write_buffer(&set.display, 0, bytemuck::cast_slice(&data));
+}
+
+fn go_live(w: &mut WorkbenchParams) {
+    w.playback.scrub = None;
+    w.history.scrubbed = None;
+    w.view.redisplay = true;
+    if let Some(f) = w.history.latest.clone() {
+        sim::set_range(&mut w.view, &f);
+    }
+}
+
+fn restart(w: &mut WorkbenchParams, loaded: LoadedScenario, why: String) {
+    w.session.loaded = loaded;
+    w.session.restart = true;
+    w.playback.scrub = None;
+    w.history.scrubbed = None;
+    w.view.camera = None;
+    *w.draft = draft::Draft::new(w.session.loaded.scenario.clone());
+    w.session.notify(why, false);
+}
+
+fn act(w: &mut WorkbenchParams, a: Action) {
+    match a {
+        Action::Reset => {
+            let l = w.session.loaded.clone();
+            restart(w, l, "Reset: the cut restarts from the beginning.".into());
+        }
+        Action::Apply => {
+            if !w.draft.valid() {
+                return;
+            }
+            let mut l = w.session.loaded.clone();
+            l.scenario = w.draft.scenario.clone();
+            if !l.source.ends_with("(edited)") {
+                l.source = format!("{} (edited)", l.source);
+            }
+            restart(
+                w,
+                l,
+                "Applied: the cut restarted with the new settings.".into(),
+            );
+        }
+        Action::Revert => {
+            *w.draft = draft::Draft::new(w.session.loaded.scenario.clone());
+        }
+        Action::Field(f) => {
+            w.view.field = f;
+            if let Some(fr) = w.history.scrubbed.clone() {
+                upload_frame(w, &fr);
+                sim::set_range(&mut w.view, &fr);
+            } else {
+                w.view.redisplay = true;
+                if let Some(fr) = w.history.latest.clone() {
+                    sim::set_range(&mut w.view, &fr);
+                }
+            }
+        }
+        Action::Scrub(k) => scrub_to(w, k),
+        Action::Live => go_live(w),
+        Action::Dialog(p) => w.dialogs.ask(p),
+        Action::Builtin(name) => open_scenario(w, name),
+        Action::RemoveProbe(e) => {
+            w.commands.entity(e).despawn();
+        }
+    }
+}
+
+/// Load a scenario (a path or a built-in name); on failure the current one keeps running.
+fn open_scenario(w: &mut WorkbenchParams, spec: &str) {
+    match crate::scenario::load(spec, &[]) {
+        Ok(l) => {
+            let why = format!("Opened {}: the cut restarts.", l.source);
+            restart(w, l, why);
+        }
+        Err(e) => w
+            .session
+            .notify(format!("{e} (the current scenario keeps running)"), true),
+    }
+}
+
+fn finish_dialogs(mut w: WorkbenchParams) {
+    let Some((purpose, path)) = w.dialogs.poll() else {
+        return;
+    };
+    let Some(path) = path else {
+        w.session.notify(
+            "No file chosen (cancelled, or no file-dialog service: the XDG desktop portal is needed on Linux).",
+            false,
+        );
+        return;
+    };
+    let shown = path.display().to_string();
+    match purpose {
+        Purpose::OpenScenario => open_scenario(&mut w, &shown),
+        Purpose::SaveScenario => {
+            let text = w.draft.scenario.to_toml();
+            match crate::io::RunDir::write_atomic(&path, text.as_bytes()) {
+                Ok(()) => w
+                    .session
+                    .notify(format!("Saved the scenario to {shown}."), false),
+                Err(e) => w.session.notify(format!("{shown}: cannot save: {e}"), true),
+            }
+        }
+        Purpose::ImportTool => {
+            let mut l = w.session.loaded.clone();
+            let Some(tool) = l.scenario.tool.as_mut() else {
+                w.session
+                    .notify("This scenario has no [tool] section to replace.", true);
+                return;
+            };
+            tool.kind = crate::scenario::ToolKind::Mesh;
+            tool.mesh = Some(shown.clone());
+            if let Err(e) = crate::sim::build(&l.scenario, &l.base_dir) {
+                w.session
+                    .notify(format!("{shown}: {e} (the current tool stays)"), true);
+                return;
+            }
+            restart(
+                &mut w,
+                l,
+                format!("Imported the tool {shown}: the cut restarts."),
+            );
+        }
+        Purpose::ImportRecording => match crate::recording::Recording::read(&path) {
+            Ok(r) => {
+                w.session.notify(
+                    format!("Loaded the recording {shown} ({} samples).", r.time.len()),
+                    false,
+                );
+                w.history.recording = Some(r);
+            }
+            Err(e) => w.session.notify(e, true),
+        },
+        Purpose::ExportScreenshot => {
+            w.commands
+                .spawn(bevy::render::view::screenshot::Screenshot::primary_window())
+                .observe(bevy::render::view::screenshot::save_to_disk(path));
+            w.session
+                .notify(format!("Screenshot written to {shown}."), false);
+        }
+        Purpose::ExportVtk => match w.history.shown() {
+            Some(f) => match crate::io::write_frame_vtu(&path, f) {
+                Ok(()) => w.session.notify(
+                    format!("Wrote the frame at t = {:.4} us to {shown}.", f.time * 1e6),
+                    false,
+                ),
+                Err(e) => w.session.notify(e, true),
+            },
+            None => w.session.notify("No frame to export yet.", true),
+        },
+    }
+}
+
+fn measure_fps(time: Res<Time>, mut playback: ResMut<Playback>) {
+    let dt = time.delta_secs_f64();
+    if dt > 0.0 {
+        let fps = 1.0 / dt;
+        playback.fps = if playback.fps == 0.0 {
+            fps
+        } else {
+            0.95 * playback.fps + 0.05 * fps
+        };
+    }
+}
+
+/// Open the workbench window.
+pub fn open(options: Options) -> Result<(), String> {
+    crate::sim::gpu::GpuContext::new().map_err(|e| e.to_string())?;
+    let title = format!("swarf - {}", options.loaded.scenario.name);
+    let mut app = App::new();
+    app.add_plugins(DefaultPlugins.set(WindowPlugin {
+        primary_window: Some(Window {
+            title,
+            resolution: bevy::window::WindowResolution::new(1600, 960),
+            ..default()
+        }),
+        ..default()
+    }));
+    app.insert_resource(ClearColor(Color::srgb(0.06, 0.07, 0.09)));
+    app.add_systems(Startup, |mut commands: Commands| {
+        commands.spawn(Camera2d);
+    });
+    add_workbench(&mut app, options);
+    match app.run() {
+        AppExit::Success => Ok(()),
+        AppExit::Error(code) => Err(format!("the workbench exited with code {code}")),
+    }
+}
+
+/// Defaults for the workbench's options.
+pub fn options(loaded: LoadedScenario) -> Options {
+    Options {
+        loaded,
+        field: Field::VonMises,
+        substeps: 20,
+        frame_budget: 512 * 1048576,
+        panel: true,
+        autoplay: true,
+    }
+}

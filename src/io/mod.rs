@@ -9,4 +9,4 @@ mod vtk;
 pub use csv_out::StepCsv;
 pub use rundir::{RunDir, RunStatus};
 pub use snapshot::{Frame, SnapshotReader, SnapshotWriter, FIELDS};
-pub use vtk::{write_pvd, write_vtu};
+pub use vtk::{write_frame_vtu, write_pvd, write_vtu};

@@ -37,6 +37,34 @@ pub fn write_vtu(path: &Path, p: &Particles, time: f64) -> Result<(), String> {
         scalar("damage", &|i| p.damage[i]),
         scalar("id", &|i| p.id[i] as f64),
     ];
+    write_points(path, points, attrs, time)
+}
+
+/// Write a kept frame (the workbench's timeline) as a .vtu: its positions and fields.
+pub fn write_frame_vtu(path: &Path, f: &crate::io::Frame) -> Result<(), String> {
+    let points = f
+        .positions
+        .iter()
+        .flat_map(|x| x.map(|c| c as f64))
+        .collect();
+    let attrs = crate::io::FIELDS
+        .iter()
+        .zip(&f.values)
+        .map(|(name, v)| {
+            Attribute::scalars(*name, 1)
+                .with_data(v.iter().map(|&x| x as f64).collect::<Vec<f64>>())
+        })
+        .collect();
+    write_points(path, points, attrs, f.time)
+}
+
+fn write_points(
+    path: &Path,
+    points: Vec<f64>,
+    attrs: Vec<Attribute>,
+    time: f64,
+) -> Result<(), String> {
+    let n = points.len() / 3;
     let vtk = Vtk {
         version: Version::new((1, 0)),
         title: format!("swarf particles t = {time:e} s"),

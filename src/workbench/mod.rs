@@ -3,6 +3,9 @@
 //! timeline of kept frames with a memory budget that spills to disk, and probes that follow
 //! particles and record their history.
 
+pub mod camera;
 pub mod fields;
 pub mod probes;
+pub mod render;
 pub mod timeline;
+pub mod worker;

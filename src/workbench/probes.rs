@@ -1,5 +1,6 @@
 //! Probes: markers that follow a material particle and record its history.
 
+use crate::io::Frame;
 use crate::sim::Particles;
 use glam::DVec3;
 
@@ -19,6 +20,35 @@ pub struct Probe {
     /// The particle's stable id.
     pub id: u32,
     pub history: Vec<ProbeSample>,
+}
+
+impl Probe {
+    pub fn new(id: u32) -> Self {
+        Probe {
+            id,
+            history: Vec::new(),
+        }
+    }
+
+    /// Record the probe's particle from a kept frame (frames are in id order).
+    pub fn record_frame(&mut self, f: &Frame) {
+        let i = self.id as usize;
+        let (Some(x), Some(vm), Some(ep), Some(t)) = (
+            f.positions.get(i),
+            f.values[0].get(i),
+            f.values[1].get(i),
+            f.values[3].get(i),
+        ) else {
+            return;
+        };
+        self.history.push(ProbeSample {
+            time: f.time,
+            position: DVec3::new(x[0] as f64, x[1] as f64, x[2] as f64),
+            von_mises: *vm as f64,
+            plastic_strain: *ep as f64,
+            temperature: *t as f64,
+        });
+    }
 }
 
 #[derive(Debug, Clone, Default)]
@@ -64,6 +94,23 @@ impl Probes {
                 von_mises: p.von_mises(i),
                 plastic_strain: p.eps_p[i],
                 temperature: p.temp[i],
+            });
+        }
+    }
+
+    /// Record every probe's particle from a kept frame.
+    pub fn record_frame(&mut self, f: &Frame) {
+        for probe in &mut self.probes {
+            probe.record_frame(f);
+        }
+    }
+
+    /// Place a probe on particle `id` (a pick in the viewport).
+    pub fn place(&mut self, id: u32) {
+        if !self.probes.iter().any(|pr| pr.id == id) {
+            self.probes.push(Probe {
+                id,
+                history: Vec::new(),
             });
         }
     }

@@ -46,6 +46,16 @@ impl Timeline {
         self.slots.is_empty()
     }
 
+    /// The memory budget for frames (bytes).
+    pub fn budget(&self) -> usize {
+        self.budget
+    }
+
+    /// Change the memory budget; frames beyond it spill at the next push.
+    pub fn set_budget(&mut self, bytes: usize) {
+        self.budget = bytes;
+    }
+
     /// Bytes of frames held in memory now.
     pub fn memory_bytes(&self) -> usize {
         self.in_memory
@@ -58,7 +68,11 @@ impl Timeline {
 
     /// Keep the current state as the next frame.
     pub fn push(&mut self, p: &Particles, time: f64, step: u64) -> std::io::Result<()> {
-        let frame = Frame::from_particles(p, time, step);
+        self.push_frame(Frame::from_particles(p, time, step))
+    }
+
+    /// Keep a frame (the workbench's worker sends them ready-made).
+    pub fn push_frame(&mut self, frame: Frame) -> std::io::Result<()> {
         self.particles = frame.positions.len();
         self.in_memory += frame.bytes();
         self.slots.push(Slot::Memory(frame));

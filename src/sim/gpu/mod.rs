@@ -13,6 +13,9 @@
 //! message naming the field.
 
 mod context;
+mod display;
+
+pub use display::DISPLAY_STRIDE;
 
 pub use context::{GpuContext, GpuError};
 
@@ -109,6 +112,7 @@ pub struct GpuSolver {
     friction_work: f64,
     external_work: f64,
     dirty: bool,
+    display: Option<display::DisplayPass>,
 }
 
 fn unsupported(field: &str, why: &str) -> GpuError {
@@ -509,9 +513,39 @@ impl GpuSolver {
             friction_work: 0.0,
             external_work: 0.0,
             dirty: false,
+            display: None,
         };
         solver.dt = solver.initial_dt();
         Ok(solver)
+    }
+
+    /// The display buffer (one `vec4` per particle in id order: position relative to
+    /// [`GpuSolver::origin`] and a field value), filled by [`GpuSolver::update_display`].
+    pub fn display_buffer(&mut self) -> wgpu::Buffer {
+        if self.display.is_none() {
+            self.display = Some(display::DisplayPass::new(self));
+        }
+        self.display.as_ref().unwrap().buffer.clone()
+    }
+
+    /// Write field `field` (the snapshot store's field index) of the live state into the
+    /// display buffer, on the GPU.
+    pub fn update_display(&mut self, field: u32) {
+        if self.display.is_none() {
+            self.display = Some(display::DisplayPass::new(self));
+        }
+        let pass = self.display.as_ref().unwrap();
+        pass.run(self, field);
+    }
+
+    /// The grid origin that GPU positions are relative to (m).
+    pub fn origin(&self) -> DVec3 {
+        self.origin
+    }
+
+    /// The device and queue the solver runs on.
+    pub fn device(&self) -> (&wgpu::Device, &wgpu::Queue) {
+        (&self.device, &self.queue)
     }
 
     /// Open the default adapter (see [`GpuContext::new`]) and build the solver on it.

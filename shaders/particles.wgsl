@@ -1,0 +1,106 @@
+// The workbench viewport: particles drawn as instanced camera-facing quads straight from the
+// display buffer (one vec4 per particle: position in display space, field value), and the
+// tool's triangles. Plane strain draws flat squares of the particle spacing; 3-D draws shaded
+// sphere impostors.
+
+struct View {
+    view_proj: mat4x4<f32>,
+    right: vec4<f32>,  // camera right (display space), w: half size of a particle (m)
+    up: vec4<f32>,     // camera up, w: 0 flat squares, 1 spheres
+    range: vec4<f32>,  // colour range lo, hi (SI), 0, 0
+    tool: vec4<f32>,   // tool offset (display space), w: 1 when a tool is drawn
+}
+
+@group(0) @binding(0) var<uniform> V: View;
+@group(0) @binding(1) var<storage, read> particles: array<vec4<f32>>;
+
+struct ParticleOut {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) corner: vec2<f32>,
+    @location(1) t: f32,
+}
+
+fn is_nan(x: f32) -> bool {
+    return (bitcast<u32>(x) & 0x7fffffffu) > 0x7f800000u;
+}
+
+@vertex
+fn particle_vs(@builtin(vertex_index) vi: u32, @builtin(instance_index) ii: u32) -> ParticleOut {
+    var corners = array<vec2<f32>, 6>(
+        vec2<f32>(-1.0, -1.0), vec2<f32>(1.0, -1.0), vec2<f32>(1.0, 1.0),
+        vec2<f32>(-1.0, -1.0), vec2<f32>(1.0, 1.0), vec2<f32>(-1.0, 1.0),
+    );
+    let p = particles[ii];
+    let c = corners[vi];
+    let w = p.xyz + (V.right.xyz * c.x + V.up.xyz * c.y) * V.right.w;
+    var o: ParticleOut;
+    o.clip = V.view_proj * vec4<f32>(w, 1.0);
+    if (is_nan(p.w)) {
+        // A failed particle: outside the depth range, so clipped.
+        o.clip = vec4<f32>(0.0, 0.0, 2.0, 1.0);
+    }
+    o.corner = c;
+    o.t = clamp((p.w - V.range.x) / max(V.range.y - V.range.x, 1e-30), 0.0, 1.0);
+    return o;
+}
+
+fn srgb_to_linear(c: vec3<f32>) -> vec3<f32> {
+    let lo = c / 12.92;
+    let hi = pow((c + 0.055) / 1.055, vec3<f32>(2.4));
+    return select(hi, lo, c <= vec3<f32>(0.04045));
+}
+
+// The colour map of src/workbench/fields.rs (sRGB stops, blue to red).
+fn colour_map(t: f32) -> vec3<f32> {
+    var stops = array<vec3<f32>, 5>(
+        vec3<f32>(0.19, 0.07, 0.23),
+        vec3<f32>(0.12, 0.57, 0.85),
+        vec3<f32>(0.28, 0.82, 0.42),
+        vec3<f32>(0.96, 0.78, 0.15),
+        vec3<f32>(0.80, 0.10, 0.07),
+    );
+    let x = clamp(t, 0.0, 1.0) * 4.0;
+    let k = min(u32(floor(x)), 3u);
+    let f = x - f32(k);
+    return srgb_to_linear(mix(stops[k], stops[k + 1u], f));
+}
+
+@fragment
+fn particle_fs(i: ParticleOut) -> @location(0) vec4<f32> {
+    let base = colour_map(i.t);
+    if (V.up.w < 0.5) {
+        return vec4<f32>(base, 1.0);
+    }
+    let r2 = dot(i.corner, i.corner);
+    if (r2 > 1.0) {
+        discard;
+    }
+    // Sphere impostor lit from the upper left of the view.
+    let n = vec3<f32>(i.corner, sqrt(1.0 - r2));
+    let light = normalize(vec3<f32>(-0.4, 0.5, 0.77));
+    let shade = 0.35 + 0.65 * max(dot(n, light), 0.0);
+    return vec4<f32>(base * shade, 1.0);
+}
+
+struct ToolOut {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) world: vec3<f32>,
+}
+
+@vertex
+fn tool_vs(@location(0) pos: vec3<f32>) -> ToolOut {
+    var o: ToolOut;
+    let w = pos + V.tool.xyz;
+    o.clip = V.view_proj * vec4<f32>(w, 1.0);
+    o.world = w;
+    return o;
+}
+
+@fragment
+fn tool_fs(i: ToolOut) -> @location(0) vec4<f32> {
+    // Flat shading from the screen-space derivatives of the position.
+    let n = normalize(cross(dpdx(i.world), dpdy(i.world)));
+    let toward = normalize(cross(V.right.xyz, V.up.xyz));
+    let lit = 0.45 + 0.55 * abs(dot(n, normalize(toward + 0.4 * V.up.xyz - 0.3 * V.right.xyz)));
+    return vec4<f32>(vec3<f32>(0.55, 0.58, 0.64) * lit, 1.0);
+}

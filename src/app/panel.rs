@@ -1,0 +1,328 @@
+//! The egui side panel: run controls and rates, the coloured field, the timeline slider,
+//! probes, the material law and cut parameters (checked at the field, applied by restarting the
+//! cut), and the file actions.
+
+use super::dialogs::Purpose;
+use super::draft::{self, damage_kind, damage_specs, NumberSpec, DAMAGE_NAMES};
+use super::WorkbenchParams;
+use crate::scenario::{Law, BUILTIN};
+use crate::workbench::fields::{Field, ALL};
+use bevy::prelude::*;
+use bevy_egui::egui;
+
+const RED: egui::Color32 = egui::Color32::from_rgb(255, 110, 100);
+
+/// What the panel asks for; carried out after it is drawn.
+pub enum Action {
+    Reset,
+    Apply,
+    Revert,
+    Field(Field),
+    Scrub(usize),
+    Live,
+    Dialog(Purpose),
+    Builtin(&'static str),
+    RemoveProbe(Entity),
+}
+
+fn number(ui: &mut egui::Ui, d: &mut draft::Draft, spec: &NumberSpec) {
+    ui.horizontal(|ui| {
+        ui.add_sized([150.0, 18.0], egui::Label::new(spec.label).truncate());
+        let mut text = d.text(spec);
+        let bad = d.error_for(spec.key).is_some();
+        let edit = egui::TextEdit::singleline(&mut text)
+            .desired_width(90.0)
+            .text_color_opt(bad.then_some(RED));
+        if ui.add(edit).changed() {
+            d.enter(spec, &text);
+        }
+        ui.label(spec.unit);
+    });
+    if let Some(e) = d.error_for(spec.key) {
+        ui.colored_label(RED, e);
+    }
+}
+
+pub fn panel_ui(root: &mut egui::Ui, w: &mut WorkbenchParams) -> Vec<Action> {
+    let mut actions = Vec::new();
+    egui::Panel::left("swarf-panel")
+        .resizable(true)
+        .default_size(340.0)
+        .show(root, |ui| {
+            egui::ScrollArea::vertical().show(ui, |ui| {
+                ui.heading("swarf");
+                let s = &w.session.loaded;
+                ui.label(format!("{} ({})", s.scenario.name, s.source));
+                if let Some(n) = &w.session.notice {
+                    let c = if n.error {
+                        RED
+                    } else {
+                        egui::Color32::LIGHT_GREEN
+                    };
+                    ui.colored_label(c, &n.text);
+                }
+                ui.separator();
+                run_section(ui, w, &mut actions);
+                ui.separator();
+                view_section(ui, w, &mut actions);
+                ui.separator();
+                timeline_section(ui, w, &mut actions);
+                ui.separator();
+                probe_section(ui, w, &mut actions);
+                ui.separator();
+                settings_section(ui, w, &mut actions);
+                ui.separator();
+                files_section(ui, w, &mut actions);
+            });
+        });
+    actions
+}
+
+fn run_section(ui: &mut egui::Ui, w: &mut WorkbenchParams, actions: &mut Vec<Action>) {
+    let pb = &mut w.playback;
+    ui.horizontal(|ui| {
+        let label = if pb.playing { "Pause" } else { "Play" };
+        if ui
+            .add_enabled(!pb.finished, egui::Button::new(label))
+            .clicked()
+        {
+            if pb.scrub.is_some() {
+                actions.push(Action::Live);
+            }
+            pb.playing = !pb.playing;
+        }
+        if ui
+            .add_enabled(!pb.playing && !pb.finished, egui::Button::new("Step"))
+            .clicked()
+        {
+            if pb.scrub.is_some() {
+                actions.push(Action::Live);
+            }
+            pb.step_once = true;
+        }
+        if ui.button("Reset").clicked() {
+            actions.push(Action::Reset);
+        }
+    });
+    ui.horizontal(|ui| {
+        ui.label("sub-steps per frame");
+        ui.add(egui::DragValue::new(&mut pb.substeps).range(1..=1000));
+    });
+    let end = w.session.info.as_ref().map_or(0.0, |i| i.end_time);
+    ui.label(format!(
+        "t = {:.4} of {:.4} us, step {}",
+        pb.time * 1e6,
+        end * 1e6,
+        pb.step
+    ));
+    ui.label(format!(
+        "{:.0} steps/s, {:.4} us simulated per wall second, UI {:.0} frames/s",
+        pb.steps_per_s,
+        pb.sim_per_wall * 1e6,
+        pb.fps
+    ));
+}
+
+fn view_section(ui: &mut egui::Ui, w: &mut WorkbenchParams, actions: &mut Vec<Action>) {
+    let mut field = w.view.field;
+    egui::ComboBox::from_label("colour by")
+        .selected_text(field.label())
+        .show_ui(ui, |ui| {
+            for f in ALL {
+                ui.selectable_value(&mut field, f, f.label());
+            }
+        });
+    if field != w.view.field {
+        actions.push(Action::Field(field));
+    }
+    ui.label(
+        "Drag: orbit (3-D) or pan (plane strain); right drag: pan; wheel: zoom; double click: fit.",
+    );
+}
+
+fn timeline_section(ui: &mut egui::Ui, w: &mut WorkbenchParams, actions: &mut Vec<Action>) {
+    let tl = &w.history.timeline;
+    let n = tl.len();
+    ui.label(format!(
+        "Timeline: {n} frames kept, {:.1} MiB in memory, {} spilled to disk",
+        tl.memory_bytes() as f64 / 1048576.0,
+        tl.spilled()
+    ));
+    if n > 0 {
+        let mut k = w.playback.scrub.unwrap_or(n - 1);
+        let r = ui.add(egui::Slider::new(&mut k, 0..=n - 1).text("frame"));
+        if r.changed() {
+            actions.push(Action::Scrub(k));
+        }
+    }
+    ui.horizontal(|ui| {
+        if ui
+            .add_enabled(
+                w.playback.scrub.is_some(),
+                egui::Button::new("Back to live"),
+            )
+            .clicked()
+        {
+            actions.push(Action::Live);
+        }
+        let mut mib = (w.history.timeline.budget() / 1048576) as u64;
+        ui.label("memory budget");
+        if ui
+            .add(
+                egui::DragValue::new(&mut mib)
+                    .range(16..=65536)
+                    .suffix(" MiB"),
+            )
+            .changed()
+        {
+            w.history.timeline.set_budget(mib as usize * 1048576);
+        }
+    });
+}
+
+fn probe_section(ui: &mut egui::Ui, w: &mut WorkbenchParams, actions: &mut Vec<Action>) {
+    ui.label("Probes (click the workpiece to place one):");
+    for (e, p, _) in &w.probes {
+        ui.horizontal(|ui| {
+            let last = p.probe.history.last();
+            ui.label(format!(
+                "P{} particle {}: {}",
+                p.label,
+                p.probe.id,
+                last.map_or("no samples yet".into(), |s| format!(
+                    "{:.1} MPa, eps_p {:.3}",
+                    s.von_mises * 1e-6,
+                    s.plastic_strain
+                ))
+            ));
+            if ui.small_button("remove").clicked() {
+                actions.push(Action::RemoveProbe(e));
+            }
+        });
+    }
+}
+
+fn settings_section(ui: &mut egui::Ui, w: &mut WorkbenchParams, actions: &mut Vec<Action>) {
+    let d = &mut *w.draft;
+    egui::CollapsingHeader::new("Material")
+        .default_open(true)
+        .show(ui, |ui| {
+            let mut law = d.scenario.material.law;
+            egui::ComboBox::from_label("flow law")
+                .selected_text(law_name(law))
+                .show_ui(ui, |ui| {
+                    for l in [
+                        Law::Elastic,
+                        Law::Bilinear,
+                        Law::CowperSymonds,
+                        Law::JohnsonCook,
+                    ] {
+                        ui.selectable_value(&mut law, l, law_name(l));
+                    }
+                });
+            if law != d.scenario.material.law {
+                d.set_law(law);
+            }
+            for spec in draft::ELASTIC {
+                number(ui, d, spec);
+            }
+            if matches!(law, Law::Bilinear | Law::CowperSymonds) {
+                for spec in draft::BILINEAR {
+                    number(ui, d, spec);
+                }
+            }
+            if law == Law::CowperSymonds {
+                for spec in draft::COWPER_SYMONDS {
+                    number(ui, d, spec);
+                }
+            }
+            if law == Law::JohnsonCook {
+                for spec in draft::JOHNSON_COOK {
+                    number(ui, d, spec);
+                }
+            }
+            let mut kind = damage_kind(&d.scenario.material.damage);
+            egui::ComboBox::from_label("damage")
+                .selected_text(DAMAGE_NAMES[kind])
+                .show_ui(ui, |ui| {
+                    for (k, name) in DAMAGE_NAMES.iter().enumerate() {
+                        ui.selectable_value(&mut kind, k, *name);
+                    }
+                });
+            if kind != damage_kind(&d.scenario.material.damage) {
+                d.set_damage(kind);
+            }
+            for spec in damage_specs(kind) {
+                number(ui, d, spec);
+            }
+        });
+    egui::CollapsingHeader::new("Cut")
+        .default_open(true)
+        .show(ui, |ui| {
+            for spec in draft::CUT {
+                number(ui, d, spec);
+            }
+        });
+    if let Some((field, msg)) = &d.invalid {
+        if d.error_for(field).is_none() {
+            ui.colored_label(RED, format!("{field}: {msg}"));
+        }
+    }
+    ui.horizontal(|ui| {
+        if ui
+            .add_enabled(
+                d.valid() && d.dirty,
+                egui::Button::new("Apply (restarts the cut)"),
+            )
+            .clicked()
+        {
+            actions.push(Action::Apply);
+        }
+        if ui
+            .add_enabled(d.dirty, egui::Button::new("Revert"))
+            .clicked()
+        {
+            actions.push(Action::Revert);
+        }
+    });
+}
+
+fn law_name(l: Law) -> &'static str {
+    match l {
+        Law::Elastic => "elastic",
+        Law::Bilinear => "bilinear elastic-plastic",
+        Law::CowperSymonds => "Cowper-Symonds",
+        Law::JohnsonCook => "Johnson-Cook",
+    }
+}
+
+fn files_section(ui: &mut egui::Ui, w: &mut WorkbenchParams, actions: &mut Vec<Action>) {
+    let busy = w.dialogs.busy();
+    ui.add_enabled_ui(!busy, |ui| {
+        ui.horizontal_wrapped(|ui| {
+            for (label, p) in [
+                ("Open scenario...", Purpose::OpenScenario),
+                ("Save scenario...", Purpose::SaveScenario),
+                ("Import tool mesh...", Purpose::ImportTool),
+                ("Import recording...", Purpose::ImportRecording),
+                ("Export screenshot...", Purpose::ExportScreenshot),
+                ("Export VTK...", Purpose::ExportVtk),
+            ] {
+                if ui.button(label).clicked() {
+                    actions.push(Action::Dialog(p));
+                }
+            }
+        });
+    });
+    ui.horizontal(|ui| {
+        ui.label("built-in:");
+        for (name, _) in BUILTIN {
+            if ui.small_button(*name).clicked() {
+                actions.push(Action::Builtin(name));
+            }
+        }
+    });
+    if let Some(r) = &w.history.recording {
+        ui.label(format!("recording: {} ({} samples)", r.name, r.time.len()));
+    }
+}

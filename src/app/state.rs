@@ -1,0 +1,171 @@
+//! The workbench's resources and components: the running session, playback, the recorded
+//! history, the view, and the entities (particle set, tool, probes).
+
+use crate::io::Frame;
+use crate::recording::Recording;
+use crate::scenario::LoadedScenario;
+use crate::workbench::camera::OrbitCamera;
+use crate::workbench::fields::Field;
+use crate::workbench::probes::Probe;
+use crate::workbench::timeline::Timeline;
+use crate::workbench::worker::Worker;
+use bevy::prelude::*;
+use glam::DVec3;
+use std::time::Instant;
+
+/// What the workbench was opened with.
+#[derive(Resource, Clone)]
+pub struct Options {
+    pub loaded: LoadedScenario,
+    pub field: Field,
+    /// Solver steps requested per frame.
+    pub substeps: u32,
+    /// Memory for kept frames before they spill to disk (bytes).
+    pub frame_budget: usize,
+    /// Show the side panel and plots (the screenshot can leave them out).
+    pub panel: bool,
+    /// Start playing at once.
+    pub autoplay: bool,
+}
+
+/// A message shown in the panel: information or an error.
+#[derive(Clone, Debug)]
+pub struct Notice {
+    pub text: String,
+    pub error: bool,
+}
+
+/// The scenario being simulated and its worker.
+#[derive(Resource)]
+pub struct Session {
+    pub loaded: LoadedScenario,
+    pub worker: Option<Worker>,
+    /// Set once the worker reports ready.
+    pub info: Option<RunInfo>,
+    /// Restart the worker on the next frame (a reset or an applied change).
+    pub restart: bool,
+    /// The worker stopped on a failure; it stays stopped until a reset or an applied change.
+    pub halted: bool,
+    pub notice: Option<Notice>,
+    /// Counts tool changes, so the renderer uploads a tool once.
+    pub generation: u64,
+}
+
+#[derive(Clone, Debug)]
+pub struct RunInfo {
+    pub particles: usize,
+    pub origin: DVec3,
+    pub dim: u32,
+    pub spacing: f64,
+    pub end_time: f64,
+    pub backend: String,
+}
+
+impl Session {
+    pub fn notify(&mut self, text: impl Into<String>, error: bool) {
+        self.notice = Some(Notice {
+            text: text.into(),
+            error,
+        });
+    }
+}
+
+/// Play, pause, single step, sub-steps, scrubbing and the measured rates.
+#[derive(Resource)]
+pub struct Playback {
+    pub playing: bool,
+    pub substeps: u32,
+    /// A request is with the worker.
+    pub in_flight: bool,
+    pub step_once: bool,
+    pub finished: bool,
+    /// Stop at this step and keep a frame of it (headless screenshots).
+    pub stop_at: Option<u64>,
+    /// The timeline frame shown instead of the live state.
+    pub scrub: Option<usize>,
+    pub time: f64,
+    pub step: u64,
+    /// Solver steps per wall second and simulated seconds per wall second (while playing).
+    pub steps_per_s: f64,
+    pub sim_per_wall: f64,
+    /// Frames per second of the UI.
+    pub fps: f64,
+    pub(crate) rate_window: Option<(Instant, u64, f64)>,
+}
+
+impl Playback {
+    pub fn new(substeps: u32, playing: bool) -> Self {
+        Playback {
+            playing,
+            substeps,
+            in_flight: false,
+            step_once: false,
+            finished: false,
+            stop_at: None,
+            scrub: None,
+            time: 0.0,
+            step: 0,
+            steps_per_s: 0.0,
+            sim_per_wall: 0.0,
+            fps: 0.0,
+            rate_window: None,
+        }
+    }
+}
+
+/// What the run has produced: force history, kept frames, the frame shown, a recording.
+#[derive(Resource)]
+pub struct History {
+    pub time: Vec<f64>,
+    /// Cutting (x) and normal (y) force on the tool (N).
+    pub force: Vec<[f64; 2]>,
+    pub timeline: Timeline,
+    /// The newest kept frame (live) — colour range, histogram and picking use it.
+    pub latest: Option<Frame>,
+    /// The frame the slider shows while scrubbing.
+    pub scrubbed: Option<Frame>,
+    pub recording: Option<Recording>,
+}
+
+impl History {
+    pub fn shown(&self) -> Option<&Frame> {
+        self.scrubbed.as_ref().or(self.latest.as_ref())
+    }
+}
+
+/// The view: coloured field, camera, viewport image, colour range.
+#[derive(Resource)]
+pub struct ViewState {
+    pub field: Field,
+    pub camera: Option<OrbitCamera>,
+    /// The viewport image, its egui texture and size in pixels.
+    pub image: Option<(Handle<Image>, bevy_egui::egui::TextureId, [u32; 2])>,
+    /// Colour range (SI) of the shown frame.
+    pub range: (f64, f64),
+    pub histogram: Vec<u32>,
+    /// The display buffer needs the field rewritten (field changed).
+    pub redisplay: bool,
+}
+
+/// The particle set: drawn from its display buffer on the GPU.
+#[derive(Component)]
+pub struct ParticleSet {
+    pub display: wgpu::Buffer,
+    pub count: u32,
+}
+
+/// The tool: triangles relative to its reference point, moved by the entity's translation
+/// (display space).
+#[derive(Component)]
+pub struct ToolBody {
+    pub vertices: std::sync::Arc<Vec<Vec3>>,
+    pub generation: u64,
+}
+
+/// A probe: follows its particle (translation, display space) and records its history.
+#[derive(Component)]
+pub struct ProbeMarker {
+    pub probe: Probe,
+    /// Number shown next to the marker and in the plots.
+    pub label: usize,
+}

@@ -1,0 +1,393 @@
+//! The viewport: an image the particle renderer draws into on the render world (instanced,
+//! from the particle set's display buffer), shown in egui's central panel with the colour bar,
+//! time, probe markers, orbit/pan/zoom and click-to-probe.
+
+use super::state::*;
+use crate::workbench::camera::{pick, OrbitCamera};
+use crate::workbench::fields::colour;
+use crate::workbench::render::{srgb_to_linear, DrawInput, ViewportRenderer};
+use bevy::asset::RenderAssetUsages;
+use bevy::prelude::*;
+use bevy::render::extract_resource::{ExtractResource, ExtractResourcePlugin};
+use bevy::render::render_asset::RenderAssets;
+use bevy::render::render_resource::{Extent3d, TextureDimension, TextureFormat, TextureUsages};
+use bevy::render::renderer::{RenderDevice, RenderQueue};
+use bevy::render::texture::GpuImage;
+use bevy::render::{Render, RenderApp, RenderSystems};
+use bevy_egui::egui;
+use bevy_egui::EguiTextureHandle;
+use std::sync::Arc;
+
+pub const BACKGROUND: [f64; 3] = [0.06, 0.07, 0.09];
+
+pub struct ViewportPlugin;
+
+impl Plugin for ViewportPlugin {
+    fn build(&self, app: &mut App) {
+        app.init_resource::<ViewportDraw>()
+            .add_plugins(ExtractResourcePlugin::<ViewportDraw>::default())
+            .add_systems(PostUpdate, prepare_draw);
+        if let Some(render) = app.get_sub_app_mut(RenderApp) {
+            render.add_systems(Render, draw_viewport.in_set(RenderSystems::Queue));
+        }
+    }
+}
+
+/// What the render world draws this frame.
+#[derive(Resource, Clone, Default)]
+pub struct ViewportDraw {
+    image: Option<AssetId<Image>>,
+    display: Option<wgpu::Buffer>,
+    count: u32,
+    view_proj: Mat4,
+    right: Vec3,
+    up: Vec3,
+    half_size: f32,
+    spheres: bool,
+    range: (f32, f32),
+    tool: Option<(Arc<Vec<Vec3>>, u64, Vec3)>,
+}
+
+impl ExtractResource for ViewportDraw {
+    type Source = ViewportDraw;
+    fn extract_resource(source: &Self::Source) -> Self {
+        source.clone()
+    }
+}
+
+fn prepare_draw(
+    mut draw: ResMut<ViewportDraw>,
+    view: Res<ViewState>,
+    session: Res<Session>,
+    sets: Query<&ParticleSet>,
+    tools: Query<(&ToolBody, &Transform)>,
+) {
+    let (Some((image, _, size)), Some(cam), Some(info)) =
+        (&view.image, &view.camera, &session.info)
+    else {
+        draw.image = None;
+        return;
+    };
+    let aspect = size[0] as f32 / size[1].max(1) as f32;
+    let (right, up) = cam.basis();
+    let set = sets.iter().next();
+    *draw = ViewportDraw {
+        image: Some(image.id()),
+        display: set.map(|s| s.display.clone()),
+        count: set.map_or(0, |s| s.count),
+        view_proj: cam.view_projection(aspect),
+        right,
+        up,
+        half_size: 0.5 * info.spacing as f32,
+        spheres: info.dim == 3,
+        range: (view.range.0 as f32, view.range.1 as f32),
+        tool: tools
+            .iter()
+            .next()
+            .map(|(t, tr)| (t.vertices.clone(), t.generation, tr.translation)),
+    };
+}
+
+#[derive(Default)]
+struct RendererSlot(Option<(TextureFormat, ViewportRenderer)>);
+
+fn draw_viewport(
+    draw: Res<ViewportDraw>,
+    images: Res<RenderAssets<GpuImage>>,
+    device: Res<RenderDevice>,
+    queue: Res<RenderQueue>,
+    mut slot: Local<RendererSlot>,
+) {
+    let (Some(id), Some(display)) = (draw.image, &draw.display) else {
+        return;
+    };
+    let Some(gpu_image) = images.get(id) else {
+        return;
+    };
+    let format = gpu_image.texture_descriptor.format;
+    let device = device.wgpu_device();
+    if slot.0.as_ref().is_none_or(|(f, _)| *f != format) {
+        slot.0 = Some((format, ViewportRenderer::new(device, format)));
+    }
+    let renderer = &mut slot.0.as_mut().unwrap().1;
+    if let Some((verts, generation, _)) = &draw.tool {
+        renderer.set_tool(device, *generation, verts.as_slice());
+    }
+    renderer.draw(
+        device,
+        &queue.0,
+        &gpu_image.texture_view,
+        gpu_image.texture_descriptor.size,
+        &DrawInput {
+            display,
+            particles: draw.count,
+            view_proj: draw.view_proj,
+            right: draw.right,
+            up: draw.up,
+            half_size: draw.half_size,
+            spheres: draw.spheres,
+            range: draw.range,
+            tool_offset: draw.tool.as_ref().map(|t| t.2),
+            background: srgb_to_linear(BACKGROUND),
+        },
+    );
+}
+
+/// A viewport image of `size` pixels, drawable and sampled by egui.
+fn viewport_image(size: [u32; 2]) -> Image {
+    let mut image = Image::new_uninit(
+        Extent3d {
+            width: size[0].max(1),
+            height: size[1].max(1),
+            depth_or_array_layers: 1,
+        },
+        TextureDimension::D2,
+        TextureFormat::Rgba8UnormSrgb,
+        RenderAssetUsages::RENDER_WORLD,
+    );
+    image.texture_descriptor.usage |=
+        TextureUsages::RENDER_ATTACHMENT | TextureUsages::TEXTURE_BINDING | TextureUsages::COPY_SRC;
+    image
+}
+
+/// Colour-bar labels: four significant digits, scientific outside 0.01..10000.
+pub fn number(v: f64) -> String {
+    if v != 0.0 && !(1e-2..1e4).contains(&v.abs()) {
+        format!("{v:.3e}")
+    } else {
+        format!("{v:.4}")
+    }
+}
+
+/// What the viewport needs from the world, gathered by the UI system.
+pub struct ViewportCtx<'a, 'b, 'c> {
+    pub view: &'a mut ViewState,
+    pub session: &'a Session,
+    pub playback: &'a Playback,
+    pub history: &'a History,
+    pub images: &'a mut Assets<Image>,
+    pub textures: &'a mut bevy_egui::EguiContexts<'b, 'c>,
+    pub probes: Vec<(usize, Vec3)>,
+}
+
+/// Draw the central panel; returns the id of a particle the user clicked, if any.
+pub fn viewport_ui(root: &mut egui::Ui, vc: ViewportCtx) -> Option<u32> {
+    let mut picked = None;
+    let ctx = root.ctx().clone();
+    egui::CentralPanel::default()
+        .frame(egui::Frame::NONE.fill(egui::Color32::from_rgb(15, 18, 23)))
+        .show(root, |ui| {
+            let avail = ui.available_size();
+            let ppp = ctx.pixels_per_point();
+            let want = [
+                (avail.x * ppp).round().max(16.0) as u32,
+                (avail.y * ppp).round().max(16.0) as u32,
+            ];
+            let view = vc.view;
+            if view.image.as_ref().is_none_or(|(_, _, s)| *s != want) {
+                if let Some((old, _, _)) = view.image.take() {
+                    vc.textures.remove_image(&old);
+                    vc.images.remove(&old);
+                }
+                let handle = vc.images.add(viewport_image(want));
+                let id = vc
+                    .textures
+                    .add_image(EguiTextureHandle::Strong(handle.clone()));
+                view.image = Some((handle, id, want));
+            }
+            let (_, tex, size) = view.image.clone().unwrap();
+            let aspect = size[0] as f32 / size[1] as f32;
+            let Some(info) = &vc.session.info else {
+                ui.centered_and_justified(|ui| {
+                    ui.label(
+                        egui::RichText::new("Starting the simulation on the GPU...")
+                            .color(egui::Color32::LIGHT_GRAY),
+                    );
+                });
+                return;
+            };
+            if view.camera.is_none() {
+                if let Some(f) = vc.history.shown() {
+                    view.camera = Some(fit_camera(f, info, aspect));
+                }
+            }
+            let response =
+                ui.add(egui::Image::new((tex, avail)).sense(egui::Sense::click_and_drag()));
+            let rect = response.rect;
+            if let Some(cam) = view.camera.as_mut() {
+                let d = response.drag_delta() * ppp;
+                if response.dragged_by(egui::PointerButton::Primary) {
+                    if cam.flat {
+                        cam.pan(d.x, d.y, size[1] as f32);
+                    } else {
+                        cam.orbit(d.x, d.y);
+                    }
+                } else if response.dragged_by(egui::PointerButton::Secondary)
+                    || response.dragged_by(egui::PointerButton::Middle)
+                {
+                    cam.pan(d.x, d.y, size[1] as f32);
+                }
+                if response.hovered() {
+                    let scroll = ui.input(|i| i.smooth_scroll_delta.y);
+                    if scroll != 0.0 {
+                        cam.zoom((scroll * 0.004).exp());
+                    }
+                }
+                if response.double_clicked() {
+                    if let Some(f) = vc.history.shown() {
+                        *cam = fit_camera(f, info, aspect);
+                    }
+                } else if response.clicked() {
+                    if let (Some(pos), Some(f)) =
+                        (response.interact_pointer_pos(), vc.history.shown())
+                    {
+                        let ndc = Vec2::new(
+                            (pos.x - rect.min.x) / rect.width() * 2.0 - 1.0,
+                            1.0 - (pos.y - rect.min.y) / rect.height() * 2.0,
+                        );
+                        let o = info.origin;
+                        let pts: Vec<[f32; 3]> = f
+                            .positions
+                            .iter()
+                            .map(|x| {
+                                [
+                                    (x[0] as f64 - o.x) as f32,
+                                    (x[1] as f64 - o.y) as f32,
+                                    (x[2] as f64 - o.z) as f32,
+                                ]
+                            })
+                            .collect();
+                        let r = if cam.flat { 0.75 } else { 0.5 } * info.spacing as f32;
+                        picked = pick(&pts, cam.ray(ndc, aspect), r).map(|k| k as u32);
+                    }
+                }
+            }
+            let painter = ui.painter_at(rect);
+            overlay(&painter, rect, view, vc.playback, vc.history, info);
+            if let Some(cam) = &view.camera {
+                for (label, p) in &vc.probes {
+                    let ndc = cam.project(*p, aspect);
+                    let at = egui::pos2(
+                        rect.min.x + (ndc.x + 1.0) * 0.5 * rect.width(),
+                        rect.min.y + (1.0 - ndc.y) * 0.5 * rect.height(),
+                    );
+                    if rect.contains(at) {
+                        painter.circle_stroke(
+                            at,
+                            6.0,
+                            egui::Stroke::new(2.0, egui::Color32::WHITE),
+                        );
+                        painter.text(
+                            at + egui::vec2(8.0, -8.0),
+                            egui::Align2::LEFT_BOTTOM,
+                            format!("P{label}"),
+                            egui::FontId::proportional(13.0),
+                            egui::Color32::WHITE,
+                        );
+                    }
+                }
+            }
+        });
+    picked
+}
+
+fn fit_camera(f: &crate::io::Frame, info: &RunInfo, aspect: f32) -> OrbitCamera {
+    let o = info.origin;
+    let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
+    for x in &f.positions {
+        let p = Vec3::new(
+            (x[0] as f64 - o.x) as f32,
+            (x[1] as f64 - o.y) as f32,
+            (x[2] as f64 - o.z) as f32,
+        );
+        lo = lo.min(p);
+        hi = hi.max(p);
+    }
+    if !lo.is_finite() {
+        lo = Vec3::ZERO;
+        hi = Vec3::ONE * 1e-6;
+    }
+    // Room for the chip above the surface and the colour bar at the right.
+    let pad = 0.12 * (hi - lo).max_element();
+    hi.y += 0.25 * (hi.y - lo.y);
+    OrbitCamera::fit(
+        lo - pad,
+        hi + Vec3::new(3.0 * pad, pad, pad),
+        info.dim == 2,
+        aspect,
+    )
+}
+
+fn overlay(
+    painter: &egui::Painter,
+    rect: egui::Rect,
+    view: &ViewState,
+    playback: &Playback,
+    history: &History,
+    info: &RunInfo,
+) {
+    let white = egui::Color32::from_rgb(235, 237, 242);
+    let font = egui::FontId::proportional(13.0);
+    // Colour bar at the right: low at the bottom.
+    let (x0, x1) = (rect.max.x - 110.0, rect.max.x - 92.0);
+    let (y0, y1) = (
+        rect.center().y + 0.3 * rect.height(),
+        rect.center().y - 0.3 * rect.height(),
+    );
+    let segments = 32;
+    for k in 0..segments {
+        let (a, b) = (k as f32 / segments as f32, (k + 1) as f32 / segments as f32);
+        let c = colour(((a + b) / 2.0) as f64);
+        painter.rect_filled(
+            egui::Rect::from_min_max(
+                egui::pos2(x0, y0 + b * (y1 - y0)),
+                egui::pos2(x1, y0 + a * (y1 - y0)),
+            ),
+            0.0,
+            egui::Color32::from_rgb(c[0], c[1], c[2]),
+        );
+    }
+    let k = view.field.display_scale();
+    painter.text(
+        egui::pos2(x1 + 4.0, y1),
+        egui::Align2::LEFT_CENTER,
+        number(view.range.1 * k),
+        font.clone(),
+        white,
+    );
+    painter.text(
+        egui::pos2(x1 + 4.0, y0),
+        egui::Align2::LEFT_CENTER,
+        number(view.range.0 * k),
+        font.clone(),
+        white,
+    );
+    painter.text(
+        egui::pos2(rect.max.x - 8.0, y1 - 22.0),
+        egui::Align2::RIGHT_CENTER,
+        view.field.label(),
+        font.clone(),
+        white,
+    );
+    let (time, what) = match (playback.scrub, history.scrubbed.as_ref()) {
+        (Some(k), Some(f)) => (
+            f.time,
+            format!("frame {}/{} (timeline)", k + 1, history.timeline.len()),
+        ),
+        _ => (playback.time, format!("step {} (live)", playback.step)),
+    };
+    painter.text(
+        rect.min + egui::vec2(12.0, 16.0),
+        egui::Align2::LEFT_CENTER,
+        format!("t = {:.4} us   {what}", time * 1e6),
+        font.clone(),
+        white,
+    );
+    painter.text(
+        rect.min + egui::vec2(12.0, 34.0),
+        egui::Align2::LEFT_CENTER,
+        format!("{} particles   {}", info.particles, info.backend),
+        egui::FontId::proportional(11.0),
+        egui::Color32::from_rgb(160, 165, 175),
+    );
+}
