@@ -94,6 +94,14 @@ enum Command {
         /// Field to colour by at start.
         #[arg(long, default_value = "von-mises")]
         field: String,
+        /// Save the window to this PNG after --frames frames, print the frame rate, and quit.
+        #[arg(long)]
+        capture: Option<PathBuf>,
+        #[arg(long, default_value_t = 300)]
+        frames: u32,
+        /// Open paused (press Play to start the cut).
+        #[arg(long)]
+        paused: bool,
     },
     /// Run a validation case and print measured against expected (see docs/validation.md).
     Validate {
@@ -111,12 +119,27 @@ enum Command {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
-        None => finish(workbench(scenario::DEFAULT_SCENARIO, &[], "von-mises")),
+        None => finish(workbench(
+            scenario::DEFAULT_SCENARIO,
+            &[],
+            "von-mises",
+            None,
+            false,
+        )),
         Some(Command::Workbench {
             scenario: spec,
             set,
             field,
-        }) => finish(workbench(&spec, &set, &field)),
+            capture,
+            frames,
+            paused,
+        }) => finish(workbench(
+            &spec,
+            &set,
+            &field,
+            capture.map(|c| (c, frames)),
+            paused,
+        )),
         Some(Command::Run {
             scenario: spec,
             out,
@@ -263,12 +286,20 @@ fn screenshot(
 }
 
 #[cfg(feature = "workbench")]
-fn workbench(spec: &str, set: &[String], field: &str) -> Result<(), String> {
+fn workbench(
+    spec: &str,
+    set: &[String],
+    field: &str,
+    capture: Option<(PathBuf, u32)>,
+    paused: bool,
+) -> Result<(), String> {
     let field =
         swarf::workbench::fields::Field::parse(field).map_err(|e| format!("--field: {e}"))?;
     let loaded = scenario::load(spec, set).map_err(|e| e.to_string())?;
     let mut options = swarf::app::options(loaded);
     options.field = field;
+    options.capture = capture;
+    options.autoplay = !paused;
     swarf::app::open(options)
 }
 
@@ -308,7 +339,13 @@ fn screenshot(
 }
 
 #[cfg(not(feature = "workbench"))]
-fn workbench(_: &str, _: &[String], _: &str) -> Result<(), String> {
+fn workbench(
+    _: &str,
+    _: &[String],
+    _: &str,
+    _: Option<(PathBuf, u32)>,
+    _: bool,
+) -> Result<(), String> {
     Err(NO_WORKBENCH.into())
 }
 

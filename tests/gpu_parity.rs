@@ -500,3 +500,33 @@ mechanics = false
         "external work differs"
     );
 }
+
+/// Two GPU runs of a cut that forms a chip give bit-identical states: each cell's particle
+/// list is sorted after the atomic scatter, so every neighbour sum runs in the same order.
+#[test]
+fn gpu_runs_are_reproducible_bit_for_bit() {
+    let loaded = swarf::scenario::load(
+        "silk-orthogonal",
+        &[
+            "workpiece.spacing=0.5e-6".into(),
+            "kinematics.cutting_speed=50".into(),
+            "kinematics.start_gap=0.0".into(),
+        ],
+    )
+    .unwrap();
+    let run = || {
+        let (p, m) = build(&loaded.scenario, &loaded.base_dir).unwrap();
+        let mut gpu = GpuSolver::with_default_adapter(m, p)
+            .unwrap_or_else(|e| panic!("GPU back end unavailable: {e}"));
+        for _ in 0..300 {
+            gpu.step().unwrap();
+        }
+        let p = gpu.particles().clone();
+        (p.x, p.s, p.eps_p)
+    };
+    let (a, b) = (run(), run());
+    assert!(a.2.iter().any(|&e| e > 0.0), "the cut deforms plastically");
+    assert!(a.0 == b.0, "positions differ between two GPU runs");
+    assert!(a.1 == b.1, "stresses differ between two GPU runs");
+    assert!(a.2 == b.2, "plastic strains differ between two GPU runs");
+}

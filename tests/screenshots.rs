@@ -7,12 +7,31 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-/// Allowed RMS difference per channel (0-255). The references are lavapipe renders; the
-/// particle states differ run to run only by floating-point summation order, which moves a few
-/// particles by a fraction of a pixel.
+/// Allowed RMS difference per channel (0-255). The references are lavapipe renders of the GPU
+/// back end, which is bit-reproducible on one adapter (cells are sorted after the atomic
+/// scatter), so on the reference machine the difference is zero but for the panel's measured
+/// rates (steps/s, frames/s). The tolerance leaves room for another Mesa/LLVM version's
+/// rounding and text rasterisation.
 const TOLERANCE: f64 = 6.0;
 
-fn render(name: &str, scenario: &str, steps: u64, sets: &[&str], out: &Path) {
+struct Shot<'a> {
+    name: &'a str,
+    scenario: &'a str,
+    steps: u64,
+    sets: &'a [&'a str],
+    size: &'a str,
+    panel: bool,
+}
+
+fn render(shot: &Shot, out: &Path) {
+    let Shot {
+        name,
+        scenario,
+        steps,
+        sets,
+        size,
+        panel,
+    } = *shot;
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_swarf"));
     cmd.args([
         "screenshot",
@@ -20,13 +39,16 @@ fn render(name: &str, scenario: &str, steps: u64, sets: &[&str], out: &Path) {
         "--steps",
         &steps.to_string(),
         "--size",
-        "512x288",
+        size,
         "--out",
     ])
     .arg(out)
     .env("XDG_RUNTIME_DIR", std::env::temp_dir());
     for s in sets {
         cmd.args(["--set", s]);
+    }
+    if panel {
+        cmd.arg("--panel");
     }
     let o = cmd.output().expect("run swarf screenshot");
     assert!(
@@ -53,14 +75,15 @@ fn rms(a: &image::RgbaImage, b: &image::RgbaImage) -> (f64, image::RgbaImage) {
     ((sum / (3.0 * (a.width() * a.height()) as f64)).sqrt(), diff)
 }
 
-fn check(name: &str, scenario: &str, steps: u64, sets: &[&str]) {
+fn check(shot: Shot) {
+    let name = shot.name;
     let reference = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("screenshots")
         .join(format!("{name}.png"));
     let out_dir = std::env::temp_dir().join(format!("swarf-screens-{}", std::process::id()));
     std::fs::create_dir_all(&out_dir).unwrap();
     let new: PathBuf = out_dir.join(format!("{name}-new.png"));
-    render(name, scenario, steps, sets, &new);
+    render(&shot, &new);
     if std::env::var("SWARF_BLESS").is_ok() {
         std::fs::copy(&new, &reference).unwrap();
         println!("blessed {}", reference.display());
@@ -96,28 +119,47 @@ fn check(name: &str, scenario: &str, steps: u64, sets: &[&str]) {
     println!("{name}: RMS difference {d:.2} (allowed {TOLERANCE})");
 }
 
+const SILK: &[&str] = &["workpiece.spacing=0.4e-6", "kinematics.cutting_speed=50"];
+
 #[test]
 fn silk_orthogonal_von_mises() {
-    check(
-        "silk-orthogonal-von-mises",
-        "silk-orthogonal",
-        1500,
-        &["workpiece.spacing=0.4e-6", "kinematics.cutting_speed=50"],
-    );
+    check(Shot {
+        name: "silk-orthogonal-von-mises",
+        scenario: "silk-orthogonal",
+        steps: 1500,
+        sets: SILK,
+        size: "512x288",
+        panel: false,
+    });
+}
+
+/// The whole workbench window: panel, plots and viewport.
+#[test]
+fn silk_orthogonal_workbench_panel() {
+    check(Shot {
+        name: "silk-orthogonal-panel",
+        scenario: "silk-orthogonal",
+        steps: 1500,
+        sets: SILK,
+        size: "1280x720",
+        panel: true,
+    });
 }
 
 #[test]
 fn silicon_scratch_von_mises() {
-    check(
-        "silicon-scratch-von-mises",
-        "silicon-scratch",
-        300,
-        &[
+    check(Shot {
+        name: "silicon-scratch-von-mises",
+        scenario: "silicon-scratch",
+        steps: 300,
+        sets: &[
             "workpiece.spacing=1e-6",
             "workpiece.size=[16e-6, 4e-6, 8e-6]",
             "tool.height=2e-6",
             "tool.flat_length=4e-6",
             "kinematics.cutting_speed=200",
         ],
-    );
+        size: "512x288",
+        panel: false,
+    });
 }

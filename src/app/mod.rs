@@ -80,7 +80,7 @@ pub fn add_workbench(app: &mut App, options: Options) {
         .init_resource::<Dialogs>()
         .add_plugins((sim::SimPlugin, viewport::ViewportPlugin))
         .add_systems(EguiPrimaryContextPass, ui_system)
-        .add_systems(Update, (finish_dialogs, measure_fps));
+        .add_systems(Update, (finish_dialogs, measure_fps, capture_window));
 }
 
 fn ui_system(mut contexts: EguiContexts, mut w: WorkbenchParams) -> Result {
@@ -347,6 +347,43 @@ fn measure_fps(time: Res<Time>, mut playback: ResMut<Playback>) {
     }
 }
 
+/// `--capture FILE --frames N`: after N frames, save the window and quit, reporting the
+/// frame rate over those frames.
+fn capture_window(
+    mut commands: Commands,
+    options: Res<Options>,
+    playback: Res<Playback>,
+    mut frames: Local<u32>,
+    mut start: Local<Option<(std::time::Instant, u64)>>,
+    mut exit: MessageWriter<AppExit>,
+) {
+    let Some((path, n)) = &options.capture else {
+        return;
+    };
+    *frames += 1;
+    // Count from the first frame the simulation runs in (or from frame 30 when paused).
+    if start.is_none() && (playback.step > 0 || (!options.autoplay && *frames > 30)) {
+        *start = Some((std::time::Instant::now(), playback.step));
+        *frames = 0;
+    }
+    let Some((t0, s0)) = *start else { return };
+    if *frames == *n {
+        let wall = t0.elapsed().as_secs_f64();
+        println!(
+            "workbench window: {n} frames in {wall:.2} s = {:.1} frames/s while the simulation ran {} steps ({:.0} steps/s)",
+            *n as f64 / wall,
+            playback.step - s0,
+            (playback.step - s0) as f64 / wall
+        );
+        commands
+            .spawn(bevy::render::view::screenshot::Screenshot::primary_window())
+            .observe(bevy::render::view::screenshot::save_to_disk(path.clone()));
+    }
+    if *frames > *n + 20 && path.exists() {
+        exit.write(AppExit::Success);
+    }
+}
+
 /// Open the workbench window.
 pub fn open(options: Options) -> Result<(), String> {
     crate::sim::gpu::GpuContext::new().map_err(|e| e.to_string())?;
@@ -380,5 +417,6 @@ pub fn options(loaded: LoadedScenario) -> Options {
         frame_budget: 512 * 1048576,
         panel: true,
         autoplay: true,
+        capture: None,
     }
 }

@@ -221,7 +221,14 @@ pub fn set_range(view: &mut ViewState, frame: &crate::io::Frame) {
         .iter()
         .map(|&x| x as f64)
         .collect();
-    view.range = range(&v);
+    let (lo, hi) = range(&v);
+    // A flat field (no stress yet) gets one display unit of range, not a round-off one.
+    let unit = 1.0 / view.field.display_scale();
+    view.range = if hi - lo < 1e-9 * unit {
+        (lo, lo + unit)
+    } else {
+        (lo, hi)
+    };
     view.histogram = histogram(&v, view.range, 40);
 }
 

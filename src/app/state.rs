@@ -26,6 +26,9 @@ pub struct Options {
     pub panel: bool,
     /// Start playing at once.
     pub autoplay: bool,
+    /// Capture the window to this PNG after this many frames, report the frame rate and
+    /// quit (a look at the real window, e.g. under Xvfb).
+    pub capture: Option<(std::path::PathBuf, u32)>,
 }
 
 /// A message shown in the panel: information or an error.

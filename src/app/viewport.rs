@@ -78,7 +78,9 @@ fn prepare_draw(
         view_proj: cam.view_projection(aspect),
         right,
         up,
-        half_size: 0.5 * info.spacing as f32,
+        // Plane strain: squares slightly over the spacing, so no hairline gaps show between
+        // neighbours; 3-D: spheres of the spacing.
+        half_size: if info.dim == 3 { 0.5 } else { 0.55 } * info.spacing as f32,
         spheres: info.dim == 3,
         range: (view.range.0 as f32, view.range.1 as f32),
         tool: tools
@@ -333,6 +335,19 @@ fn overlay(
     let (y0, y1) = (
         rect.center().y + 0.3 * rect.height(),
         rect.center().y - 0.3 * rect.height(),
+    );
+    // A dark backing so that the bar and its labels read over the tool or particles.
+    let label_w = painter
+        .layout_no_wrap(view.field.label().to_string(), font.clone(), white)
+        .size()
+        .x;
+    painter.rect_filled(
+        egui::Rect::from_min_max(
+            egui::pos2((x0 - 8.0).min(rect.max.x - 16.0 - label_w), y1 - 34.0),
+            egui::pos2(rect.max.x - 2.0, y0 + 12.0),
+        ),
+        4.0,
+        egui::Color32::from_rgba_unmultiplied(15, 18, 23, 215),
     );
     let segments = 32;
     for k in 0..segments {

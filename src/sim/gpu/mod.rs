@@ -77,6 +77,7 @@ const PASSES: &[(&str, &str)] = &[
         "grid_scatter",
         include_str!("../../../shaders/grid_scatter.wgsl"),
     ),
+    ("grid_sort", include_str!("../../../shaders/grid_sort.wgsl")),
     (
         "correction",
         include_str!("../../../shaders/correction.wgsl"),
@@ -624,7 +625,7 @@ impl GpuSolver {
             pass.set_bind_group(0, &self.bind_group, &[]);
             for (k, (name, _)) in PASSES.iter().enumerate() {
                 pass.set_pipeline(&self.pipelines[k]);
-                let groups = if *name == "grid_scan" { 1 } else { self.groups };
+                let groups = self.workgroups(name);
                 pass.dispatch_workgroups(groups, 1, 1);
             }
         }
@@ -733,6 +734,16 @@ impl GpuSolver {
         })
     }
 
+    /// Workgroups a pass dispatches: one for the scan, one thread per cell for the sort, one
+    /// per particle otherwise.
+    fn workgroups(&self, pass: &str) -> u32 {
+        match pass {
+            "grid_scan" => 1,
+            "grid_sort" => self.ncells.div_ceil(WG).max(1),
+            _ => self.groups,
+        }
+    }
+
     /// Bring the host copy of the particles up to date.
     fn sync(&mut self) -> Result<(), GpuError> {
         if !self.dirty {
@@ -787,11 +798,7 @@ impl GpuSolver {
                     let mut pass = enc.begin_compute_pass(&Default::default());
                     pass.set_bind_group(0, &self.bind_group, &[]);
                     pass.set_pipeline(&self.pipelines[k - 1]);
-                    let groups = if PASSES[k - 1].0 == "grid_scan" {
-                        1
-                    } else {
-                        self.groups
-                    };
+                    let groups = self.workgroups(PASSES[k - 1].0);
                     pass.dispatch_workgroups(groups, 1, 1);
                 }
                 self.queue.submit([enc.finish()]);
