@@ -84,6 +84,13 @@ enum Command {
         /// Include the side panel and plots (the whole workbench window).
         #[arg(long)]
         panel: bool,
+        /// After the steps, scrub the timeline back to the last frame kept at or before this
+        /// time (s).
+        #[arg(long, value_name = "SECONDS")]
+        scrub: Option<f64>,
+        /// Place a probe on this particle id (repeatable).
+        #[arg(long = "probe", value_name = "ID")]
+        probes: Vec<u32>,
     },
     /// Open the interactive workbench (the default when no subcommand is given).
     Workbench {
@@ -225,7 +232,17 @@ fn main() -> ExitCode {
             field,
             set,
             panel,
-        }) => match screenshot(&spec, steps, &out, &size, &field, &set, panel) {
+            scrub,
+            probes,
+        }) => match screenshot(
+            &spec,
+            steps,
+            &out,
+            &size,
+            &field,
+            &set,
+            (panel, scrub, probes),
+        ) {
             Ok(()) => {
                 println!("wrote {}", out.display());
                 ExitCode::SUCCESS
@@ -273,8 +290,9 @@ fn screenshot(
     size: &str,
     field: &str,
     set: &[String],
-    panel: bool,
+    (panel, scrub, probes): (bool, Option<f64>, Vec<u32>),
 ) -> Result<(), String> {
+    use swarf::app::Action;
     let field =
         swarf::workbench::fields::Field::parse(field).map_err(|e| format!("--field: {e}"))?;
     let (w, h) = parse_size(size)?;
@@ -282,7 +300,16 @@ fn screenshot(
     let mut options = swarf::app::options(loaded);
     options.field = field;
     options.panel = panel;
-    swarf::app::screenshot::render_png(options, steps, w, h, out)
+    let mut actions: Vec<Action> = probes.into_iter().map(Action::PlaceProbe).collect();
+    if let Some(t) = scrub {
+        if !(t.is_finite() && t >= 0.0) {
+            return Err(format!("--scrub {t}: expected a time >= 0 s"));
+        }
+        actions.push(Action::ScrubTime(t));
+    }
+    let (t, step) = swarf::app::screenshot::render_png(options, steps, w, h, out, actions)?;
+    println!("shown: t = {t:e} s, step {step}");
+    Ok(())
 }
 
 #[cfg(feature = "workbench")]
@@ -333,7 +360,7 @@ fn screenshot(
     _: &str,
     _: &str,
     _: &[String],
-    _: bool,
+    _: (bool, Option<f64>, Vec<u32>),
 ) -> Result<(), String> {
     Err(NO_WORKBENCH.into())
 }

@@ -23,7 +23,7 @@ struct Shot<'a> {
     panel: bool,
 }
 
-fn render(shot: &Shot, out: &Path) {
+fn render(shot: &Shot, out: &Path, extra: &[&str]) -> String {
     let Shot {
         name,
         scenario,
@@ -50,12 +50,14 @@ fn render(shot: &Shot, out: &Path) {
     if panel {
         cmd.arg("--panel");
     }
+    cmd.args(extra);
     let o = cmd.output().expect("run swarf screenshot");
     assert!(
         o.status.success(),
         "{name}: swarf screenshot failed (a Vulkan driver is needed: apt-get install mesa-vulkan-drivers libvulkan1):\n{}",
         String::from_utf8_lossy(&o.stderr)
     );
+    String::from_utf8_lossy(&o.stdout).into_owned()
 }
 
 fn rms(a: &image::RgbaImage, b: &image::RgbaImage) -> (f64, image::RgbaImage) {
@@ -83,7 +85,7 @@ fn check(shot: Shot) {
     let out_dir = std::env::temp_dir().join(format!("swarf-screens-{}", std::process::id()));
     std::fs::create_dir_all(&out_dir).unwrap();
     let new: PathBuf = out_dir.join(format!("{name}-new.png"));
-    render(&shot, &new);
+    render(&shot, &new, &[]);
     if std::env::var("SWARF_BLESS").is_ok() {
         std::fs::copy(&new, &reference).unwrap();
         println!("blessed {}", reference.display());
@@ -162,4 +164,66 @@ fn silicon_scratch_von_mises() {
         size: "512x288",
         panel: false,
     });
+}
+
+fn load(p: &Path) -> image::RgbaImage {
+    image::open(p).expect("rendered PNG").to_rgba8()
+}
+
+/// Scrubbing the timeline back shows the state the run had then, without re-simulating: the
+/// scrubbed view of a 1500-step run matches a run stopped at the frame's step, and differs
+/// from the live view at step 1500.
+#[test]
+fn scrubbing_back_shows_the_state_the_run_had_then() {
+    let dir = std::env::temp_dir().join(format!("swarf-scrub-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let shot = |steps| Shot {
+        name: "scrub",
+        scenario: "silk-orthogonal",
+        steps,
+        sets: SILK,
+        size: "512x288",
+        panel: false,
+    };
+    let (scrubbed, live_end, live_then) = (
+        dir.join("scrubbed.png"),
+        dir.join("live-1500.png"),
+        dir.join("live-then.png"),
+    );
+    let out = render(&shot(1500), &scrubbed, &["--scrub", "5e-8"]);
+    let step: u64 = out
+        .split("step ")
+        .nth(1)
+        .and_then(|s| s.split_whitespace().next())
+        .and_then(|s| s.parse().ok())
+        .unwrap_or_else(|| panic!("no shown step in: {out}"));
+    assert!(step > 0 && step < 1500, "scrubbed to step {step}");
+    render(&shot(1500), &live_end, &[]);
+    render(&shot(step), &live_then, &[]);
+    // The time label differs ("frame k/N (timeline)" against "step N (live)"): compare below it.
+    let below_label = |p: &Path| {
+        let mut im = load(p);
+        for y in 0..26 {
+            for x in 0..im.width() {
+                im.put_pixel(x, y, image::Rgba([0, 0, 0, 255]));
+            }
+        }
+        im
+    };
+    let (a, b, c) = (
+        below_label(&scrubbed),
+        below_label(&live_then),
+        below_label(&live_end),
+    );
+    let (same, _) = rms(&a, &b);
+    let (moved, _) = rms(&a, &c);
+    assert!(
+        same < 1.0,
+        "scrubbed against the run stopped at step {step}: RMS {same:.2}"
+    );
+    assert!(
+        moved > 2.0 * same.max(1.0),
+        "the scrub changed nothing: RMS {moved:.2} against step 1500"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -24,9 +24,13 @@ use bevy::prelude::*;
 use bevy::render::renderer::RenderQueue;
 use bevy_egui::{egui, EguiContexts, EguiPlugin, EguiPrimaryContextPass};
 use dialogs::{Dialogs, Purpose};
-use panel::Action;
+pub use panel::Action;
 pub use state::Options;
 use state::*;
+
+/// Actions asked for outside the panel (headless screenshots), carried out in the next UI pass.
+#[derive(Resource, Default)]
+pub struct Pending(pub Vec<Action>);
 
 /// Everything the UI pass reads and edits.
 #[derive(SystemParam)]
@@ -40,6 +44,7 @@ pub struct WorkbenchParams<'w, 's> {
     images: ResMut<'w, Assets<Image>>,
     queue: Option<Res<'w, RenderQueue>>,
     options: Res<'w, Options>,
+    pending: ResMut<'w, Pending>,
     sets: Query<'w, 's, &'static ParticleSet>,
     probes: Query<'w, 's, (Entity, &'static ProbeMarker, &'static Transform)>,
     commands: Commands<'w, 's>,
@@ -56,12 +61,14 @@ pub fn add_workbench(app: &mut App, options: Options) {
             restart: false,
             halted: false,
             notice: None,
+            probes_placed: 0,
             generation: 0,
         })
         .insert_resource(Playback::new(options.substeps, options.autoplay))
         .insert_resource(History {
             time: Vec::new(),
             force: Vec::new(),
+            tool: Vec::new(),
             timeline: Timeline::new(options.frame_budget, &sim::spill_path()),
             latest: None,
             scrubbed: None,
@@ -78,6 +85,7 @@ pub fn add_workbench(app: &mut App, options: Options) {
         .insert_resource(draft::Draft::new(loaded.scenario.clone()))
         .insert_resource(options)
         .init_resource::<Dialogs>()
+        .init_resource::<Pending>()
         .add_plugins((sim::SimPlugin, viewport::ViewportPlugin))
         .add_systems(EguiPrimaryContextPass, ui_system)
         .add_systems(Update, (finish_dialogs, measure_fps, capture_window));
@@ -92,9 +100,9 @@ fn ui_system(mut contexts: EguiContexts, mut w: WorkbenchParams) -> Result {
             .layer_id(egui::LayerId::background())
             .max_rect(ctx.viewport_rect()),
     );
-    let mut actions = Vec::new();
+    let mut actions = std::mem::take(&mut w.pending.0);
     if w.options.panel {
-        actions = panel::panel_ui(&mut root, &mut w);
+        actions.extend(panel::panel_ui(&mut root, &mut w));
         plots::plots_ui(&mut root, &mut w);
     }
     let probes: Vec<(usize, Vec3)> = w
@@ -127,7 +135,8 @@ fn place_probe(w: &mut WorkbenchParams, id: u32) {
     if w.probes.iter().any(|(_, p, _)| p.probe.id == id) {
         return;
     }
-    let label = w.probes.iter().map(|(_, p, _)| p.label).max().unwrap_or(0) + 1;
+    w.session.probes_placed += 1;
+    let label = w.session.probes_placed;
     let mut probe = Probe::new(id);
     // The probe's history so far, from the kept frames.
     for k in 0..w.history.timeline.len() {
@@ -243,6 +252,13 @@ fn act(w: &mut WorkbenchParams, a: Action) {
         Action::Live => go_live(w),
         Action::Dialog(p) => w.dialogs.ask(p),
         Action::Builtin(name) => open_scenario(w, name),
+        Action::PlaceProbe(id) => place_probe(w, id),
+        Action::ScrubTime(t) => match w.history.timeline.index_at(t) {
+            Some(k) => scrub_to(w, k),
+            None => w
+                .session
+                .notify(format!("no kept frame at or before {t:e} s"), true),
+        },
         Action::RemoveProbe(e) => {
             w.commands.entity(e).despawn();
         }

@@ -23,6 +23,10 @@ pub enum Action {
     Dialog(Purpose),
     Builtin(&'static str),
     RemoveProbe(Entity),
+    /// Place a probe on a particle id (a click in the viewport, or a headless request).
+    PlaceProbe(u32),
+    /// Show the last kept frame at or before this time (s).
+    ScrubTime(f64),
 }
 
 fn number(ui: &mut egui::Ui, d: &mut draft::Draft, spec: &NumberSpec) {

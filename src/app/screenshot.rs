@@ -4,6 +4,7 @@
 //! second of the full UI while the simulation runs.
 
 use super::state::{History, Playback, Session};
+
 use super::{add_workbench, Options};
 use bevy::app::SubApps;
 use bevy::asset::RenderAssetUsages;
@@ -120,14 +121,17 @@ impl Headless {
     }
 }
 
-/// Render the workbench after `steps` solver steps to a `width` x `height` PNG at `out`.
+/// Render the workbench after `steps` solver steps to a `width` x `height` PNG at `out`;
+/// returns the time (s) and step of the state shown.
+/// `actions` are carried out after the steps (a scrub back in time, probes).
 pub fn render_png(
     mut options: Options,
     steps: u64,
     width: u32,
     height: u32,
     out: &Path,
-) -> Result<(), String> {
+    actions: Vec<super::Action>,
+) -> Result<(f64, u64), String> {
     options.autoplay = false;
     let mut h = Headless::new(options, width, height)?;
     h.until("the GPU solver to start", Duration::from_secs(300), |w| {
@@ -146,6 +150,12 @@ pub fn render_png(
             .is_some_and(|f| f.step >= steps)
             && !w.resource::<Playback>().in_flight
     })?;
+    h.apps
+        .main
+        .world_mut()
+        .resource_mut::<super::Pending>()
+        .0
+        .extend(actions);
     // Let the UI lay out, the viewport image appear and be drawn (the first frames of a new
     // render target come out blank).
     for _ in 0..6 {
@@ -168,10 +178,17 @@ pub fn render_png(
             break;
         }
     }
+    let shown = h
+        .world()
+        .resource::<History>()
+        .shown()
+        .map_or((0.0, 0), |f| (f.time, f.step));
     // The file is complete once written; give the writer a moment, then move it in place.
     for _ in 0..50 {
         if image::open(&partial).is_ok() {
-            return std::fs::rename(&partial, out).map_err(|e| format!("{}: {e}", out.display()));
+            return std::fs::rename(&partial, out)
+                .map(|_| shown)
+                .map_err(|e| format!("{}: {e}", out.display()));
         }
         std::thread::sleep(Duration::from_millis(20));
         h.pump()?;

@@ -72,6 +72,7 @@ fn start_worker(
     playback.stop_at = stop_at;
     history.time.clear();
     history.force.clear();
+    history.tool.clear();
     history.latest = None;
     history.scrubbed = None;
     history.timeline = Timeline::new(options.frame_budget, &spill_path());
@@ -127,6 +128,7 @@ fn collect_reports(
                 let frame = ready.initial;
                 history.time.push(0.0);
                 history.force.push([0.0, 0.0]);
+                history.tool.push(ready.tool_position);
                 if let Err(e) = history.timeline.push_frame(frame.clone()) {
                     session.notify(format!("timeline: cannot keep a frame: {e}"), true);
                 }
@@ -152,6 +154,7 @@ fn collect_reports(
                 for s in &stats {
                     history.time.push(s.time);
                     history.force.push([s.tool_force.x, s.tool_force.y]);
+                    history.tool.push(s.tool_position);
                 }
                 if let Some(last) = stats.last() {
                     playback.time = last.time;

@@ -50,6 +50,8 @@ pub struct Session {
     /// The worker stopped on a failure; it stays stopped until a reset or an applied change.
     pub halted: bool,
     pub notice: Option<Notice>,
+    /// Probes placed so far (labels P1, P2, ...).
+    pub probes_placed: usize,
     /// Counts tool changes, so the renderer uploads a tool once.
     pub generation: u64,
 }
@@ -122,6 +124,9 @@ pub struct History {
     pub time: Vec<f64>,
     /// Cutting (x) and normal (y) force on the tool (N).
     pub force: Vec<[f64; 2]>,
+    /// Tool reference position at each time (m), so a scrubbed frame shows the tool where it
+    /// was.
+    pub tool: Vec<DVec3>,
     pub timeline: Timeline,
     /// The newest kept frame (live) — colour range, histogram and picking use it.
     pub latest: Option<Frame>,
@@ -133,6 +138,12 @@ pub struct History {
 impl History {
     pub fn shown(&self) -> Option<&Frame> {
         self.scrubbed.as_ref().or(self.latest.as_ref())
+    }
+
+    /// The tool position at time `t` (the last recorded at or before it).
+    pub fn tool_at(&self, t: f64) -> Option<DVec3> {
+        let k = self.time.partition_point(|&x| x <= t);
+        self.tool.get(k.checked_sub(1)?).copied()
     }
 }
 

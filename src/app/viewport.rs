@@ -59,6 +59,7 @@ fn prepare_draw(
     mut draw: ResMut<ViewportDraw>,
     view: Res<ViewState>,
     session: Res<Session>,
+    history: Res<History>,
     sets: Query<&ParticleSet>,
     tools: Query<(&ToolBody, &Transform)>,
 ) {
@@ -83,10 +84,15 @@ fn prepare_draw(
         half_size: if info.dim == 3 { 0.5 } else { 0.55 } * info.spacing as f32,
         spheres: info.dim == 3,
         range: (view.range.0 as f32, view.range.1 as f32),
-        tool: tools
-            .iter()
-            .next()
-            .map(|(t, tr)| (t.vertices.clone(), t.generation, tr.translation)),
+        tool: tools.iter().next().map(|(t, tr)| {
+            // A scrubbed frame shows the tool where it was at the frame's time.
+            let at = history
+                .scrubbed
+                .as_ref()
+                .and_then(|f| history.tool_at(f.time))
+                .map_or(tr.translation, |p| (p - info.origin).as_vec3());
+            (t.vertices.clone(), t.generation, at)
+        }),
     };
 }
 
