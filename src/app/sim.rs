@@ -21,6 +21,9 @@ impl Plugin for SimPlugin {
     }
 }
 
+/// The entities a run owns (replaced on restart).
+type RunEntities = Or<(With<ParticleSet>, With<ToolBody>)>;
+
 /// Kept frames per cut: the timeline's resolution.
 const FRAMES_PER_CUT: f64 = 200.0;
 
@@ -40,7 +43,7 @@ fn start_worker(
     device: Option<Res<RenderDevice>>,
     queue: Option<Res<RenderQueue>>,
     adapter: Option<Res<RenderAdapterInfo>>,
-    sets: Query<Entity, Or<(With<ParticleSet>, With<ToolBody>)>>,
+    sets: Query<Entity, RunEntities>,
 ) {
     if !session.restart && (session.worker.is_some() || session.halted) {
         return;

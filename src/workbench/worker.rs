@@ -9,7 +9,7 @@ use crate::sim::gpu::GpuSolver;
 use crate::sim::{build, Solver, StepStats};
 use crate::workbench::fields::Field;
 use glam::{DVec3, Vec3};
-use std::sync::mpsc::{channel, Receiver, Sender, TryRecvError};
+use std::sync::mpsc::{channel, Receiver, Sender};
 use std::thread::JoinHandle;
 use std::time::Instant;
 
@@ -106,10 +106,7 @@ impl Worker {
 
     /// The next report, if one is waiting.
     pub fn try_recv(&self) -> Option<Report> {
-        match self.rx.lock().ok()?.try_recv() {
-            Ok(r) => Some(r),
-            Err(TryRecvError::Empty | TryRecvError::Disconnected) => None,
-        }
+        self.rx.lock().ok()?.try_recv().ok()
     }
 
     /// Wait for the next report (tests and headless rendering).
@@ -250,21 +247,18 @@ mod tests {
         assert_eq!(ready.particles, ready.initial.positions.len());
         assert!(ready.tool.as_ref().is_some_and(|t| t.vertices.len() >= 3));
         assert!(w.send(Request::Steps(40)));
-        let (mut frames, mut steps) = (0, 0);
-        loop {
+        let mut frames = 0;
+        let steps = loop {
             match w.recv().expect("a report") {
                 Report::Frame(f) => {
                     frames += 1;
                     assert_eq!(f.positions.len(), ready.particles);
                 }
-                Report::Stepped { stats, .. } => {
-                    steps = stats.len();
-                    break;
-                }
+                Report::Stepped { stats, .. } => break stats.len(),
                 Report::Failed(m) => panic!("{m}"),
                 _ => {}
             }
-        }
+        };
         assert_eq!(steps, 40);
         assert!(frames >= 1, "frames are kept as the run goes");
         // The display buffer holds positions relative to the origin and the chosen field.
