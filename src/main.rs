@@ -272,6 +272,7 @@ fn main() -> ExitCode {
 }
 
 /// Parse WIDTHxHEIGHT.
+#[cfg_attr(not(feature = "workbench"), allow(dead_code))]
 fn parse_size(size: &str) -> Result<(u32, u32), String> {
     size.split_once('x')
         .and_then(|(a, b)| Some((a.parse::<u32>().ok()?, b.parse::<u32>().ok()?)))
