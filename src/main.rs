@@ -110,6 +110,11 @@ enum Command {
         #[arg(long)]
         paused: bool,
     },
+    /// Real grains: import a measured grain (Alicona .al3d, point cloud) as a tool mesh.
+    Grain {
+        #[command(subcommand)]
+        action: GrainCommand,
+    },
     /// Run a validation case and print measured against expected (see docs/validation.md).
     Validate {
         /// Case name, or "all": plate, momentum, rings, compression, taylor, heat, silk-cut.
@@ -121,6 +126,109 @@ enum Command {
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
     },
+}
+
+#[derive(Subcommand)]
+enum GrainCommand {
+    /// Mesh a measurement (.al3d height map, .xyz/.txt/.csv or .ply point cloud) into a closed
+    /// tool: crop to the top part, fill holes, decimate, close; write STL and/or report.
+    Import {
+        file: PathBuf,
+        /// Depth below the tip kept as the tool, with a unit: 3um, 500nm, 3e-6 (m).
+        #[arg(long, default_value = "3um")]
+        crop_depth: String,
+        /// Most triangles of the closed mesh.
+        #[arg(long, default_value_t = 20_000)]
+        triangles: usize,
+        /// Write the mesh as binary STL (metres).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Print the descriptors of seed 001 (protrusion, width, r at 0.2/0.5/1/1.5 um, flank
+        /// and cutting-edge radii).
+        #[arg(long)]
+        report: bool,
+        /// 3x3 smoothing passes over the height map.
+        #[arg(long, default_value_t = 0)]
+        smooth: usize,
+        /// Leave holes open instead of filling them.
+        #[arg(long)]
+        keep_holes: bool,
+        /// The measurement axis the tool moves along: x, -x, y, -y.
+        #[arg(long, default_value = "y")]
+        cut_direction: String,
+        /// Point clouds: metres per file unit (1e-6 for micrometres).
+        #[arg(long, default_value_t = 1.0)]
+        unit: f64,
+    },
+}
+
+/// A length with an optional unit suffix (m, mm, um, µm, nm).
+fn parse_length(s: &str, what: &str) -> Result<f64, String> {
+    let t = s.trim();
+    let (num, scale) = [
+        ("nm", 1e-9),
+        ("um", 1e-6),
+        ("µm", 1e-6),
+        ("mm", 1e-3),
+        ("m", 1.0),
+    ]
+    .iter()
+    .find_map(|(u, f)| t.strip_suffix(u).map(|n| (n, *f)))
+    .unwrap_or((t, 1.0));
+    num.trim()
+        .parse::<f64>()
+        .ok()
+        .filter(|v| v.is_finite())
+        .map(|v| v * scale)
+        .ok_or_else(|| format!("{what} `{s}`: expected a length such as 3um, 500nm or 3e-6"))
+}
+
+fn grain(cmd: GrainCommand) -> Result<(), String> {
+    let GrainCommand::Import {
+        file,
+        crop_depth,
+        triangles,
+        out,
+        report,
+        smooth,
+        keep_holes,
+        cut_direction,
+        unit,
+    } = cmd;
+    use swarf::tool::grain;
+    let options = grain::ImportOptions {
+        crop_depth: parse_length(&crop_depth, "--crop-depth")?,
+        triangles,
+        smooth,
+        fill_holes: !keep_holes,
+        cut_direction: grain::CutDirection::parse(&cut_direction)
+            .map_err(|e| format!("--cut-direction: {e}"))?,
+        unit,
+    };
+    let g = grain::import(&file, &options)?;
+    let mesh = swarf::tool::TriMesh::new(g.vertices.clone(), g.triangles.clone(), 1e-7)
+        .map_err(|e| format!("{}: the closed mesh is not valid: {e}", file.display()))?;
+    for n in &g.notes {
+        println!("{n}");
+    }
+    let (lo, hi) = mesh.bounds();
+    println!(
+        "closed mesh: {} vertices, {} triangles, {:.3} x {:.3} x {:.3} um (along x, height y, across z), volume {:.4e} m^3",
+        g.vertices.len(),
+        g.triangles.len(),
+        (hi.x - lo.x) * 1e6,
+        (hi.y - lo.y) * 1e6,
+        (hi.z - lo.z) * 1e6,
+        mesh.volume()
+    );
+    if report {
+        print!("{}", g.report());
+    }
+    if let Some(out) = out {
+        swarf::tool::write_stl(&out, &g.vertices, &g.triangles)?;
+        println!("wrote {}", out.display());
+    }
+    Ok(())
 }
 
 fn main() -> ExitCode {
@@ -252,6 +360,7 @@ fn main() -> ExitCode {
                 ExitCode::from(2)
             }
         },
+        Some(Command::Grain { action }) => finish(grain(action)),
         Some(Command::Validate { name, size, set }) => {
             swarf::validation::set_extra_overrides(set);
             match swarf::validation::run_named(&name, &size) {

@@ -377,9 +377,33 @@ pub struct Tool {
     /// Mesh file, relative to the scenario file.
     #[serde(default)]
     pub mesh: Option<String>,
-    /// Scale applied to mesh coordinates (mesh unit in metres).
+    /// Scale applied to mesh coordinates (mesh unit in metres); for point clouds, metres per
+    /// file unit.
     #[serde(default = "one")]
     pub mesh_scale: f64,
+    /// Imported grain (`mesh` is a .al3d, .xyz, .txt, .csv or .ply measurement): the depth
+    /// below the tip that is kept as the tool (m).
+    #[serde(default = "default_grain_crop")]
+    pub grain_crop_depth: f64,
+    /// Imported grain: most triangles of the closed mesh.
+    #[serde(default = "default_grain_triangles")]
+    pub grain_triangles: usize,
+    /// Imported grain: the measurement axis the tool moves along (x, -x, y, -y).
+    #[serde(default = "default_grain_direction")]
+    pub grain_cut_direction: String,
+    /// Imported grain: 3x3 smoothing passes over the height map.
+    #[serde(default)]
+    pub grain_smooth: usize,
+}
+
+fn default_grain_crop() -> f64 {
+    3e-6
+}
+fn default_grain_triangles() -> usize {
+    20_000
+}
+fn default_grain_direction() -> String {
+    "y".into()
 }
 
 fn default_clearance() -> f64 {

@@ -487,10 +487,26 @@ fn check_tool(c: &Checker, t: &Tool, s: &Scenario) -> Result<(), ScenarioError> 
                 return Err(c.fail(
                     "tool.mesh",
                     "missing",
-                    "a mesh file path (.stl) is required for kind = \"mesh\"",
+                    "a mesh file path (.stl) or a grain measurement (.al3d, .xyz, .txt, .csv, .ply) is required for kind = \"mesh\"",
                 ));
             }
             c.positive("tool.mesh_scale", t.mesh_scale, "m per mesh unit")?;
+            c.positive("tool.grain_crop_depth", t.grain_crop_depth, "m")?;
+            c.range(
+                "tool.grain_triangles",
+                t.grain_triangles as f64,
+                64.0,
+                2e6,
+                "",
+                (true, true),
+            )?;
+            if crate::tool::grain::CutDirection::parse(&t.grain_cut_direction).is_err() {
+                return Err(c.fail(
+                    "tool.grain_cut_direction",
+                    &t.grain_cut_direction,
+                    "allowed: x, -x, y, -y (the measurement axis the tool moves along)",
+                ));
+            }
         }
     }
     Ok(())

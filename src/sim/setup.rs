@@ -106,7 +106,14 @@ pub fn build(s: &Scenario, base_dir: &Path) -> Result<(Particles, Model), SetupE
                 ),
                 ToolKind::Mesh => {
                     let path = base_dir.join(t.mesh.as_deref().unwrap_or_default());
-                    load_stl(&path, t.mesh_scale, query_radius).map_err(SetupError::Mesh)?
+                    if crate::tool::grain::is_measurement(&path) {
+                        let g = crate::tool::grain::import(&path, &grain_options(t))
+                            .map_err(SetupError::Mesh)?;
+                        TriMesh::new(g.vertices, g.triangles, query_radius)
+                            .map_err(|e| SetupError::Mesh(format!("{}: {e}", path.display())))?
+                    } else {
+                        load_stl(&path, t.mesh_scale, query_radius).map_err(SetupError::Mesh)?
+                    }
                 }
             };
             let position = if t.kind == ToolKind::Box {
@@ -276,5 +283,18 @@ fn fill_body(p: &mut Particles, bi: u16, b: &Body, dim: u32, dx: f64, rho: f64, 
             v
         };
         p.push(bi, x, vel, mass, rho, t0, f);
+    }
+}
+
+/// How a scenario's grain measurement becomes its tool.
+pub fn grain_options(t: &crate::scenario::Tool) -> crate::tool::grain::ImportOptions {
+    crate::tool::grain::ImportOptions {
+        crop_depth: t.grain_crop_depth,
+        triangles: t.grain_triangles,
+        smooth: t.grain_smooth,
+        fill_holes: true,
+        cut_direction: crate::tool::grain::CutDirection::parse(&t.grain_cut_direction)
+            .unwrap_or(crate::tool::grain::CutDirection::PlusY),
+        unit: t.mesh_scale,
     }
 }

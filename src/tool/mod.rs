@@ -4,6 +4,8 @@ mod mesh;
 mod parametric;
 mod stl;
 
+pub mod grain;
+
 pub use mesh::{Contact, TriMesh};
 pub use parametric::{box_mesh, grain_mesh, wedge_mesh, wedge_profile};
-pub use stl::load_stl;
+pub use stl::{load_stl, write_stl};

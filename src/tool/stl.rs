@@ -37,3 +37,25 @@ pub fn load_stl(path: &Path, scale: f64, query_radius: f64) -> Result<TriMesh, S
     TriMesh::new(vertices, triangles, query_radius)
         .map_err(|e| format!("{}: unusable as a tool: {e}", path.display()))
 }
+
+/// Write a triangle mesh as binary STL (coordinates in metres), atomically: a temporary name,
+/// then a rename.
+pub fn write_stl(path: &Path, vertices: &[DVec3], triangles: &[[u32; 3]]) -> Result<(), String> {
+    let tris: Vec<stl_io::Triangle> = triangles
+        .iter()
+        .map(|t| {
+            let [a, b, c] = t.map(|k| vertices[k as usize]);
+            let n = (b - a).cross(c - a).normalize_or_zero().as_vec3();
+            let v = |p: DVec3| stl_io::Vertex::new(p.as_vec3().to_array());
+            stl_io::Triangle {
+                normal: stl_io::Normal::new(n.to_array()),
+                vertices: [v(a), v(b), v(c)],
+            }
+        })
+        .collect();
+    let tmp = path.with_extension("stl.partial");
+    let mut f = std::fs::File::create(&tmp).map_err(|e| format!("{}: {e}", tmp.display()))?;
+    stl_io::write_stl(&mut f, tris.iter()).map_err(|e| format!("{}: {e}", path.display()))?;
+    drop(f);
+    std::fs::rename(&tmp, path).map_err(|e| format!("{}: {e}", path.display()))
+}
