@@ -160,6 +160,22 @@ pub fn run(
     }
     let final_particles = solver.particles().clone();
     let summary = summarise(solver.model(), &history, &final_particles);
+    if let Some(g) = crate::sim::analysis::groove(solver.model(), &final_particles) {
+        let path = dir.partial("groove.csv");
+        let csv_err = |e: csv::Error| RunError::Io {
+            path: path.display().to_string(),
+            message: e.to_string(),
+        };
+        let mut w = csv::Writer::from_path(&path).map_err(csv_err)?;
+        let row = |w: &mut csv::Writer<std::fs::File>, r: [String; 2]| {
+            w.write_record(&r).map_err(csv_err)
+        };
+        row(&mut w, ["lateral_m".into(), "residual_depth_m".into()])?;
+        for (z, d) in g.lateral.iter().zip(&g.residual) {
+            row(&mut w, [format!("{z:e}"), format!("{d:e}")])?;
+        }
+        w.flush().map_err(io_err(&path))?;
+    }
     let summary_path = dir.partial("summary.toml");
     let text = toml::to_string_pretty(&summary).unwrap_or_default();
     std::fs::write(&summary_path, text).map_err(io_err(&summary_path))?;
@@ -210,7 +226,9 @@ pub fn format_summary(r: &RunReport) -> String {
          shear band spacing: {}\n\
          peak temperature: {:.1} K\n\
          peak von Mises stress: {:.1} MPa\n\
-         peak pressure: {:.1} MPa",
+         peak pressure: {:.1} MPa\n\
+         groove residual depth: {}\n\
+         elastic recovery (engaged minus residual depth): {}",
         r.particles,
         r.steps,
         r.wall_seconds,
@@ -227,5 +245,7 @@ pub fn format_summary(r: &RunReport) -> String {
         s.peak_temperature,
         s.peak_von_mises / 1e6,
         s.peak_pressure / 1e6,
+        opt(s.residual_depth, 1e6, "um"),
+        opt(s.elastic_recovery, 1e6, "um"),
     )
 }

@@ -56,6 +56,10 @@ pub const BUILTIN: &[(&str, &str)] = &[
         "silicon-scratch",
         include_str!("../../assets/scenarios/silicon-scratch.toml"),
     ),
+    (
+        "grain-scratch",
+        include_str!("../../assets/scenarios/grain-scratch.toml"),
+    ),
 ];
 
 /// The scenario the README's main command runs.

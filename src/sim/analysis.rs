@@ -27,6 +27,10 @@ pub struct Summary {
     pub peak_pressure: f64,
     /// Start of the steady window (s).
     pub window_start: f64,
+    /// 3-D scratch: the groove's deepest residual depth (median along the cut, m).
+    pub residual_depth: Option<f64>,
+    /// 3-D scratch: engaged depth minus residual depth (m).
+    pub elastic_recovery: Option<f64>,
 }
 
 /// Summarise a run from its step history and final particles.
@@ -65,6 +69,10 @@ pub fn summarise(model: &Model, history: &[StepStats], p: &Particles) -> Summary
     if let Some(chip) = chip_geometry(model, p) {
         s.chip_thickness_ratio = Some(chip.thickness / model.depth_of_cut);
         s.shear_band_spacing = band_spacing(&chip.profile, chip.bin);
+    }
+    if let Some(g) = groove(model, p) {
+        s.residual_depth = Some(g.depth);
+        s.elastic_recovery = Some(g.recovery);
     }
     s
 }
@@ -320,4 +328,92 @@ mod chip_tests {
             "ratio {ratio}, expected {expect}"
         );
     }
+}
+
+/// The groove a 3-D scratch leaves, measured as seed 001 measured it (Sec. 2.3, Fig. 5): for
+/// each lateral position the median, along the cutting direction, of the surface height over
+/// the scratched length behind the tool.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct Groove {
+    /// Lateral positions across the cut (m).
+    pub lateral: Vec<f64>,
+    /// Residual depth below the uncut surface at each lateral position (m); negative where
+    /// material piled up.
+    pub residual: Vec<f64>,
+    /// Deepest residual depth (m) and where it is (m).
+    pub depth: f64,
+    pub centre: f64,
+    /// Engaged depth: the tool tip's depth below the uncut surface (m).
+    pub engaged: f64,
+    /// Elastic recovery: engaged depth minus residual depth (m).
+    pub recovery: f64,
+    /// Length along the cut the medians were taken over (m).
+    pub length: f64,
+}
+
+/// The groove behind the tool, or None (plane strain, no tool, or no scratched length yet).
+pub fn groove(model: &Model, p: &Particles) -> Option<Groove> {
+    let tool = model.tool.as_ref()?;
+    if model.dim != 3 || p.is_empty() {
+        return None;
+    }
+    let dx = model.spacing;
+    let (tlo, thi) = tool.mesh.bounds();
+    // Behind the tool (it moves toward -x): from its trailing end to the workpiece's far end,
+    // less a margin at each end.
+    // The uncut workpiece's box (particles thrown clear of it do not widen the grid).
+    let w = &model.scenario.workpiece;
+    let wlo = DVec3::from_array(w.origin);
+    let whi = wlo + DVec3::from_array(w.size);
+    let x0 = tool.position.x + thi.x + 2.0 * dx;
+    let x1 = whi.x - 3.0 * dx;
+    if !(x1 - x0 >= 4.0 * dx && whi.z > wlo.z) {
+        return None;
+    }
+    // Top of each (x, z) column of particles in the scratched length.
+    let nx = ((x1 - x0) / dx).ceil() as usize;
+    let nz = ((whi.z - wlo.z) / dx).ceil() as usize + 1;
+    let mut top = vec![f64::NEG_INFINITY; nx * nz];
+    for i in 0..p.len() {
+        let x = p.x[i];
+        if x.x < x0
+            || x.x >= x1
+            || x.z < wlo.z
+            || x.z >= whi.z
+            || p.flags[i] & super::particles::flags::FAILED != 0
+        {
+            continue;
+        }
+        let (ix, iz) = (
+            (((x.x - x0) / dx) as usize).min(nx - 1),
+            (((x.z - wlo.z) / dx) as usize).min(nz - 1),
+        );
+        let t = &mut top[iz * nx + ix];
+        *t = t.max(x.y);
+    }
+    let (mut lateral, mut residual) = (Vec::new(), Vec::new());
+    for iz in 0..nz {
+        let mut col: Vec<f64> = top[iz * nx..(iz + 1) * nx]
+            .iter()
+            .copied()
+            .filter(|v| v.is_finite())
+            .collect();
+        if col.len() < nx / 2 {
+            continue;
+        }
+        col.sort_by(f64::total_cmp);
+        lateral.push(wlo.z + (iz as f64 + 0.5) * dx);
+        residual.push(model.surface_y - col[col.len() / 2]);
+    }
+    let k = (0..residual.len()).max_by(|&a, &b| residual[a].total_cmp(&residual[b]))?;
+    let engaged = model.surface_y - (tool.position.y + tlo.y);
+    Some(Groove {
+        depth: residual[k],
+        centre: lateral[k],
+        engaged,
+        recovery: engaged - residual[k],
+        length: x1 - x0,
+        lateral,
+        residual,
+    })
 }

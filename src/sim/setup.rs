@@ -105,10 +105,15 @@ pub fn build(s: &Scenario, base_dir: &Path) -> Result<(Particles, Model), SetupE
                     query_radius,
                 ),
                 ToolKind::Mesh => {
-                    let path = base_dir.join(t.mesh.as_deref().unwrap_or_default());
-                    if crate::tool::grain::is_measurement(&path) {
-                        let g = crate::tool::grain::import(&path, &grain_options(t))
-                            .map_err(SetupError::Mesh)?;
+                    let spec = t.mesh.as_deref().unwrap_or_default();
+                    let path = base_dir.join(spec);
+                    if spec.starts_with("builtin:") || crate::tool::grain::is_measurement(&path) {
+                        let g = if spec.starts_with("builtin:") {
+                            crate::tool::grain::import_builtin(spec, &grain_options(t))
+                        } else {
+                            crate::tool::grain::import(&path, &grain_options(t))
+                        }
+                        .map_err(SetupError::Mesh)?;
                         TriMesh::new(g.vertices, g.triangles, query_radius)
                             .map_err(|e| SetupError::Mesh(format!("{}: {e}", path.display())))?
                     } else {

@@ -240,6 +240,60 @@ impl Grain {
     }
 }
 
+/// Grains compiled into the binary, named `builtin:NAME` in `tool.mesh`.
+pub const BUILTIN: &[(&str, &[u8])] = &[(
+    "grain-trapezoid.al3d",
+    include_bytes!("../../../assets/grains/grain-trapezoid.al3d"),
+)];
+
+/// A built-in grain by its `builtin:NAME`.
+pub fn import_builtin(spec: &str, o: &ImportOptions) -> Result<Grain, String> {
+    let name = spec.trim_start_matches("builtin:");
+    let (_, data) = BUILTIN.iter().find(|(n, _)| *n == name).ok_or_else(|| {
+        format!(
+            "tool.mesh = `{spec}`: no such built-in grain; built in: {}",
+            BUILTIN
+                .iter()
+                .map(|(n, _)| format!("builtin:{n}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        )
+    })?;
+    import_al3d(data, spec, o)
+}
+
+/// An `.al3d` measurement's bytes to a tool.
+pub fn import_al3d(data: &[u8], file: &str, o: &ImportOptions) -> Result<Grain, String> {
+    check_options(o, file)?;
+    let mut map = al3d::parse(data, file)?;
+    let mut notes = vec![format!(
+        "{file}: {} x {} pixels of {:.3} x {:.3} um, {} valid",
+        map.cols,
+        map.rows,
+        map.dx * 1e6,
+        map.dy * 1e6,
+        map.valid()
+    )];
+    if o.fill_holes {
+        notes.push(format!("{} hole pixels filled", map.fill_holes()));
+    }
+    map.smooth(o.smooth);
+    solid::from_height_map(&map, o, file, notes)
+}
+
+fn check_options(o: &ImportOptions, file: &str) -> Result<(), String> {
+    if !(o.crop_depth.is_finite() && o.crop_depth > 0.0) {
+        return Err(format!("{file}: crop depth {} m: must be > 0", o.crop_depth));
+    }
+    if o.triangles < 64 {
+        return Err(format!(
+            "{file}: target of {} triangles: at least 64 are needed",
+            o.triangles
+        ));
+    }
+    Ok(())
+}
+
 /// Whether a path names a grain measurement (rather than a mesh).
 pub fn is_measurement(path: &Path) -> bool {
     path.extension().is_some_and(|e| {
@@ -253,38 +307,15 @@ pub fn is_measurement(path: &Path) -> bool {
 /// Read a measurement by its extension and make the tool of it.
 pub fn import(path: &Path, o: &ImportOptions) -> Result<Grain, String> {
     let file = path.display().to_string();
-    if !(o.crop_depth.is_finite() && o.crop_depth > 0.0) {
-        return Err(format!(
-            "{file}: crop depth {} m: must be > 0",
-            o.crop_depth
-        ));
-    }
-    if o.triangles < 64 {
-        return Err(format!(
-            "{file}: target of {} triangles: at least 64 are needed",
-            o.triangles
-        ));
-    }
+    check_options(o, &file)?;
     let ext = path
         .extension()
         .map(|e| e.to_string_lossy().to_ascii_lowercase())
         .unwrap_or_default();
     match ext.as_str() {
         "al3d" => {
-            let mut map = al3d::read(path)?;
-            let mut notes = vec![format!(
-                "{file}: {} x {} pixels of {:.3} x {:.3} um, {} valid",
-                map.cols,
-                map.rows,
-                map.dx * 1e6,
-                map.dy * 1e6,
-                map.valid()
-            )];
-            if o.fill_holes {
-                notes.push(format!("{} hole pixels filled", map.fill_holes()));
-            }
-            map.smooth(o.smooth);
-            solid::from_height_map(&map, o, &file, notes)
+            let data = std::fs::read(path).map_err(|e| format!("{file}: cannot read: {e}"))?;
+            import_al3d(&data, &file, o)
         }
         "xyz" | "txt" | "csv" => {
             let pts = points::read_xyz(path, o.unit)?;
