@@ -17,7 +17,7 @@ struct Params {
     f8: vec4<f32>,  // JC m, eps0, T_ref, T_melt
     f9: vec4<f32>,  // EOS gamma0, d1, d2, d3
     f10: vec4<f32>, // d4, d5, failure strain or tensile strength, 0
-    u4: vec4<u32>,  // tool on, triangle count, 0, 0
+    u4: vec4<u32>,  // tool on, triangle count, triangle grid present, 0
     f11: vec4<f32>, // tool offset from the local origin xyz, contact offset (m)
     f12: vec4<f32>, // tool velocity xyz, penalty factor
     f13: vec4<f32>, // tool mesh lower corner (tool frame) xyz, friction coefficient

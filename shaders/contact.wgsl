@@ -1,6 +1,7 @@
-// Pass: penalty contact with Coulomb friction against the rigid tool mesh (brute force over the
-// triangles for particles inside the tool's box), signed distance by angle-weighted
-// pseudonormals; friction heat into the particle; force on the tool summed per workgroup.
+// Pass: penalty contact with Coulomb friction against the rigid tool mesh, for particles inside
+// the tool's box: the triangles of the particle's cell of the triangle grid (all of them where
+// the cell cannot decide), signed distance by angle-weighted pseudonormals; friction heat into
+// the particle; force on the tool summed per workgroup.
 var<workgroup> fsum: array<vec4<f32>, 256>;
 var<workgroup> esum: array<vec2<f32>, 256>;
 
@@ -36,6 +37,30 @@ fn closest_on_triangle(p: vec3<f32>, a: vec3<f32>, b: vec3<f32>, c: vec3<f32>) -
     return Closest(a + ab * (vb * den) + ac * (vc * den), 0u);
 }
 
+struct Nearest {
+    d2: f32,
+    q: vec3<f32>,
+    n: vec3<f32>,
+}
+
+// Word k of the triangle grid stored after the triangle records (u32 bits in vec4s).
+fn grid_word(gbase: u32, k: u32) -> u32 {
+    let v = tri[gbase + 2u + k / 4u];
+    return bitcast<u32>(v[k % 4u]);
+}
+
+// The nearer of `best` and triangle t to the point x (tool frame).
+fn nearer(best: Nearest, t: u32, x: vec3<f32>) -> Nearest {
+    let base = 10u * t;
+    let cl = closest_on_triangle(x, tri[base].xyz, tri[base + 1u].xyz, tri[base + 2u].xyz);
+    let dd = x - cl.q;
+    let d2 = dot(dd, dd);
+    if (d2 < best.d2) {
+        return Nearest(d2, cl.q, tri[base + 3u + cl.feature].xyz);
+    }
+    return best;
+}
+
 @compute @workgroup_size(256)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(local_invocation_id) lid: vec3<u32>,
         @builtin(workgroup_id) wid: vec3<u32>) {
@@ -50,20 +75,36 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(local_invocation
         let xt = pos[i].xyz - P.f11.xyz; // particle in the tool frame
         let fixed_all = (fl & (FIX_X | FIX_Y | FIX_Z)) == (FIX_X | FIX_Y | FIX_Z);
         if (!fixed_all && all(xt >= P.f13.xyz - reach) && all(xt <= P.f14.xyz + reach)) {
-            var best_d2 = 1e30;
-            var best_q = vec3<f32>(0.0);
-            var best_n = vec3<f32>(0.0, 1.0, 0.0);
-            for (var t = 0u; t < P.u4.y; t = t + 1u) {
-                let base = 10u * t;
-                let cl = closest_on_triangle(xt, tri[base].xyz, tri[base + 1u].xyz, tri[base + 2u].xyz);
-                let dd = xt - cl.q;
-                let d2 = dot(dd, dd);
-                if (d2 < best_d2) {
-                    best_d2 = d2;
-                    best_q = cl.q;
-                    best_n = tri[base + 3u + cl.feature].xyz;
+            var best = Nearest(1e30, vec3<f32>(0.0), vec3<f32>(0.0, 1.0, 0.0));
+            // The triangle grid lists every triangle within its radius of a cell: a nearest
+            // triangle found there within that radius is the nearest of all. Otherwise (deep
+            // inside the tool, or outside the grid) every triangle is tried.
+            var found = false;
+            if (P.u4.z == 1u) {
+                let gbase = 10u * P.u4.y;
+                let g0 = tri[gbase];
+                let g1 = tri[gbase + 1u];
+                let dims = vec3<i32>(bitcast<vec3<u32>>(g1.xyz));
+                let c = vec3<i32>(floor((xt - g0.xyz) / g0.w));
+                if (all(c >= vec3<i32>(0)) && all(c < dims)) {
+                    let ncell = u32(dims.x * dims.y * dims.z);
+                    let l = u32(c.x + dims.x * (c.y + dims.y * c.z));
+                    let s0 = grid_word(gbase, l);
+                    let s1 = grid_word(gbase, l + 1u);
+                    for (var j = s0; j < s1; j = j + 1u) {
+                        best = nearer(best, grid_word(gbase, ncell + 1u + j), xt);
+                    }
+                    found = best.d2 <= g1.w * g1.w;
                 }
             }
+            if (!found) {
+                for (var t = 0u; t < P.u4.y; t = t + 1u) {
+                    best = nearer(best, t, xt);
+                }
+            }
+            let best_d2 = best.d2;
+            let best_q = best.q;
+            let best_n = best.n;
             let d = sqrt(best_d2);
             let inside = dot(xt - best_q, best_n) < 0.0;
             var n = best_n;

@@ -403,17 +403,78 @@ pub fn groove(model: &Model, p: &Particles) -> Option<Groove> {
         }
         col.sort_by(f64::total_cmp);
         lateral.push(wlo.z + (iz as f64 + 0.5) * dx);
-        residual.push(model.surface_y - col[col.len() / 2]);
+        // A particle's centre sits half a spacing below the surface it represents.
+        residual.push(model.surface_y - (col[col.len() / 2] + 0.5 * dx));
     }
     let k = (0..residual.len()).max_by(|&a, &b| residual[a].total_cmp(&residual[b]))?;
+    let depth = residual[k];
+    // The centre: the middle of the positions within 90 % of the deepest.
+    let deep: Vec<f64> = (0..residual.len())
+        .filter(|&j| residual[j] >= 0.9 * depth)
+        .map(|j| lateral[j])
+        .collect();
+    let centre = deep.iter().sum::<f64>() / deep.len() as f64;
     let engaged = model.surface_y - (tool.position.y + tlo.y);
     Some(Groove {
-        depth: residual[k],
-        centre: lateral[k],
+        depth,
+        centre,
         engaged,
-        recovery: engaged - residual[k],
+        recovery: engaged - depth,
         length: x1 - x0,
         lateral,
         residual,
     })
+}
+
+#[cfg(test)]
+mod groove_tests {
+    use super::*;
+
+    /// A 3-D scratch state made by hand: a flat block with a groove 0.6 um deep behind the
+    /// tool, a few chip particles above it; the median along the cut reads the groove's depth
+    /// and ignores the chip.
+    #[test]
+    fn the_groove_is_read_as_the_median_along_the_cut() {
+        let loaded = crate::scenario::load(
+            "grain-scratch",
+            &[
+                "workpiece.spacing=0.5e-6".into(),
+                "workpiece.size=[30e-6, 3e-6, 12e-6]".into(),
+                "kinematics.depth_of_cut=0.8e-6".into(),
+                "tool.grain_triangles=1000".into(),
+            ],
+        )
+        .unwrap();
+        let (mut p, mut m) = crate::sim::build(&loaded.scenario, &loaded.base_dir).unwrap();
+        // Move the tool to the front (-x) end, so the groove behind it spans most of the block.
+        let t = m.tool.as_mut().unwrap();
+        let (tlo, _) = t.mesh.bounds();
+        t.position.x = -tlo.x - 10e-6;
+        let top = m.surface_y;
+        let zc = 6e-6;
+        let mut chips = 0;
+        for i in 0..p.len() {
+            let x = &mut p.x[i];
+            // Groove 0.6 um deep, 1.6 um wide at the bottom, 3.2 um at the surface, at z = 6 um.
+            let depth = (0.6e-6 * (2.0 - (x.z - zc).abs() / 0.8e-6)).clamp(0.0, 0.6e-6);
+            // Particle centres of the top layer sit half a spacing below the surface.
+            let floor = top - 0.25e-6 - depth;
+            if x.y > floor - 1e-9 {
+                x.y = floor;
+            }
+            // Chip debris on a few columns above the groove.
+            if (x.z - zc).abs() < 0.3e-6 && x.y > top - 0.8e-6 && chips < 6 && x.x > 20e-6 {
+                x.y = top + 2e-6;
+                chips += 1;
+            }
+        }
+        let g = groove(&m, &p).expect("a groove behind the tool");
+        assert!((g.depth - 0.6e-6).abs() < 0.05e-6, "depth {}", g.depth);
+        assert!((g.centre - zc).abs() < 0.5e-6, "centre {}", g.centre);
+        assert!((g.engaged - 0.8e-6).abs() < 1e-9, "engaged {}", g.engaged);
+        assert!((g.recovery - (g.engaged - g.depth)).abs() < 1e-15);
+        assert!(g.length > 10e-6);
+        // Away from the groove the surface is uncut.
+        assert!(g.residual.first().unwrap().abs() < 1e-9);
+    }
 }

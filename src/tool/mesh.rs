@@ -17,6 +17,8 @@ pub struct TriMesh {
 
 #[derive(Debug, Clone, Default)]
 struct Grid {
+    /// Triangles within this distance of a cell are listed in it (m).
+    radius: f64,
     lo: DVec3,
     cell: f64,
     dims: IVec3,
@@ -197,6 +199,7 @@ impl TriMesh {
             start.push(items.len() as u32);
         }
         self.grid = Grid {
+            radius: query_radius,
             lo,
             cell,
             dims,
@@ -279,6 +282,31 @@ impl TriMesh {
             for &k in t {
                 out.push(v4(self.vertex_normal[k as usize]));
             }
+        }
+        out
+    }
+
+    /// The triangle grid for the GPU contact pass, to append after [`TriMesh::gpu_records`]:
+    /// `[lo.xyz, cell]`, `[dims.xyz (u32 bits), radius]`, then the cell start offsets
+    /// (cells + 1) and the triangle lists as u32 bits, four per vec4.
+    pub fn gpu_grid(&self) -> Vec<[f32; 4]> {
+        let g = &self.grid;
+        let mut out = vec![
+            [g.lo.x as f32, g.lo.y as f32, g.lo.z as f32, g.cell as f32],
+            [
+                f32::from_bits(g.dims.x as u32),
+                f32::from_bits(g.dims.y as u32),
+                f32::from_bits(g.dims.z as u32),
+                g.radius as f32,
+            ],
+        ];
+        let words: Vec<u32> = g.start.iter().chain(&g.items).copied().collect();
+        for chunk in words.chunks(4) {
+            let mut v = [0.0f32; 4];
+            for (k, w) in chunk.iter().enumerate() {
+                v[k] = f32::from_bits(*w);
+            }
+            out.push(v);
         }
         out
     }

@@ -265,7 +265,7 @@ impl GpuSolver {
                     .tool
                     .as_ref()
                     .map_or(0, |t| t.mesh.triangles.len() as u32),
-                0,
+                model.tool.is_some() as u32,
                 0,
             ],
             tool: tool_params(&model, origin),
@@ -358,10 +358,15 @@ impl GpuSolver {
                 .to_vec(),
             ),
         ];
-        let tri_records = model
-            .tool
-            .as_ref()
-            .map_or_else(|| vec![[0.0f32; 4]; 10], |t| t.mesh.gpu_records());
+        // The triangles, then their grid (the contact pass looks up the particle's cell).
+        let tri_records = model.tool.as_ref().map_or_else(
+            || vec![[0.0f32; 4]; 10],
+            |t| {
+                let mut r = t.mesh.gpu_records();
+                r.extend(t.mesh.gpu_grid());
+                r
+            },
+        );
         let storage = wgpu::BufferUsages::STORAGE
             | wgpu::BufferUsages::COPY_DST
             | wgpu::BufferUsages::COPY_SRC;

@@ -283,7 +283,10 @@ pub fn import_al3d(data: &[u8], file: &str, o: &ImportOptions) -> Result<Grain, 
 
 fn check_options(o: &ImportOptions, file: &str) -> Result<(), String> {
     if !(o.crop_depth.is_finite() && o.crop_depth > 0.0) {
-        return Err(format!("{file}: crop depth {} m: must be > 0", o.crop_depth));
+        return Err(format!(
+            "{file}: crop depth {} m: must be > 0",
+            o.crop_depth
+        ));
     }
     if o.triangles < 64 {
         return Err(format!(
