@@ -91,6 +91,10 @@ enum Command {
         /// Place a probe on this particle id (repeatable).
         #[arg(long = "probe", value_name = "ID")]
         probes: Vec<u32>,
+        /// Import this tool mesh or grain measurement as from the panel (a measurement shows
+        /// its preview).
+        #[arg(long, value_name = "FILE")]
+        import_tool: Option<PathBuf>,
     },
     /// Open the interactive workbench (the default when no subcommand is given).
     Workbench {
@@ -342,6 +346,7 @@ fn main() -> ExitCode {
             panel,
             scrub,
             probes,
+            import_tool,
         }) => match screenshot(
             &spec,
             steps,
@@ -349,7 +354,7 @@ fn main() -> ExitCode {
             &size,
             &field,
             &set,
-            (panel, scrub, probes),
+            (panel, scrub, probes, import_tool),
         ) {
             Ok(()) => {
                 println!("wrote {}", out.display());
@@ -400,7 +405,7 @@ fn screenshot(
     size: &str,
     field: &str,
     set: &[String],
-    (panel, scrub, probes): (bool, Option<f64>, Vec<u32>),
+    (panel, scrub, probes, import_tool): (bool, Option<f64>, Vec<u32>, Option<PathBuf>),
 ) -> Result<(), String> {
     use swarf::app::Action;
     let field =
@@ -416,6 +421,9 @@ fn screenshot(
             return Err(format!("--scrub {t}: expected a time >= 0 s"));
         }
         actions.push(Action::ScrubTime(t));
+    }
+    if let Some(p) = import_tool {
+        actions.push(Action::ImportTool(p));
     }
     let (t, step) = swarf::app::screenshot::render_png(options, steps, w, h, out, actions)?;
     println!("shown: t = {t:e} s, step {step}");
@@ -470,7 +478,7 @@ fn screenshot(
     _: &str,
     _: &str,
     _: &[String],
-    _: (bool, Option<f64>, Vec<u32>),
+    _: (bool, Option<f64>, Vec<u32>, Option<PathBuf>),
 ) -> Result<(), String> {
     Err(NO_WORKBENCH.into())
 }

@@ -21,6 +21,8 @@ struct Shot<'a> {
     sets: &'a [&'a str],
     size: &'a str,
     panel: bool,
+    /// More command-line arguments.
+    extra: &'a [&'a str],
 }
 
 fn render(shot: &Shot, out: &Path, extra: &[&str]) -> String {
@@ -31,8 +33,10 @@ fn render(shot: &Shot, out: &Path, extra: &[&str]) -> String {
         sets,
         size,
         panel,
+        ..
     } = *shot;
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_swarf"));
+    cmd.current_dir(env!("CARGO_MANIFEST_DIR"));
     cmd.args([
         "screenshot",
         scenario,
@@ -51,6 +55,7 @@ fn render(shot: &Shot, out: &Path, extra: &[&str]) -> String {
         cmd.arg("--panel");
     }
     cmd.args(extra);
+    cmd.args(shot.extra);
     let o = cmd.output().expect("run swarf screenshot");
     assert!(
         o.status.success(),
@@ -132,6 +137,7 @@ fn silk_orthogonal_von_mises() {
         sets: SILK,
         size: "512x288",
         panel: false,
+        extra: &[],
     });
 }
 
@@ -145,6 +151,7 @@ fn silk_orthogonal_workbench_panel() {
         sets: SILK,
         size: "1280x720",
         panel: true,
+        extra: &[],
     });
 }
 
@@ -163,6 +170,7 @@ fn silicon_scratch_von_mises() {
         ],
         size: "512x288",
         panel: false,
+        extra: &[],
     });
 }
 
@@ -184,6 +192,7 @@ fn scrubbing_back_shows_the_state_the_run_had_then() {
         sets: SILK,
         size: "512x288",
         panel: false,
+        extra: &[],
     };
     let (scrubbed, live_end, live_then) = (
         dir.join("scrubbed.png"),
@@ -226,4 +235,22 @@ fn scrubbing_back_shows_the_state_the_run_had_then() {
         "the scrub changed nothing: RMS {moved:.2} against step 1500"
     );
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Importing a measured grain from the panel: the preview window (plan view by height, the
+/// closed mesh, the descriptors) shows before the grain becomes the tool.
+#[test]
+fn grain_import_preview() {
+    // Relative to the crate root (the renders run there), so the path shown is the same on
+    // every clone.
+    let grain = "assets/grains/grain-trapezoid.al3d";
+    check(Shot {
+        name: "grain-import-preview",
+        scenario: "silicon-scratch",
+        steps: 0,
+        sets: &["workpiece.spacing=1e-6"],
+        size: "1280x800",
+        panel: true,
+        extra: &["--import-tool", grain],
+    });
 }

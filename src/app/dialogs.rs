@@ -29,7 +29,10 @@ impl Purpose {
     fn filter(self) -> (&'static str, &'static [&'static str]) {
         match self {
             Purpose::OpenScenario | Purpose::SaveScenario => ("scenario", &["toml"]),
-            Purpose::ImportTool => ("tool mesh", &["stl"]),
+            Purpose::ImportTool => (
+                "tool mesh or grain measurement",
+                &["stl", "al3d", "xyz", "txt", "csv", "ply"],
+            ),
             Purpose::ImportRecording => ("recording", &["csv"]),
             Purpose::ExportScreenshot => ("PNG image", &["png"]),
             Purpose::ExportVtk => ("VTK unstructured grid", &["vtu"]),

@@ -8,6 +8,7 @@
 
 mod dialogs;
 mod draft;
+mod grain_preview;
 mod panel;
 mod plots;
 pub mod screenshot;
@@ -32,6 +33,10 @@ use state::*;
 #[derive(Resource, Default)]
 pub struct Pending(pub Vec<Action>);
 
+/// A measured grain imported and shown, waiting for the user to make it the tool.
+#[derive(Resource, Default)]
+pub struct GrainImport(Option<grain_preview::GrainPreview>);
+
 /// Everything the UI pass reads and edits.
 #[derive(SystemParam)]
 pub struct WorkbenchParams<'w, 's> {
@@ -45,6 +50,7 @@ pub struct WorkbenchParams<'w, 's> {
     queue: Option<Res<'w, RenderQueue>>,
     options: Res<'w, Options>,
     pending: ResMut<'w, Pending>,
+    grain: ResMut<'w, GrainImport>,
     sets: Query<'w, 's, &'static ParticleSet>,
     probes: Query<'w, 's, (Entity, &'static ProbeMarker, &'static Transform)>,
     commands: Commands<'w, 's>,
@@ -86,6 +92,7 @@ pub fn add_workbench(app: &mut App, options: Options) {
         .insert_resource(options)
         .init_resource::<Dialogs>()
         .init_resource::<Pending>()
+        .init_resource::<GrainImport>()
         .add_plugins((sim::SimPlugin, viewport::ViewportPlugin))
         .add_systems(EguiPrimaryContextPass, ui_system)
         .add_systems(Update, (finish_dialogs, measure_fps, capture_window));
@@ -124,6 +131,17 @@ fn ui_system(mut contexts: EguiContexts, mut w: WorkbenchParams) -> Result {
     );
     if let Some(id) = picked {
         place_probe(&mut w, id);
+    }
+    if let Some(p) = w.grain.0.as_mut() {
+        match grain_preview::preview_ui(&ctx, p) {
+            Some(grain_preview::Choice::Use) => {
+                let path = p.path.clone();
+                w.grain.0 = None;
+                use_tool(&mut w, &path);
+            }
+            Some(grain_preview::Choice::Cancel) => w.grain.0 = None,
+            None => {}
+        }
     }
     for a in actions {
         act(&mut w, a);
@@ -253,6 +271,7 @@ fn act(w: &mut WorkbenchParams, a: Action) {
         Action::Dialog(p) => w.dialogs.ask(p),
         Action::Builtin(name) => open_scenario(w, name),
         Action::PlaceProbe(id) => place_probe(w, id),
+        Action::ImportTool(path) => import_tool(w, &path),
         Action::ScrubTime(t) => match w.history.timeline.index_at(t) {
             Some(k) => scrub_to(w, k),
             None => w
@@ -301,26 +320,7 @@ fn finish_dialogs(mut w: WorkbenchParams) {
                 Err(e) => w.session.notify(format!("{shown}: cannot save: {e}"), true),
             }
         }
-        Purpose::ImportTool => {
-            let mut l = w.session.loaded.clone();
-            let Some(tool) = l.scenario.tool.as_mut() else {
-                w.session
-                    .notify("This scenario has no [tool] section to replace.", true);
-                return;
-            };
-            tool.kind = crate::scenario::ToolKind::Mesh;
-            tool.mesh = Some(shown.clone());
-            if let Err(e) = crate::sim::build(&l.scenario, &l.base_dir) {
-                w.session
-                    .notify(format!("{shown}: {e} (the current tool stays)"), true);
-                return;
-            }
-            restart(
-                &mut w,
-                l,
-                format!("Imported the tool {shown}: the cut restarts."),
-            );
-        }
+        Purpose::ImportTool => import_tool(&mut w, &path),
         Purpose::ImportRecording => match crate::recording::Recording::read(&path) {
             Ok(r) => {
                 w.session.notify(
@@ -349,6 +349,45 @@ fn finish_dialogs(mut w: WorkbenchParams) {
             None => w.session.notify("No frame to export yet.", true),
         },
     }
+}
+
+/// A tool file chosen by the user: a measurement is meshed now and previewed before it becomes
+/// the tool; a mesh becomes the tool at once.
+fn import_tool(w: &mut WorkbenchParams, path: &std::path::Path) {
+    let shown = path.display().to_string();
+    if !crate::tool::grain::is_measurement(path) {
+        use_tool(w, &shown);
+        return;
+    }
+    let Some(t) = w.session.loaded.scenario.tool.clone() else {
+        w.session
+            .notify("This scenario has no [tool] section to replace.", true);
+        return;
+    };
+    let o = crate::sim::grain_options(&t);
+    match crate::tool::grain::import(path, &o) {
+        Ok(g) => w.grain.0 = Some(grain_preview::GrainPreview::new(shown, g, o.crop_depth)),
+        Err(e) => w
+            .session
+            .notify(format!("{e} (the current tool stays)"), true),
+    }
+}
+
+/// Make the mesh or measurement at `path` the tool and restart the cut; a file that does not
+/// build leaves the current tool.
+fn use_tool(w: &mut WorkbenchParams, path: &str) {
+    let mut l = w.session.loaded.clone();
+    let Some(tool) = l.scenario.tool.as_mut() else {
+        w.session.notify("This scenario has no [tool] section to replace.", true);
+        return;
+    };
+    tool.kind = crate::scenario::ToolKind::Mesh;
+    tool.mesh = Some(path.to_string());
+    if let Err(e) = crate::sim::build(&l.scenario, &l.base_dir) {
+        w.session.notify(format!("{path}: {e} (the current tool stays)"), true);
+        return;
+    }
+    restart(w, l, format!("Imported the tool {path}: the cut restarts."));
 }
 
 fn measure_fps(time: Res<Time>, mut playback: ResMut<Playback>) {

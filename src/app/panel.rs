@@ -27,6 +27,8 @@ pub enum Action {
     PlaceProbe(u32),
     /// Show the last kept frame at or before this time (s).
     ScrubTime(f64),
+    /// Import a tool mesh or grain measurement (a dialog's answer, or a headless request).
+    ImportTool(std::path::PathBuf),
 }
 
 fn number(ui: &mut egui::Ui, d: &mut draft::Draft, spec: &NumberSpec) {

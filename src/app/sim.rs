@@ -231,7 +231,8 @@ pub fn set_range(view: &mut ViewState, frame: &crate::io::Frame) {
     // A flat field (no stress yet) gets one display unit of range, not a round-off one.
     let unit = 1.0 / view.field.display_scale();
     view.range = if hi - lo < 1e-9 * unit {
-        (lo, lo + unit)
+        let mid = 0.5 * (lo + hi);
+        (mid, mid + unit)
     } else {
         (lo, hi)
     };
