@@ -16,7 +16,8 @@ pub fn plots_ui(root: &mut egui::Ui, w: &mut WorkbenchParams) {
                 _ => w.playback.time,
             } * 1e6;
             let width = ui.available_width() / 4.0 - 8.0;
-            let height = ui.available_height().max(120.0);
+            // A fixed height: plots that filled the panel would resize it every frame.
+            let height = 200.0;
             ui.horizontal(|ui| {
                 ui.vertical(|ui| {
                     ui.set_width(width);

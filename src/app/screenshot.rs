@@ -156,9 +156,10 @@ pub fn render_png(
         .resource_mut::<super::Pending>()
         .0
         .extend(actions);
-    // Let the UI lay out, the viewport image appear and be drawn (the first frames of a new
-    // render target come out blank).
-    for _ in 0..6 {
+    // Let the UI lay out (panel sizes settle over the first passes, and each change of the
+    // viewport's size makes a new image), the image be drawn (the first frames of a new render
+    // target come out blank).
+    for _ in 0..14 {
         h.pump()?;
     }
     let name = out

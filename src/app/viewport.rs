@@ -192,7 +192,12 @@ pub fn viewport_ui(root: &mut egui::Ui, vc: ViewportCtx) -> Option<u32> {
                 (avail.y * ppp).round().max(16.0) as u32,
             ];
             let view = vc.view;
-            if view.image.as_ref().is_none_or(|(_, _, s)| *s != want) {
+            // A new image only for a real change of size (egui scales the old one meanwhile):
+            // layouts that settle over a few frames must not replace it every frame.
+            let stale = |s: &[u32; 2]| {
+                (0..2).any(|k| (s[k] as i64 - want[k] as i64).unsigned_abs() > 8 + want[k] as u64 / 50)
+            };
+            if view.image.as_ref().is_none_or(|(_, _, s)| stale(s)) {
                 if let Some((old, _, _)) = view.image.take() {
                     vc.textures.remove_image(&old);
                     vc.images.remove(&old);
