@@ -261,3 +261,55 @@ fn no_matching_gpu_adapter_is_a_clear_message_and_the_cpu_still_runs() {
     let o = swarf(&["run", "s.toml", "--quiet", "--out", "c"], &d);
     assert!(o.status.success(), "{}", stderr(&o));
 }
+
+/// `swarf grain import`: the fixture to an STL with its report; a corrupt file, a bad option and
+/// an unknown format get messages naming them, and no STL is left behind.
+#[test]
+fn grain_import_writes_a_mesh_and_refuses_bad_input() {
+    let d = scratch("grain");
+    let fixture = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/grains/grain-trapezoid.al3d");
+    let f = fixture.to_str().unwrap();
+    let o = swarf(
+        &[
+            "grain",
+            "import",
+            f,
+            "--crop-depth",
+            "2um",
+            "--triangles",
+            "4000",
+            "--report",
+            "--out",
+            "g.stl",
+        ],
+        &d,
+    );
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        out.contains("width-to-height ratio") && out.contains("flank radii"),
+        "{out}"
+    );
+    let stl = d.join("g.stl");
+    let mut file = std::fs::File::open(&stl).expect("the STL is written");
+    let mesh = stl_io::read_stl(&mut file).unwrap();
+    assert!(
+        mesh.faces.len() <= 4000 && mesh.faces.len() > 500,
+        "{}",
+        mesh.faces.len()
+    );
+    // The mesh reads back as a closed tool.
+    assert!(swarf::tool::load_stl(&stl, 1.0, 1e-7).is_ok());
+
+    let mut bad = std::fs::read(&fixture).unwrap();
+    bad.truncate(5000);
+    std::fs::write(d.join("cut.al3d"), &bad).unwrap();
+    let o = swarf(&["grain", "import", "cut.al3d", "--out", "cut.stl"], &d);
+    assert_clean_failure(&o, &["cut.al3d", "DepthImageOffset"]);
+    assert!(!d.join("cut.stl").exists());
+    let o = swarf(&["grain", "import", f, "--crop-depth", "deep"], &d);
+    assert_clean_failure(&o, &["--crop-depth", "deep"]);
+    std::fs::write(d.join("g.obj"), b"v 0 0 0").unwrap();
+    let o = swarf(&["grain", "import", "g.obj"], &d);
+    assert_clean_failure(&o, &["g.obj", ".al3d"]);
+}

@@ -124,8 +124,9 @@ fn readers_survive_mutated_files() {
                     // Overwrite a stretch of the header (tags, lengths, counts) with digits.
                     let end = b.len().min(if k == 0 { 952 } else { 200 });
                     let i = (rnd() as usize) % end;
-                    for j in i..(i + 1 + (rnd() as usize) % 12).min(end) {
-                        b[j] = b"0123456789-e.9"[(rnd() % 14) as usize];
+                    let stop = (i + 1 + (rnd() as usize) % 12).min(end);
+                    for byte in &mut b[i..stop] {
+                        *byte = b"0123456789-e.9"[(rnd() % 14) as usize];
                     }
                 }
                 _ => {

@@ -26,7 +26,9 @@ impl GrainPreview {
         let (zlo, zhi) = grain
             .surface
             .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |a, p| (a.0.min(p.z), a.1.max(p.z)));
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |a, p| {
+                (a.0.min(p.z), a.1.max(p.z))
+            });
         let width = (((zhi - zlo) / grain.sampling.max(1e-12)).round() as usize + 1).clamp(16, 640);
         let image = plan_view(&grain, crop_depth, width);
         GrainPreview {
@@ -80,7 +82,11 @@ pub fn preview_ui(ctx: &egui::Context, p: &mut GrainPreview) -> Option<Choice> {
     let tex = p
         .texture
         .get_or_insert_with(|| {
-            ctx.load_texture("grain-preview", p.image.clone(), egui::TextureOptions::LINEAR)
+            ctx.load_texture(
+                "grain-preview",
+                p.image.clone(),
+                egui::TextureOptions::LINEAR,
+            )
         })
         .clone();
     let mut choice = None;

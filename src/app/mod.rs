@@ -378,13 +378,15 @@ fn import_tool(w: &mut WorkbenchParams, path: &std::path::Path) {
 fn use_tool(w: &mut WorkbenchParams, path: &str) {
     let mut l = w.session.loaded.clone();
     let Some(tool) = l.scenario.tool.as_mut() else {
-        w.session.notify("This scenario has no [tool] section to replace.", true);
+        w.session
+            .notify("This scenario has no [tool] section to replace.", true);
         return;
     };
     tool.kind = crate::scenario::ToolKind::Mesh;
     tool.mesh = Some(path.to_string());
     if let Err(e) = crate::sim::build(&l.scenario, &l.base_dir) {
-        w.session.notify(format!("{path}: {e} (the current tool stays)"), true);
+        w.session
+            .notify(format!("{path}: {e} (the current tool stays)"), true);
         return;
     }
     restart(w, l, format!("Imported the tool {path}: the cut restarts."));

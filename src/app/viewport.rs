@@ -195,7 +195,9 @@ pub fn viewport_ui(root: &mut egui::Ui, vc: ViewportCtx) -> Option<u32> {
             // A new image only for a real change of size (egui scales the old one meanwhile):
             // layouts that settle over a few frames must not replace it every frame.
             let stale = |s: &[u32; 2]| {
-                (0..2).any(|k| (s[k] as i64 - want[k] as i64).unsigned_abs() > 8 + want[k] as u64 / 50)
+                (0..2).any(|k| {
+                    (s[k] as i64 - want[k] as i64).unsigned_abs() > 8 + want[k] as u64 / 50
+                })
             };
             if view.image.as_ref().is_none_or(|(_, _, s)| stale(s)) {
                 if let Some((old, _, _)) = view.image.take() {

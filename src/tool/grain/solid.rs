@@ -370,7 +370,7 @@ mod tests {
                 .map(|k| {
                     let (x, y) = ((k % cols) as f64 - cx, (k / cols) as f64 - cy);
                     let r2 = (x * x + y * y) / (cx * cx);
-                    (r2 < 1.0).then(|| 2e-6 * (1.0 - r2))
+                    (r2 < 1.0).then_some(2e-6 * (1.0 - r2))
                 })
                 .collect(),
         }
