@@ -409,3 +409,62 @@ mod tests {
         assert!(import(&fixture(), &o).unwrap_err().contains("crop depth"));
     }
 }
+
+#[cfg(test)]
+mod contact_tests {
+    use super::*;
+    use crate::tool::TriMesh;
+
+    /// The full-resolution fixture grain (tens of thousands of triangles, sliver walls where the
+    /// crop meets the flanks): the grid's signed distance agrees in sign with exact ray parity
+    /// at points scattered around the surface, and its magnitude with the nearest vertex bound.
+    #[test]
+    fn signed_distance_on_a_big_sliver_rich_mesh_agrees_with_ray_parity() {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/grains/grain-trapezoid.al3d");
+        let o = ImportOptions {
+            crop_depth: 3e-6,
+            triangles: 60_000,
+            ..Default::default()
+        };
+        let g = import(&path, &o).unwrap();
+        assert!(
+            g.triangles.len() > 20_000,
+            "{} triangles",
+            g.triangles.len()
+        );
+        let radius = 0.5e-6;
+        let mesh = TriMesh::new(g.vertices.clone(), g.triangles.clone(), radius).unwrap();
+        let mut s = 0x2545f4914f6cdd1du64;
+        let mut rnd = move || {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            (s >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let (mut checked, mut inside) = (0, 0);
+        for _ in 0..3000 {
+            // A random vertex, pushed off the surface by up to 0.4 um in a random direction.
+            let v = g.vertices[(rnd() * g.vertices.len() as f64) as usize % g.vertices.len()];
+            let d = DVec3::new(rnd() - 0.5, rnd() - 0.5, rnd() - 0.5).normalize_or_zero();
+            let p = v + d * (0.05e-6 + 0.35e-6 * rnd());
+            let Some(c) = mesh.query(p) else { continue };
+            if c.distance.abs() < 1e-9 {
+                continue; // on the surface: either answer is right
+            }
+            checked += 1;
+            let truth = mesh.contains(p);
+            inside += truth as usize;
+            assert_eq!(
+                c.distance < 0.0,
+                truth,
+                "sign at {p:?}: distance {:e}, ray parity says inside = {truth}",
+                c.distance
+            );
+            assert!(c.distance.abs() <= (p - v).length() + 1e-12);
+        }
+        assert!(
+            checked > 2000 && inside > 100 && checked - inside > 100,
+            "{checked} {inside}"
+        );
+    }
+}
