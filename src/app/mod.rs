@@ -456,7 +456,9 @@ pub fn open(options: Options) -> Result<(), String> {
     }));
     app.insert_resource(ClearColor(Color::srgb(0.06, 0.07, 0.09)));
     app.add_systems(Startup, |mut commands: Commands| {
-        commands.spawn(Camera2d);
+        // No multisampling: the window holds only egui (the viewport is an image drawn
+        // elsewhere), and 4x MSAA of the whole window is costly on software renderers.
+        commands.spawn((Camera2d, bevy::render::view::Msaa::Off));
     });
     add_workbench(&mut app, options);
     match app.run() {

@@ -71,6 +71,7 @@ impl Headless {
                 ..default()
             },
             RenderTarget::from(target.clone()),
+            bevy::render::view::Msaa::Off,
             PrimaryEguiContext,
         ));
         Ok(Headless { apps, target })
