@@ -32,26 +32,19 @@ impl DisplayPass {
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        let storage = |binding: u32, read_only: bool| wgpu::BindGroupLayoutEntry {
-            binding,
-            visibility: wgpu::ShaderStages::COMPUTE,
-            ty: wgpu::BindingType::Buffer {
-                ty: wgpu::BufferBindingType::Storage { read_only },
-                has_dynamic_offset: false,
-                min_binding_size: None,
-            },
-            count: None,
+        let compute = wgpu::ShaderStages::COMPUTE;
+        let storage = |binding: u32, read_only: bool| {
+            super::buffer_entry(
+                binding,
+                compute,
+                wgpu::BufferBindingType::Storage { read_only },
+            )
         };
-        let mut entries = vec![wgpu::BindGroupLayoutEntry {
-            binding: 0,
-            visibility: wgpu::ShaderStages::COMPUTE,
-            ty: wgpu::BindingType::Buffer {
-                ty: wgpu::BufferBindingType::Uniform,
-                has_dynamic_offset: false,
-                min_binding_size: None,
-            },
-            count: None,
-        }];
+        let mut entries = vec![super::buffer_entry(
+            0,
+            compute,
+            wgpu::BufferBindingType::Uniform,
+        )];
         let inputs = ["pos", "vel", "s_a", "s_b", "back_b", "aux"];
         for k in 0..inputs.len() as u32 {
             entries.push(storage(k + 1, true));

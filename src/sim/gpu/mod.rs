@@ -116,6 +116,24 @@ pub struct GpuSolver {
     display: Option<display::DisplayPass>,
 }
 
+/// A bind-group layout entry for a whole buffer.
+pub fn buffer_entry(
+    binding: u32,
+    visibility: wgpu::ShaderStages,
+    ty: wgpu::BufferBindingType,
+) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility,
+        ty: wgpu::BindingType::Buffer {
+            ty,
+            has_dynamic_offset: false,
+            min_binding_size: None,
+        },
+        count: None,
+    }
+}
+
 fn unsupported(field: &str, why: &str) -> GpuError {
     GpuError::Unsupported(format!(
         "`{field}`: {why} is not on the GPU back end yet (issue 3); run without --gpu"
@@ -418,27 +436,14 @@ impl GpuSolver {
                 b.size()
             )));
         }
-        let mut entries = vec![wgpu::BindGroupLayoutEntry {
-            binding: 0,
-            visibility: wgpu::ShaderStages::COMPUTE,
-            ty: wgpu::BindingType::Buffer {
-                ty: wgpu::BufferBindingType::Uniform,
-                has_dynamic_offset: false,
-                min_binding_size: None,
-            },
-            count: None,
-        }];
+        let compute = wgpu::ShaderStages::COMPUTE;
+        let mut entries = vec![buffer_entry(0, compute, wgpu::BufferBindingType::Uniform)];
         for b in 1..=buffers.len() as u32 {
-            entries.push(wgpu::BindGroupLayoutEntry {
-                binding: b,
-                visibility: wgpu::ShaderStages::COMPUTE,
-                ty: wgpu::BindingType::Buffer {
-                    ty: wgpu::BufferBindingType::Storage { read_only: false },
-                    has_dynamic_offset: false,
-                    min_binding_size: None,
-                },
-                count: None,
-            });
+            entries.push(buffer_entry(
+                b,
+                compute,
+                wgpu::BufferBindingType::Storage { read_only: false },
+            ));
         }
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("sph"),
