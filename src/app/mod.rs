@@ -69,6 +69,7 @@ pub fn add_workbench(app: &mut App, options: Options) {
             notice: None,
             probes_placed: 0,
             generation: 0,
+            display_version: 0,
         })
         .insert_resource(Playback::new(options.substeps, options.autoplay))
         .insert_resource(History {
@@ -177,7 +178,7 @@ fn scrub_to(w: &mut WorkbenchParams, k: usize) {
         Ok(f) => {
             w.playback.playing = false;
             w.playback.scrub = Some(k);
-            upload_frame(w, &f);
+            show_frame(w, &f);
             sim::set_range(&mut w.view, &f);
             w.history.scrubbed = Some(f);
         }
@@ -209,6 +210,12 @@ fn upload_frame(w: &WorkbenchParams, f: &crate::io::Frame) {
         })
         .collect();
     queue.write_buffer(&set.display, 0, bytemuck::cast_slice(&data));
+}
+
+/// Upload a frame and mark the viewport for a redraw.
+fn show_frame(w: &mut WorkbenchParams, f: &crate::io::Frame) {
+    upload_frame(w, f);
+    w.session.display_version += 1;
 }
 
 fn go_live(w: &mut WorkbenchParams) {
@@ -257,7 +264,7 @@ fn act(w: &mut WorkbenchParams, a: Action) {
         Action::Field(f) => {
             w.view.field = f;
             if let Some(fr) = w.history.scrubbed.clone() {
-                upload_frame(w, &fr);
+                show_frame(w, &fr);
                 sim::set_range(&mut w.view, &fr);
             } else {
                 w.view.redisplay = true;

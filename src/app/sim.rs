@@ -100,6 +100,7 @@ fn collect_reports(
     for r in reports {
         match r {
             Report::Ready(ready) => {
+                session.display_version += 1;
                 let origin = ready.origin;
                 let generation = session.generation + 1;
                 session.generation = generation;
@@ -152,6 +153,7 @@ fn collect_reports(
                 finished,
             } => {
                 playback.in_flight = false;
+                session.display_version += 1;
                 let Some(info) = &session.info else { continue };
                 let origin = info.origin;
                 for s in &stats {
@@ -204,7 +206,7 @@ fn collect_reports(
                 }
                 history.latest = Some(*frame);
             }
-            Report::Displayed(_) => {}
+            Report::Displayed(_) => session.display_version += 1,
             Report::Failed(msg) => {
                 playback.in_flight = false;
                 playback.playing = false;

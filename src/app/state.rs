@@ -54,6 +54,8 @@ pub struct Session {
     pub probes_placed: usize,
     /// Counts tool changes, so the renderer uploads a tool once.
     pub generation: u64,
+    /// Counts writes to the display buffer, so the viewport is redrawn only when it changed.
+    pub display_version: u64,
 }
 
 #[derive(Clone, Debug)]

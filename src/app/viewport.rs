@@ -46,6 +46,19 @@ pub struct ViewportDraw {
     spheres: bool,
     range: (f32, f32),
     tool: Option<(Arc<Vec<Vec3>>, u64, Vec3)>,
+    /// The session's display-buffer version.
+    version: u64,
+}
+
+/// What a drawn frame depended on: the same again needs no redraw (the image keeps it).
+#[derive(PartialEq, Clone, Copy)]
+struct Drawn {
+    image: AssetId<Image>,
+    version: u64,
+    view_proj: Mat4,
+    range: (f32, f32),
+    tool: Option<(u64, Vec3)>,
+    count: u32,
 }
 
 impl ExtractResource for ViewportDraw {
@@ -93,11 +106,12 @@ fn prepare_draw(
                 .map_or(tr.translation, |p| (p - info.origin).as_vec3());
             (t.vertices.clone(), t.generation, at)
         }),
+        version: session.display_version,
     };
 }
 
 #[derive(Default)]
-struct RendererSlot(Option<(TextureFormat, ViewportRenderer)>);
+struct RendererSlot(Option<(TextureFormat, ViewportRenderer)>, Option<Drawn>);
 
 fn draw_viewport(
     draw: Res<ViewportDraw>,
@@ -112,6 +126,18 @@ fn draw_viewport(
     let Some(gpu_image) = images.get(id) else {
         return;
     };
+    let drawn = Drawn {
+        image: id,
+        version: draw.version,
+        view_proj: draw.view_proj,
+        range: draw.range,
+        tool: draw.tool.as_ref().map(|t| (t.1, t.2)),
+        count: draw.count,
+    };
+    if slot.1 == Some(drawn) {
+        return;
+    }
+    slot.1 = Some(drawn);
     let format = gpu_image.texture_descriptor.format;
     let device = device.wgpu_device();
     if slot.0.as_ref().is_none_or(|(f, _)| *f != format) {
