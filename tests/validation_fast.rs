@@ -67,3 +67,10 @@ fn failed_particles_carry_no_shear_or_tension() {
 fn friction_heat_is_the_set_fraction_of_friction_work() {
     assert_all(validation::friction_heating(Size::Fast));
 }
+
+/// Smoke test of the seed 000 comparison at a coarse size (loose bounds); the full comparison
+/// is `swarf validate seed000 --size full` (docs/validation.md).
+#[test]
+fn seed000_specific_cutting_forces_smoke() {
+    assert_all(validation::seed000(Size::Fast));
+}

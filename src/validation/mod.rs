@@ -159,6 +159,7 @@ pub const CASES: &[&str] = &[
     "taylor",
     "heat",
     "silk-cut",
+    "seed000",
 ];
 
 /// Run one case (or "all") and print the checks; returns whether all passed.
@@ -196,6 +197,7 @@ pub fn run_named(name: &str, size: &str) -> Result<bool, String> {
             "taylor" => taylor_bar(size),
             "heat" => heat_conduction(size),
             "silk-cut" => silk_cut(size),
+            "seed000" => seed000(size),
             _ => unreachable!(),
         });
         std::panic::set_hook(previous);
