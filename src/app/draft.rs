@@ -118,20 +118,11 @@ impl Draft {
             });
         }
         if law == Law::CowperSymonds && m.cs.is_none() {
-            m.cs = Some(CowperSymonds { p: 5.0, d: 40.0 });
+            m.cs = Some(DEFAULT_CS);
         }
         if law == Law::JohnsonCook && m.jc.is_none() {
             let a = m.bilinear.as_ref().map_or(e / 500.0, |b| b.yield_stress);
-            m.jc = Some(JohnsonCook {
-                a,
-                b: 2.0 * a,
-                n: 0.3,
-                c: 0.01,
-                m: 1.0,
-                reference_strain_rate: 1.0,
-                reference_temperature: 293.15,
-                melting_temperature: 1700.0,
-            });
+            m.jc = Some(default_jc(a));
         }
         self.dirty = true;
         self.revalidate();
@@ -209,22 +200,28 @@ fn bil(s: &mut Scenario) -> &mut Bilinear {
         beta: 0.0,
     })
 }
-fn cs(s: &mut Scenario) -> &mut CowperSymonds {
-    s.material
-        .cs
-        .get_or_insert(CowperSymonds { p: 5.0, d: 40.0 })
-}
-fn jc(s: &mut Scenario) -> &mut JohnsonCook {
-    s.material.jc.get_or_insert(JohnsonCook {
-        a: 100e6,
-        b: 200e6,
+/// Cowper-Symonds constants a new rate law starts from.
+const DEFAULT_CS: CowperSymonds = CowperSymonds { p: 5.0, d: 40.0 };
+
+/// Johnson-Cook constants a new law starts from, with initial yield stress `a` (Pa).
+fn default_jc(a: f64) -> JohnsonCook {
+    JohnsonCook {
+        a,
+        b: 2.0 * a,
         n: 0.3,
         c: 0.01,
         m: 1.0,
         reference_strain_rate: 1.0,
         reference_temperature: 293.15,
         melting_temperature: 1700.0,
-    })
+    }
+}
+
+fn cs(s: &mut Scenario) -> &mut CowperSymonds {
+    s.material.cs.get_or_insert(DEFAULT_CS)
+}
+fn jc(s: &mut Scenario) -> &mut JohnsonCook {
+    s.material.jc.get_or_insert_with(|| default_jc(100e6))
 }
 const NAN: f64 = f64::NAN;
 

@@ -138,13 +138,12 @@ fn collect_reports(
                 }
                 for mut p in &mut probes {
                     p.probe.history.clear();
-                    p.probe.history.truncate(0);
                 }
                 set_range(&mut view, &frame);
                 history.latest = Some(frame);
-                if view.camera.is_none() || view.camera.is_some_and(|c| c.flat != (ready.dim == 2))
-                {
-                    view.camera = None; // fitted by the viewport once it knows its aspect
+                // A camera of the other dimension is refitted by the viewport.
+                if view.camera.is_some_and(|c| c.flat != (ready.dim == 2)) {
+                    view.camera = None;
                 }
             }
             Report::Stepped {

@@ -265,6 +265,11 @@ pub fn import_builtin(spec: &str, o: &ImportOptions) -> Result<Grain, String> {
 /// An `.al3d` measurement's bytes to a tool.
 pub fn import_al3d(data: &[u8], file: &str, o: &ImportOptions) -> Result<Grain, String> {
     check_options(o, file)?;
+    al3d_grain(data, file, o)
+}
+
+/// [`import_al3d`] once the options are checked.
+fn al3d_grain(data: &[u8], file: &str, o: &ImportOptions) -> Result<Grain, String> {
     let mut map = al3d::parse(data, file)?;
     let mut notes = vec![format!(
         "{file}: {} x {} pixels of {:.3} x {:.3} um, {} valid",
@@ -318,7 +323,7 @@ pub fn import(path: &Path, o: &ImportOptions) -> Result<Grain, String> {
     match ext.as_str() {
         "al3d" => {
             let data = std::fs::read(path).map_err(|e| format!("{file}: cannot read: {e}"))?;
-            import_al3d(&data, &file, o)
+            al3d_grain(&data, &file, o)
         }
         "xyz" | "txt" | "csv" => {
             let pts = points::read_xyz(path, o.unit)?;

@@ -57,14 +57,36 @@ fn largest_piece(tris: &[[u32; 3]]) -> Vec<[u32; 3]> {
         .collect()
 }
 
-/// Close a top surface: the same triangles reversed on the plane `z0` as the bottom, and a wall
-/// quad under every boundary edge. Returns vertices and outward triangles (measurement frame).
+/// The boundary edges of a triangle set, as directed edges a -> b with no twin b -> a, sorted.
+fn boundary_edges(tris: &[[u32; 3]]) -> Vec<(u32, u32)> {
+    let mut directed = std::collections::HashSet::new();
+    for t in tris {
+        for k in 0..3 {
+            directed.insert((t[k], t[(k + 1) % 3]));
+        }
+    }
+    let mut edges: Vec<(u32, u32)> = directed
+        .iter()
+        .filter(|&&(a, b)| !directed.contains(&(b, a)))
+        .copied()
+        .collect();
+    edges.sort_unstable();
+    edges
+}
+
+/// Triangles of the closed mesh [`close`] makes of a piece: top, bottom and two per wall.
+fn closed_triangle_count(piece: &[[u32; 3]]) -> usize {
+    2 * piece.len() + 2 * boundary_edges(piece).len()
+}
+
+/// Close a top surface (one connected piece): the same triangles reversed on the plane `z0` as
+/// the bottom, and a wall quad under every boundary edge. Returns vertices and outward
+/// triangles (measurement frame).
 fn close(top: &Top, z0: f64) -> (Vec<[f64; 3]>, Vec<[u32; 3]>) {
-    let tris = largest_piece(&top.triangles);
     // Renumber the vertices the piece uses: top k, bottom k + n.
     let mut index = vec![u32::MAX; top.vertices.len()];
     let mut verts = Vec::new();
-    for t in &tris {
+    for t in &top.triangles {
         for &v in t {
             if index[v as usize] == u32::MAX {
                 index[v as usize] = verts.len() as u32;
@@ -75,25 +97,17 @@ fn close(top: &Top, z0: f64) -> (Vec<[f64; 3]>, Vec<[u32; 3]>) {
     let n = verts.len() as u32;
     let bottom: Vec<[f64; 3]> = verts.iter().map(|v| [v[0], v[1], z0]).collect();
     verts.extend(bottom);
-    let mut out = Vec::with_capacity(tris.len() * 2 + 64);
-    let mut count: HashMap<(u32, u32), i32> = HashMap::new();
-    for t in &tris {
-        let t = t.map(|v| index[v as usize]);
-        out.push(t);
-        out.push([t[0] + n, t[2] + n, t[1] + n]);
-        for k in 0..3 {
-            let (a, b) = (t[k], t[(k + 1) % 3]);
-            *count.entry((a, b)).or_default() += 1;
-        }
-    }
-    // A boundary edge a -> b has no twin b -> a.
-    let mut walls: Vec<(u32, u32)> = count
-        .keys()
-        .filter(|&&(a, b)| !count.contains_key(&(b, a)))
-        .copied()
+    let tris: Vec<[u32; 3]> = top
+        .triangles
+        .iter()
+        .map(|t| t.map(|v| index[v as usize]))
         .collect();
-    walls.sort_unstable();
-    for (a, b) in walls {
+    let mut out = Vec::with_capacity(tris.len() * 2 + 64);
+    for t in &tris {
+        out.push(*t);
+        out.push([t[0] + n, t[2] + n, t[1] + n]);
+    }
+    for (a, b) in boundary_edges(&tris) {
         out.push([b, a, a + n]);
         out.push([b, a + n, b + n]);
     }
@@ -171,21 +185,6 @@ fn top_of_map(map: &HeightMap, z_cut: f64) -> Top {
     }
 }
 
-fn triangle_count(top: &Top) -> usize {
-    let tris = largest_piece(&top.triangles);
-    let mut count: HashMap<(u32, u32), i32> = HashMap::new();
-    for t in &tris {
-        for k in 0..3 {
-            *count.entry((t[k], t[(k + 1) % 3])).or_default() += 1;
-        }
-    }
-    let boundary = count
-        .keys()
-        .filter(|&&(a, b)| !count.contains_key(&(b, a)))
-        .count();
-    2 * tris.len() + 2 * boundary
-}
-
 pub fn from_height_map(
     map: &HeightMap,
     o: &ImportOptions,
@@ -200,8 +199,9 @@ pub fn from_height_map(
     let mut k = 1;
     let (coarse, top) = loop {
         let m = map.coarsen(k);
-        let top = top_of_map(&m, z_cut);
-        if triangle_count(&top) <= o.triangles || m.cols < 4 || m.rows < 4 {
+        let mut top = top_of_map(&m, z_cut);
+        top.triangles = largest_piece(&top.triangles);
+        if closed_triangle_count(&top.triangles) <= o.triangles || m.cols < 4 || m.rows < 4 {
             break (m, top);
         }
         k += 1;
@@ -347,7 +347,7 @@ pub fn from_points(pts: &[[f64; 3]], o: &ImportOptions, file: &str) -> Result<Gr
     }
     let top = Top {
         vertices: kept.clone(),
-        triangles: tris,
+        triangles: largest_piece(&tris),
     };
     let area = ((hi[0] - lo[0]) * (hi[1] - lo[1])).max(1e-30);
     let spacing = (area / pts.len().max(1) as f64).sqrt();
