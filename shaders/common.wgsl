@@ -149,9 +149,42 @@ fn ident() -> mat3x3<f32> {
 }
 
 // Neighbour cell range for the 3^dim block around particle cell c: returns z extent.
-fn z_range() -> vec2<i32> {
-    if (P.u0.y == 3u) { return vec2<i32>(-1, 1); }
-    return vec2<i32>(0, 0);
+// The neighbour cells of a cell: slots 0..27 with dx fastest, then dy, then dz (each -1..1);
+// plane strain uses the middle z layer only (slots 9..18).
+fn neighbour_slots() -> vec2<u32> {
+    if (P.u0.y == 3u) { return vec2<u32>(0u, 27u); }
+    return vec2<u32>(9u, 18u);
+}
+
+const NO_CELL: u32 = 0xffffffffu;
+
+// The cell in slot s around cell c, or NO_CELL outside the grid.
+fn neighbour_cell(c: vec3<i32>, s: u32) -> u32 {
+    let cc = c + vec3<i32>(i32(s % 3u) - 1, i32((s / 3u) % 3u) - 1, i32(s / 9u) - 1);
+    if (any(cc < vec3<i32>(0)) || any(cc >= vec3<i32>(P.u2.xyz))) { return NO_CELL; }
+    return cell_index(cc);
+}
+
+// Particle j seen from position xi: inside the kernel support or not, separation xi - xj,
+// its square and length, kernel W and dW/dr, and the kernel gradient.
+struct Pair {
+    inside: bool,
+    xij: vec3<f32>,
+    r2: f32,
+    r: f32,
+    kw: vec2<f32>,
+    grad: vec3<f32>,
+}
+
+fn pair(xi: vec3<f32>, j: u32) -> Pair {
+    let xij = xi - pos[j].xyz;
+    let r2 = dot(xij, xij);
+    if (r2 >= P.f0.y * P.f0.y) {
+        return Pair(false, xij, r2, 0.0, vec2<f32>(0.0), vec3<f32>(0.0));
+    }
+    let r = sqrt(r2);
+    let kw = kernel(r);
+    return Pair(true, xij, r2, r, kw, xij * (kw.y / max(r, 1e-30)));
 }
 
 fn sym_pack_a(m: mat3x3<f32>) -> vec4<f32> { return vec4<f32>(m[0].x, m[1].y, m[2].z, m[1].x); }

@@ -56,27 +56,19 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     if (P.u1.x == 1u) {
         var m = mat3x3<f32>(vec3<f32>(0.0), vec3<f32>(0.0), vec3<f32>(0.0));
         let c = cell_coord(xi);
-        let zr = z_range();
-        let sup2 = P.f0.y * P.f0.y;
-        for (var dz = zr.x; dz <= zr.y; dz = dz + 1) {
-            for (var dy = -1; dy <= 1; dy = dy + 1) {
-                for (var dx = -1; dx <= 1; dx = dx + 1) {
-                    let cc = c + vec3<i32>(dx, dy, dz);
-                    if (any(cc < vec3<i32>(0)) || any(cc >= vec3<i32>(P.u2.xyz))) { continue; }
-                    let l = cell_index(cc);
-                    for (var k = cell_start[l]; k < cell_start[l + 1u]; k = k + 1u) {
-                        let j = sorted[k];
-                        if (j == i) { continue; }
-                        let d = xi - pos[j].xyz;
-                        let r2 = dot(d, d);
-                        if (r2 >= sup2) { continue; }
-                        let r = sqrt(r2);
-                        let kw = kernel(r);
-                        let g = d * (kw.y / max(r, 1e-30));
-                        let vj = pos[j].w / vel[j].w;
-                        m = m + outer3(-d * vj, g);
-                    }
-                }
+        let slots = neighbour_slots();
+        for (var s = slots.x; s < slots.y; s = s + 1u) {
+            let l = neighbour_cell(c, s);
+            if (l == NO_CELL) { continue; }
+            for (var k = cell_start[l]; k < cell_start[l + 1u]; k = k + 1u) {
+                let j = sorted[k];
+                if (j == i) { continue; }
+                let pr = pair(xi, j);
+                if (!pr.inside) { continue; }
+                let d = pr.xij;
+                let g = pr.grad;
+                let vj = pos[j].w / vel[j].w;
+                m = m + outer3(-d * vj, g);
             }
         }
         if (P.u0.y == 2u) { m[2][2] = 1.0; }

@@ -29,55 +29,49 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     var ki = 0.0;
     if (cond != 0u) { ki = prop(P.pk, ti); }
     let c = cell_coord(xi);
-    let zr = z_range();
-    let sup2 = P.f0.y * P.f0.y;
-    for (var dz = zr.x; dz <= zr.y; dz = dz + 1) {
-        for (var dy = -1; dy <= 1; dy = dy + 1) {
-            for (var dx = -1; dx <= 1; dx = dx + 1) {
-                let cc = c + vec3<i32>(dx, dy, dz);
-                if (any(cc < vec3<i32>(0)) || any(cc >= vec3<i32>(P.u2.xyz))) { continue; }
-                let l = cell_index(cc);
-                for (var k = cell_start[l]; k < cell_start[l + 1u]; k = k + 1u) {
-                    let j = sorted[k];
-                    if (j == i) { continue; }
-                    let xij = xi - pos[j].xyz;
-                    let r2 = dot(xij, xij);
-                    if (r2 >= sup2) { continue; }
-                    let r = sqrt(r2);
-                    let kw = kernel(r);
-                    let g = xij * (kw.y / max(r, 1e-30));
-                    let rhoj = vel[j].w;
-                    let mj = pos[j].w;
-                    if (P.u3.w == 1u) {
-                        let vij = vi - vel[j].xyz;
-                        var t = ai + stress_of(j) * (1.0 / (rhoj * rhoj));
-                        var extra = mat3x3<f32>(vec3<f32>(0.0), vec3<f32>(0.0), vec3<f32>(0.0));
-                        let vx = dot(vij, xij);
-                        if (vx < 0.0) {
-                            let mu = h * vx / (r2 + eta2);
-                            let cbar = 0.5 * (ci + sound_speed(j));
-                            let rbar = 0.5 * (rhoi + rhoj);
-                            let pi = (-alpha * cbar * mu + beta * mu * mu) / rbar;
-                            extra = extra - ident() * pi;
-                        }
-                        if (use_art) {
-                            let f = pow(kw.x / P.f0.w, nexp);
-                            extra = extra + (arti + art_get(j)) * f;
-                        }
-                        t = t + extra;
-                        a = a + (t * g) * mj;
-                        de = de - 0.5 * mj * dot(vij, extra * g);
-                    }
-                    if (cond != 0u) {
-                        let kj = prop(P.pk, aux[j].x);
-                        let vj = mj / rhoj;
-                        let dtemp = aux[j].x - ti;
-                        if (cond == 1u) {
-                            lap = lap - vj * (ki + kj) * dtemp * dot(xij, g) / (r2 + eta2);
-                        } else {
-                            lap = lap + vj * (2.0 * ki * kj / (ki + kj)) * dtemp * P.f15.y * kw.x;
-                        }
-                    }
+    let slots = neighbour_slots();
+    for (var s = slots.x; s < slots.y; s = s + 1u) {
+        let l = neighbour_cell(c, s);
+        if (l == NO_CELL) { continue; }
+        for (var k = cell_start[l]; k < cell_start[l + 1u]; k = k + 1u) {
+            let j = sorted[k];
+            if (j == i) { continue; }
+            let pr = pair(xi, j);
+            if (!pr.inside) { continue; }
+            let xij = pr.xij;
+            let r2 = pr.r2;
+            let kw = pr.kw;
+            let g = pr.grad;
+            let rhoj = vel[j].w;
+            let mj = pos[j].w;
+            if (P.u3.w == 1u) {
+                let vij = vi - vel[j].xyz;
+                var t = ai + stress_of(j) * (1.0 / (rhoj * rhoj));
+                var extra = mat3x3<f32>(vec3<f32>(0.0), vec3<f32>(0.0), vec3<f32>(0.0));
+                let vx = dot(vij, xij);
+                if (vx < 0.0) {
+                    let mu = h * vx / (r2 + eta2);
+                    let cbar = 0.5 * (ci + sound_speed(j));
+                    let rbar = 0.5 * (rhoi + rhoj);
+                    let pi = (-alpha * cbar * mu + beta * mu * mu) / rbar;
+                    extra = extra - ident() * pi;
+                }
+                if (use_art) {
+                    let f = pow(kw.x / P.f0.w, nexp);
+                    extra = extra + (arti + art_get(j)) * f;
+                }
+                t = t + extra;
+                a = a + (t * g) * mj;
+                de = de - 0.5 * mj * dot(vij, extra * g);
+            }
+            if (cond != 0u) {
+                let kj = prop(P.pk, aux[j].x);
+                let vj = mj / rhoj;
+                let dtemp = aux[j].x - ti;
+                if (cond == 1u) {
+                    lap = lap - vj * (ki + kj) * dtemp * dot(xij, g) / (r2 + eta2);
+                } else {
+                    lap = lap + vj * (2.0 * ki * kj / (ki + kj)) * dtemp * P.f15.y * kw.x;
                 }
             }
         }
