@@ -313,3 +313,18 @@ fn grain_import_writes_a_mesh_and_refuses_bad_input() {
     let o = swarf(&["grain", "import", "g.obj"], &d);
     assert_clean_failure(&o, &["g.obj", ".al3d"]);
 }
+
+/// The README's main command on a machine with no display: a message saying what is missing
+/// and what to run instead, a non-zero exit, no panic.
+#[cfg(feature = "workbench")]
+#[test]
+fn the_workbench_without_a_display_says_so() {
+    let o = Command::new(env!("CARGO_BIN_EXE_swarf"))
+        .env_remove("DISPLAY")
+        .env_remove("WAYLAND_DISPLAY")
+        .env_remove("WAYLAND_SOCKET")
+        .output()
+        .expect("run swarf");
+    assert_clean_failure(&o, &["no display", "swarf run"]);
+    assert_eq!(o.status.code(), Some(2));
+}

@@ -450,6 +450,17 @@ fn capture_window(
 
 /// Open the workbench window.
 pub fn open(options: Options) -> Result<(), String> {
+    // winit panics without a display server; say what is missing instead.
+    #[cfg(all(unix, not(target_os = "macos")))]
+    if ["DISPLAY", "WAYLAND_DISPLAY", "WAYLAND_SOCKET"]
+        .iter()
+        .all(|v| std::env::var_os(v).is_none())
+    {
+        return Err(
+            "no display: none of DISPLAY, WAYLAND_DISPLAY, WAYLAND_SOCKET is set, and the workbench needs a desktop (X11 or XWayland); without one run the scenario headless with `swarf run`, or render it with `swarf screenshot`"
+                .into(),
+        );
+    }
     crate::sim::gpu::GpuContext::new().map_err(|e| e.to_string())?;
     let title = format!("swarf - {}", options.loaded.scenario.name);
     let mut app = App::new();
