@@ -66,10 +66,7 @@ impl Probes {
         })?;
         let id = p.id[i];
         if !self.probes.iter().any(|pr| pr.id == id) {
-            self.probes.push(Probe {
-                id,
-                history: Vec::new(),
-            });
+            self.probes.push(Probe::new(id));
         }
         Some(id)
     }
@@ -94,23 +91,6 @@ impl Probes {
                 von_mises: p.von_mises(i),
                 plastic_strain: p.eps_p[i],
                 temperature: p.temp[i],
-            });
-        }
-    }
-
-    /// Record every probe's particle from a kept frame.
-    pub fn record_frame(&mut self, f: &Frame) {
-        for probe in &mut self.probes {
-            probe.record_frame(f);
-        }
-    }
-
-    /// Place a probe on particle `id` (a pick in the viewport).
-    pub fn place(&mut self, id: u32) {
-        if !self.probes.iter().any(|pr| pr.id == id) {
-            self.probes.push(Probe {
-                id,
-                history: Vec::new(),
             });
         }
     }
