@@ -121,7 +121,8 @@ enum Command {
     },
     /// Run a validation case and print measured against expected (see docs/validation.md).
     Validate {
-        /// Case name, or "all": plate, momentum, rings, compression, taylor, heat, silk-cut.
+        /// Case name, or "all": wave, plate, momentum, rings, compression, heating, friction,
+        /// damage, taylor, heat, silk-cut, seed000, seed001.
         name: String,
         /// Resolution: fast (the test-suite size) or full.
         #[arg(long, default_value = "full")]
@@ -129,6 +130,13 @@ enum Command {
         /// Override a field of every case scenario (sensitivity studies; repeatable).
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
+        /// Folder for the seed reports (tables and figures): OUT/seed000, OUT/seed001.
+        /// Default: docs/validation/seed000-full (or -fast), docs/validation/seed001-full.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Back end of the seed reproductions: cpu or gpu (the other cases run on the CPU).
+        #[arg(long, default_value = "cpu")]
+        backend: String,
     },
 }
 
@@ -366,9 +374,23 @@ fn main() -> ExitCode {
             }
         },
         Some(Command::Grain { action }) => finish(grain(action)),
-        Some(Command::Validate { name, size, set }) => {
+        Some(Command::Validate {
+            name,
+            size,
+            set,
+            out,
+            backend,
+        }) => {
             swarf::validation::set_extra_overrides(set);
-            match swarf::validation::run_named(&name, &size) {
+            match backend.as_str() {
+                "cpu" => swarf::validation::set_backend(swarf::run::Backend::Cpu),
+                "gpu" => swarf::validation::set_backend(swarf::run::Backend::Gpu),
+                other => {
+                    eprintln!("error: --backend {other}: allowed values are cpu, gpu");
+                    return ExitCode::from(2);
+                }
+            }
+            match swarf::validation::run_named(&name, &size, out.as_deref()) {
                 Ok(all_pass) => {
                     if all_pass {
                         ExitCode::SUCCESS

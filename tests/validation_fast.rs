@@ -72,5 +72,32 @@ fn friction_heat_is_the_set_fraction_of_friction_work() {
 /// is `swarf validate seed000 --size full` (docs/validation.md).
 #[test]
 fn seed000_specific_cutting_forces_smoke() {
-    assert_all(validation::seed000(Size::Fast));
+    let out = std::env::temp_dir().join(format!("swarf-seed000-{}", std::process::id()));
+    assert_all(validation::seed000_report(Size::Fast, &out, false));
+    let report = std::fs::read_to_string(out.join("report.md")).expect("report written");
+    assert!(
+        report.contains("| Cowper-Symonds p = 7, D = 1140 1/s, 2 um |"),
+        "{report}"
+    );
+    for f in [
+        "force-history.png",
+        "chip-01.png",
+        "snapshot-von-mises-0.png",
+    ] {
+        assert!(out.join(f).exists(), "{f} not written in {}", out.display());
+    }
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+/// Smoke test of the seed 001 comparison: one depth of cut at 1 um spacing with the imported
+/// grain (loose bounds: forces and pressure positive, a groove measured); the full comparison
+/// is `swarf validate seed001 --size full --backend gpu` (docs/validation.md).
+#[test]
+fn seed001_scratch_smoke() {
+    let out = std::env::temp_dir().join(format!("swarf-seed001-{}", std::process::id()));
+    assert_all(validation::seed001_report(Size::Fast, &out, &[1000e-9]));
+    let report = std::fs::read_to_string(out.join("report.md")).expect("report written");
+    assert!(report.contains("| 1000 |"), "{report}");
+    assert!(out.join("fig13.png").exists());
+    let _ = std::fs::remove_dir_all(&out);
 }

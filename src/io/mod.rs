@@ -1,7 +1,8 @@
-//! Outputs: per-step CSV, VTK snapshot series (.vtu + .pvd), the snapshot store, and the
+//! Outputs: per-step CSV, PNG plots and particle pictures (`plot`), VTK snapshot series (.vtu + .pvd), the snapshot store, and the
 //! run directory that keeps a killed run from leaving files that look complete.
 
 mod csv_out;
+pub mod plot;
 mod rundir;
 mod snapshot;
 mod vtk;

@@ -26,6 +26,7 @@ pub struct Material {
     pub flow: FlowLaw,
     pub eos: EquationOfState,
     pub damage: DamageModel,
+    /// Specific heat (J/(kg K)), divided by any mass scaling.
     pub specific_heat: Property,
     pub conductivity: Property,
     /// Rate laws see strain rates divided by this (time scaling).
@@ -42,7 +43,9 @@ impl Material {
             flow: FlowLaw::from_scenario(m),
             eos: EquationOfState::from_scenario(&m.eos),
             damage: DamageModel::from_scenario(&m.damage),
-            specific_heat: m.specific_heat.clone(),
+            // Mass scaling is for inertia only: the heat capacity per volume (rho c_p) and per
+            // particle (m c_p) stay those of the real material.
+            specific_heat: Props::scaled(&m.specific_heat, 1.0 / mass_scaling),
             conductivity: m.conductivity.clone(),
             rate_divisor: time_scaling,
         }

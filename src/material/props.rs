@@ -11,6 +11,32 @@ pub const T_MAX: f64 = 1700.0;
 
 impl Props {
     /// Value of a property at temperature `t` (K).
+    /// The same property with every value multiplied by `f` (each form is linear in its
+    /// coefficients).
+    pub fn scaled(p: &Property, f: f64) -> Property {
+        match p {
+            Property::Constant { value } => Property::Constant { value: value * f },
+            Property::ExpDecay { a, b, c } => Property::ExpDecay {
+                a: a * f,
+                b: b * f,
+                c: *c,
+            },
+            Property::Power { a, b, offset } => Property::Power {
+                a: a * f,
+                b: *b,
+                offset: *offset,
+            },
+            Property::Logarithmic { a, b, offset } => Property::Logarithmic {
+                a: a * f,
+                b: b * f,
+                offset: *offset,
+            },
+            Property::Table { points } => Property::Table {
+                points: points.iter().map(|q| [q[0], q[1] * f]).collect(),
+            },
+        }
+    }
+
     pub fn eval(p: &Property, t: f64) -> f64 {
         let t = t.clamp(T_MIN, T_MAX);
         match p {

@@ -68,7 +68,7 @@ pub fn summarise(model: &Model, history: &[StepStats], p: &Particles) -> Summary
     }
     if let Some(chip) = chip_geometry(model, p) {
         s.chip_thickness_ratio = Some(chip.thickness / model.depth_of_cut);
-        s.shear_band_spacing = band_spacing(&chip.profile, chip.bin);
+        s.shear_band_spacing = dominant_period(&chip.profile, chip.bin);
     }
     if let Some(g) = groove(model, p) {
         s.residual_depth = Some(g.depth);
@@ -185,9 +185,9 @@ pub fn chip_geometry(model: &Model, p: &Particles) -> Option<Chip> {
     })
 }
 
-/// Dominant period of a strain profile sampled every `bin` metres, from the first
-/// autocorrelation peak after detrending; None if the profile is not periodic.
-pub fn band_spacing(profile: &[f64], bin: f64) -> Option<f64> {
+/// Dominant period of a profile sampled every `bin` (metres along a chip, seconds in a force
+/// history), from the first autocorrelation peak after detrending; None if not periodic.
+pub fn dominant_period(profile: &[f64], bin: f64) -> Option<f64> {
     // Fill gaps by neighbour values.
     let mut y: Vec<f64> = profile.to_vec();
     let mut last = y.iter().copied().find(|v| v.is_finite())?;
@@ -224,17 +224,18 @@ pub fn band_spacing(profile: &[f64], bin: f64) -> Option<f64> {
     let ac: Vec<f64> = (0..n / 2)
         .map(|lag| (0..n - lag).map(|i| z[i] * z[i + lag]).sum::<f64>() / var)
         .collect();
-    // First local maximum after the first zero crossing, with a meaningful correlation.
+    // After the first zero crossing: the first local maximum that reaches 80 % of the highest
+    // one (small ripples from resampling do not count; neither does twice the period).
     let first_neg = ac.iter().position(|&c| c < 0.0)?;
-    let (mut best, mut best_lag) = (f64::NEG_INFINITY, 0usize);
-    for lag in first_neg..ac.len().saturating_sub(1) {
-        if ac[lag] > ac[lag - 1] && ac[lag] >= ac[lag + 1] {
-            best = ac[lag];
-            best_lag = lag;
-            break;
-        }
-    }
-    if best_lag == 0 || best < 0.1 {
+    let peaks: Vec<usize> = (first_neg.max(1)..ac.len().saturating_sub(1))
+        .filter(|&lag| ac[lag] > ac[lag - 1] && ac[lag] >= ac[lag + 1])
+        .collect();
+    let highest = peaks
+        .iter()
+        .map(|&l| ac[l])
+        .fold(f64::NEG_INFINITY, f64::max);
+    let best_lag = peaks.into_iter().find(|&l| ac[l] >= 0.8 * highest)?;
+    if ac[best_lag] < 0.1 {
         return None;
     }
     // Parabolic refinement of the peak.
@@ -246,6 +247,158 @@ pub fn band_spacing(profile: &[f64], bin: f64) -> Option<f64> {
         0.0
     };
     Some((best_lag as f64 + shift) * bin)
+}
+
+/// Shear bands of a plane-strain chip, measured along a material line.
+#[derive(Debug, Clone, Default)]
+pub struct ChipBands {
+    /// The material line at the uncut layer's mid-depth, from the chip root to its free end:
+    /// (arc length along the deformed line (m), equivalent plastic strain).
+    pub line: Vec<(f64, f64)>,
+    /// Shear band spacing on the chip, along that line (m); None when not periodic.
+    pub spacing: Option<f64>,
+    /// Spread of the plastic strain along the line, (P90 - P10) / P50 (-): high where the
+    /// strain is localised in bands, low for a uniformly strained chip.
+    pub contrast: f64,
+    /// Pieces the chip has broken into (connected sets of at least 10 particles above the
+    /// uncut surface).
+    pub pieces: usize,
+}
+
+impl ChipBands {
+    /// Seed 000's three chip morphologies (Figs. 10-11), by this measure: fractured blocks
+    /// (more than one piece), serrated (bands found and contrast at least 0.5), or continuous.
+    pub fn morphology(&self) -> &'static str {
+        if self.pieces > 1 {
+            "fractured blocks"
+        } else if self.spacing.is_some() && self.contrast >= 0.5 {
+            "serrated"
+        } else {
+            "continuous"
+        }
+    }
+}
+
+/// Measure the shear bands of a chip. `initial` is the particle set as built (ids index it),
+/// `p` the deformed one. The line is the row of particles that started nearest the uncut
+/// layer's mid-depth; those now above the uncut surface, ordered by where they started (the
+/// last cut nearest the root), give the chip's length by the deformed distances between
+/// neighbours and the plastic strain along it, sampled every quarter spacing.
+pub fn chip_bands(model: &Model, initial: &Particles, p: &Particles) -> Option<ChipBands> {
+    let doc = model.depth_of_cut;
+    let dx = model.spacing;
+    if doc <= 0.0 || model.dim != 2 {
+        return None;
+    }
+    let mut start = vec![DVec3::NAN; initial.len()];
+    for i in 0..initial.len() {
+        if let Some(slot) = start.get_mut(initial.id[i] as usize) {
+            *slot = initial.x[i];
+        }
+    }
+    let target = model.surface_y - 0.5 * doc;
+    let row = (0..initial.len())
+        .filter(|&i| initial.body[i] == 0)
+        .map(|i| initial.x[i].y)
+        .min_by(|a, b| (a - target).abs().total_cmp(&(b - target).abs()))?;
+    let lifted = model.surface_y + 0.5 * dx;
+    let mut line: Vec<(f64, DVec3, f64)> = (0..p.len())
+        .filter_map(|i| {
+            let x0 = *start.get(p.id[i] as usize)?;
+            ((x0.y - row).abs() < 0.25 * dx && p.x[i].y > lifted)
+                .then_some((x0.x, p.x[i], p.eps_p[i]))
+        })
+        .collect();
+    if line.len() < 8 {
+        return None;
+    }
+    line.sort_by(|a, b| a.0.total_cmp(&b.0));
+    // Arc length along the deformed line; a gap wider than three spacings (a crack between
+    // pieces) counts as one spacing.
+    let mut s = 0.0;
+    let mut pts = Vec::with_capacity(line.len());
+    for k in 0..line.len() {
+        if k > 0 {
+            let d = (line[k].1 - line[k - 1].1).length();
+            s += if d > 3.0 * dx { dx } else { d };
+        }
+        pts.push((s, line[k].2));
+    }
+    let bin = 0.25 * dx;
+    let n = (s / bin).floor() as usize + 1;
+    let mut j = 0;
+    let profile: Vec<f64> = (0..n)
+        .map(|k| {
+            let at = k as f64 * bin;
+            while j + 2 < pts.len() && pts[j + 1].0 < at {
+                j += 1;
+            }
+            let (a, b) = (pts[j], pts[(j + 1).min(pts.len() - 1)]);
+            if b.0 > a.0 {
+                a.1 + (b.1 - a.1) * ((at - a.0) / (b.0 - a.0)).clamp(0.0, 1.0)
+            } else {
+                a.1
+            }
+        })
+        .collect();
+    let mut sorted: Vec<f64> = pts.iter().map(|q| q.1).collect();
+    sorted.sort_by(f64::total_cmp);
+    let q = |f: f64| sorted[((sorted.len() - 1) as f64 * f).round() as usize];
+    let contrast = if q(0.5) > 0.0 {
+        (q(0.9) - q(0.1)) / q(0.5)
+    } else {
+        0.0
+    };
+    Some(ChipBands {
+        line: pts,
+        spacing: dominant_period(&profile, bin),
+        contrast,
+        pieces: chip_pieces(model, p),
+    })
+}
+
+/// Connected pieces (at least 10 particles, neighbours within 1.5 spacings) above the uncut
+/// surface.
+fn chip_pieces(model: &Model, p: &Particles) -> usize {
+    let dx = model.spacing;
+    let r = 1.5 * dx;
+    let idx: Vec<usize> = (0..p.len())
+        .filter(|&i| p.x[i].y > model.surface_y + 0.5 * dx)
+        .collect();
+    let cell = |x: DVec3| ((x.x / r).floor() as i64, (x.y / r).floor() as i64);
+    let mut grid: std::collections::HashMap<(i64, i64), Vec<usize>> = Default::default();
+    for (k, &i) in idx.iter().enumerate() {
+        grid.entry(cell(p.x[i])).or_default().push(k);
+    }
+    let mut seen = vec![false; idx.len()];
+    let mut pieces = 0;
+    for first in 0..idx.len() {
+        if seen[first] {
+            continue;
+        }
+        seen[first] = true;
+        let mut stack = vec![first];
+        let mut size = 0;
+        while let Some(k) = stack.pop() {
+            size += 1;
+            let x = p.x[idx[k]];
+            let (cx, cy) = cell(x);
+            for gx in cx - 1..=cx + 1 {
+                for gy in cy - 1..=cy + 1 {
+                    for &m in grid.get(&(gx, gy)).map_or(&[][..], |v| &v[..]) {
+                        if !seen[m] && (p.x[idx[m]] - x).length() <= r {
+                            seen[m] = true;
+                            stack.push(m);
+                        }
+                    }
+                }
+            }
+        }
+        if size >= 10 {
+            pieces += 1;
+        }
+    }
+    pieces
 }
 
 #[cfg(test)]
@@ -262,14 +415,14 @@ mod tests {
                     1.0 + 0.3 * s / 20e-6 + 0.5 * (2.0 * std::f64::consts::PI * s / lambda).sin()
                 })
                 .collect();
-            let got = band_spacing(&profile, bin).unwrap();
+            let got = dominant_period(&profile, bin).unwrap();
             assert!((got / lambda - 1.0).abs() < 0.03, "{lambda} -> {got}");
         }
     }
 
     #[test]
     fn flat_profile_has_no_bands() {
-        assert!(band_spacing(&vec![1.0; 100], 1e-7).is_none());
+        assert!(dominant_period(&vec![1.0; 100], 1e-7).is_none());
     }
 }
 
@@ -277,6 +430,69 @@ mod tests {
 mod chip_tests {
     use super::*;
     use crate::sim::{build, flags};
+
+    /// A chip made by hand: the uncut layer behind a root point mapped onto a curled arc
+    /// (thickness ratio 1.2, radius 6 um), plastic strain `strain(arc length)`; `gap` (m) opens
+    /// a crack across the chip halfway along it.
+    fn synthetic_chip(strain: &dyn Fn(f64) -> f64, gap: f64) -> (Model, Particles, Particles) {
+        let loaded =
+            crate::scenario::load("silk-orthogonal", &["workpiece.spacing=0.2e-6".into()]).unwrap();
+        let (initial, model) = build(&loaded.scenario, &loaded.base_dir).unwrap();
+        let doc = model.depth_of_cut;
+        let (ratio, radius) = (1.2, 6e-6);
+        let root = 8e-6;
+        let x_max = (0..initial.len())
+            .map(|i| initial.x[i].x)
+            .fold(0.0, f64::max);
+        let half = 0.5 * (x_max - root) / ratio;
+        let mut p = initial.clone();
+        for i in 0..p.len() {
+            let x0 = initial.x[i];
+            let depth = model.surface_y - x0.y;
+            if x0.x <= root || depth < 0.0 || depth > doc {
+                continue;
+            }
+            let mut arc = (x0.x - root) / ratio;
+            let eps = strain(arc);
+            if arc > half {
+                arc += gap;
+            }
+            // Outward from the arc's centre line by the distance from mid-thickness.
+            let off = (0.5 * doc - depth) * ratio;
+            let theta = arc / radius;
+            let centre = DVec3::new(root - radius, model.surface_y + 0.5 * doc * ratio, 0.0);
+            let r = radius + off;
+            p.x[i] = centre + DVec3::new(r * theta.cos(), r * theta.sin(), 0.0);
+            p.eps_p[i] = eps;
+        }
+        (model, initial, p)
+    }
+
+    /// The spacing measure on chips whose band spacing is known.
+    #[test]
+    fn shear_band_spacing_of_a_synthetic_serrated_chip() {
+        for spacing in [1.3e-6, 2.1e-6] {
+            let bands =
+                |s: f64| 1.0 + 2.0 * (std::f64::consts::PI * s / spacing).cos().powi(2).powi(8);
+            let (model, initial, p) = synthetic_chip(&bands, 0.0);
+            let b = chip_bands(&model, &initial, &p).expect("chip found");
+            let got = b.spacing.expect("bands found");
+            assert!(
+                (got / spacing - 1.0).abs() < 0.05,
+                "known spacing {spacing}, measured {got}"
+            );
+            assert_eq!(b.pieces, 1);
+            assert_eq!(b.morphology(), "serrated", "contrast {}", b.contrast);
+        }
+        let (model, initial, p) = synthetic_chip(&|_| 1.5, 0.0);
+        let b = chip_bands(&model, &initial, &p).unwrap();
+        assert!(b.spacing.is_none() && b.contrast < 0.05);
+        assert_eq!(b.morphology(), "continuous");
+        let (model, initial, p) = synthetic_chip(&|_| 1.5, 2e-6);
+        let b = chip_bands(&model, &initial, &p).unwrap();
+        assert_eq!(b.pieces, 2);
+        assert_eq!(b.morphology(), "fractured blocks");
+    }
 
     /// A straight chip of known thickness against the rake face (and a curled-back tail that
     /// must not count) gives back that thickness.
@@ -360,13 +576,23 @@ pub fn groove(model: &Model, p: &Particles) -> Option<Groove> {
     let dx = model.spacing;
     let (tlo, thi) = tool.mesh.bounds();
     // Behind the tool (it moves toward -x): from its trailing end to the workpiece's far end,
-    // less a margin at each end.
+    // less a margin of one spacing behind the tool and two at the workpiece's end.
     // The uncut workpiece's box (particles thrown clear of it do not widen the grid).
     let w = &model.scenario.workpiece;
     let wlo = DVec3::from_array(w.origin);
     let whi = wlo + DVec3::from_array(w.size);
-    let x0 = tool.position.x + thi.x + 2.0 * dx;
-    let x1 = whi.x - 3.0 * dx;
+    // The groove is free behind the trailing end of the part of the tool below the uncut
+    // surface (a grain's flanks above it do not cover the groove).
+    let below = tool
+        .mesh
+        .vertices
+        .iter()
+        .filter(|v| tool.position.y + v.y < model.surface_y)
+        .map(|v| v.x)
+        .fold(f64::NEG_INFINITY, f64::max);
+    let trailing = if below.is_finite() { below } else { thi.x };
+    let x0 = tool.position.x + trailing + dx;
+    let x1 = whi.x - 2.0 * dx;
     if !(x1 - x0 >= 4.0 * dx && whi.z > wlo.z) {
         return None;
     }

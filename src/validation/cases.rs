@@ -569,6 +569,11 @@ enabled = true
 taylor_quinney = 0.9"#
     );
     let (solver, started) = platen_compression(size, "heating", &material);
+    let mass_scaling = solver.model.scenario.solver.mass_scaling;
+    assert!(
+        mass_scaling > 10.0,
+        "the heating case is meant to run mass-scaled ({mass_scaling})"
+    );
     let p = &solver.particles;
     // The heating uses the density of each step; elastic waves make it differ from the final
     // density by about p/K, so compare the mean error over the plastically deformed particles.
@@ -577,7 +582,10 @@ taylor_quinney = 0.9"#
         let epsp = p.eps_p[i];
         if epsp > 0.01 {
             hot += 1;
-            let expect = 0.9 / (p.rho[i] * cp) * (sy * epsp + 0.5 * ep * epsp * epsp);
+            // Against the real density: mass scaling (used by the platen case) must not change
+            // the heat capacity.
+            let rho_real = p.rho[i] / mass_scaling;
+            let expect = 0.9 / (rho_real * cp) * (sy * epsp + 0.5 * ep * epsp * epsp);
             err += ((p.temp[i] - 293.15) - expect).abs() / expect;
         }
     }
@@ -1023,90 +1031,4 @@ pub fn silk_cut(size: Size) -> Vec<Check> {
     c.mode = Mode::Absolute;
     out.push(c);
     out
-}
-
-/// Seed 000's published FE-SPH specific cutting forces (Sec. 3.5, shared/data/
-/// silk_film_cutting.csv) against the silk-orthogonal scenario: without the rate law and with
-/// Cowper–Symonds at 2 µm, with Cowper–Symonds at 1.5 µm, and the rate law's factor. Full size
-/// is the built-in resolution and the issue's 20 % goal; fast size is a smoke test (0.5 µm
-/// spacing, a shorter cut) with loose bounds.
-pub fn seed000(size: Size) -> Vec<Check> {
-    let (dx, travel, tol) = if size == Size::Fast {
-        ("0.5e-6", "8e-6", 1.0)
-    } else {
-        ("0.25e-6", "14.85e-6", 0.2)
-    };
-    let run = |extra: &[&str]| -> (f64, crate::sim::cpu::CpuSolver, f64) {
-        let mut sets = vec![
-            format!("workpiece.spacing={dx}"),
-            format!("kinematics.travel={travel}"),
-        ];
-        sets.extend(extra.iter().map(|s| s.to_string()));
-        let loaded =
-            crate::scenario::load("silk-orthogonal", &sets).unwrap_or_else(|e| panic!("{e}"));
-        let mut solver = solver_for(&loaded.scenario);
-        let started = Instant::now();
-        let end = solver.model.end_time;
-        let hist = step_until(&mut solver, end, |_, _| {});
-        let s = crate::sim::analysis::summarise(&solver.model, &hist, &solver.particles);
-        (
-            s.specific_cutting_force,
-            solver,
-            started.elapsed().as_secs_f64(),
-        )
-    };
-    // A check with its own run's wall time.
-    let timed = |quantity: &str, measured, expected, tol, s: &crate::sim::cpu::CpuSolver, secs| {
-        let mut c = check(
-            "seed000",
-            quantity,
-            measured,
-            expected,
-            "Pa",
-            tol,
-            s,
-            Instant::now(),
-        );
-        c.wall_seconds = secs;
-        c
-    };
-    let (no_rate, s1, t1) = run(&["material.law=bilinear"]);
-    let (cs, s2, t2) = run(&[]);
-    let (cs15, s3, t3) = run(&["kinematics.depth_of_cut=1.5e-6"]);
-    let mut factor = timed(
-        "rate-law factor F_s(CS) / F_s(no rate) at 2 um (FE-SPH 2.84)",
-        cs / no_rate,
-        305.1 / 107.5,
-        if size == Size::Fast { 0.5 } else { 0.2 },
-        &s2,
-        t1 + t2,
-    );
-    factor.unit = "";
-    vec![
-        timed(
-            "specific cutting force, no rate law, 2 um (FE-SPH 107.5 MPa)",
-            no_rate,
-            107.5e6,
-            tol,
-            &s1,
-            t1,
-        ),
-        timed(
-            "specific cutting force, Cowper-Symonds p = 7, D = 1140 1/s, 2 um (FE-SPH 305.1 MPa)",
-            cs,
-            305.1e6,
-            tol,
-            &s2,
-            t2,
-        ),
-        timed(
-            "specific cutting force, Cowper-Symonds, 1.5 um (FE-SPH 326.5 MPa)",
-            cs15,
-            326.5e6,
-            tol,
-            &s3,
-            t3,
-        ),
-        factor,
-    ]
 }

@@ -2,7 +2,9 @@
 //! (fast sizes) and `swarf validate` (full sizes). Each returns measured against expected.
 
 mod cases;
+mod seeds;
 pub use cases::*;
+pub use seeds::*;
 
 use crate::scenario::{self, Scenario};
 use crate::sim::cpu::CpuSolver;
@@ -98,6 +100,11 @@ pub fn set_extra_overrides(sets: Vec<String>) {
     let _ = EXTRA_OVERRIDES.set(sets);
 }
 
+/// The overrides given to `swarf validate --set`.
+pub fn extra_overrides() -> Vec<String> {
+    EXTRA_OVERRIDES.get().cloned().unwrap_or_default()
+}
+
 /// Parse a scenario from TOML text (the cases are written as scenarios too).
 pub fn scenario_from(text: &str, overrides: &[String]) -> Scenario {
     let mut all = overrides.to_vec();
@@ -160,10 +167,12 @@ pub const CASES: &[&str] = &[
     "heat",
     "silk-cut",
     "seed000",
+    "seed001",
 ];
 
 /// Run one case (or "all") and print the checks; returns whether all passed.
-pub fn run_named(name: &str, size: &str) -> Result<bool, String> {
+/// `out`: the report folder of the seed cases (default docs/validation/<case>-<size>).
+pub fn run_named(name: &str, size: &str, out: Option<&std::path::Path>) -> Result<bool, String> {
     let size = match size {
         "fast" => Size::Fast,
         "full" => Size::Full,
@@ -197,7 +206,16 @@ pub fn run_named(name: &str, size: &str) -> Result<bool, String> {
             "taylor" => taylor_bar(size),
             "heat" => heat_conduction(size),
             "silk-cut" => silk_cut(size),
-            "seed000" => seed000(size),
+            "seed000" => seed000_report(
+                size,
+                &out.map_or_else(|| default_out("seed000", size), |o| o.join("seed000")),
+                true,
+            ),
+            "seed001" => seed001_report(
+                size,
+                &out.map_or_else(|| default_out("seed001", size), |o| o.join("seed001")),
+                &[200e-9, 500e-9, 1000e-9, 1500e-9],
+            ),
             _ => unreachable!(),
         });
         std::panic::set_hook(previous);

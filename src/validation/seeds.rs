@@ -1,0 +1,1088 @@
+//! Side-by-side reproductions of the two seed papers (issue 6): seed 000, orthogonal cutting
+//! of silk film in plane strain, and seed 001, silicon scratched by a measured grain in 3-D.
+//! Each runs its set of simulations, writes a report (markdown tables, PNG plots and chip
+//! pictures) into an output folder and returns checks against the published numbers.
+
+use super::{Check, Mode, Size};
+use crate::io::plot::{write_particles, write_plot, ParticlePicture, Plot, Series, Style};
+use crate::run::{make_solver, Backend};
+use crate::sim::analysis::{chip_bands, dominant_period, summarise, ChipBands, Summary};
+use crate::sim::{build, Model, Particles, StepStats};
+use rayon::prelude::*;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+static BACKEND: std::sync::OnceLock<Backend> = std::sync::OnceLock::new();
+
+/// The back end the seed reproductions run on (`swarf validate --backend`); CPU by default.
+pub fn set_backend(b: Backend) {
+    let _ = BACKEND.set(b);
+}
+
+fn backend() -> Backend {
+    BACKEND.get().copied().unwrap_or(Backend::Cpu)
+}
+
+/// One simulation of a reproduction.
+#[derive(Debug, Clone)]
+pub struct RunSpec {
+    pub label: String,
+    pub scenario: &'static str,
+    pub sets: Vec<String>,
+    /// Times (s) at which to keep a copy of the particles.
+    pub snapshot_times: Vec<f64>,
+}
+
+impl RunSpec {
+    fn new(label: &str, scenario: &'static str, sets: Vec<String>) -> Self {
+        Self {
+            label: label.into(),
+            scenario,
+            sets,
+            snapshot_times: Vec::new(),
+        }
+    }
+
+    /// The command that repeats this run by hand.
+    pub fn command(&self) -> String {
+        let mut c = format!("swarf run {}", self.scenario);
+        for s in &self.sets {
+            c.push_str(&format!(" --set '{s}'"));
+        }
+        c
+    }
+}
+
+/// What a run gave.
+pub struct RunResult {
+    pub spec: RunSpec,
+    pub model: Model,
+    pub initial: Particles,
+    pub particles: Particles,
+    pub history: Vec<StepStats>,
+    pub summary: Summary,
+    pub snapshots: Vec<(f64, Particles)>,
+    pub wall: f64,
+    pub backend: String,
+    /// The fault that stopped the run early, if any.
+    pub error: Option<String>,
+}
+
+impl RunResult {
+    pub fn steps(&self) -> u64 {
+        self.history.last().map_or(0, |h| h.step)
+    }
+}
+
+fn run_one(spec: &RunSpec) -> Result<RunResult, String> {
+    let mut sets = spec.sets.clone();
+    sets.extend(super::extra_overrides());
+    let loaded = crate::scenario::load(spec.scenario, &sets).map_err(|e| e.to_string())?;
+    let (initial, _) = build(&loaded.scenario, &loaded.base_dir).map_err(|e| e.to_string())?;
+    let mut solver = make_solver(&loaded, backend()).map_err(|e| e.to_string())?;
+    let started = Instant::now();
+    let end = solver.model().end_time;
+    let mut history = Vec::new();
+    let mut snapshots = Vec::new();
+    let mut pending: Vec<f64> = spec.snapshot_times.clone();
+    pending.sort_by(f64::total_cmp);
+    let mut error = None;
+    while solver.time() < end {
+        match solver.step() {
+            Ok(st) => {
+                let t = st.time;
+                history.push(st);
+                while pending.first().is_some_and(|&s| t >= s) {
+                    pending.remove(0);
+                    snapshots.push((t, solver.particles().clone()));
+                }
+            }
+            Err(e) => {
+                error = Some(e.to_string());
+                break;
+            }
+        }
+    }
+    let particles = solver.particles().clone();
+    let model = solver.model().clone();
+    let summary = summarise(&model, &history, &particles);
+    Ok(RunResult {
+        spec: spec.clone(),
+        initial,
+        particles,
+        summary,
+        snapshots,
+        wall: started.elapsed().as_secs_f64(),
+        backend: solver.backend_name(),
+        model,
+        history,
+        error,
+    })
+}
+
+/// Run all specs: side by side on the CPU (each run's loops share the thread pool), one
+/// after the other on a GPU.
+fn run_all(specs: &[RunSpec]) -> Vec<Result<RunResult, String>> {
+    let go = |s: &RunSpec| {
+        let r = run_one(s);
+        match &r {
+            Ok(r) => eprintln!(
+                "  {}: {} steps, {:.0} s{}",
+                s.label,
+                r.steps(),
+                r.wall,
+                r.error
+                    .as_ref()
+                    .map_or(String::new(), |e| format!(", stopped: {e}"))
+            ),
+            Err(e) => eprintln!("  {}: could not start: {e}", s.label),
+        }
+        r
+    };
+    if backend() == Backend::Gpu {
+        specs.iter().map(go).collect()
+    } else {
+        specs.par_iter().map(go).collect()
+    }
+}
+
+fn machine() -> String {
+    let cpu = std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|t| {
+            t.lines()
+                .find(|l| l.starts_with("model name"))
+                .and_then(|l| l.split(':').nth(1))
+                .map(|s| s.trim().to_string())
+        })
+        .unwrap_or_else(|| "unknown CPU".into());
+    format!("{cpu}, {} threads", rayon::current_num_threads())
+}
+
+fn today() -> String {
+    std::process::Command::new("date")
+        .arg("+%Y-%m-%d")
+        .output()
+        .ok()
+        .and_then(|o| String::from_utf8(o.stdout).ok())
+        .map(|s| s.trim().to_string())
+        .unwrap_or_default()
+}
+
+fn relative(measured: f64, expected: f64) -> String {
+    if expected != 0.0 && measured.is_finite() {
+        format!("{:+.0} %", 100.0 * (measured - expected) / expected.abs())
+    } else {
+        "–".into()
+    }
+}
+
+fn mpa(v: f64) -> String {
+    if v.is_finite() {
+        format!("{:.1}", v * 1e-6)
+    } else {
+        "–".into()
+    }
+}
+
+fn um(v: Option<f64>) -> String {
+    v.map_or("–".into(), |v| format!("{:.2}", v * 1e6))
+}
+
+/// Write the report file; figures already written sit next to it.
+fn write_report(dir: &Path, text: &str) -> Result<(), String> {
+    std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    let path = dir.join("report.md");
+    let partial = dir.join("report.md.partial");
+    std::fs::write(&partial, text).map_err(|e| format!("{}: {e}", partial.display()))?;
+    std::fs::rename(&partial, &path).map_err(|e| format!("{}: {e}", path.display()))
+}
+
+fn check(
+    quantity: String,
+    measured: f64,
+    expected: f64,
+    unit: &'static str,
+    tol: f64,
+    r: &RunResult,
+) -> Check {
+    Check {
+        case: "seed",
+        quantity,
+        measured,
+        expected,
+        unit,
+        tolerance: tol,
+        mode: Mode::Relative,
+        particles: r.particles.len(),
+        steps: r.steps(),
+        wall_seconds: r.wall,
+    }
+}
+
+fn failed(case: &'static str, what: &str, e: &str) -> Check {
+    Check {
+        case,
+        quantity: format!("{what}: {e}"),
+        measured: f64::NAN,
+        expected: 0.0,
+        unit: "",
+        tolerance: 0.0,
+        mode: Mode::Relative,
+        particles: 0,
+        steps: 0,
+        wall_seconds: 0.0,
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Seed 000: silk film
+// ---------------------------------------------------------------------------------------------
+
+/// Resolution and cut length of the seed 000 runs.
+fn seed000_size(size: Size) -> (&'static str, &'static str) {
+    match size {
+        Size::Fast => ("0.5e-6", "8e-6"),
+        Size::Full => ("0.25e-6", "14.85e-6"),
+    }
+}
+
+fn silk(label: &str, size: Size, extra: &[String]) -> RunSpec {
+    let (dx, travel) = seed000_size(size);
+    let mut sets = vec![
+        format!("workpiece.spacing={dx}"),
+        format!("kinematics.travel={travel}"),
+    ];
+    sets.extend(extra.iter().cloned());
+    RunSpec::new(label, "silk-orthogonal", sets)
+}
+
+/// Specific cutting force history F_c / (doc x width) over time (s, Pa).
+fn specific_force_history(r: &RunResult) -> Vec<(f64, f64)> {
+    let area = r.model.depth_of_cut * r.model.cut_width;
+    r.history
+        .iter()
+        .map(|h| (h.time, h.tool_force.x / area))
+        .collect()
+}
+
+/// Period (s) of the cutting force over the steady window, resampled every 1 ns.
+fn force_period(r: &RunResult) -> Option<f64> {
+    let t0 = r.summary.window_start;
+    let h: Vec<(f64, f64)> = r
+        .history
+        .iter()
+        .filter(|h| h.time >= t0)
+        .map(|h| (h.time, h.tool_force.x))
+        .collect();
+    let (first, last) = (h.first()?.0, h.last()?.0);
+    let bin = 1e-9;
+    let mut j = 0;
+    let profile: Vec<f64> = (0..((last - first) / bin) as usize)
+        .map(|k| {
+            let t = first + k as f64 * bin;
+            while j + 1 < h.len() && h[j + 1].0 < t {
+                j += 1;
+            }
+            h[j].1
+        })
+        .collect();
+    dominant_period(&profile, bin)
+}
+
+fn picture(
+    r: &RunResult,
+    p: &Particles,
+    time: f64,
+    title: String,
+    field: &str,
+    path: &Path,
+) -> Result<(), String> {
+    let m = &r.model;
+    let tx = m.tool.as_ref().map_or(0.0, |t| t.position.x) + m.spacing;
+    let pos: Vec<(f64, f64)> = p.x.iter().map(|x| (x.x, x.y)).collect();
+    let (values, label, scale): (Vec<f64>, &str, f64) = match field {
+        "von-mises" => (
+            (0..p.len()).map(|i| p.von_mises(i)).collect(),
+            "von Mises (MPa)",
+            1e-6,
+        ),
+        _ => (p.eps_p.clone(), "plastic strain (-)", 1.0),
+    };
+    let hi = match field {
+        "von-mises" => values.iter().copied().fold(0.0, f64::max),
+        _ => 3.0,
+    };
+    // The tool at the picture's time: its position moves at its velocity from the run's end.
+    let tool = m.tool.as_ref().map_or(Vec::new(), |t| {
+        let shift = t.velocity * (time - r.history.last().map_or(time, |h| h.time));
+        let at = t.position + shift;
+        t.mesh
+            .triangles
+            .iter()
+            .map(|tri| {
+                let v = |k: usize| {
+                    let q = at + t.mesh.vertices[tri[k] as usize];
+                    (q.x, q.y)
+                };
+                [v(0), v(1), v(2)]
+            })
+            .collect()
+    });
+    let pic = ParticlePicture {
+        tool,
+        title,
+        field_label: label.into(),
+        positions: &pos,
+        values: &values,
+        range: (0.0, hi.max(1e-12)),
+        print_scale: scale,
+        dx: m.spacing,
+        window: (
+            (tx - 12e-6, tx + 2e-6),
+            (m.surface_y - 4e-6, m.surface_y + 8e-6),
+        ),
+    };
+    write_particles(&pic, path, (760, 620))
+}
+
+/// Seed 000 side by side: the three published forces, the p and D study (Figs. 9-11), the
+/// shear band spacings, and the force oscillation and snapshot sequence of Figs. 14-17.
+/// `study` adds the parameter study (seven more runs).
+pub fn seed000_report(size: Size, out: &Path, study: bool) -> Vec<Check> {
+    let started = Instant::now();
+    let tol = if size == Size::Fast { 1.0 } else { 0.2 };
+    let (dx, travel) = seed000_size(size);
+    let end = travel.parse::<f64>().unwrap_or(14.85e-6) / 6.75;
+    let mut base = silk("Cowper-Symonds p = 7, D = 1140 1/s, 2 um", size, &[]);
+    // Snapshots over the last 0.4 us (about one chip segment at 2 um): Figs. 14-15.
+    base.snapshot_times = (0..6).map(|k| end - 0.4e-6 + k as f64 * 0.08e-6).collect();
+    let mut specs = vec![
+        silk("no rate law, 2 um", size, &["material.law=bilinear".into()]),
+        base,
+        silk(
+            "Cowper-Symonds, 1.5 um",
+            size,
+            &["kinematics.depth_of_cut=1.5e-6".into()],
+        ),
+        silk(
+            "no rate law, 1.5 um",
+            size,
+            &[
+                "material.law=bilinear".into(),
+                "kinematics.depth_of_cut=1.5e-6".into(),
+            ],
+        ),
+    ];
+    let ps = [5.0, 10.0];
+    let ds = [0.1, 10.0, 500.0, 2000.0, 6500.0];
+    if study {
+        for p in ps {
+            specs.push(silk(
+                &format!("p = {p}, D = 1140 1/s"),
+                size,
+                &[format!("material.cs.p={p}")],
+            ));
+        }
+        for d in ds {
+            specs.push(silk(
+                &format!("p = 7, D = {d} 1/s"),
+                size,
+                &[format!("material.cs.d={d}")],
+            ));
+        }
+    }
+    // The artificial stress's share of the force (docs/validation.md): the three published
+    // cases at eps = 0.1, and the CS 2 um case at 0 and 0.05 (the built-in is 0.3).
+    let eps_start = specs.len();
+    let eps_runs: [(&str, &[&str]); 5] = [
+        ("no rate law, 2 um", &["material.law=bilinear"]),
+        ("Cowper-Symonds, 2 um", &[]),
+        (
+            "Cowper-Symonds, 1.5 um",
+            &["kinematics.depth_of_cut=1.5e-6"],
+        ),
+        ("Cowper-Symonds, 2 um", &[]),
+        ("Cowper-Symonds, 2 um", &[]),
+    ];
+    let eps_values = [0.1, 0.1, 0.1, 0.0, 0.05];
+    if study {
+        for ((label, extra), eps) in eps_runs.iter().zip(eps_values) {
+            let mut e: Vec<String> = extra.iter().map(|s| s.to_string()).collect();
+            e.push(format!("solver.artificial_stress={eps}"));
+            specs.push(silk(&format!("{label}, artificial stress {eps}"), size, &e));
+        }
+    }
+    eprintln!(
+        "seed000: {} runs at {} m spacing, {} m of travel",
+        specs.len(),
+        dx,
+        travel
+    );
+    let results = run_all(&specs);
+    let mut checks = Vec::new();
+    for (s, r) in specs.iter().zip(&results) {
+        match r {
+            Err(e) => checks.push(failed("seed000", &s.label, e)),
+            Ok(r) if r.error.is_some() && s.sets.len() <= 3 => checks.push(failed(
+                "seed000",
+                &s.label,
+                &format!("the run stopped: {}", r.error.as_deref().unwrap_or("")),
+            )),
+            _ => {}
+        }
+    }
+    let ok: Vec<Option<&RunResult>> = results.iter().map(|r| r.as_ref().ok()).collect();
+    let fs = |k: usize| ok[k].map_or(f64::NAN, |r| r.summary.specific_cutting_force);
+    let bands: Vec<Option<ChipBands>> = ok
+        .iter()
+        .map(|r| r.and_then(|r| chip_bands(&r.model, &r.initial, &r.particles)))
+        .collect();
+    let spacing = |k: usize| bands[k].as_ref().and_then(|b| b.spacing);
+
+    // Checks against the published simulation.
+    let published = [
+        (0usize, 107.5e6, "no rate law, 2 um (FE-SPH 107.5 MPa)"),
+        (1, 305.1e6, "Cowper-Symonds, 2 um (FE-SPH 305.1 MPa)"),
+        (2, 326.5e6, "Cowper-Symonds, 1.5 um (FE-SPH 326.5 MPa)"),
+    ];
+    for &(k, expected, what) in &published {
+        if let Some(r) = ok[k] {
+            checks.push(Check {
+                case: "seed000",
+                ..check(
+                    format!("specific cutting force, {what}"),
+                    fs(k),
+                    expected,
+                    "Pa",
+                    tol,
+                    r,
+                )
+            });
+        }
+    }
+    if let (Some(r), true) = (ok[1], fs(0).is_finite()) {
+        checks.push(Check {
+            case: "seed000",
+            unit: "",
+            ..check(
+                "rate-law factor F_s(CS) / F_s(no rate) at 2 um (FE-SPH 2.84)".into(),
+                fs(1) / fs(0),
+                305.1 / 107.5,
+                "",
+                if size == Size::Fast { 0.5 } else { 0.2 },
+                r,
+            )
+        });
+    }
+
+    // Figures.
+    let mut figures_failed = Vec::new();
+    let mut fig = |res: Result<(), String>| {
+        if let Err(e) = res {
+            figures_failed.push(e);
+        }
+    };
+    let hist_series: Vec<Series> = (0..4)
+        .filter_map(|k| {
+            ok[k].map(|r| {
+                Series::new(
+                    &r.spec.label,
+                    specific_force_history(r)
+                        .into_iter()
+                        .step_by(20)
+                        .map(|(t, f)| (t * 1e6, f * 1e-6))
+                        .collect(),
+                    Style::Line,
+                )
+            })
+        })
+        .collect();
+    fig(write_plot(
+        &Plot {
+            title: "Specific cutting force against time (seed 000 Fig. 17)".into(),
+            x_label: "time (µs)".into(),
+            y_label: "F_c / (doc × 1.6 µm) (MPa)".into(),
+            log_x: false,
+            series: hist_series,
+        },
+        &out.join("force-history.png"),
+        (900, 520),
+    ));
+    if let Some(r) = ok[1] {
+        for (k, (t, p)) in r.snapshots.iter().enumerate() {
+            for field in ["plastic-strain", "von-mises"] {
+                fig(picture(
+                    r,
+                    p,
+                    *t,
+                    format!("CS 2 µm, t = {:.3} µs", t * 1e6),
+                    field,
+                    &out.join(format!("snapshot-{field}-{k}.png")),
+                ));
+            }
+        }
+    }
+    for (k, r) in ok.iter().enumerate() {
+        if let Some(r) = r {
+            fig(picture(
+                r,
+                &r.particles,
+                r.history.last().map_or(0.0, |h| h.time),
+                format!("{} (end)", r.spec.label),
+                "plastic-strain",
+                &out.join(format!("chip-{k:02}.png")),
+            ));
+        }
+    }
+    let study_start = 4;
+    if study {
+        let p_series: Vec<(f64, f64)> = [(5.0, study_start), (7.0, 1), (10.0, study_start + 1)]
+            .iter()
+            .map(|&(p, k)| (p, fs(k) * 1e-6))
+            .collect();
+        fig(write_plot(
+            &Plot {
+                title: "F_s against p, D = 1140 1/s (seed 000 Fig. 9)".into(),
+                x_label: "Cowper-Symonds p (-)".into(),
+                y_label: "specific cutting force (MPa)".into(),
+                log_x: false,
+                series: vec![
+                    Series::new("swarf", p_series, Style::LinePoints),
+                    Series::new("FE-SPH, p = 7", vec![(7.0, 305.1)], Style::Points),
+                ],
+            },
+            &out.join("study-p.png"),
+            (700, 480),
+        ));
+        let mut d_pts: Vec<(f64, f64)> = ds
+            .iter()
+            .enumerate()
+            .map(|(j, &d)| (d, fs(study_start + ps.len() + j) * 1e-6))
+            .collect();
+        d_pts.push((1140.0, fs(1) * 1e-6));
+        d_pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+        fig(write_plot(
+            &Plot {
+                title: "F_s against D, p = 7 (seed 000 Fig. 9)".into(),
+                x_label: "Cowper-Symonds D (1/s)".into(),
+                y_label: "specific cutting force (MPa)".into(),
+                log_x: true,
+                series: vec![
+                    Series::new("swarf", d_pts, Style::LinePoints),
+                    Series::new("FE-SPH, D = 1140 1/s", vec![(1140.0, 305.1)], Style::Points),
+                ],
+            },
+            &out.join("study-d.png"),
+            (700, 480),
+        ));
+    }
+    for (k, b) in bands.iter().enumerate() {
+        if let (Some(b), Some(r)) = (b, ok[k]) {
+            fig(write_plot(
+                &Plot {
+                    title: format!("Plastic strain along the chip: {}", r.spec.label),
+                    x_label: "distance along the chip's mid-thickness line (µm)".into(),
+                    y_label: "equivalent plastic strain (-)".into(),
+                    log_x: false,
+                    series: vec![Series::new(
+                        "mid-thickness line",
+                        b.line.iter().map(|&(s, e)| (s * 1e6, e)).collect(),
+                        Style::Line,
+                    )],
+                },
+                &out.join(format!("bands-{k:02}.png")),
+                (760, 420),
+            ));
+        }
+    }
+
+    // Report.
+    let mut md = String::new();
+    let _ =
+        writeln!(
+        md,
+        "# Seed 000 side by side ({} size)\n\nWritten by `swarf validate seed000 --size {}` on {} \
+         ({}, {} back end), {:.0} s in all. Plane strain, {} m spacing, {} m of tool travel at \
+         6.75 m/s, 1.6 µm width (seed 000's slab with symmetry planes on both faces is plane \
+         strain too). Each run by hand: the command in the last table.\n",
+        if size == Size::Fast { "fast" } else { "full" },
+        if size == Size::Fast { "fast" } else { "full" },
+        today(),
+        machine(),
+        ok.iter().flatten().next().map_or("cpu".into(), |r| r.backend.clone()),
+        started.elapsed().as_secs_f64(),
+        dx,
+        travel
+    );
+    let _ = writeln!(md, "## Specific cutting force\n\n| case | swarf F_s (MPa) | FE-SPH (MPa) | difference | measured (1.35 m/s, MPa) |\n|---|---|---|---|---|");
+    let exp = [(107.5, 529.6), (305.1, 529.6), (326.5, 640.2)];
+    for k in 0..3 {
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {} | {} |",
+            specs[k].label,
+            mpa(fs(k)),
+            exp[k].0,
+            relative(fs(k) * 1e-6, exp[k].0),
+            exp[k].1
+        );
+    }
+    let _ = writeln!(
+        md,
+        "| no rate law, 1.5 um | {} | – | – | 640.2 |\n\nRate-law factor at 2 µm: swarf {:.2}, FE-SPH 2.84.\n\n![force history](force-history.png)\n",
+        mpa(fs(3)),
+        fs(1) / fs(0)
+    );
+    let _ = writeln!(md, "## Shear bands and chip morphology\n\nSpacing: the plastic strain along the material line that started at the uncut layer's mid-depth, against distance along that line in the chip (root to free end); the first autocorrelation peak is the spacing (`sim::analysis::chip_bands`; checked on hand-made chips of known spacing, 1.3 and 2.1 µm, within 5 %). Contrast (P90 − P10)/P50 of that strain; pieces: connected parts of the chip. Force period: the first autocorrelation peak of F_c over the second half of the cut; v × period is the uncut length per segment.\n\n| run | F_s (MPa) | spacing (µm) | seed 000 (µm) | contrast | pieces | morphology | force period (ns) | v × period (µm) |\n|---|---|---|---|---|---|---|---|---|");
+    let published_spacing = ["< 1.8", "> 2.1", "> 1.7", "< 1.3"];
+    for (k, r) in ok.iter().enumerate() {
+        let Some(r) = r else { continue };
+        let b = bands[k].clone().unwrap_or_default();
+        let per = force_period(r);
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {} | {:.2} | {} | {} | {} | {} |",
+            r.spec.label,
+            mpa(fs(k)),
+            um(spacing(k)),
+            published_spacing.get(k).copied().unwrap_or("–"),
+            b.contrast,
+            b.pieces,
+            if bands[k].is_some() {
+                b.morphology()
+            } else {
+                "no chip"
+            },
+            per.map_or("–".into(), |p| format!("{:.0}", p * 1e9)),
+            per.map_or("–".into(), |p| format!("{:.2}", p * 6.75 * 1e6)),
+        );
+    }
+    let _ = writeln!(
+        md,
+        "\nMeasured in the experiments: 2.4 µm (2 µm) and 2.1 µm (1.5 µm).\n"
+    );
+    if study {
+        let _ = writeln!(md, "## Artificial stress (Gray-Monaghan eps; built-in 0.3)\n\n| run | eps | F_s (MPa) | FE-SPH (MPa) | difference | spread of F_c | morphology |\n|---|---|---|---|---|---|---|");
+        let base_of = [0usize, 1, 2, 1, 1];
+        for (j, &eps) in eps_values.iter().enumerate() {
+            let k = eps_start + j;
+            let Some(r) = ok[k] else { continue };
+            let published = [107.5, 305.1, 326.5][base_of[j]];
+            let _ = writeln!(
+                md,
+                "| {} | {eps} | {} | {published} | {} | {:.0} % | {} |",
+                r.spec.label,
+                mpa(fs(k)),
+                relative(fs(k) * 1e-6, published),
+                100.0 * r.summary.cutting_force_spread,
+                bands[k].as_ref().map_or("no chip", |b| b.morphology()),
+            );
+        }
+        for k in 0..3 {
+            if let Some(r) = ok[k] {
+                let _ = writeln!(
+                    md,
+                    "| {} | 0.3 | {} | {} | {} | {:.0} % | {} |",
+                    r.spec.label,
+                    mpa(fs(k)),
+                    [107.5, 305.1, 326.5][k],
+                    relative(fs(k) * 1e-6, [107.5, 305.1, 326.5][k]),
+                    100.0 * r.summary.cutting_force_spread,
+                    bands[k].as_ref().map_or("no chip", |b| b.morphology()),
+                );
+            }
+        }
+        let _ = writeln!(md);
+    }
+    if study {
+        let _ = writeln!(md, "## Parameter study (Figs. 9-11)\n\n![F_s against p](study-p.png) ![F_s against D](study-d.png)\n\nChips at the end of each run, coloured by plastic strain (0 to 3):\n");
+    } else {
+        let _ = writeln!(md, "## Chips at the end of each run\n");
+    }
+    for (k, r) in ok.iter().enumerate() {
+        if let Some(r) = r {
+            let _ = writeln!(
+                md,
+                "- {}: ![chip {k}](chip-{k:02}.png) ![strain along the chip](bands-{k:02}.png)",
+                r.spec.label
+            );
+        }
+    }
+    if let Some(r) = ok[1] {
+        let _ = writeln!(md, "\n## Snapshot sequence, Cowper-Symonds 2 µm (Figs. 14-15)\n\nPlastic strain, then von Mises stress, every 0.08 µs over the last 0.4 µs:\n");
+        for k in 0..r.snapshots.len() {
+            let _ = write!(md, "![](snapshot-plastic-strain-{k}.png) ");
+        }
+        let _ = writeln!(md, "\n");
+        for k in 0..r.snapshots.len() {
+            let _ = write!(md, "![](snapshot-von-mises-{k}.png) ");
+        }
+        let _ = writeln!(md, "\n");
+    }
+    let _ = writeln!(md, "## Runs\n\n| run | particles | steps | wall (s) | outcome | command |\n|---|---|---|---|---|---|");
+    for (s, r) in specs.iter().zip(&results) {
+        match r {
+            Ok(r) => {
+                let _ = writeln!(
+                    md,
+                    "| {} | {} | {} | {:.0} | {} | `{}` |",
+                    s.label,
+                    r.particles.len(),
+                    r.steps(),
+                    r.wall,
+                    r.error.as_deref().unwrap_or("completed"),
+                    s.command()
+                );
+            }
+            Err(e) => {
+                let _ = writeln!(md, "| {} | – | – | – | {e} | `{}` |", s.label, s.command());
+            }
+        }
+    }
+    let _ = writeln!(md, "\n## Checks\n");
+    for c in &checks {
+        let _ = writeln!(md, "- {}", c.line());
+    }
+    for e in &figures_failed {
+        checks.push(failed("seed000", "figure", e));
+    }
+    if let Err(e) = write_report(out, &md) {
+        checks.push(failed("seed000", "report", &e));
+    }
+    checks
+}
+
+// ---------------------------------------------------------------------------------------------
+// Seed 001: silicon scratch
+// ---------------------------------------------------------------------------------------------
+
+/// Seed 001's published simulation (Table 3): depth of cut (m), |F_c|, F_n (N), peak
+/// temperature (K), residual depth (m).
+pub const SEED001_TABLE3: [(f64, f64, f64, f64, f64); 4] = [
+    (200e-9, 0.009, 0.030, 310.0, 10e-9),
+    (500e-9, 0.071, 0.196, 1100.0, 100e-9),
+    (1000e-9, 0.121, 0.295, 1700.0, 800e-9),
+    (1500e-9, 0.152, 0.322, 1700.0, 1300e-9),
+];
+
+/// Seed 001's experiments (Table 1): residual depth (m), F_n, |F_c| (N), peak values.
+pub const SEED001_TABLE1: [(f64, f64, f64); 20] = [
+    (0.55e-6, 0.129, 0.071),
+    (0.54e-6, 0.153, 0.059),
+    (0.62e-6, 0.168, 0.068),
+    (0.99e-6, 0.218, 0.079),
+    (1.42e-6, 0.337, 0.142),
+    (1.48e-6, 0.440, 0.174),
+    (1.86e-6, 0.548, 0.197),
+    (1.94e-6, 0.575, 0.205),
+    (2.09e-6, 0.665, 0.230),
+    (2.26e-6, 0.706, 0.248),
+    (2.38e-6, 0.771, 0.256),
+    (2.50e-6, 0.835, 0.275),
+    (2.44e-6, 0.896, 0.277),
+    (2.65e-6, 0.984, 0.315),
+    (2.49e-6, 1.402, 0.370),
+    (2.24e-6, 1.292, 0.392),
+    (2.19e-6, 1.523, 0.376),
+    (2.02e-6, 1.666, 0.371),
+    (1.62e-6, 1.985, 0.400),
+    (1.85e-6, 2.350, 0.457),
+];
+
+/// The grain-scratch runs of a size. Full is seed 001's own discretisation (0.333 um, 40 x 40
+/// x 6 um, 27 um of travel: ~260 000 particles, a GPU job). Fast is a 1 um smoke size on a
+/// block shortened and narrowed to what the grain needs: 27 um of travel (seed 001's) lets the
+/// grain (18 um long) clear a stretch of groove on a 28 um block; 32 um covers the engaged
+/// width at 1.5 um (28 um); 3 um deep.
+fn seed001_spec(size: Size, depth: f64) -> RunSpec {
+    let sets = match size {
+        Size::Full => vec![
+            "workpiece.spacing=0.3333e-6".into(),
+            "workpiece.size=[40e-6, 6e-6, 40e-6]".into(),
+            "kinematics.travel=27e-6".into(),
+        ],
+        Size::Fast => vec![
+            "workpiece.spacing=1e-6".into(),
+            "workpiece.size=[28e-6, 3e-6, 32e-6]".into(),
+            "kinematics.travel=27e-6".into(),
+        ],
+    };
+    let mut sets: Vec<String> = sets;
+    sets.push(format!("kinematics.depth_of_cut={depth:e}"));
+    RunSpec::new(
+        &format!("depth of cut {:.0} nm", depth * 1e9),
+        "grain-scratch",
+        sets,
+    )
+}
+
+/// Seed 001 side by side at the given depths of cut (m): forces, peak temperature, residual
+/// depth and recovery, peak pressure and von Mises stress against Table 3, and the forces
+/// against residual depth with the experiments of Table 1 (Fig. 13).
+pub fn seed001_report(size: Size, out: &Path, depths: &[f64]) -> Vec<Check> {
+    let started = Instant::now();
+    let specs: Vec<RunSpec> = depths.iter().map(|&d| seed001_spec(size, d)).collect();
+    eprintln!("seed001: {} runs", specs.len());
+    let results = run_all(&specs);
+    let mut checks = Vec::new();
+    let published = |d: f64| {
+        SEED001_TABLE3
+            .iter()
+            .find(|r| (r.0 - d).abs() < 1e-9)
+            .copied()
+    };
+    let mut md = String::new();
+    let _ = writeln!(
+        md,
+        "# Seed 001 side by side ({} size)\n\nWritten by `swarf validate seed001 --size {}` on {} ({}), {:.0} s in all. \
+         The built-in grain-scratch scenario: the Alicona grain (assets/grains/grain-trapezoid.al3d, meshed by swarf), \
+         Johnson-Cook silicon of seed 001 Table 2, 10 m/s, mu = 0.3. Forces are means over the second half of the \
+         travel (steady), peaks over the whole run; seed 001's cutting force is negative by their sign convention, \
+         magnitudes here.\n",
+        if size == Size::Fast { "fast" } else { "full" },
+        if size == Size::Fast { "fast" } else { "full" },
+        today(),
+        machine(),
+        started.elapsed().as_secs_f64(),
+    );
+    let _ = writeln!(md, "| depth of cut (nm) | F_c swarf (N) | F_c seed 001 (N) | diff | F_n swarf (N) | F_n seed 001 (N) | diff | peak F_c / F_n (N) | T_max swarf / seed 001 (K) | residual depth swarf / seed 001 (nm) | recovery (nm) | peak pressure (GPa) | peak von Mises (GPa) |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    let tol = if size == Size::Fast {
+        f64::INFINITY
+    } else {
+        0.25
+    };
+    let mut fc_pts = Vec::new();
+    let mut fn_pts = Vec::new();
+    let mut fig13_c = Vec::new();
+    let mut fig13_n = Vec::new();
+    let mut hist = Vec::new();
+    for (spec, r) in specs.iter().zip(&results) {
+        let d = spec
+            .sets
+            .iter()
+            .find_map(|s| s.strip_prefix("kinematics.depth_of_cut="))
+            .and_then(|v| v.parse::<f64>().ok())
+            .unwrap_or(f64::NAN);
+        let r = match r {
+            Ok(r) => r,
+            Err(e) => {
+                checks.push(failed("seed001", &spec.label, e));
+                continue;
+            }
+        };
+        if let Some(e) = &r.error {
+            checks.push(failed(
+                "seed001",
+                &spec.label,
+                &format!("the run stopped: {e}"),
+            ));
+        }
+        let s = &r.summary;
+        let peak_c = r.history.iter().map(|h| h.tool_force.x).fold(0.0, f64::max);
+        let peak_n = r.history.iter().map(|h| h.tool_force.y).fold(0.0, f64::max);
+        let pubrow = published(d);
+        let nm = |v: Option<f64>| v.map_or("–".into(), |v| format!("{:.0}", v * 1e9));
+        let _ = writeln!(
+            md,
+            "| {:.0} | {:.4} | {} | {} | {:.4} | {} | {} | {:.3} / {:.3} | {:.0} / {} | {} / {} | {} | {:.1} | {:.1} |",
+            d * 1e9,
+            s.cutting_force,
+            pubrow.map_or("–".into(), |p| format!("{:.3}", p.1)),
+            pubrow.map_or("–".into(), |p| relative(s.cutting_force, p.1)),
+            s.normal_force,
+            pubrow.map_or("–".into(), |p| format!("{:.3}", p.2)),
+            pubrow.map_or("–".into(), |p| relative(s.normal_force, p.2)),
+            peak_c,
+            peak_n,
+            s.peak_temperature,
+            pubrow.map_or("–".into(), |p| format!("{:.0}", p.3)),
+            nm(s.residual_depth),
+            pubrow.map_or("–".into(), |p| format!("{:.0}", p.4 * 1e9)),
+            nm(s.elastic_recovery),
+            s.peak_pressure * 1e-9,
+            s.peak_von_mises * 1e-9,
+        );
+        fc_pts.push((d * 1e9, s.cutting_force));
+        fn_pts.push((d * 1e9, s.normal_force));
+        if let Some(res) = s.residual_depth {
+            fig13_c.push((res * 1e6, s.cutting_force));
+            fig13_n.push((res * 1e6, s.normal_force));
+        }
+        hist.push(Series::new(
+            format!("F_n, {:.0} nm", d * 1e9),
+            r.history
+                .iter()
+                .step_by(50)
+                .map(|h| (h.time * 1e6, h.tool_force.y))
+                .collect(),
+            Style::Line,
+        ));
+        if let Some(p) = pubrow {
+            checks.push(Check {
+                case: "seed001",
+                ..check(
+                    format!("cutting force at {:.0} nm (seed 001: {} N)", d * 1e9, p.1),
+                    s.cutting_force,
+                    p.1,
+                    "N",
+                    tol,
+                    r,
+                )
+            });
+            checks.push(Check {
+                case: "seed001",
+                ..check(
+                    format!("normal force at {:.0} nm (seed 001: {} N)", d * 1e9, p.2),
+                    s.normal_force,
+                    p.2,
+                    "N",
+                    tol,
+                    r,
+                )
+            });
+        }
+        // Smoke bounds that hold at any resolution: the grain pushes the material down and
+        // forward, and a groove is left behind it.
+        for (what, v) in [
+            ("normal force is positive", s.normal_force),
+            ("cutting force is positive", s.cutting_force),
+            ("peak pressure is positive", s.peak_pressure),
+        ] {
+            let mut c = check(format!("{what} at {:.0} nm", d * 1e9), v, 0.0, "", 0.0, r);
+            c.case = "seed001";
+            c.mode = Mode::AtLeast;
+            checks.push(c);
+        }
+        let mut g = check(
+            format!("a groove is measured behind the grain at {:.0} nm", d * 1e9),
+            if s.residual_depth.is_some() { 1.0 } else { 0.0 },
+            1.0,
+            "",
+            0.0,
+            r,
+        );
+        g.case = "seed001";
+        g.mode = Mode::AtLeast;
+        checks.push(g);
+    }
+    let mut figures_failed = Vec::new();
+    let mut fig = |res: Result<(), String>| {
+        if let Err(e) = res {
+            figures_failed.push(e);
+        }
+    };
+    let t3 = |k: usize| -> Vec<(f64, f64)> {
+        SEED001_TABLE3
+            .iter()
+            .map(|r| (r.0 * 1e9, if k == 1 { r.1 } else { r.2 }))
+            .collect()
+    };
+    fig(write_plot(
+        &Plot {
+            title: "Forces against depth of cut (seed 001 Table 3)".into(),
+            x_label: "depth of cut (nm)".into(),
+            y_label: "force (N)".into(),
+            log_x: false,
+            series: vec![
+                Series::new("F_c swarf", fc_pts, Style::LinePoints),
+                Series::new("F_c seed 001 SPH", t3(1), Style::LinePoints),
+                Series::new("F_n swarf", fn_pts, Style::LinePoints),
+                Series::new("F_n seed 001 SPH", t3(2), Style::LinePoints),
+            ],
+        },
+        &out.join("forces-depth.png"),
+        (800, 520),
+    ));
+    fig(write_plot(
+        &Plot {
+            title: "Forces against residual depth (seed 001 Fig. 13)".into(),
+            x_label: "residual depth (µm)".into(),
+            y_label: "force (N)".into(),
+            log_x: false,
+            series: vec![
+                Series::new("F_c swarf", fig13_c, Style::Points),
+                Series::new(
+                    "F_c experiments",
+                    SEED001_TABLE1.iter().map(|r| (r.0 * 1e6, r.2)).collect(),
+                    Style::Points,
+                ),
+                Series::new("F_n swarf", fig13_n, Style::Points),
+                Series::new(
+                    "F_n experiments",
+                    SEED001_TABLE1.iter().map(|r| (r.0 * 1e6, r.1)).collect(),
+                    Style::Points,
+                ),
+                Series::new(
+                    "F_c seed 001 SPH",
+                    SEED001_TABLE3.iter().map(|r| (r.4 * 1e6, r.1)).collect(),
+                    Style::Points,
+                ),
+                Series::new(
+                    "F_n seed 001 SPH",
+                    SEED001_TABLE3.iter().map(|r| (r.4 * 1e6, r.2)).collect(),
+                    Style::Points,
+                ),
+            ],
+        },
+        &out.join("fig13.png"),
+        (800, 520),
+    ));
+    fig(write_plot(
+        &Plot {
+            title: "Normal force against time (seed 001 Fig. 14)".into(),
+            x_label: "time (µs)".into(),
+            y_label: "normal force (N)".into(),
+            log_x: false,
+            series: hist,
+        },
+        &out.join("force-history.png"),
+        (800, 480),
+    ));
+    let _ = writeln!(md, "\nSeed 001's simulation: peak hydrostatic pressure about 4 GPa at 200 nm and 13 GPa at 500 nm; peak von Mises stress about 5.5 GPa at 200 nm and 10-11 GPa beyond.\n\n![forces against depth](forces-depth.png) ![Fig. 13](fig13.png) ![history](force-history.png)\n\n## Runs\n\n| run | particles | steps | wall (s) | back end | outcome | command |\n|---|---|---|---|---|---|---|");
+    for (s, r) in specs.iter().zip(&results) {
+        match r {
+            Ok(r) => {
+                let _ = writeln!(
+                    md,
+                    "| {} | {} | {} | {:.0} | {} | {} | `{}` |",
+                    s.label,
+                    r.particles.len(),
+                    r.steps(),
+                    r.wall,
+                    r.backend,
+                    r.error.as_deref().unwrap_or("completed"),
+                    s.command()
+                );
+            }
+            Err(e) => {
+                let _ = writeln!(
+                    md,
+                    "| {} | – | – | – | – | {e} | `{}` |",
+                    s.label,
+                    s.command()
+                );
+            }
+        }
+    }
+    let _ = writeln!(md, "\n## Checks\n");
+    for c in &checks {
+        let _ = writeln!(md, "- {}", c.line());
+    }
+    for e in &figures_failed {
+        checks.push(failed("seed001", "figure", e));
+    }
+    if let Err(e) = write_report(out, &md) {
+        checks.push(failed("seed001", "report", &e));
+    }
+    checks
+}
+
+/// Default report folder of a seed case: docs/validation/<case>-<size>.
+pub fn default_out(case: &str, size: Size) -> PathBuf {
+    PathBuf::from("docs/validation").join(format!(
+        "{case}-{}",
+        if size == Size::Fast { "fast" } else { "full" }
+    ))
+}
