@@ -566,7 +566,10 @@ tangent_modulus = {et}
 beta = 1.0
 [thermal]
 enabled = true
-taylor_quinney = 0.9"#
+taylor_quinney = 0.9
+[solver]
+# Mass-scaled on purpose: the heating must follow the real heat capacity (docs/physics.md).
+mass_scaling = 25.0"#
     );
     let (solver, started) = platen_compression(size, "heating", &material);
     let mass_scaling = solver.model.scenario.solver.mass_scaling;
