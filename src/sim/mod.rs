@@ -68,7 +68,7 @@ pub enum SimError {
         y: f64,
         z: f64,
     },
-    #[error("step {step}, t = {time:.4e} s: total energy {energy:.4e} J exceeds the energy put in ({input:.4e} J) by more than 50 %; likely cause: numerical instability (lower solver.cfl, enable solver.artificial_stress)")]
+    #[error("step {step}, t = {time:.4e} s: total energy {energy:.4e} J exceeds the energy put in ({input:.4e} J) by more than 50 %; likely cause: numerical instability (lower solver.cfl, enable solver.artificial_stress) or energy made by XSPH (set solver.xsph = 0)")]
     EnergyGrowth {
         step: u64,
         time: f64,
