@@ -64,7 +64,8 @@ const CASES: &[(&str, Case)] = &[
     ),
 ];
 
-fn machine() -> String {
+/// The CPU's model name and logical core count, for reports.
+pub fn machine() -> String {
     let cpu = std::fs::read_to_string("/proc/cpuinfo")
         .ok()
         .and_then(|s| {

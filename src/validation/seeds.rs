@@ -148,16 +148,7 @@ fn run_all(specs: &[RunSpec]) -> Vec<Result<RunResult, String>> {
 }
 
 fn machine() -> String {
-    let cpu = std::fs::read_to_string("/proc/cpuinfo")
-        .ok()
-        .and_then(|t| {
-            t.lines()
-                .find(|l| l.starts_with("model name"))
-                .and_then(|l| l.split(':').nth(1))
-                .map(|s| s.trim().to_string())
-        })
-        .unwrap_or_else(|| "unknown CPU".into());
-    format!("{cpu}, {} threads", rayon::current_num_threads())
+    crate::bench::machine()
 }
 
 fn today() -> String {
@@ -188,6 +179,57 @@ fn mpa(v: f64) -> String {
 
 fn um(v: Option<f64>) -> String {
     v.map_or("–".into(), |v| format!("{:.2}", v * 1e6))
+}
+
+/// The table of runs: size, steps, wall time, back end, outcome and the command to repeat it.
+fn runs_table(md: &mut String, specs: &[RunSpec], results: &[Result<RunResult, String>]) {
+    let _ = writeln!(
+        md,
+        "| run | particles | steps | wall (s) | back end | outcome | command |\n|---|---|---|---|---|---|---|"
+    );
+    for (s, r) in specs.iter().zip(results) {
+        let _ = match r {
+            Ok(r) => writeln!(
+                md,
+                "| {} | {} | {} | {:.0} | {} | {} | `{}` |",
+                s.label,
+                r.particles.len(),
+                r.steps(),
+                r.wall,
+                r.backend,
+                r.error.as_deref().unwrap_or("completed"),
+                s.command()
+            ),
+            Err(e) => writeln!(
+                md,
+                "| {} | – | – | – | – | {e} | `{}` |",
+                s.label,
+                s.command()
+            ),
+        };
+    }
+}
+
+/// List the checks at the end of the report, add failed figures as failed checks, and write
+/// the report next to its figures.
+fn finish_report(
+    case: &'static str,
+    out: &Path,
+    mut md: String,
+    mut checks: Vec<Check>,
+    figures_failed: Vec<String>,
+) -> Vec<Check> {
+    let _ = writeln!(md, "\n## Checks\n");
+    for c in &checks {
+        let _ = writeln!(md, "- {}", c.line());
+    }
+    for e in &figures_failed {
+        checks.push(failed(case, "figure", e));
+    }
+    if let Err(e) = write_report(out, &md) {
+        checks.push(failed(case, "report", &e));
+    }
+    checks
 }
 
 /// Write the report file; figures already written sit next to it.
@@ -345,6 +387,31 @@ fn picture(
         ),
     };
     write_particles(&pic, path, (760, 620))
+}
+
+/// F_s (MPa) of the parameter study against one parameter, with seed 000's point.
+fn study_plot(
+    title: &str,
+    x_label: &str,
+    log_x: bool,
+    points: Vec<(f64, f64)>,
+    published: (&str, (f64, f64)),
+    path: &Path,
+) -> Result<(), String> {
+    write_plot(
+        &Plot {
+            title: title.into(),
+            x_label: x_label.into(),
+            y_label: "specific cutting force (MPa)".into(),
+            log_x,
+            series: vec![
+                Series::new("swarf", points, Style::LinePoints),
+                Series::new(published.0, vec![published.1], Style::Points),
+            ],
+        },
+        path,
+        (700, 480),
+    )
 }
 
 /// Seed 000 side by side: the three published forces, the p and D study (Figs. 9-11), the
@@ -542,19 +609,13 @@ pub fn seed000_report(size: Size, out: &Path, study: bool) -> Vec<Check> {
             .iter()
             .map(|&(p, k)| (p, fs(k) * 1e-6))
             .collect();
-        fig(write_plot(
-            &Plot {
-                title: "F_s against p, D = 1140 1/s (seed 000 Fig. 9)".into(),
-                x_label: "Cowper-Symonds p (-)".into(),
-                y_label: "specific cutting force (MPa)".into(),
-                log_x: false,
-                series: vec![
-                    Series::new("swarf", p_series, Style::LinePoints),
-                    Series::new("FE-SPH, p = 7", vec![(7.0, 305.1)], Style::Points),
-                ],
-            },
+        fig(study_plot(
+            "F_s against p, D = 1140 1/s (seed 000 Fig. 9)",
+            "Cowper-Symonds p (-)",
+            false,
+            p_series,
+            ("FE-SPH, p = 7", (7.0, 305.1)),
             &out.join("study-p.png"),
-            (700, 480),
         ));
         let mut d_pts: Vec<(f64, f64)> = ds
             .iter()
@@ -563,19 +624,13 @@ pub fn seed000_report(size: Size, out: &Path, study: bool) -> Vec<Check> {
             .collect();
         d_pts.push((1140.0, fs(1) * 1e-6));
         d_pts.sort_by(|a, b| a.0.total_cmp(&b.0));
-        fig(write_plot(
-            &Plot {
-                title: "F_s against D, p = 7 (seed 000 Fig. 9)".into(),
-                x_label: "Cowper-Symonds D (1/s)".into(),
-                y_label: "specific cutting force (MPa)".into(),
-                log_x: true,
-                series: vec![
-                    Series::new("swarf", d_pts, Style::LinePoints),
-                    Series::new("FE-SPH, D = 1140 1/s", vec![(1140.0, 305.1)], Style::Points),
-                ],
-            },
+        fig(study_plot(
+            "F_s against D, p = 7 (seed 000 Fig. 9)",
+            "Cowper-Symonds D (1/s)",
+            true,
+            d_pts,
+            ("FE-SPH, D = 1140 1/s", (1140.0, 305.1)),
             &out.join("study-d.png"),
-            (700, 480),
         ));
     }
     for (k, b) in bands.iter().enumerate() {
@@ -721,37 +776,9 @@ pub fn seed000_report(size: Size, out: &Path, study: bool) -> Vec<Check> {
         }
         let _ = writeln!(md, "\n");
     }
-    let _ = writeln!(md, "## Runs\n\n| run | particles | steps | wall (s) | outcome | command |\n|---|---|---|---|---|---|");
-    for (s, r) in specs.iter().zip(&results) {
-        match r {
-            Ok(r) => {
-                let _ = writeln!(
-                    md,
-                    "| {} | {} | {} | {:.0} | {} | `{}` |",
-                    s.label,
-                    r.particles.len(),
-                    r.steps(),
-                    r.wall,
-                    r.error.as_deref().unwrap_or("completed"),
-                    s.command()
-                );
-            }
-            Err(e) => {
-                let _ = writeln!(md, "| {} | – | – | – | {e} | `{}` |", s.label, s.command());
-            }
-        }
-    }
-    let _ = writeln!(md, "\n## Checks\n");
-    for c in &checks {
-        let _ = writeln!(md, "- {}", c.line());
-    }
-    for e in &figures_failed {
-        checks.push(failed("seed000", "figure", e));
-    }
-    if let Err(e) = write_report(out, &md) {
-        checks.push(failed("seed000", "report", &e));
-    }
-    checks
+    let _ = writeln!(md, "## Runs\n");
+    runs_table(&mut md, &specs, &results);
+    finish_report("seed000", out, md, checks, figures_failed)
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -1040,43 +1067,9 @@ pub fn seed001_report(size: Size, out: &Path, depths: &[f64]) -> Vec<Check> {
         &out.join("force-history.png"),
         (800, 480),
     ));
-    let _ = writeln!(md, "\nSeed 001's simulation: peak hydrostatic pressure about 4 GPa at 200 nm and 13 GPa at 500 nm; peak von Mises stress about 5.5 GPa at 200 nm and 10-11 GPa beyond.\n\n![forces against depth](forces-depth.png) ![Fig. 13](fig13.png) ![history](force-history.png)\n\n## Runs\n\n| run | particles | steps | wall (s) | back end | outcome | command |\n|---|---|---|---|---|---|---|");
-    for (s, r) in specs.iter().zip(&results) {
-        match r {
-            Ok(r) => {
-                let _ = writeln!(
-                    md,
-                    "| {} | {} | {} | {:.0} | {} | {} | `{}` |",
-                    s.label,
-                    r.particles.len(),
-                    r.steps(),
-                    r.wall,
-                    r.backend,
-                    r.error.as_deref().unwrap_or("completed"),
-                    s.command()
-                );
-            }
-            Err(e) => {
-                let _ = writeln!(
-                    md,
-                    "| {} | – | – | – | – | {e} | `{}` |",
-                    s.label,
-                    s.command()
-                );
-            }
-        }
-    }
-    let _ = writeln!(md, "\n## Checks\n");
-    for c in &checks {
-        let _ = writeln!(md, "- {}", c.line());
-    }
-    for e in &figures_failed {
-        checks.push(failed("seed001", "figure", e));
-    }
-    if let Err(e) = write_report(out, &md) {
-        checks.push(failed("seed001", "report", &e));
-    }
-    checks
+    let _ = writeln!(md, "\nSeed 001's simulation: peak hydrostatic pressure about 4 GPa at 200 nm and 13 GPa at 500 nm; peak von Mises stress about 5.5 GPa at 200 nm and 10-11 GPa beyond.\n\n![forces against depth](forces-depth.png) ![Fig. 13](fig13.png) ![history](force-history.png)\n\n## Runs\n");
+    runs_table(&mut md, &specs, &results);
+    finish_report("seed001", out, md, checks, figures_failed)
 }
 
 /// Default report folder of a seed case: docs/validation/<case>-<size>.
