@@ -23,6 +23,8 @@ pub enum RunError {
 pub struct RunReport {
     pub summary: Summary,
     pub history: Vec<StepStats>,
+    /// Particles thrown out of the domain and frozen at its edge.
+    pub ejected: u64,
     pub steps: u64,
     pub particles: usize,
     pub wall_seconds: f64,
@@ -199,6 +201,7 @@ pub fn run(
     Ok(RunReport {
         summary,
         steps: solver.steps_done(),
+        ejected: solver.ejected(),
         particles: n,
         wall_seconds: started.elapsed().as_secs_f64(),
         history,
@@ -228,7 +231,8 @@ pub fn format_summary(r: &RunReport) -> String {
          peak von Mises stress: {:.1} MPa\n\
          peak pressure: {:.1} MPa\n\
          groove residual depth: {}\n\
-         elastic recovery (engaged minus residual depth): {}",
+         elastic recovery (engaged minus residual depth): {}\n\
+         particles ejected from the domain (frozen at its edge as debris): {}",
         r.particles,
         r.steps,
         r.wall_seconds,
@@ -247,5 +251,6 @@ pub fn format_summary(r: &RunReport) -> String {
         s.peak_pressure / 1e6,
         opt(s.residual_depth, 1e6, "um"),
         opt(s.elastic_recovery, 1e6, "um"),
+        r.ejected,
     )
 }

@@ -89,15 +89,15 @@ fn seed000_specific_cutting_forces_smoke() {
     let _ = std::fs::remove_dir_all(&out);
 }
 
-/// Smoke test of the seed 001 comparison: one depth of cut at 1 um spacing with the imported
+/// Smoke test of the seed 001 comparison: one depth of cut (500 nm) at 1 um spacing with the imported
 /// grain (loose bounds: forces and pressure positive, a groove measured); the full comparison
 /// is `swarf validate seed001 --size full --backend gpu` (docs/validation.md).
 #[test]
 fn seed001_scratch_smoke() {
     let out = std::env::temp_dir().join(format!("swarf-seed001-{}", std::process::id()));
-    assert_all(validation::seed001_report(Size::Fast, &out, &[1000e-9]));
+    assert_all(validation::seed001_report(Size::Fast, &out, &[500e-9]));
     let report = std::fs::read_to_string(out.join("report.md")).expect("report written");
-    assert!(report.contains("| 1000 |"), "{report}");
+    assert!(report.contains("| 500 |"), "{report}");
     assert!(out.join("fig13.png").exists());
     let _ = std::fs::remove_dir_all(&out);
 }

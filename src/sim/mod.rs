@@ -90,6 +90,11 @@ pub trait Solver {
     /// Current simulated time (s).
     fn time(&self) -> f64;
     fn steps_done(&self) -> u64;
+    /// Particles thrown out of the domain and frozen at its edge so far (0 where a back end
+    /// does not detect them).
+    fn ejected(&self) -> u64 {
+        0
+    }
     /// The particle state (a back end that keeps state elsewhere brings it up to date first).
     fn particles(&mut self) -> &Particles;
     fn model(&self) -> &Model;

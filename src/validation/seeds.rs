@@ -65,6 +65,8 @@ pub struct RunResult {
     pub snapshots: Vec<(f64, Particles)>,
     pub wall: f64,
     pub backend: String,
+    /// Particles thrown out of the domain and frozen at its edge.
+    pub ejected: u64,
     /// The fault that stopped the run early, if any.
     pub error: Option<String>,
 }
@@ -115,6 +117,7 @@ fn run_one(spec: &RunSpec) -> Result<RunResult, String> {
         snapshots,
         wall: started.elapsed().as_secs_f64(),
         backend: solver.backend_name(),
+        ejected: solver.ejected(),
         model,
         history,
         error,
@@ -197,7 +200,10 @@ fn runs_table(md: &mut String, specs: &[RunSpec], results: &[Result<RunResult, S
                 r.steps(),
                 r.wall,
                 r.backend,
-                r.error.as_deref().unwrap_or("completed"),
+                r.error.clone().unwrap_or_else(|| match r.ejected {
+                    0 => "completed".into(),
+                    n => format!("completed; {n} particles ejected (frozen as debris)"),
+                }),
                 s.command()
             ),
             Err(e) => writeln!(

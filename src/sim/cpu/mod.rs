@@ -42,6 +42,8 @@ pub struct CpuSolver {
     step: u64,
     dt: f64,
     plastic_work: f64,
+    /// Particles that left the domain and were frozen at its edge (debris).
+    ejected: u64,
     contact_work: f64,
     external_work: f64,
     initial_energy: f64,
@@ -79,6 +81,7 @@ impl CpuSolver {
             step: 0,
             dt: 0.0,
             plastic_work: 0.0,
+            ejected: 0,
             contact_work: 0.0,
             external_work: 0.0,
             initial_energy: 0.0,
@@ -158,6 +161,7 @@ impl CpuSolver {
         let plastic = self.constitutive(dt);
         self.plastic_work += plastic;
         self.drift(dt);
+        self.freeze_ejected()?;
         let scale = self.model.force_scale;
         self.contact_work += contact.dissipated * scale;
         let tool_power = contact
@@ -289,6 +293,44 @@ impl CpuSolver {
         }
     }
 
+    /// A particle thrown out of the domain (debris, as LS-DYNA deactivates SPH particles that
+    /// leave its box) is frozen at the domain's edge: fixed, failed, no stress, no velocity.
+    /// More than 1 % of the particles ejected is an instability and stops the run.
+    fn freeze_ejected(&mut self) -> Result<(), SimError> {
+        let (lo, hi) = self.model.domain;
+        let p = &mut self.particles;
+        let out: Vec<usize> = (0..p.len())
+            .into_par_iter()
+            .filter(|&i| p.x[i].is_finite() && (p.x[i].cmplt(lo).any() || p.x[i].cmpgt(hi).any()))
+            .collect();
+        if out.is_empty() {
+            return Ok(());
+        }
+        if self.ejected + out.len() as u64 > (p.len() as u64 / 100).max(1) {
+            let i = out[0];
+            let x = p.x[i];
+            return Err(SimError::LeftDomain {
+                step: self.step,
+                time: self.time,
+                id: p.id[i],
+                x: x.x,
+                y: x.y,
+                z: x.z,
+            });
+        }
+        for i in out {
+            p.x[i] = p.x[i].clamp(lo, hi);
+            p.v[i] = DVec3::ZERO;
+            p.v_fixed[i] = DVec3::ZERO;
+            p.s[i] = DMat3::ZERO;
+            p.back[i] = DMat3::ZERO;
+            p.p[i] = 0.0;
+            p.flags[i] |= flags::FIX_ALL | flags::FAILED;
+            self.ejected += 1;
+        }
+        Ok(())
+    }
+
     fn check(&self, stats: &StepStats) -> Result<(), SimError> {
         let p = &self.particles;
         let (lo, hi) = self.model.domain;
@@ -358,6 +400,9 @@ impl Solver for CpuSolver {
     fn steps_done(&self) -> u64 {
         self.step
     }
+    fn ejected(&self) -> u64 {
+        self.ejected
+    }
     fn particles(&mut self) -> &Particles {
         &self.particles
     }
@@ -370,5 +415,72 @@ impl Solver for CpuSolver {
             .as_ref()
             .map_or_else(rayon::current_num_threads, |p| p.current_num_threads());
         format!("cpu ({threads} threads)")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn block(extra: &[&str]) -> CpuSolver {
+        let text = r#"
+name = "block"
+[workpiece]
+dimension = "plane-strain"
+size = [4e-6, 4e-6, 0.0]
+spacing = 0.5e-6
+width = 1e-6
+[material]
+density = 2000.0
+youngs_modulus = 10e9
+poisson_ratio = 0.3
+law = "elastic"
+[kinematics]
+end_time = 1.0
+"#;
+        let sets: Vec<String> = extra.iter().map(|s| s.to_string()).collect();
+        let s = crate::scenario::parse(text, "test", &sets).unwrap();
+        let (p, m) = crate::sim::build(&s, std::path::Path::new(".")).unwrap();
+        CpuSolver::new(m, p)
+    }
+
+    /// A particle thrown clear of the domain is frozen at its edge and the run goes on; more
+    /// than 1 % of them stops it with the particle named.
+    #[test]
+    fn ejected_particles_are_frozen_and_too_many_stop_the_run() {
+        let mut s = block(&[]);
+        s.step().unwrap();
+        let n = s.particles.len();
+        // Lift one particle clear of the block (beyond the kernel's reach) and throw it upward.
+        s.particles.x[0].y += 3e-6;
+        s.particles.v[0] = DVec3::new(0.0, 1e4, 0.0);
+        let mut steps = 0;
+        while s.ejected() == 0 && steps < 200 {
+            s.step().unwrap();
+            steps += 1;
+        }
+        assert_eq!(
+            s.ejected(),
+            1,
+            "the particle was not ejected in {steps} steps"
+        );
+        let i = (0..n).find(|&i| s.particles.id[i] == 0).unwrap();
+        let (lo, hi) = s.model.domain;
+        assert!(s.particles.x[i].cmpge(lo).all() && s.particles.x[i].cmple(hi).all());
+        assert!(s.particles.flags[i] & flags::FAILED != 0);
+        assert_eq!(s.particles.v[i], DVec3::ZERO);
+        for _ in 0..20 {
+            s.step().unwrap();
+        }
+        // Now throw out more than 1 % (two of 64) the same way.
+        let free: Vec<usize> = (0..n).filter(|&k| s.particles.id[k] != 0).take(2).collect();
+        for k in free {
+            s.particles.x[k].y += 3e-6;
+            s.particles.v[k] = DVec3::new(0.0, 1e4, 0.0);
+        }
+        let err = (0..200)
+            .find_map(|_| s.step().err())
+            .expect("the run stops");
+        assert!(matches!(err, SimError::LeftDomain { .. }), "{err}");
     }
 }
