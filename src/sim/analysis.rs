@@ -313,14 +313,31 @@ pub fn chip_bands(model: &Model, initial: &Particles, p: &Particles) -> Option<C
         return None;
     }
     line.sort_by(|a, b| a.0.total_cmp(&b.0));
-    // Arc length along the deformed line; a gap wider than three spacings (a crack between
-    // pieces) counts as one spacing.
+    // Arc length along the deformed line, measured on positions averaged over five neighbours
+    // along it (particle-scale jitter across the line would otherwise lengthen it); a gap wider
+    // than three spacings (a crack between pieces) counts as one spacing.
+    let raw: Vec<DVec3> = line.iter().map(|q| q.1).collect();
+    let smooth: Vec<DVec3> = (0..raw.len())
+        .map(|k| {
+            let (a, b) = (k.saturating_sub(2), (k + 3).min(raw.len()));
+            let near: Vec<DVec3> = raw[a..b]
+                .iter()
+                .copied()
+                .filter(|q| (*q - raw[k]).length() <= 3.0 * dx)
+                .collect();
+            near.iter().copied().sum::<DVec3>() / near.len() as f64
+        })
+        .collect();
     let mut s = 0.0;
     let mut pts = Vec::with_capacity(line.len());
     for k in 0..line.len() {
         if k > 0 {
-            let d = (line[k].1 - line[k - 1].1).length();
-            s += if d > 3.0 * dx { dx } else { d };
+            let gap = (raw[k] - raw[k - 1]).length();
+            s += if gap > 3.0 * dx {
+                dx
+            } else {
+                (smooth[k] - smooth[k - 1]).length()
+            };
         }
         pts.push((s, line[k].2));
     }
@@ -433,8 +450,12 @@ mod chip_tests {
 
     /// A chip made by hand: the uncut layer behind a root point mapped onto a curled arc
     /// (thickness ratio 1.2, radius 6 um), plastic strain `strain(arc length)`; `gap` (m) opens
-    /// a crack across the chip halfway along it.
-    fn synthetic_chip(strain: &dyn Fn(f64) -> f64, gap: f64) -> (Model, Particles, Particles) {
+    /// a crack across the chip halfway along it; `jitter` (spacings) moves particles across it.
+    fn synthetic_chip(
+        strain: &dyn Fn(f64) -> f64,
+        gap: f64,
+        jitter: f64,
+    ) -> (Model, Particles, Particles) {
         let loaded =
             crate::scenario::load("silk-orthogonal", &["workpiece.spacing=0.2e-6".into()]).unwrap();
         let (initial, model) = build(&loaded.scenario, &loaded.base_dir).unwrap();
@@ -461,7 +482,11 @@ mod chip_tests {
             let off = (0.5 * doc - depth) * ratio;
             let theta = arc / radius;
             let centre = DVec3::new(root - radius, model.surface_y + 0.5 * doc * ratio, 0.0);
-            let r = radius + off;
+            // Particle-scale disorder across the chip, as a simulated chip has it.
+            // (zig-zag, the worst case for the line's length).
+            let odd = ((x0.x / model.spacing).round() as i64) % 2 == 1;
+            let jitter = jitter * if odd { 1.0 } else { -1.0 } * model.spacing;
+            let r = radius + off + jitter;
             p.x[i] = centre + DVec3::new(r * theta.cos(), r * theta.sin(), 0.0);
             p.eps_p[i] = eps;
         }
@@ -474,21 +499,25 @@ mod chip_tests {
         for spacing in [1.3e-6, 2.1e-6] {
             let bands =
                 |s: f64| 1.0 + 2.0 * (std::f64::consts::PI * s / spacing).cos().powi(2).powi(8);
-            let (model, initial, p) = synthetic_chip(&bands, 0.0);
-            let b = chip_bands(&model, &initial, &p).expect("chip found");
-            let got = b.spacing.expect("bands found");
-            assert!(
-                (got / spacing - 1.0).abs() < 0.05,
-                "known spacing {spacing}, measured {got}"
-            );
+            for jitter in [0.0, 0.3] {
+                let (model, initial, p) = synthetic_chip(&bands, 0.0, jitter);
+                let b = chip_bands(&model, &initial, &p).expect("chip found");
+                let got = b.spacing.expect("bands found");
+                assert!(
+                    (got / spacing - 1.0).abs() < 0.05,
+                    "known spacing {spacing}, jitter {jitter}, measured {got}"
+                );
+            }
+            let (model, initial, p) = synthetic_chip(&bands, 0.0, 0.0);
+            let b = chip_bands(&model, &initial, &p).unwrap();
             assert_eq!(b.pieces, 1);
             assert_eq!(b.morphology(), "serrated", "contrast {}", b.contrast);
         }
-        let (model, initial, p) = synthetic_chip(&|_| 1.5, 0.0);
+        let (model, initial, p) = synthetic_chip(&|_| 1.5, 0.0, 0.0);
         let b = chip_bands(&model, &initial, &p).unwrap();
         assert!(b.spacing.is_none() && b.contrast < 0.05);
         assert_eq!(b.morphology(), "continuous");
-        let (model, initial, p) = synthetic_chip(&|_| 1.5, 2e-6);
+        let (model, initial, p) = synthetic_chip(&|_| 1.5, 2e-6, 0.0);
         let b = chip_bands(&model, &initial, &p).unwrap();
         assert_eq!(b.pieces, 2);
         assert_eq!(b.morphology(), "fractured blocks");
