@@ -348,7 +348,10 @@ fn picture(
     path: &Path,
 ) -> Result<(), String> {
     let m = &r.model;
-    let tx = m.tool.as_ref().map_or(0.0, |t| t.position.x) + m.spacing;
+    // The tool's position at the picture's time (it moves at its velocity from the run's end).
+    let end = r.history.last().map_or(time, |h| h.time);
+    let tool_at = |t: &crate::sim::ToolState| t.position + t.velocity * (time - end);
+    let tx = m.tool.as_ref().map_or(0.0, |t| tool_at(t).x) + m.spacing;
     let pos: Vec<(f64, f64)> = p.x.iter().map(|x| (x.x, x.y)).collect();
     let (values, label, scale): (Vec<f64>, &str, f64) = match field {
         "von-mises" => (
@@ -362,10 +365,8 @@ fn picture(
         "von-mises" => values.iter().copied().fold(0.0, f64::max),
         _ => 3.0,
     };
-    // The tool at the picture's time: its position moves at its velocity from the run's end.
     let tool = m.tool.as_ref().map_or(Vec::new(), |t| {
-        let shift = t.velocity * (time - r.history.last().map_or(time, |h| h.time));
-        let at = t.position + shift;
+        let at = tool_at(t);
         t.mesh
             .triangles
             .iter()
