@@ -121,8 +121,9 @@ enum Command {
     },
     /// Run a validation case and print measured against expected (see docs/validation.md).
     Validate {
-        /// Case name, or "all": wave, plate, momentum, rings, compression, heating, friction,
-        /// damage, taylor, heat, silk-cut, seed000, seed001.
+        /// Case name, or "all" (every verification case): wave, plate, momentum, rings,
+        /// compression, heating, friction, damage, taylor, heat, silk-cut; the seed
+        /// reproductions seed000 and seed001 run by name only.
         name: String,
         /// Resolution: fast (the test-suite size) or full.
         #[arg(long, default_value = "full")]

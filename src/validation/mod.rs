@@ -178,8 +178,14 @@ pub fn run_named(name: &str, size: &str, out: Option<&std::path::Path>) -> Resul
         "full" => Size::Full,
         other => return Err(format!("--size {other}: allowed values are fast, full")),
     };
+    // "all" is the verification cases; the seed reproductions (an hour and more at full size,
+    // a GPU job for seed 001) run by name.
     let names: Vec<&str> = if name == "all" {
-        CASES.to_vec()
+        CASES
+            .iter()
+            .copied()
+            .filter(|n| !n.starts_with("seed"))
+            .collect()
     } else if CASES.contains(&name) {
         vec![name]
     } else {
