@@ -6,7 +6,7 @@ use crate::scenario::LoadedScenario;
 use crate::sim::analysis::{summarise, Summary};
 use crate::sim::cpu::CpuSolver;
 use crate::sim::gpu::GpuSolver;
-use crate::sim::{build, SimError, Solver, StepStats};
+use crate::sim::{build, Model, Particles, SimError, Solver, StepStats};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -50,12 +50,21 @@ pub enum Backend {
 pub fn make_solver(loaded: &LoadedScenario, backend: Backend) -> Result<Box<dyn Solver>, RunError> {
     let (particles, model) = build(&loaded.scenario, &loaded.base_dir)
         .map_err(|e| RunError::Setup(format!("{}: {e}", loaded.source)))?;
+    solver_from(model, particles, backend)
+        .map_err(|e| RunError::Setup(format!("{}: {e}", loaded.source)))
+}
+
+/// The solver of a back end over a model and particles already built.
+pub fn solver_from(
+    model: Model,
+    particles: Particles,
+    backend: Backend,
+) -> Result<Box<dyn Solver>, String> {
     Ok(match backend {
         Backend::Cpu => Box::new(CpuSolver::new(model, particles)),
-        Backend::Gpu => Box::new(
-            GpuSolver::with_default_adapter(model, particles)
-                .map_err(|e| RunError::Setup(format!("{}: {e}", loaded.source)))?,
-        ),
+        Backend::Gpu => {
+            Box::new(GpuSolver::with_default_adapter(model, particles).map_err(|e| e.to_string())?)
+        }
     })
 }
 

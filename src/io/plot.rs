@@ -250,7 +250,7 @@ pub fn write_particles(pic: &ParticlePicture, path: &Path, size: (u32, u32)) -> 
             }))
             .map_err(err)?;
         // Colour bar with its range and the field's unit.
-        let (bw, bh) = bar.dim_in_pixel();
+        let (_, bh) = bar.dim_in_pixel();
         let top = 40i32;
         let bottom = bh as i32 - 50;
         let steps = (bottom - top).max(1);
@@ -273,7 +273,6 @@ pub fn write_particles(pic: &ParticlePicture, path: &Path, size: (u32, u32)) -> 
             bar.draw_text(line, &style.color(&BLACK), (4, bottom + 8 + 15 * k as i32))
                 .map_err(err)?;
         }
-        let _ = bw;
         root.present().map_err(err)?;
     }
     save(buf, size, path)

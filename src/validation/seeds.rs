@@ -5,7 +5,7 @@
 
 use super::{Check, Mode, Size};
 use crate::io::plot::{write_particles, write_plot, ParticlePicture, Plot, Series, Style};
-use crate::run::{make_solver, Backend};
+use crate::run::{solver_from, Backend};
 use crate::sim::analysis::{chip_bands, dominant_period, summarise, ChipBands, Summary};
 use crate::sim::{build, Model, Particles, StepStats};
 use rayon::prelude::*;
@@ -81,8 +81,10 @@ fn run_one(spec: &RunSpec) -> Result<RunResult, String> {
     let mut sets = spec.sets.clone();
     sets.extend(super::extra_overrides());
     let loaded = crate::scenario::load(spec.scenario, &sets).map_err(|e| e.to_string())?;
-    let (initial, _) = build(&loaded.scenario, &loaded.base_dir).map_err(|e| e.to_string())?;
-    let mut solver = make_solver(&loaded, backend()).map_err(|e| e.to_string())?;
+    let (initial, model) =
+        build(&loaded.scenario, &loaded.base_dir).map_err(|e| format!("{}: {e}", loaded.source))?;
+    let mut solver = solver_from(model, initial.clone(), backend())
+        .map_err(|e| format!("{}: {e}", loaded.source))?;
     let started = Instant::now();
     let end = solver.model().end_time;
     let mut history = Vec::new();
@@ -248,6 +250,7 @@ fn write_report(dir: &Path, text: &str) -> Result<(), String> {
 }
 
 fn check(
+    case: &'static str,
     quantity: String,
     measured: f64,
     expected: f64,
@@ -256,7 +259,7 @@ fn check(
     r: &RunResult,
 ) -> Check {
     Check {
-        case: "seed",
+        case,
         quantity,
         measured,
         expected,
@@ -523,32 +526,27 @@ pub fn seed000_report(size: Size, out: &Path, study: bool) -> Vec<Check> {
     ];
     for &(k, expected, what) in &published {
         if let Some(r) = ok[k] {
-            checks.push(Check {
-                case: "seed000",
-                ..check(
-                    format!("specific cutting force, {what}"),
-                    fs(k),
-                    expected,
-                    "Pa",
-                    tol,
-                    r,
-                )
-            });
+            checks.push(check(
+                "seed000",
+                format!("specific cutting force, {what}"),
+                fs(k),
+                expected,
+                "Pa",
+                tol,
+                r,
+            ));
         }
     }
     if let (Some(r), true) = (ok[1], fs(0).is_finite()) {
-        checks.push(Check {
-            case: "seed000",
-            unit: "",
-            ..check(
-                "rate-law factor F_s(CS) / F_s(no rate) at 2 um (FE-SPH 2.84)".into(),
-                fs(1) / fs(0),
-                305.1 / 107.5,
-                "",
-                if size == Size::Fast { 0.5 } else { 0.2 },
-                r,
-            )
-        });
+        checks.push(check(
+            "seed000",
+            "rate-law factor F_s(CS) / F_s(no rate) at 2 um (FE-SPH 2.84)".into(),
+            fs(1) / fs(0),
+            305.1 / 107.5,
+            "",
+            if size == Size::Fast { 0.5 } else { 0.2 },
+            r,
+        ));
     }
 
     // Figures.
@@ -954,28 +952,24 @@ pub fn seed001_report(size: Size, out: &Path, depths: &[f64]) -> Vec<Check> {
             Style::Line,
         ));
         if let Some(p) = pubrow {
-            checks.push(Check {
-                case: "seed001",
-                ..check(
-                    format!("cutting force at {:.0} nm (seed 001: {} N)", d * 1e9, p.1),
-                    s.cutting_force,
-                    p.1,
-                    "N",
-                    tol,
-                    r,
-                )
-            });
-            checks.push(Check {
-                case: "seed001",
-                ..check(
-                    format!("normal force at {:.0} nm (seed 001: {} N)", d * 1e9, p.2),
-                    s.normal_force,
-                    p.2,
-                    "N",
-                    tol,
-                    r,
-                )
-            });
+            checks.push(check(
+                "seed001",
+                format!("cutting force at {:.0} nm (seed 001: {} N)", d * 1e9, p.1),
+                s.cutting_force,
+                p.1,
+                "N",
+                tol,
+                r,
+            ));
+            checks.push(check(
+                "seed001",
+                format!("normal force at {:.0} nm (seed 001: {} N)", d * 1e9, p.2),
+                s.normal_force,
+                p.2,
+                "N",
+                tol,
+                r,
+            ));
         }
         // Smoke bounds that hold at any resolution: the grain pushes the material down and
         // forward, and a groove is left behind it.
@@ -984,12 +978,20 @@ pub fn seed001_report(size: Size, out: &Path, depths: &[f64]) -> Vec<Check> {
             ("cutting force is positive", s.cutting_force),
             ("peak pressure is positive", s.peak_pressure),
         ] {
-            let mut c = check(format!("{what} at {:.0} nm", d * 1e9), v, 0.0, "", 0.0, r);
-            c.case = "seed001";
+            let mut c = check(
+                "seed001",
+                format!("{what} at {:.0} nm", d * 1e9),
+                v,
+                0.0,
+                "",
+                0.0,
+                r,
+            );
             c.mode = Mode::AtLeast;
             checks.push(c);
         }
         let mut g = check(
+            "seed001",
             format!("a groove is measured behind the grain at {:.0} nm", d * 1e9),
             if s.residual_depth.is_some() { 1.0 } else { 0.0 },
             1.0,
@@ -997,7 +999,6 @@ pub fn seed001_report(size: Size, out: &Path, depths: &[f64]) -> Vec<Check> {
             0.0,
             r,
         );
-        g.case = "seed001";
         g.mode = Mode::AtLeast;
         checks.push(g);
     }

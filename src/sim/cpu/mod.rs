@@ -161,7 +161,6 @@ impl CpuSolver {
         let plastic = self.constitutive(dt);
         self.plastic_work += plastic;
         self.drift(dt);
-        self.freeze_ejected()?;
         let scale = self.model.force_scale;
         self.contact_work += contact.dissipated * scale;
         let tool_power = contact
@@ -173,6 +172,7 @@ impl CpuSolver {
         }
         self.time += dt;
         self.step += 1;
+        self.freeze_ejected()?;
         let stats = self.reduce(dt, kinetic * scale, contact, reaction_moving * scale);
         self.check(&stats)?;
         self.dt = self.stable_dt();
@@ -332,16 +332,14 @@ impl CpuSolver {
     }
 
     fn check(&self, stats: &StepStats) -> Result<(), SimError> {
+        // Particles out of the domain were dealt with by `freeze_ejected`.
         let p = &self.particles;
-        let (lo, hi) = self.model.domain;
         let bad = (0..p.len()).into_par_iter().find_first(|&i| {
             !(p.x[i].is_finite()
                 && p.v[i].is_finite()
                 && p.s[i].is_finite()
                 && p.rho[i].is_finite()
                 && p.temp[i].is_finite())
-                || p.x[i].cmplt(lo).any()
-                || p.x[i].cmpgt(hi).any()
         });
         if let Some(i) = bad {
             let (step, time, id) = (self.step, self.time, p.id[i]);
@@ -353,18 +351,8 @@ impl CpuSolver {
                 "stress"
             } else if !p.rho[i].is_finite() {
                 "density"
-            } else if !p.temp[i].is_finite() {
-                "temperature"
             } else {
-                let x = p.x[i];
-                return Err(SimError::LeftDomain {
-                    step,
-                    time,
-                    id,
-                    x: x.x,
-                    y: x.y,
-                    z: x.z,
-                });
+                "temperature"
             };
             return Err(SimError::NonFinite {
                 step,
