@@ -81,6 +81,8 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(local_invocation
         let tr = d[0].x + d[1].y + d[2].z;
         let dev = d - ident() * (tr / 3.0);
         var rho = vel[i].w * (1.0 - dt * tr);
+        // A failed particle is a fragment: the opening around it is a crack, not dilated material.
+        if ((f & FAILED) != 0u) { rho = max(rho, P.f2.y); }
         let rate = sqrt(2.0 / 3.0 * ddot3(dev, dev));
         let s_old = sym_a(s_a[i], s_b[i]);
         let s_trial = s_old + (dev * (2.0 * g_mod) + w * s_old - s_old * w) * dt;

@@ -138,6 +138,9 @@ enum Command {
         /// Back end of the seed reproductions: cpu or gpu (the other cases run on the CPU).
         #[arg(long, default_value = "cpu")]
         backend: String,
+        /// seed000: the four published cases only (no p, D and artificial-stress study).
+        #[arg(long)]
+        published_only: bool,
     },
 }
 
@@ -381,6 +384,7 @@ fn main() -> ExitCode {
             set,
             out,
             backend,
+            published_only,
         }) => {
             swarf::validation::set_extra_overrides(set);
             match backend.as_str() {
@@ -391,7 +395,7 @@ fn main() -> ExitCode {
                     return ExitCode::from(2);
                 }
             }
-            match swarf::validation::run_named(&name, &size, out.as_deref()) {
+            match swarf::validation::run_named(&name, &size, out.as_deref(), !published_only) {
                 Ok(all_pass) => {
                     if all_pass {
                         ExitCode::SUCCESS

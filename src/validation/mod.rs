@@ -172,7 +172,14 @@ pub const CASES: &[&str] = &[
 
 /// Run one case (or "all") and print the checks; returns whether all passed.
 /// `out`: the report folder of the seed cases (default docs/validation/<case>-<size>).
-pub fn run_named(name: &str, size: &str, out: Option<&std::path::Path>) -> Result<bool, String> {
+/// `study`: seed 000's parameter study and artificial-stress runs besides the four published
+/// cases (`swarf validate seed000 --published-only` leaves them out).
+pub fn run_named(
+    name: &str,
+    size: &str,
+    out: Option<&std::path::Path>,
+    study: bool,
+) -> Result<bool, String> {
     let size = match size {
         "fast" => Size::Fast,
         "full" => Size::Full,
@@ -215,7 +222,7 @@ pub fn run_named(name: &str, size: &str, out: Option<&std::path::Path>) -> Resul
             "seed000" => seed000_report(
                 size,
                 &out.map_or_else(|| default_out("seed000", size), |o| o.join("seed000")),
-                true,
+                study,
             ),
             "seed001" => seed001_report(
                 size,

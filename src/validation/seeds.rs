@@ -47,7 +47,7 @@ impl RunSpec {
     /// The command that repeats this run by hand.
     pub fn command(&self) -> String {
         let mut c = format!("swarf run {}", self.scenario);
-        for s in &self.sets {
+        for s in self.sets.iter().chain(&super::extra_overrides()) {
             c.push_str(&format!(" --set '{s}'"));
         }
         c
@@ -187,6 +187,18 @@ fn um(v: Option<f64>) -> String {
 }
 
 /// The table of runs: size, steps, wall time, back end, outcome and the command to repeat it.
+/// The `swarf validate` flags beyond --size that produced a report.
+fn validate_flags(study: bool) -> String {
+    let mut f = String::new();
+    if !study {
+        f.push_str(" --published-only");
+    }
+    for s in super::extra_overrides() {
+        f.push_str(&format!(" --set '{s}'"));
+    }
+    f
+}
+
 fn runs_table(md: &mut String, specs: &[RunSpec], results: &[Result<RunResult, String>]) {
     let _ = writeln!(
         md,
@@ -663,12 +675,13 @@ pub fn seed000_report(size: Size, out: &Path, study: bool) -> Vec<Check> {
     let _ =
         writeln!(
         md,
-        "# Seed 000 side by side ({} size)\n\nWritten by `swarf validate seed000 --size {}` on {} \
+        "# Seed 000 side by side ({} size)\n\nWritten by `swarf validate seed000 --size {}{}` on {} \
          ({}, {} back end), {:.0} s in all. Plane strain, {} m spacing, {} m of tool travel at \
          6.75 m/s, 1.6 µm width (seed 000's slab with symmetry planes on both faces is plane \
          strain too). Each run by hand: the command in the last table.\n",
         if size == Size::Fast { "fast" } else { "full" },
         if size == Size::Fast { "fast" } else { "full" },
+        validate_flags(study),
         today(),
         machine(),
         ok.iter().flatten().next().map_or("cpu".into(), |r| r.backend.clone()),
@@ -868,23 +881,22 @@ pub fn seed001_report(size: Size, out: &Path, depths: &[f64]) -> Vec<Check> {
     let mut md = String::new();
     let _ = writeln!(
         md,
-        "# Seed 001 side by side ({} size)\n\nWritten by `swarf validate seed001 --size {}` on {} ({}), {:.0} s in all. \
+        "# Seed 001 side by side ({} size)\n\nWritten by `swarf validate seed001 --size {}{}` on {} ({}), {:.0} s in all. \
          The built-in grain-scratch scenario: the Alicona grain (assets/grains/grain-trapezoid.al3d, meshed by swarf), \
          Johnson-Cook silicon of seed 001 Table 2, 10 m/s, mu = 0.3. Forces are means over the second half of the \
          travel (steady), peaks over the whole run; seed 001's cutting force is negative by their sign convention, \
          magnitudes here.\n",
         if size == Size::Fast { "fast" } else { "full" },
         if size == Size::Fast { "fast" } else { "full" },
+        validate_flags(true),
         today(),
         machine(),
         started.elapsed().as_secs_f64(),
     );
     let _ = writeln!(md, "| depth of cut (nm) | F_c swarf (N) | F_c seed 001 (N) | diff | F_n swarf (N) | F_n seed 001 (N) | diff | peak F_c / F_n (N) | T_max swarf / seed 001 (K) | residual depth swarf / seed 001 (nm) | recovery (nm) | peak pressure (GPa) | peak von Mises (GPa) |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|");
-    let tol = if size == Size::Fast {
-        f64::INFINITY
-    } else {
-        0.25
-    };
+    // The 25 % goal against Table 3 is checked at seed 001's resolution only; at the fast size
+    // the table reports the differences and the smoke bounds below are the checks.
+    let tol = 0.25;
     let mut fc_pts = Vec::new();
     let mut fn_pts = Vec::new();
     let mut fig13_c = Vec::new();
@@ -951,7 +963,7 @@ pub fn seed001_report(size: Size, out: &Path, depths: &[f64]) -> Vec<Check> {
                 .collect(),
             Style::Line,
         ));
-        if let Some(p) = pubrow {
+        if let (Some(p), Size::Full) = (pubrow, size) {
             checks.push(check(
                 "seed001",
                 format!("cutting force at {:.0} nm (seed 001: {} N)", d * 1e9, p.1),

@@ -432,6 +432,52 @@ end_time = 1.0
         CpuSolver::new(m, p)
     }
 
+    /// In a block pulled apart, an intact particle dilates while a failed one keeps at least
+    /// its reference density (a crack opens around it; docs/physics.md, failure).
+    #[test]
+    fn a_failed_particle_does_not_dilate() {
+        let mut s = block(&[]);
+        let n = s.particles.len();
+        let c = (0..n)
+            .map(|i| s.particles.x[i])
+            .fold(DVec3::ZERO, |a, x| a + x)
+            / n as f64;
+        let near = |s: &CpuSolver, skip: Option<usize>| {
+            (0..n)
+                .filter(|&i| Some(i) != skip)
+                .min_by(|&a, &b| {
+                    (s.particles.x[a] - c)
+                        .length()
+                        .total_cmp(&(s.particles.x[b] - c).length())
+                })
+                .unwrap()
+        };
+        let failed = near(&s, None);
+        let intact = near(&s, Some(failed));
+        s.particles.flags[failed] |= flags::FAILED;
+        for i in 0..n {
+            let d = s.particles.x[i] - c;
+            s.particles.v[i] = DVec3::new(d.x, d.y, 0.0) * 2e7;
+        }
+        let rho0 = s.particles.rho[failed];
+        let (id_f, id_i) = (s.particles.id[failed], s.particles.id[intact]);
+        // Ten steps: the block is still opening (it rings back later).
+        for _ in 0..10 {
+            s.step().unwrap();
+        }
+        // The solver reorders particles; find them again by id.
+        let at = |id| (0..n).find(|&k| s.particles.id[k] == id).unwrap();
+        let (ri, rf) = (s.particles.rho[at(id_i)], s.particles.rho[at(id_f)]);
+        assert!(
+            ri < 0.999 * rho0,
+            "the intact particle did not dilate: {ri} kg/m3"
+        );
+        assert!(
+            rf >= rho0,
+            "the failed particle dilated to {rf} kg/m3 (< {rho0})"
+        );
+    }
+
     /// A particle thrown clear of the domain is frozen at its edge and the run goes on; more
     /// than 1 % of them stops it with the particle named.
     #[test]

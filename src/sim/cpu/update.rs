@@ -67,6 +67,12 @@ impl CpuSolver {
                         let tr = d.x_axis.x + d.y_axis.y + d.z_axis.z;
                         let dev = d - DMat3::IDENTITY * (tr / 3.0);
                         *rho *= 1.0 - dt * tr;
+                        let failed = *f & flags::FAILED != 0;
+                        if failed {
+                            // A failed particle is a fragment: the opening around it is a
+                            // crack (void), not dilated material (docs/physics.md).
+                            *rho = rho.max(mat.rho0);
+                        }
                         let ge = grad_e[i];
                         let (g, k) = mat.moduli(t0);
                         let rate = (2.0 / 3.0 * ddot(&dev, &dev)).sqrt();
@@ -74,7 +80,6 @@ impl CpuSolver {
                         let s_old = *s;
                         let s_trial = *s + (dev * (2.0 * g) + w * *s - *s * w) * dt;
                         let back_rot = *back + (w * *back - *back * w) * dt;
-                        let failed = *f & flags::FAILED != 0;
                         let (s_new, back_new, d_eps, sy) = if failed {
                             (DMat3::ZERO, DMat3::ZERO, 0.0, 0.0)
                         } else {
