@@ -436,6 +436,33 @@ fn study_plot(
     )
 }
 
+/// One change from a published seed 000 case, for the report's sensitivity table.
+struct Variant {
+    /// Index of the published case (0 no rate law 2 µm, 1 Cowper-Symonds 2 µm, 2 CS 1.5 µm).
+    base: usize,
+    change: &'static str,
+    sets: &'static [&'static str],
+}
+
+fn seed000_variants() -> Vec<Variant> {
+    const FAIL: &[&str] = &[
+        "material.damage.kind=failure-strain",
+        "material.damage.failure_strain=1.0",
+    ];
+    let one = |base, change, sets| Variant { base, change, sets };
+    vec![
+        one(0, "artificial stress 0.1", &["solver.artificial_stress=0.1"]),
+        one(1, "artificial stress 0.1", &["solver.artificial_stress=0.1"]),
+        one(2, "artificial stress 0.1", &["solver.artificial_stress=0.1"]),
+        one(1, "artificial stress 0", &["solver.artificial_stress=0"]),
+        one(1, "artificial stress 0.05", &["solver.artificial_stress=0.05"]),
+        one(0, "failure strain 1.0", FAIL),
+        one(1, "failure strain 1.0", FAIL),
+        one(2, "failure strain 1.0", FAIL),
+        one(0, "no hardening (E_tan = 0)", &["material.bilinear.tangent_modulus=0"]),
+    ]
+}
+
 /// Seed 000 side by side: the three published forces, the p and D study (Figs. 9-11), the
 /// shear band spacings, and the force oscillation and snapshot sequence of Figs. 14-17.
 /// `study` adds the parameter study (seven more runs).
@@ -482,26 +509,15 @@ pub fn seed000_report(size: Size, out: &Path, study: bool) -> Vec<Check> {
             ));
         }
     }
-    // The artificial stress's share of the force (docs/validation.md): the three published
-    // cases at eps = 0.1, and the CS 2 um case at 0 and 0.05 (the built-in is 0.3).
-    let eps_start = specs.len();
-    let eps_runs: [(&str, &[&str]); 5] = [
-        ("no rate law, 2 um", &["material.law=bilinear"]),
-        ("Cowper-Symonds, 2 um", &[]),
-        (
-            "Cowper-Symonds, 1.5 um",
-            &["kinematics.depth_of_cut=1.5e-6"],
-        ),
-        ("Cowper-Symonds, 2 um", &[]),
-        ("Cowper-Symonds, 2 um", &[]),
-    ];
-    let eps_values = [0.1, 0.1, 0.1, 0.0, 0.05];
-    if study {
-        for ((label, extra), eps) in eps_runs.iter().zip(eps_values) {
-            let mut e: Vec<String> = extra.iter().map(|s| s.to_string()).collect();
-            e.push(format!("solver.artificial_stress={eps}"));
-            specs.push(silk(&format!("{label}, artificial stress {eps}"), size, &e));
-        }
+    // What numerical and modelling choices are worth (docs/validation.md): one change at a time
+    // from a published case (index into the first three runs).
+    let variant_start = specs.len();
+    let variants: Vec<Variant> = if study { seed000_variants() } else { Vec::new() };
+    for v in &variants {
+        let mut e: Vec<String> = specs[v.base].sets[2..].to_vec();
+        e.extend(v.sets.iter().map(|s| s.to_string()));
+        let label = format!("{}, {}", specs[v.base].label, v.change);
+        specs.push(silk(&label, size, &e));
     }
     eprintln!(
         "seed000: {} runs at {} m spacing, {} m of travel",
@@ -737,35 +753,34 @@ pub fn seed000_report(size: Size, out: &Path, study: bool) -> Vec<Check> {
         "\nMeasured in the experiments: 2.4 µm (2 µm) and 2.1 µm (1.5 µm).\n"
     );
     if study {
-        let _ = writeln!(md, "## Artificial stress (Gray-Monaghan eps; built-in 0.3)\n\n| run | eps | F_s (MPa) | FE-SPH (MPa) | difference | spread of F_c | morphology |\n|---|---|---|---|---|---|---|");
-        let base_of = [0usize, 1, 2, 1, 1];
-        for (j, &eps) in eps_values.iter().enumerate() {
-            let k = eps_start + j;
+        let _ = writeln!(md, "## One change at a time\n\nFrom the built-in (artificial stress eps = 0.3, XSPH 0.5, bilinear hardening with E_tan = 172.4 MPa, no failure), one change per run. The failure strain is the effective plastic strain at which a particle loses its deviatoric stress and tension (seed 000 says its chip cracks when the material exceeds a strain limit, without giving it).\n\n| run | change | F_s (MPa) | FE-SPH (MPa) | difference | spread of F_c | failed particles | morphology |\n|---|---|---|---|---|---|---|---|");
+        let rows = (0..3)
+            .map(|k| (k, k, "none (built-in)"))
+            .chain(
+                variants
+                    .iter()
+                    .enumerate()
+                    .map(|(j, v)| (variant_start + j, v.base, v.change)),
+            );
+        for (k, base, change) in rows {
             let Some(r) = ok[k] else { continue };
-            let published = [107.5, 305.1, 326.5][base_of[j]];
+            let published = [107.5, 305.1, 326.5][base];
+            let failed = r
+                .particles
+                .flags
+                .iter()
+                .filter(|&&f| f & crate::sim::flags::FAILED != 0)
+                .count() as u64;
+            let failed = failed.saturating_sub(r.ejected);
             let _ = writeln!(
                 md,
-                "| {} | {eps} | {} | {published} | {} | {:.0} % | {} |",
-                r.spec.label,
+                "| {} | {change} | {} | {published} | {} | {:.0} % | {failed} | {} |",
+                specs[base].label,
                 mpa(fs(k)),
                 relative(fs(k) * 1e-6, published),
                 100.0 * r.summary.cutting_force_spread,
                 bands[k].as_ref().map_or("no chip", |b| b.morphology()),
             );
-        }
-        for k in 0..3 {
-            if let Some(r) = ok[k] {
-                let _ = writeln!(
-                    md,
-                    "| {} | 0.3 | {} | {} | {} | {:.0} % | {} |",
-                    r.spec.label,
-                    mpa(fs(k)),
-                    [107.5, 305.1, 326.5][k],
-                    relative(fs(k) * 1e-6, [107.5, 305.1, 326.5][k]),
-                    100.0 * r.summary.cutting_force_spread,
-                    bands[k].as_ref().map_or("no chip", |b| b.morphology()),
-                );
-            }
         }
         let _ = writeln!(md);
     }

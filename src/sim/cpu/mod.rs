@@ -44,6 +44,8 @@ pub struct CpuSolver {
     plastic_work: f64,
     /// Particles that left the domain and were frozen at its edge (debris).
     ejected: u64,
+    /// Of those, the ones that had not failed when they left (the instability count).
+    ejected_intact: u64,
     contact_work: f64,
     external_work: f64,
     initial_energy: f64,
@@ -82,6 +84,7 @@ impl CpuSolver {
             dt: 0.0,
             plastic_work: 0.0,
             ejected: 0,
+            ejected_intact: 0,
             contact_work: 0.0,
             external_work: 0.0,
             initial_energy: 0.0,
@@ -295,7 +298,8 @@ impl CpuSolver {
 
     /// A particle thrown out of the domain (debris, as LS-DYNA deactivates SPH particles that
     /// leave its box) is frozen at the domain's edge: fixed, failed, no stress, no velocity.
-    /// More than 1 % of the particles ejected is an instability and stops the run.
+    /// More than 1 % of the particles thrown out intact is an instability and stops the run;
+    /// failed particles that leave are fragments of a fracture and only counted.
     fn freeze_ejected(&mut self) -> Result<(), SimError> {
         let (lo, hi) = self.model.domain;
         let p = &mut self.particles;
@@ -306,8 +310,13 @@ impl CpuSolver {
         if out.is_empty() {
             return Ok(());
         }
-        if self.ejected + out.len() as u64 > (p.len() as u64 / 100).max(1) {
-            let i = out[0];
+        let intact: Vec<usize> = out
+            .iter()
+            .copied()
+            .filter(|&i| p.flags[i] & flags::FAILED == 0)
+            .collect();
+        if self.ejected_intact + intact.len() as u64 > (p.len() as u64 / 100).max(1) {
+            let i = intact[0];
             let x = p.x[i];
             return Err(SimError::LeftDomain {
                 step: self.step,
@@ -328,6 +337,7 @@ impl CpuSolver {
             p.flags[i] |= flags::FIX_ALL | flags::FAILED;
             self.ejected += 1;
         }
+        self.ejected_intact += intact.len() as u64;
         Ok(())
     }
 
@@ -479,15 +489,32 @@ end_time = 1.0
     }
 
     /// A particle thrown clear of the domain is frozen at its edge and the run goes on; more
-    /// than 1 % of them stops it with the particle named.
+    /// than 1 % of them thrown out intact stops it with the particle named (failed ones are
+    /// fragments and do not count).
     #[test]
     fn ejected_particles_are_frozen_and_too_many_stop_the_run() {
         let mut s = block(&[]);
         s.step().unwrap();
         let n = s.particles.len();
-        // Lift one particle clear of the block (beyond the kernel's reach) and throw it upward.
-        s.particles.x[0].y += 3e-6;
-        s.particles.v[0] = DVec3::new(0.0, 1e4, 0.0);
+        // Lift `count` top-layer particles (after `skip`) clear of the block, beyond the
+        // kernel's reach, and throw them upward; returns their ids.
+        let throw = |s: &mut CpuSolver, skip: usize, count: usize, fail: bool| {
+            let mut top: Vec<usize> = (0..n)
+                .filter(|&k| s.particles.flags[k] & flags::FAILED == 0)
+                .collect();
+            top.sort_by(|&a, &b| s.particles.x[b].y.total_cmp(&s.particles.x[a].y));
+            let mut ids = Vec::new();
+            for &k in top.iter().skip(skip).take(count) {
+                s.particles.x[k].y += 3e-6;
+                s.particles.v[k] = DVec3::new(0.0, 1e4, 0.0);
+                if fail {
+                    s.particles.flags[k] |= flags::FAILED;
+                }
+                ids.push(s.particles.id[k]);
+            }
+            ids
+        };
+        let first = throw(&mut s, 0, 1, false)[0];
         let mut steps = 0;
         while s.ejected() == 0 && steps < 200 {
             s.step().unwrap();
@@ -498,20 +525,22 @@ end_time = 1.0
             1,
             "the particle was not ejected in {steps} steps"
         );
-        let i = (0..n).find(|&i| s.particles.id[i] == 0).unwrap();
+        let i = (0..n).find(|&i| s.particles.id[i] == first).unwrap();
         let (lo, hi) = s.model.domain;
         assert!(s.particles.x[i].cmpge(lo).all() && s.particles.x[i].cmple(hi).all());
         assert!(s.particles.flags[i] & flags::FAILED != 0);
         assert_eq!(s.particles.v[i], DVec3::ZERO);
-        for _ in 0..20 {
+        // Two failed particles thrown out are fragments: counted, and the run goes on.
+        throw(&mut s, 1, 2, true);
+        for _ in 0..200 {
+            if s.ejected() == 3 {
+                break;
+            }
             s.step().unwrap();
         }
-        // Now throw out more than 1 % (two of 64) the same way.
-        let free: Vec<usize> = (0..n).filter(|&k| s.particles.id[k] != 0).take(2).collect();
-        for k in free {
-            s.particles.x[k].y += 3e-6;
-            s.particles.v[k] = DVec3::new(0.0, 1e4, 0.0);
-        }
+        assert_eq!(s.ejected(), 3, "the failed fragments were not frozen");
+        // Now throw out two intact (more than 1 % of 64 with the first): an instability.
+        throw(&mut s, 1, 2, false);
         let err = (0..200)
             .find_map(|_| s.step().err())
             .expect("the run stops");
