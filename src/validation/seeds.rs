@@ -451,21 +451,42 @@ fn seed000_variants() -> Vec<Variant> {
     ];
     let one = |base, change, sets| Variant { base, change, sets };
     vec![
-        one(0, "artificial stress 0.1", &["solver.artificial_stress=0.1"]),
-        one(1, "artificial stress 0.1", &["solver.artificial_stress=0.1"]),
-        one(2, "artificial stress 0.1", &["solver.artificial_stress=0.1"]),
+        one(
+            0,
+            "artificial stress 0.1",
+            &["solver.artificial_stress=0.1"],
+        ),
+        one(
+            1,
+            "artificial stress 0.1",
+            &["solver.artificial_stress=0.1"],
+        ),
+        one(
+            2,
+            "artificial stress 0.1",
+            &["solver.artificial_stress=0.1"],
+        ),
         one(1, "artificial stress 0", &["solver.artificial_stress=0"]),
-        one(1, "artificial stress 0.05", &["solver.artificial_stress=0.05"]),
+        one(
+            1,
+            "artificial stress 0.05",
+            &["solver.artificial_stress=0.05"],
+        ),
         one(0, "failure strain 1.0", FAIL),
         one(1, "failure strain 1.0", FAIL),
         one(2, "failure strain 1.0", FAIL),
-        one(0, "no hardening (E_tan = 0)", &["material.bilinear.tangent_modulus=0"]),
+        one(
+            0,
+            "no hardening (E_tan = 0)",
+            &["material.bilinear.tangent_modulus=0"],
+        ),
     ]
 }
 
 /// Seed 000 side by side: the three published forces, the p and D study (Figs. 9-11), the
 /// shear band spacings, and the force oscillation and snapshot sequence of Figs. 14-17.
-/// `study` adds the parameter study (seven more runs).
+/// `study` adds the parameter study (seven more runs) and the one-change-at-a-time runs
+/// of [`seed000_variants`] (nine more).
 pub fn seed000_report(size: Size, out: &Path, study: bool) -> Vec<Check> {
     let started = Instant::now();
     let tol = if size == Size::Fast { 1.0 } else { 0.2 };
@@ -512,7 +533,11 @@ pub fn seed000_report(size: Size, out: &Path, study: bool) -> Vec<Check> {
     // What numerical and modelling choices are worth (docs/validation.md): one change at a time
     // from a published case (index into the first three runs).
     let variant_start = specs.len();
-    let variants: Vec<Variant> = if study { seed000_variants() } else { Vec::new() };
+    let variants: Vec<Variant> = if study {
+        seed000_variants()
+    } else {
+        Vec::new()
+    };
     for v in &variants {
         let mut e: Vec<String> = specs[v.base].sets[2..].to_vec();
         e.extend(v.sets.iter().map(|s| s.to_string()));
@@ -558,6 +583,25 @@ pub fn seed000_report(size: Size, out: &Path, study: bool) -> Vec<Check> {
                 "seed000",
                 format!("specific cutting force, {what}"),
                 fs(k),
+                expected,
+                "Pa",
+                tol,
+                r,
+            ));
+        }
+    }
+    // The same goal with the strain limit seed 000's model has (a failure strain; its value
+    // is not published, docs/validation.md).
+    for (j, v) in variants.iter().enumerate() {
+        if let (true, Some(r)) = (
+            v.change.starts_with("failure strain"),
+            ok[variant_start + j],
+        ) {
+            let (_, expected, what) = published[v.base];
+            checks.push(check(
+                "seed000",
+                format!("specific cutting force with {}, {what}", v.change),
+                fs(variant_start + j),
                 expected,
                 "Pa",
                 tol,
@@ -754,14 +798,12 @@ pub fn seed000_report(size: Size, out: &Path, study: bool) -> Vec<Check> {
     );
     if study {
         let _ = writeln!(md, "## One change at a time\n\nFrom the built-in (artificial stress eps = 0.3, XSPH 0.5, bilinear hardening with E_tan = 172.4 MPa, no failure), one change per run. The failure strain is the effective plastic strain at which a particle loses its deviatoric stress and tension (seed 000 says its chip cracks when the material exceeds a strain limit, without giving it).\n\n| run | change | F_s (MPa) | FE-SPH (MPa) | difference | spread of F_c | failed particles | morphology |\n|---|---|---|---|---|---|---|---|");
-        let rows = (0..3)
-            .map(|k| (k, k, "none (built-in)"))
-            .chain(
-                variants
-                    .iter()
-                    .enumerate()
-                    .map(|(j, v)| (variant_start + j, v.base, v.change)),
-            );
+        let rows = (0..3).map(|k| (k, k, "none (built-in)")).chain(
+            variants
+                .iter()
+                .enumerate()
+                .map(|(j, v)| (variant_start + j, v.base, v.change)),
+        );
         for (k, base, change) in rows {
             let Some(r) = ok[k] else { continue };
             let published = [107.5, 305.1, 326.5][base];
