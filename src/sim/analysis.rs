@@ -185,6 +185,29 @@ pub fn chip_geometry(model: &Model, p: &Particles) -> Option<Chip> {
     })
 }
 
+/// `pts` (x ascending) sampled at `n` points from `start`, every `bin`, by linear
+/// interpolation (held flat beyond the ends): the even grid [`dominant_period`] needs.
+pub fn resample(pts: &[(f64, f64)], start: f64, bin: f64, n: usize) -> Vec<f64> {
+    if pts.is_empty() {
+        return Vec::new();
+    }
+    let mut j = 0;
+    (0..n)
+        .map(|k| {
+            let at = start + k as f64 * bin;
+            while j + 2 < pts.len() && pts[j + 1].0 < at {
+                j += 1;
+            }
+            let (a, b) = (pts[j], pts[(j + 1).min(pts.len() - 1)]);
+            if b.0 > a.0 {
+                a.1 + (b.1 - a.1) * ((at - a.0) / (b.0 - a.0)).clamp(0.0, 1.0)
+            } else {
+                a.1
+            }
+        })
+        .collect()
+}
+
 /// Dominant period of a profile sampled every `bin` (metres along a chip, seconds in a force
 /// history), from the first autocorrelation peak after detrending; None if not periodic.
 pub fn dominant_period(profile: &[f64], bin: f64) -> Option<f64> {
@@ -342,22 +365,7 @@ pub fn chip_bands(model: &Model, initial: &Particles, p: &Particles) -> Option<C
         pts.push((s, line[k].2));
     }
     let bin = 0.25 * dx;
-    let n = (s / bin).floor() as usize + 1;
-    let mut j = 0;
-    let profile: Vec<f64> = (0..n)
-        .map(|k| {
-            let at = k as f64 * bin;
-            while j + 2 < pts.len() && pts[j + 1].0 < at {
-                j += 1;
-            }
-            let (a, b) = (pts[j], pts[(j + 1).min(pts.len() - 1)]);
-            if b.0 > a.0 {
-                a.1 + (b.1 - a.1) * ((at - a.0) / (b.0 - a.0)).clamp(0.0, 1.0)
-            } else {
-                a.1
-            }
-        })
-        .collect();
+    let profile = resample(&pts, 0.0, bin, (s / bin).floor() as usize + 1);
     let mut sorted: Vec<f64> = pts.iter().map(|q| q.1).collect();
     sorted.sort_by(f64::total_cmp);
     let q = |f: f64| sorted[((sorted.len() - 1) as f64 * f).round() as usize];

@@ -6,7 +6,7 @@
 use super::{Check, Mode, Size};
 use crate::io::plot::{write_particles, write_plot, ParticlePicture, Plot, Series, Style};
 use crate::run::{solver_from, Backend};
-use crate::sim::analysis::{chip_bands, dominant_period, summarise, ChipBands, Summary};
+use crate::sim::analysis::{chip_bands, dominant_period, resample, summarise, ChipBands, Summary};
 use crate::sim::{build, Model, Particles, StepStats};
 use rayon::prelude::*;
 use std::fmt::Write as _;
@@ -330,7 +330,7 @@ fn specific_force_history(r: &RunResult) -> Vec<(f64, f64)> {
         .collect()
 }
 
-/// Period (s) of the cutting force over the steady window, resampled every 1 ns.
+/// Period (s) of the cutting force over the steady window, resampled (linearly) every 1 ns.
 fn force_period(r: &RunResult) -> Option<f64> {
     let t0 = r.summary.window_start;
     let h: Vec<(f64, f64)> = r
@@ -341,17 +341,10 @@ fn force_period(r: &RunResult) -> Option<f64> {
         .collect();
     let (first, last) = (h.first()?.0, h.last()?.0);
     let bin = 1e-9;
-    let mut j = 0;
-    let profile: Vec<f64> = (0..((last - first) / bin) as usize)
-        .map(|k| {
-            let t = first + k as f64 * bin;
-            while j + 1 < h.len() && h[j + 1].0 < t {
-                j += 1;
-            }
-            h[j].1
-        })
-        .collect();
-    dominant_period(&profile, bin)
+    dominant_period(
+        &resample(&h, first, bin, ((last - first) / bin) as usize),
+        bin,
+    )
 }
 
 fn picture(
