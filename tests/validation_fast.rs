@@ -68,6 +68,14 @@ fn friction_heat_is_the_set_fraction_of_friction_work() {
     assert_all(validation::friction_heating(Size::Fast));
 }
 
+/// The strain limit that closes seed 000's force gap (docs/validation.md): with the failure
+/// strain the three published cases run to the end at the coarse size and land within 35 %
+/// of the published forces (built-in: +38, +24, +8 % high here; with it: -2, -13, -22 %).
+#[test]
+fn seed000_with_the_failure_strain_smoke() {
+    assert_all(validation::seed000_failure_checks(Size::Fast, 0.35));
+}
+
 /// Smoke test of the seed 000 comparison at a coarse size (loose bounds); the full comparison
 /// is `swarf validate seed000 --size full` (docs/validation.md).
 #[test]

@@ -476,6 +476,82 @@ fn seed000_variants() -> Vec<Variant> {
     ]
 }
 
+/// The three published seed 000 cases with the failure strain of [`seed000_variants`]: each
+/// runs to the end, some particles fail, and F_s is within `tol` of the published simulation
+/// (the full report checks the 20 % goal; the test suite runs this at the fast size).
+pub fn seed000_failure_checks(size: Size, tol: f64) -> Vec<Check> {
+    const PUBLISHED: [(&str, f64); 3] = [
+        ("no rate law, 2 um", 107.5e6),
+        ("Cowper-Symonds, 2 um", 305.1e6),
+        ("Cowper-Symonds, 1.5 um", 326.5e6),
+    ];
+    let base_sets: [&[&str]; 3] = [
+        &["material.law=bilinear"],
+        &[],
+        &["kinematics.depth_of_cut=1.5e-6"],
+    ];
+    let variants: Vec<Variant> = seed000_variants()
+        .into_iter()
+        .filter(|v| v.change.starts_with("failure strain"))
+        .collect();
+    let specs: Vec<RunSpec> = variants
+        .iter()
+        .map(|v| {
+            let mut e: Vec<String> = base_sets[v.base].iter().map(|s| s.to_string()).collect();
+            e.extend(v.sets.iter().map(|s| s.to_string()));
+            silk(&format!("{}, {}", PUBLISHED[v.base].0, v.change), size, &e)
+        })
+        .collect();
+    let results = run_all(&specs);
+    let mut checks = Vec::new();
+    for ((v, spec), r) in variants.iter().zip(&specs).zip(&results) {
+        let r = match r {
+            Ok(r) if r.error.is_none() => r,
+            Ok(r) => {
+                let e = r.error.as_deref().unwrap_or("");
+                checks.push(failed(
+                    "seed000",
+                    &spec.label,
+                    &format!("the run stopped: {e}"),
+                ));
+                continue;
+            }
+            Err(e) => {
+                checks.push(failed("seed000", &spec.label, e));
+                continue;
+            }
+        };
+        let (what, expected) = PUBLISHED[v.base];
+        checks.push(check(
+            "seed000",
+            format!("specific cutting force, {what}, {}", v.change),
+            r.summary.specific_cutting_force,
+            expected,
+            "Pa",
+            tol,
+            r,
+        ));
+        let n_failed = r
+            .particles
+            .flags
+            .iter()
+            .filter(|&&f| f & crate::sim::flags::FAILED != 0)
+            .count();
+        let mut c = check(
+            "seed000",
+            format!("particles failed, {}", spec.label),
+            n_failed as f64,
+            1.0,
+            "",
+            0.0,
+            r,
+        );
+        c.mode = Mode::AtLeast;
+        checks.push(c);
+    }
+    checks
+}
+
 /// Seed 000 side by side: the three published forces, the p and D study (Figs. 9-11), the
 /// shear band spacings, and the force oscillation and snapshot sequence of Figs. 14-17.
 /// `study` adds the parameter study (seven more runs) and the one-change-at-a-time runs
