@@ -1,0 +1,80 @@
+#!/usr/bin/env python3
+"""Plastic strain and von Mises stress of a plane-strain `swarf run` at chosen frames, zoomed on
+the chip root: a look at the shear zone (docs/validation.md, "Resolution and the two-part band").
+
+    scripts/plot-frames.py RUN_DIR 16,17,18,19 OUT.png [--strain-max 1.5] [--vm-max 700]
+
+RUN_DIR is a `swarf run --out` folder (particles_NNNN.vtu, binary VTK XML as swarf writes it).
+Needs numpy and matplotlib (not used by the build or the tests).
+"""
+import argparse
+import base64
+import re
+import struct
+import sys
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+TYPES = {"Float64": "<f8", "Float32": "<f4", "Int64": "<i8", "Int32": "<i4", "UInt8": "u1", "UInt64": "<u8"}
+
+
+def read_vtu(path):
+    """Point arrays of a swarf .vtu (base64 blocks with a UInt64 byte-count header)."""
+    text = open(path).read()
+    arrays = {}
+    pattern = r'<DataArray type="(\w+)" Name="([^"]+)" format="binary"(?: NumberOfComponents="(\d+)")?[^>]*>([^<]*)<'
+    for kind, name, comps, data in re.findall(pattern, text):
+        raw = base64.b64decode(data.strip())
+        size = struct.unpack("<Q", raw[:8])[0]
+        a = np.frombuffer(raw[8 : 8 + size], dtype=TYPES[kind])
+        arrays[name] = a.reshape(-1, int(comps)) if comps else a
+    m = re.search(r'<Points><DataArray type="\w+"[^>]*format="binary"[^>]*>([^<]*)<', text)
+    if not m:
+        sys.exit(f"{path}: no <Points> block; is this a swarf .vtu?")
+    raw = base64.b64decode(m.group(1).strip())
+    size = struct.unpack("<Q", raw[:8])[0]
+    arrays["points"] = np.frombuffer(raw[8 : 8 + size], dtype="<f8").reshape(-1, 3)
+    return arrays
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("run_dir")
+    ap.add_argument("frames", help="comma-separated frame numbers")
+    ap.add_argument("out")
+    ap.add_argument("--strain-max", type=float, default=1.5)
+    ap.add_argument("--vm-max", type=float, default=700.0, help="MPa")
+    args = ap.parse_args()
+    frames = [int(k) for k in args.frames.split(",")]
+    fig, axs = plt.subplots(2, len(frames), figsize=(3.4 * len(frames), 6.6), squeeze=False)
+    for j, k in enumerate(frames):
+        d = read_vtu(f"{args.run_dir}/particles_{k:04d}.vtu")
+        x = d["points"] * 1e6
+        ep = d["plastic_strain"].ravel()
+        vm = d["von_mises_Pa"].ravel() / 1e6
+        hot = x[ep > 0.3]
+        cx = np.median(hot[:, 0]) if len(hot) else x[:, 0].mean()
+        window = (x[:, 0] > cx - 4) & (x[:, 0] < cx + 3) & (x[:, 1] > x[:, 1].max() - 7)
+        for i, (field, label, vmax) in enumerate(
+            [(ep, "plastic strain (-)", args.strain_max), (vm, "von Mises (MPa)", args.vm_max)]
+        ):
+            ax = axs[i, j]
+            sc = ax.scatter(x[window, 0], x[window, 1], c=np.clip(field[window], 0, vmax), s=1.5,
+                            cmap="turbo", vmin=0, vmax=vmax)
+            ax.set_aspect("equal")
+            ax.set_title(f"frame {k}: {label}", fontsize=8)
+            ax.set_xlabel("x (µm)", fontsize=7)
+            ax.set_ylabel("y (µm)", fontsize=7)
+            ax.tick_params(labelsize=6)
+            if j == len(frames) - 1:
+                fig.colorbar(sc, ax=ax, shrink=0.8)
+    fig.tight_layout()
+    fig.savefig(args.out, dpi=90)
+
+
+if __name__ == "__main__":
+    main()
