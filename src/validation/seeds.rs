@@ -46,11 +46,11 @@ impl RunSpec {
 
     /// The command that repeats this run by hand.
     pub fn command(&self) -> String {
-        let mut c = format!("swarf run {}", self.scenario);
-        for s in self.sets.iter().chain(&super::extra_overrides()) {
-            c.push_str(&format!(" --set '{s}'"));
-        }
-        c
+        format!(
+            "swarf run {}{}",
+            self.scenario,
+            set_flags(self.sets.iter().chain(&super::extra_overrides()))
+        )
     }
 }
 
@@ -186,19 +186,18 @@ fn um(v: Option<f64>) -> String {
     v.map_or("–".into(), |v| format!("{:.2}", v * 1e6))
 }
 
-/// The table of runs: size, steps, wall time, back end, outcome and the command to repeat it.
 /// The `swarf validate` flags beyond --size that produced a report.
 fn validate_flags(study: bool) -> String {
-    let mut f = String::new();
-    if !study {
-        f.push_str(" --published-only");
-    }
-    for s in super::extra_overrides() {
-        f.push_str(&format!(" --set '{s}'"));
-    }
-    f
+    let only = if study { "" } else { " --published-only" };
+    format!("{only}{}", set_flags(super::extra_overrides().iter()))
 }
 
+/// ` --set 'KEY=VALUE'` for each override, as a shell would take them.
+fn set_flags<'a>(sets: impl Iterator<Item = &'a String>) -> String {
+    sets.map(|s| format!(" --set '{s}'")).collect()
+}
+
+/// The table of runs: size, steps, wall time, back end, outcome and the command to repeat it.
 fn runs_table(md: &mut String, specs: &[RunSpec], results: &[Result<RunResult, String>]) {
     let _ = writeln!(
         md,
@@ -429,12 +428,75 @@ fn study_plot(
     )
 }
 
+/// Seed 000's published simulations: label, the case's `--set`s, and F_s (Pa) of Sec. 3.5.
+const SEED000_PUBLISHED: [(&str, &[&str], f64); 3] = [
+    ("no rate law, 2 um", &["material.law=bilinear"], 107.5e6),
+    ("Cowper-Symonds p = 7, D = 1140 1/s, 2 um", &[], 305.1e6),
+    (
+        "Cowper-Symonds, 1.5 um",
+        &["kinematics.depth_of_cut=1.5e-6"],
+        326.5e6,
+    ),
+];
+
 /// One change from a published seed 000 case, for the report's sensitivity table.
 struct Variant {
-    /// Index of the published case (0 no rate law 2 µm, 1 Cowper-Symonds 2 µm, 2 CS 1.5 µm).
+    /// Index into [`SEED000_PUBLISHED`].
     base: usize,
     change: &'static str,
     sets: &'static [&'static str],
+    /// Checked against the published F_s (the failure strain, the strain limit seed 000's
+    /// model has); the others are reported only.
+    goal: bool,
+}
+
+impl Variant {
+    fn spec(&self, size: Size) -> RunSpec {
+        let (label, base_sets, _) = SEED000_PUBLISHED[self.base];
+        let sets: Vec<String> = base_sets
+            .iter()
+            .chain(self.sets)
+            .map(|s| s.to_string())
+            .collect();
+        silk(&format!("{label}, {}", self.change), size, &sets)
+    }
+}
+
+/// Particles that failed in the material (those frozen as debris after leaving the domain
+/// are flagged failed too and not counted).
+fn failed_particles(r: &RunResult) -> u64 {
+    let flagged = r
+        .particles
+        .flags
+        .iter()
+        .filter(|&&f| f & crate::sim::flags::FAILED != 0)
+        .count() as u64;
+    flagged.saturating_sub(r.ejected)
+}
+
+/// The published-force check of each variant with a goal that ran (`ok[j]` is variant j's run).
+fn variant_goal_checks(variants: &[Variant], ok: &[Option<&RunResult>], tol: f64) -> Vec<Check> {
+    variants
+        .iter()
+        .zip(ok)
+        .filter_map(|(v, r)| {
+            let r = (*r).filter(|_| v.goal)?;
+            let (label, _, expected) = SEED000_PUBLISHED[v.base];
+            Some(check(
+                "seed000",
+                format!(
+                    "specific cutting force with {}, {label} (FE-SPH {:.1} MPa)",
+                    v.change,
+                    expected / 1e6
+                ),
+                r.summary.specific_cutting_force,
+                expected,
+                "Pa",
+                tol,
+                r,
+            ))
+        })
+        .collect()
 }
 
 fn seed000_variants() -> Vec<Variant> {
@@ -442,7 +504,18 @@ fn seed000_variants() -> Vec<Variant> {
         "material.damage.kind=failure-strain",
         "material.damage.failure_strain=1.0",
     ];
-    let one = |base, change, sets| Variant { base, change, sets };
+    let one = |base, change, sets| Variant {
+        base,
+        change,
+        sets,
+        goal: false,
+    };
+    let goal = |base| Variant {
+        base,
+        change: "failure strain 1.0",
+        sets: FAIL,
+        goal: true,
+    };
     vec![
         one(
             0,
@@ -465,9 +538,9 @@ fn seed000_variants() -> Vec<Variant> {
             "artificial stress 0.05",
             &["solver.artificial_stress=0.05"],
         ),
-        one(0, "failure strain 1.0", FAIL),
-        one(1, "failure strain 1.0", FAIL),
-        one(2, "failure strain 1.0", FAIL),
+        goal(0),
+        goal(1),
+        goal(2),
         one(
             0,
             "no hardening (E_tan = 0)",
@@ -480,33 +553,14 @@ fn seed000_variants() -> Vec<Variant> {
 /// runs to the end, some particles fail, and F_s is within `tol` of the published simulation
 /// (the full report checks the 20 % goal; the test suite runs this at the fast size).
 pub fn seed000_failure_checks(size: Size, tol: f64) -> Vec<Check> {
-    const PUBLISHED: [(&str, f64); 3] = [
-        ("no rate law, 2 um", 107.5e6),
-        ("Cowper-Symonds, 2 um", 305.1e6),
-        ("Cowper-Symonds, 1.5 um", 326.5e6),
-    ];
-    let base_sets: [&[&str]; 3] = [
-        &["material.law=bilinear"],
-        &[],
-        &["kinematics.depth_of_cut=1.5e-6"],
-    ];
-    let variants: Vec<Variant> = seed000_variants()
-        .into_iter()
-        .filter(|v| v.change.starts_with("failure strain"))
-        .collect();
-    let specs: Vec<RunSpec> = variants
-        .iter()
-        .map(|v| {
-            let mut e: Vec<String> = base_sets[v.base].iter().map(|s| s.to_string()).collect();
-            e.extend(v.sets.iter().map(|s| s.to_string()));
-            silk(&format!("{}, {}", PUBLISHED[v.base].0, v.change), size, &e)
-        })
-        .collect();
+    let variants: Vec<Variant> = seed000_variants().into_iter().filter(|v| v.goal).collect();
+    let specs: Vec<RunSpec> = variants.iter().map(|v| v.spec(size)).collect();
     let results = run_all(&specs);
     let mut checks = Vec::new();
-    for ((v, spec), r) in variants.iter().zip(&specs).zip(&results) {
-        let r = match r {
-            Ok(r) if r.error.is_none() => r,
+    let mut ok = Vec::new();
+    for (spec, r) in specs.iter().zip(&results) {
+        ok.push(match r {
+            Ok(r) if r.error.is_none() => Some(r),
             Ok(r) => {
                 let e = r.error.as_deref().unwrap_or("");
                 checks.push(failed(
@@ -514,40 +568,29 @@ pub fn seed000_failure_checks(size: Size, tol: f64) -> Vec<Check> {
                     &spec.label,
                     &format!("the run stopped: {e}"),
                 ));
-                continue;
+                None
             }
             Err(e) => {
                 checks.push(failed("seed000", &spec.label, e));
-                continue;
+                None
             }
-        };
-        let (what, expected) = PUBLISHED[v.base];
-        checks.push(check(
-            "seed000",
-            format!("specific cutting force, {what}, {}", v.change),
-            r.summary.specific_cutting_force,
-            expected,
-            "Pa",
-            tol,
-            r,
-        ));
-        let n_failed = r
-            .particles
-            .flags
-            .iter()
-            .filter(|&&f| f & crate::sim::flags::FAILED != 0)
-            .count();
-        let mut c = check(
-            "seed000",
-            format!("particles failed, {}", spec.label),
-            n_failed as f64,
-            1.0,
-            "",
-            0.0,
-            r,
-        );
-        c.mode = Mode::AtLeast;
-        checks.push(c);
+        });
+    }
+    checks.extend(variant_goal_checks(&variants, &ok, tol));
+    for (spec, r) in specs.iter().zip(&ok) {
+        if let Some(r) = r {
+            let mut c = check(
+                "seed000",
+                format!("particles failed, {}", spec.label),
+                failed_particles(r) as f64,
+                1.0,
+                "",
+                0.0,
+                r,
+            );
+            c.mode = Mode::AtLeast;
+            checks.push(c);
+        }
     }
     checks
 }
@@ -561,26 +604,23 @@ pub fn seed000_report(size: Size, out: &Path, study: bool) -> Vec<Check> {
     let tol = if size == Size::Fast { 1.0 } else { 0.2 };
     let (dx, travel) = seed000_size(size);
     let end = travel.parse::<f64>().unwrap_or(14.85e-6) / 6.75;
-    let mut base = silk("Cowper-Symonds p = 7, D = 1140 1/s, 2 um", size, &[]);
+    let mut specs: Vec<RunSpec> = SEED000_PUBLISHED
+        .iter()
+        .map(|(label, sets, _)| {
+            let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+            silk(label, size, &sets)
+        })
+        .collect();
     // Snapshots over the last 0.4 us (about one chip segment at 2 um): Figs. 14-15.
-    base.snapshot_times = (0..6).map(|k| end - 0.4e-6 + k as f64 * 0.08e-6).collect();
-    let mut specs = vec![
-        silk("no rate law, 2 um", size, &["material.law=bilinear".into()]),
-        base,
-        silk(
-            "Cowper-Symonds, 1.5 um",
-            size,
-            &["kinematics.depth_of_cut=1.5e-6".into()],
-        ),
-        silk(
-            "no rate law, 1.5 um",
-            size,
-            &[
-                "material.law=bilinear".into(),
-                "kinematics.depth_of_cut=1.5e-6".into(),
-            ],
-        ),
-    ];
+    specs[1].snapshot_times = (0..6).map(|k| end - 0.4e-6 + k as f64 * 0.08e-6).collect();
+    specs.push(silk(
+        "no rate law, 1.5 um",
+        size,
+        &[
+            "material.law=bilinear".into(),
+            "kinematics.depth_of_cut=1.5e-6".into(),
+        ],
+    ));
     let ps = [5.0, 10.0];
     let ds = [0.1, 10.0, 500.0, 2000.0, 6500.0];
     if study {
@@ -607,12 +647,7 @@ pub fn seed000_report(size: Size, out: &Path, study: bool) -> Vec<Check> {
     } else {
         Vec::new()
     };
-    for v in &variants {
-        let mut e: Vec<String> = specs[v.base].sets[2..].to_vec();
-        e.extend(v.sets.iter().map(|s| s.to_string()));
-        let label = format!("{}, {}", specs[v.base].label, v.change);
-        specs.push(silk(&label, size, &e));
-    }
+    specs.extend(variants.iter().map(|v| v.spec(size)));
     eprintln!(
         "seed000: {} runs at {} m spacing, {} m of travel",
         specs.len(),
@@ -641,16 +676,14 @@ pub fn seed000_report(size: Size, out: &Path, study: bool) -> Vec<Check> {
     let spacing = |k: usize| bands[k].as_ref().and_then(|b| b.spacing);
 
     // Checks against the published simulation.
-    let published = [
-        (0usize, 107.5e6, "no rate law, 2 um (FE-SPH 107.5 MPa)"),
-        (1, 305.1e6, "Cowper-Symonds, 2 um (FE-SPH 305.1 MPa)"),
-        (2, 326.5e6, "Cowper-Symonds, 1.5 um (FE-SPH 326.5 MPa)"),
-    ];
-    for &(k, expected, what) in &published {
+    for (k, &(label, _, expected)) in SEED000_PUBLISHED.iter().enumerate() {
         if let Some(r) = ok[k] {
             checks.push(check(
                 "seed000",
-                format!("specific cutting force, {what}"),
+                format!(
+                    "specific cutting force, {label} (FE-SPH {:.1} MPa)",
+                    expected / 1e6
+                ),
                 fs(k),
                 expected,
                 "Pa",
@@ -661,29 +694,13 @@ pub fn seed000_report(size: Size, out: &Path, study: bool) -> Vec<Check> {
     }
     // The same goal with the strain limit seed 000's model has (a failure strain; its value
     // is not published, docs/validation.md).
-    for (j, v) in variants.iter().enumerate() {
-        if let (true, Some(r)) = (
-            v.change.starts_with("failure strain"),
-            ok[variant_start + j],
-        ) {
-            let (_, expected, what) = published[v.base];
-            checks.push(check(
-                "seed000",
-                format!("specific cutting force with {}, {what}", v.change),
-                fs(variant_start + j),
-                expected,
-                "Pa",
-                tol,
-                r,
-            ));
-        }
-    }
+    checks.extend(variant_goal_checks(&variants, &ok[variant_start..], tol));
     if let (Some(r), true) = (ok[1], fs(0).is_finite()) {
         checks.push(check(
             "seed000",
             "rate-law factor F_s(CS) / F_s(no rate) at 2 um (FE-SPH 2.84)".into(),
             fs(1) / fs(0),
-            305.1 / 107.5,
+            SEED000_PUBLISHED[1].2 / SEED000_PUBLISHED[0].2,
             "",
             if size == Size::Fast { 0.5 } else { 0.2 },
             r,
@@ -760,7 +777,7 @@ pub fn seed000_report(size: Size, out: &Path, study: bool) -> Vec<Check> {
             "Cowper-Symonds p (-)",
             false,
             p_series,
-            ("FE-SPH, p = 7", (7.0, 305.1)),
+            ("FE-SPH, p = 7", (7.0, SEED000_PUBLISHED[1].2 / 1e6)),
             &out.join("study-p.png"),
         ));
         let mut d_pts: Vec<(f64, f64)> = ds
@@ -775,7 +792,10 @@ pub fn seed000_report(size: Size, out: &Path, study: bool) -> Vec<Check> {
             "Cowper-Symonds D (1/s)",
             true,
             d_pts,
-            ("FE-SPH, D = 1140 1/s", (1140.0, 305.1)),
+            (
+                "FE-SPH, D = 1140 1/s",
+                (1140.0, SEED000_PUBLISHED[1].2 / 1e6),
+            ),
             &out.join("study-d.png"),
         ));
     }
@@ -819,16 +839,16 @@ pub fn seed000_report(size: Size, out: &Path, study: bool) -> Vec<Check> {
         travel
     );
     let _ = writeln!(md, "## Specific cutting force\n\n| case | swarf F_s (MPa) | FE-SPH (MPa) | difference | measured (1.35 m/s, MPa) |\n|---|---|---|---|---|");
-    let exp = [(107.5, 529.6), (305.1, 529.6), (326.5, 640.2)];
-    for k in 0..3 {
+    // Measured at 1.35 m/s (Sec. 2.3.3): 2 um, 2 um, 1.5 um.
+    let measured = [529.6, 529.6, 640.2];
+    for (k, &(label, _, published)) in SEED000_PUBLISHED.iter().enumerate() {
+        let published = published / 1e6;
         let _ = writeln!(
             md,
-            "| {} | {} | {} | {} | {} |",
-            specs[k].label,
+            "| {label} | {} | {published} | {} | {} |",
             mpa(fs(k)),
-            exp[k].0,
-            relative(fs(k) * 1e-6, exp[k].0),
-            exp[k].1
+            relative(fs(k) * 1e-6, published),
+            measured[k]
         );
     }
     let _ = writeln!(
@@ -875,14 +895,8 @@ pub fn seed000_report(size: Size, out: &Path, study: bool) -> Vec<Check> {
         );
         for (k, base, change) in rows {
             let Some(r) = ok[k] else { continue };
-            let published = [107.5, 305.1, 326.5][base];
-            let failed = r
-                .particles
-                .flags
-                .iter()
-                .filter(|&&f| f & crate::sim::flags::FAILED != 0)
-                .count() as u64;
-            let failed = failed.saturating_sub(r.ejected);
+            let published = SEED000_PUBLISHED[base].2 / 1e6;
+            let failed = failed_particles(r);
             let _ = writeln!(
                 md,
                 "| {} | {change} | {} | {published} | {} | {:.0} % | {failed} | {} |",
