@@ -26,6 +26,7 @@ struct Params {
     pc: vec4<f32>,  // c_p(T), same encoding
     pk: vec4<f32>,  // conductivity(T), same encoding
     f15: vec4<f32>, // Poisson ratio, PSE factor 2/(m2 h^2), 0, 0
+    f16: vec4<f32>, // domain extent xyz (the local frame's domain is [0, extent]), 0
     tab: array<vec4<f32>, 12>, // tables: 8 (T, value) points per property, 2 per vec4; property k at 4k
 }
 
@@ -82,7 +83,7 @@ fn wave_speed(t: f32) -> f32 {
 @group(0) @binding(13) var<storage, read_write> cell_count: array<atomic<u32>>;
 @group(0) @binding(14) var<storage, read_write> cell_start: array<u32>;
 @group(0) @binding(15) var<storage, read_write> sorted: array<u32>;
-@group(0) @binding(16) var<storage, read_write> red: array<atomic<u32>>;  // max signal speed, von Mises, temperature, pressure, diffusivity (f32 bits)
+@group(0) @binding(16) var<storage, read_write> red: array<atomic<u32>>;  // max signal speed, von Mises, temperature, pressure, diffusivity (f32 bits); particles ejected, of them intact, 1 + index of an intact one
 @group(0) @binding(17) var<storage, read_write> partials: array<vec4<f32>>; // per workgroup: [KE, IE, plastic work, constraint power], [moving reaction xyz, 0]
 @group(0) @binding(18) var<storage, read_write> tri: array<vec4<f32>>;      // per triangle: a, b, c, n_face, n_e0..2, n_v0..2
 @group(0) @binding(19) var<storage, read_write> cpart: array<vec4<f32>>;    // per workgroup: force on tool xyz + friction work, stored energy + count

@@ -530,3 +530,126 @@ fn gpu_runs_are_reproducible_bit_for_bit() {
     assert!(a.1 == b.1, "stresses differ between two GPU runs");
     assert!(a.2 == b.2, "plastic strains differ between two GPU runs");
 }
+
+/// Particles thrown out of the domain are frozen at its edge on both back ends, at the same
+/// step: failed ones are fragments (counted, the run goes on), more than 1 % thrown out intact
+/// stops the run with one of them named.
+#[test]
+fn parity_of_particles_thrown_out_of_the_domain() {
+    use swarf::sim::{flags, SimError};
+    let text = r#"
+name = "ejection"
+[workpiece]
+dimension = "plane-strain"
+size = [4e-6, 4e-6, 0.0]
+spacing = 0.5e-6
+width = 1e-6
+[material]
+density = 2000.0
+youngs_modulus = 10e9
+poisson_ratio = 0.3
+law = "elastic"
+[kinematics]
+end_time = 1.0
+"#;
+    // Throw the `count` highest particles upward, clear of the block; the first `failed` of
+    // them already failed (fragments). Returns their ids.
+    let throw = |p: &mut Particles, count: usize, failed: usize| -> Vec<u32> {
+        let mut top: Vec<usize> = (0..p.len()).collect();
+        top.sort_by(|&a, &b| p.x[b].y.total_cmp(&p.x[a].y).then(a.cmp(&b)));
+        top.iter()
+            .take(count)
+            .enumerate()
+            .map(|(k, &i)| {
+                p.x[i].y += 3e-6;
+                p.v[i] = DVec3::new(0.0, 1e4, 0.0);
+                if k < failed {
+                    p.flags[i] |= flags::FAILED;
+                }
+                p.id[i]
+            })
+            .collect()
+    };
+    let s = scenario_from(text, &[]);
+    let pair = |count: usize, failed: usize| {
+        let (mut p, m) = build(&s, std::path::Path::new(".")).unwrap();
+        let ids = throw(&mut p, count, failed);
+        let cpu = CpuSolver::new(m.clone(), p.clone());
+        let gpu = GpuSolver::with_default_adapter(m, p)
+            .unwrap_or_else(|e| panic!("GPU back end unavailable: {e}"));
+        (cpu, gpu, ids)
+    };
+
+    // One intact particle and two fragments: all three frozen, at the same steps, run goes on.
+    let (mut cpu, mut gpu, ids) = pair(3, 2);
+    for step in 0..60 {
+        cpu.step()
+            .unwrap_or_else(|e| panic!("cpu, step {step}: {e}"));
+        gpu.step()
+            .unwrap_or_else(|e| panic!("gpu, step {step}: {e}"));
+        assert_eq!(
+            cpu.ejected(),
+            gpu.ejected(),
+            "step {step}: particles ejected cpu/gpu differ"
+        );
+    }
+    assert_eq!(
+        gpu.ejected(),
+        3,
+        "the thrown particles were not ejected in 60 steps"
+    );
+    let (lo, hi) = cpu.model().domain;
+    let g = gpu.particles().clone();
+    for id in &ids {
+        let i = (0..g.len()).find(|&i| g.id[i] == *id).unwrap();
+        let (x, v) = (g.x[i], g.v[i]);
+        // f32 positions relative to the domain's corner: allow their round-off at the edge.
+        let tol = DVec3::splat(1e-6 * (hi - lo).max_element());
+        assert!(
+            x.cmpge(lo - tol).all() && x.cmple(hi + tol).all(),
+            "particle {id} at {x} m is not held at the domain's edge"
+        );
+        assert!(
+            (x.y - hi.y).abs() <= tol.y,
+            "particle {id} at y = {} m, the domain's top is {} m",
+            x.y,
+            hi.y
+        );
+        assert_eq!(v, DVec3::ZERO, "particle {id} still moves");
+        assert!(
+            g.flags[i] & flags::FAILED != 0,
+            "particle {id} is not marked failed"
+        );
+        assert!(
+            g.stress(i) == glam::DMat3::ZERO,
+            "particle {id} kept its stress"
+        );
+    }
+    // The block the particles left is the same on both back ends.
+    let c = cpu.particles().clone();
+    let order = c.index_of_ids();
+    let cv: Vec<DVec3> = order.iter().map(|&k| c.v[k as usize]).collect();
+    let d = rel_l2(&flat_v(&g.v), &flat_v(&cv));
+    assert!(d < 1e-3, "velocities differ after the ejection: {d:.3e}");
+
+    // Two intact particles thrown out (more than 1 % of 64): both back ends stop at one step
+    // and name a thrown particle.
+    let (mut cpu, mut gpu, ids) = pair(2, 0);
+    let stop = |s: &mut dyn Solver| -> (u64, u32) {
+        for _ in 0..60 {
+            match s.step() {
+                Ok(_) => {}
+                Err(SimError::LeftDomain { step, id, .. }) => return (step, id),
+                Err(e) => panic!("{}: unexpected error {e}", s.backend_name()),
+            }
+        }
+        panic!("{}: the run did not stop in 60 steps", s.backend_name())
+    };
+    let (sc, ic) = stop(&mut cpu);
+    let (sg, ig) = stop(&mut gpu);
+    assert_eq!(sc, sg, "the CPU stopped at step {sc}, the GPU at {sg}");
+    assert!(
+        ids.contains(&ic) && ids.contains(&ig),
+        "named {ic} (cpu), {ig} (gpu); thrown {ids:?}"
+    );
+}

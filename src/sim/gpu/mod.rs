@@ -7,7 +7,8 @@
 //! Present scope (issue 3 is open): plane strain and 3-D, every flow law, damage, both
 //! equations of state, artificial viscosity and stress, XSPH, the Randles-Libersky correction,
 //! penalty contact with Coulomb friction against the tool mesh (brute force over its
-//! triangles), plastic and friction heating, Brookshaw and PSE conduction, temperature-dependent
+//! triangles), particles thrown out of the domain frozen as debris (the CPU's rule),
+//! plastic and friction heating, Brookshaw and PSE conduction, temperature-dependent
 //! E, c_p and conductivity (analytic forms and tables of up to 8 points), heat-only runs, the
 //! reaction on moving constraints. A model beyond that (a longer table) is refused with a
 //! message naming the field.
@@ -38,6 +39,7 @@ struct Params {
     tool: [[f32; 4]; 4],
     props: [[f32; 4]; 3],
     f15: [f32; 4],
+    f16: [f32; 4],
     tables: [[f32; 4]; 12],
 }
 
@@ -112,6 +114,10 @@ pub struct GpuSolver {
     plastic_work: f64,
     friction_work: f64,
     external_work: f64,
+    /// Particles thrown out of the domain and frozen at its edge, and those of them that were
+    /// intact when thrown (the instability count; as on the CPU).
+    ejected: u64,
+    ejected_intact: u64,
     dirty: bool,
     display: Option<display::DisplayPass>,
 }
@@ -295,6 +301,10 @@ impl GpuSolver {
                 0.0,
                 0.0,
             ],
+            f16: {
+                let e = (hi - lo).as_vec3();
+                [e.x, e.y, e.z, 0.0]
+            },
         };
         let params_buf = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("params"),
@@ -523,6 +533,8 @@ impl GpuSolver {
             plastic_work: 0.0,
             friction_work: 0.0,
             external_work: 0.0,
+            ejected: 0,
+            ejected_intact: 0,
             dirty: false,
             display: None,
         };
@@ -691,6 +703,31 @@ impl GpuSolver {
         self.time += dt;
         self.step += 1;
         self.dirty = true;
+        // The drift pass froze particles that left the domain and counted them (red[5]: all,
+        // red[6]: intact, red[7]: 1 + index of an intact one); the same rule as the CPU's.
+        let word = |k: usize| {
+            let o = partial_bytes as usize + 4 * k;
+            u32::from_le_bytes(bytes[o..o + 4].try_into().unwrap())
+        };
+        let (out, intact, last) = (word(5) as u64, word(6) as u64, word(7));
+        if intact > 0 && self.ejected_intact + intact > (self.n as u64 / 100).max(1) {
+            let i = (last - 1) as usize;
+            let (step, time) = (self.step, self.time);
+            if let Err(e) = self.sync() {
+                eprintln!("warning: {e}");
+            }
+            let x = self.particles.x[i];
+            return Err(SimError::LeftDomain {
+                step,
+                time,
+                id: self.particles.id[i],
+                x: x.x,
+                y: x.y,
+                z: x.z,
+            });
+        }
+        self.ejected += out;
+        self.ejected_intact += intact;
         if !max_speed.is_finite() || !ke.is_finite() || !ie.is_finite() {
             return Err(SimError::NonFinite {
                 step: self.step,
@@ -909,6 +946,9 @@ impl Solver for GpuSolver {
     }
     fn model(&self) -> &Model {
         &self.model
+    }
+    fn ejected(&self) -> u64 {
+        self.ejected
     }
     fn backend_name(&self) -> String {
         format!("gpu ({})", self.adapter)
