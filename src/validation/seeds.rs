@@ -32,6 +32,9 @@ pub struct RunSpec {
     pub sets: Vec<String>,
     /// Times (s) at which to keep a copy of the particles.
     pub snapshot_times: Vec<f64>,
+    /// A run the report checks against a goal: its stopping early fails the report. Study
+    /// runs may stop (an unstable corner of the parameter space); their tables say so.
+    pub must_complete: bool,
 }
 
 impl RunSpec {
@@ -41,6 +44,7 @@ impl RunSpec {
             scenario,
             sets,
             snapshot_times: Vec::new(),
+            must_complete: false,
         }
     }
 
@@ -458,7 +462,9 @@ impl Variant {
             .chain(self.sets)
             .map(|s| s.to_string())
             .collect();
-        silk(&format!("{label}, {}", self.change), size, &sets)
+        let mut spec = silk(&format!("{label}, {}", self.change), size, &sets);
+        spec.must_complete = self.goal;
+        spec
     }
 }
 
@@ -608,7 +614,9 @@ pub fn seed000_report(size: Size, out: &Path, study: bool) -> Vec<Check> {
         .iter()
         .map(|(label, sets, _)| {
             let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
-            silk(label, size, &sets)
+            let mut spec = silk(label, size, &sets);
+            spec.must_complete = true;
+            spec
         })
         .collect();
     // Snapshots over the last 0.4 us (about one chip segment at 2 um): Figs. 14-15.
@@ -649,17 +657,21 @@ pub fn seed000_report(size: Size, out: &Path, study: bool) -> Vec<Check> {
     };
     specs.extend(variants.iter().map(|v| v.spec(size)));
     eprintln!(
-        "seed000: {} runs at {} m spacing, {} m of travel",
+        "seed000: {} runs at {} m spacing, {} m of travel{}",
         specs.len(),
         dx,
-        travel
+        travel,
+        match set_flags(super::extra_overrides().iter()) {
+            o if o.is_empty() => o,
+            o => format!(", then{o}"),
+        }
     );
     let results = run_all(&specs);
     let mut checks = Vec::new();
     for (s, r) in specs.iter().zip(&results) {
         match r {
             Err(e) => checks.push(failed("seed000", &s.label, e)),
-            Ok(r) if r.error.is_some() && s.sets.len() <= 3 => checks.push(failed(
+            Ok(r) if r.error.is_some() && s.must_complete => checks.push(failed(
                 "seed000",
                 &s.label,
                 &format!("the run stopped: {}", r.error.as_deref().unwrap_or("")),
@@ -996,11 +1008,13 @@ fn seed001_spec(size: Size, depth: f64) -> RunSpec {
     };
     let mut sets: Vec<String> = sets;
     sets.push(format!("kinematics.depth_of_cut={depth:e}"));
-    RunSpec::new(
+    let mut spec = RunSpec::new(
         &format!("depth of cut {:.0} nm", depth * 1e9),
         "grain-scratch",
         sets,
-    )
+    );
+    spec.must_complete = true;
+    spec
 }
 
 /// Seed 001 side by side at the given depths of cut (m): forces, peak temperature, residual
@@ -1056,7 +1070,7 @@ pub fn seed001_report(size: Size, out: &Path, depths: &[f64]) -> Vec<Check> {
                 continue;
             }
         };
-        if let Some(e) = &r.error {
+        if let (Some(e), true) = (&r.error, spec.must_complete) {
             checks.push(failed(
                 "seed001",
                 &spec.label,
