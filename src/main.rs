@@ -175,6 +175,10 @@ enum GrainCommand {
         /// Point clouds: metres per file unit (1e-6 for micrometres).
         #[arg(long, default_value_t = 1.0)]
         unit: f64,
+        /// Mount the grain inclined about the across-cut axis (deg, -30 to 30): positive
+        /// raises its trailing part. The descriptors are those of the mounted grain.
+        #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+        tilt_deg: f64,
     },
 }
 
@@ -210,6 +214,7 @@ fn grain(cmd: GrainCommand) -> Result<(), String> {
         keep_holes,
         cut_direction,
         unit,
+        tilt_deg,
     } = cmd;
     use swarf::tool::grain;
     let options = grain::ImportOptions {
@@ -219,6 +224,7 @@ fn grain(cmd: GrainCommand) -> Result<(), String> {
         fill_holes: !keep_holes,
         cut_direction: grain::CutDirection::parse(&cut_direction)
             .map_err(|e| format!("--cut-direction: {e}"))?,
+        tilt: tilt_deg.to_radians(),
         unit,
     };
     let g = grain::import(&file, &options)?;

@@ -232,5 +232,14 @@ mod tests {
             assert!(err.contains(field), "{set}: {err}");
             assert!(err.contains("f.toml"), "{set}: {err}");
         }
+        let grain = BUILTIN.iter().find(|b| b.0 == "grain-scratch").unwrap().1;
+        assert!(parse(grain, "g.toml", &["tool.grain_tilt_deg=-10".into()]).is_ok());
+        let err = parse(grain, "g.toml", &["tool.grain_tilt_deg=45".into()])
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("tool.grain_tilt_deg") && err.contains("30"),
+            "{err}"
+        );
     }
 }

@@ -394,6 +394,10 @@ pub struct Tool {
     /// Imported grain: 3x3 smoothing passes over the height map.
     #[serde(default)]
     pub grain_smooth: usize,
+    /// Imported grain: inclination about the across-cut axis (deg); positive raises the
+    /// trailing part (a clearance behind the tip), negative the leading part.
+    #[serde(default)]
+    pub grain_tilt_deg: f64,
 }
 
 fn default_grain_crop() -> f64 {

@@ -500,6 +500,15 @@ fn check_tool(c: &Checker, t: &Tool, s: &Scenario) -> Result<(), ScenarioError> 
                 "",
                 (true, true),
             )?;
+            let max_tilt = crate::tool::grain::MAX_TILT_DEG;
+            c.range(
+                "tool.grain_tilt_deg",
+                t.grain_tilt_deg,
+                -max_tilt,
+                max_tilt,
+                "deg",
+                (true, true),
+            )?;
             if crate::tool::grain::CutDirection::parse(&t.grain_cut_direction).is_err() {
                 return Err(c.fail(
                     "tool.grain_cut_direction",

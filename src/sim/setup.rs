@@ -297,6 +297,7 @@ pub fn grain_options(t: &crate::scenario::Tool) -> crate::tool::grain::ImportOpt
         crop_depth: t.grain_crop_depth,
         triangles: t.grain_triangles,
         smooth: t.grain_smooth,
+        tilt: t.grain_tilt_deg.to_radians(),
         fill_holes: true,
         cut_direction: crate::tool::grain::CutDirection::parse(&t.grain_cut_direction)
             .unwrap_or(crate::tool::grain::CutDirection::PlusY),

@@ -13,12 +13,32 @@ pub struct Report {
     pub protrusion: f64,
     /// Width across the cut of the whole measured grain (m).
     pub width: f64,
-    /// (depth of cut, engaged width, r = width / depth), m, m, -.
-    pub ratios: Vec<(f64, f64, f64)>,
+    /// The grain's engagement at seed 001's four depths of cut.
+    pub engagement: Vec<Engagement>,
     /// Flank radii of the projected cross-section, (side at -z, side at +z) (m).
     pub flank_radii: (Option<f64>, Option<f64>),
     /// Cutting-edge radius along the edge: (position across the cut, radius) (m, m).
     pub edge_radii: Vec<(f64, f64)>,
+}
+
+/// What a grain presses into the workpiece at one depth of cut, if the surface stayed where
+/// it was (no pile-up, no elastic recovery).
+#[derive(Debug, Clone, Copy)]
+pub struct Engagement {
+    /// Depth of cut (m).
+    pub depth: f64,
+    /// Engaged width across the cut (m).
+    pub width: f64,
+    /// Width-to-height ratio r = width / depth (seed 001, Sec. 2.2).
+    pub ratio: f64,
+    /// Cross-section of the groove, projected along the cut (m^2): the area the cutting
+    /// force works against.
+    pub section_area: f64,
+    /// Plan-view footprint, projected on the workpiece surface (m^2): the area the normal
+    /// force works against when all of it bears, as a flat riding on the groove floor does.
+    pub footprint_area: f64,
+    /// Longest extent of the footprint along the cut (m).
+    pub contact_length: f64,
 }
 
 /// Circle through points by algebraic least squares (Kasa): the radius, if the fit is sound.
@@ -152,15 +172,48 @@ pub fn describe(g: &Grain, tip_height: f64, bin: f64) -> Report {
     let (zlo, zhi) = s.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |a, p| {
         (a.0.min(p.z), a.1.max(p.z))
     });
-    let ratios = [0.2e-6, 0.5e-6, 1.0e-6, 1.5e-6]
-        .iter()
-        .map(|&d| {
-            let w = width_at(d);
-            (d, w, w / d)
-        })
-        .collect();
     // Cross-section projected along the cut: the envelope over x of (z, y).
     let cross = envelope(&s.iter().map(|p| (p.z, p.y)).collect::<Vec<_>>(), bin);
+    // Plan view: the lowest point of each bin x bin cell of the (x, z) plane.
+    let mut plan = std::collections::HashMap::<(i64, i64), (f64, f64)>::new();
+    for p in s {
+        let key = ((p.x / bin).round() as i64, (p.z / bin).round() as i64);
+        let e = plan.entry(key).or_insert((p.y, p.x));
+        if p.y < e.0 {
+            *e = (p.y, p.x);
+        }
+    }
+    let engagement = [0.2e-6, 0.5e-6, 1.0e-6, 1.5e-6]
+        .iter()
+        .map(|&d| {
+            let width = width_at(d);
+            let section_area = cross.iter().map(|c| (d - c.1).max(0.0) * bin).sum();
+            let cells: Vec<(i64, i64)> = plan
+                .iter()
+                .filter(|(_, v)| v.0 <= d)
+                .map(|(k, _)| *k)
+                .collect();
+            // Per strip across the cut, the extent along it.
+            let mut strips = std::collections::HashMap::<i64, (i64, i64)>::new();
+            for &(i, k) in &cells {
+                let e = strips.entry(k).or_insert((i, i));
+                e.0 = e.0.min(i);
+                e.1 = e.1.max(i);
+            }
+            let contact_length = strips
+                .values()
+                .map(|e| (e.1 - e.0 + 1) as f64 * bin)
+                .fold(0.0, f64::max);
+            Engagement {
+                depth: d,
+                width,
+                ratio: width / d,
+                section_area,
+                footprint_area: cells.len() as f64 * bin * bin,
+                contact_length,
+            }
+        })
+        .collect();
     let flank_radii = (
         fit_circle(&shoulder(&cross, true)),
         fit_circle(&shoulder(&cross, false)),
@@ -187,7 +240,7 @@ pub fn describe(g: &Grain, tip_height: f64, bin: f64) -> Report {
     Report {
         protrusion: tip_height,
         width: zhi - zlo,
-        ratios,
+        engagement,
         flank_radii,
         edge_radii,
     }
@@ -202,13 +255,17 @@ impl std::fmt::Display for Report {
             um(self.protrusion)
         )?;
         writeln!(f, "width across the cut: {:.3} um", um(self.width))?;
-        for (d, w, r) in &self.ratios {
+        for e in &self.engagement {
             writeln!(
                 f,
-                "at depth of cut {:.2} um: engaged width {:.3} um, width-to-height ratio r = {:.1}",
-                um(*d),
-                um(*w),
-                r
+                "at depth of cut {:.2} um: engaged width {:.3} um, width-to-height ratio r = {:.1}, groove section {:.3} um^2, footprint {:.1} um^2 ({:.2} um along the cut), footprint / section {:.1}",
+                um(e.depth),
+                um(e.width),
+                e.ratio,
+                e.section_area * 1e12,
+                e.footprint_area * 1e12,
+                um(e.contact_length),
+                e.footprint_area / e.section_area.max(1e-30)
             )?;
         }
         let fr = |r: Option<f64>| r.map_or("not found".into(), |r| format!("{:.3} um", um(r)));

@@ -188,6 +188,9 @@ impl CutDirection {
     }
 }
 
+/// Largest inclination of a mounted grain (deg).
+pub const MAX_TILT_DEG: f64 = 30.0;
+
 /// How a measurement becomes a tool.
 #[derive(Debug, Clone)]
 pub struct ImportOptions {
@@ -200,6 +203,10 @@ pub struct ImportOptions {
     /// Fill holes inside the grain (otherwise they stay open down to the crop plane).
     pub fill_holes: bool,
     pub cut_direction: CutDirection,
+    /// Inclination of the mounted grain about the across-cut axis (rad): positive raises its
+    /// trailing part (a clearance behind the lowest point), negative its leading part. The
+    /// lowest point after tilting is the new tip.
+    pub tilt: f64,
     /// Point clouds: metres per file unit.
     pub unit: f64,
 }
@@ -212,6 +219,7 @@ impl Default for ImportOptions {
             smooth: 0,
             fill_holes: true,
             cut_direction: CutDirection::PlusY,
+            tilt: 0.0,
             unit: 1.0,
         }
     }
@@ -291,6 +299,12 @@ fn check_options(o: &ImportOptions, file: &str) -> Result<(), String> {
         return Err(format!(
             "{file}: crop depth {} m: must be > 0",
             o.crop_depth
+        ));
+    }
+    if !(o.tilt.is_finite() && o.tilt.to_degrees().abs() <= MAX_TILT_DEG + 1e-9) {
+        return Err(format!(
+            "{file}: tilt {:.2} deg: allowed -{MAX_TILT_DEG} to {MAX_TILT_DEG} deg",
+            o.tilt.to_degrees()
         ));
     }
     if o.triangles < 64 {
@@ -382,8 +396,15 @@ mod tests {
             assert!((f - 3e-6).abs() < 0.5e-6, "flank radius {f}");
         }
         // The engaged width grows with the depth of cut, the ratio r falls.
-        for w in r.ratios.windows(2) {
-            assert!(w[1].1 >= w[0].1 && w[1].2 < w[0].2, "{:?}", r.ratios);
+        for w in r.engagement.windows(2) {
+            assert!(
+                w[1].width >= w[0].width && w[1].ratio < w[0].ratio,
+                "{:?}",
+                r.engagement
+            );
+            assert!(
+                w[1].section_area > w[0].section_area && w[1].footprint_area > w[0].footprint_area
+            );
         }
         assert!(!r.edge_radii.is_empty());
         // Other cutting directions are proper rotations too: still a closed, outward mesh.
@@ -412,6 +433,12 @@ mod tests {
             ..Default::default()
         };
         assert!(import(&fixture(), &o).unwrap_err().contains("crop depth"));
+        let o = ImportOptions {
+            tilt: 0.6,
+            ..Default::default()
+        };
+        let e = import(&fixture(), &o).unwrap_err();
+        assert!(e.contains("tilt") && e.contains("30 deg"), "{e}");
     }
 }
 

@@ -121,6 +121,13 @@ fn to_tool(v: [f64; 3], tip: [f64; 3], o: &ImportOptions) -> DVec3 {
     DVec3::new(-a, tip[2] - v[2], -b)
 }
 
+/// A tool-frame point turned by `tilt` (rad) about the across-cut axis through the tip:
+/// positive raises the trailing side (+x). A proper rotation, so orientation is kept.
+fn tilted(v: DVec3, tilt: f64) -> DVec3 {
+    let (s, c) = tilt.sin_cos();
+    DVec3::new(c * v.x - s * v.y, s * v.x + c * v.y, v.z)
+}
+
 fn finish(
     top: Top,
     surface: &[[f64; 3]],
@@ -131,21 +138,25 @@ fn finish(
 ) -> Grain {
     let z0 = tip[2] - o.crop_depth;
     let (verts, triangles) = close(&top, z0);
-    // Centre the tool laterally and along the cut on its cropped footprint.
-    let vs: Vec<DVec3> = verts.iter().map(|&v| to_tool(v, tip, o)).collect();
+    let mount = |v: [f64; 3]| tilted(to_tool(v, tip, o), o.tilt);
+    let vs: Vec<DVec3> = verts.iter().map(|&v| mount(v)).collect();
     let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
     for v in &vs {
         lo = lo.min(*v);
         hi = hi.max(*v);
     }
-    let shift = DVec3::new(0.5 * (lo.x + hi.x), 0.0, 0.5 * (lo.z + hi.z));
+    // A tilted grain's new tip: the lowest measured point of the kept part (0 untilted).
+    let tip_y = surface
+        .iter()
+        .filter(|v| v[2] > z0)
+        .map(|&v| mount(v).y)
+        .fold(f64::INFINITY, f64::min);
+    // Centre the tool laterally and along the cut on its cropped footprint.
+    let shift = DVec3::new(0.5 * (lo.x + hi.x), tip_y, 0.5 * (lo.z + hi.z));
     Grain {
         vertices: vs.iter().map(|v| *v - shift).collect(),
         triangles,
-        surface: surface
-            .iter()
-            .map(|&v| to_tool(v, tip, o) - shift)
-            .collect(),
+        surface: surface.iter().map(|&v| mount(v) - shift).collect(),
         tip_height: tip[2],
         sampling,
         notes,
@@ -154,7 +165,9 @@ fn finish(
 
 fn top_of_map(map: &HeightMap, z_cut: f64) -> Top {
     let (w, h) = (map.cols, map.rows);
-    let keep = |c: usize, r: usize| map.at(c, r).filter(|&z| z >= z_cut);
+    // Strictly above the crop plane: a pixel on it would make zero-height walls, whose
+    // degenerate triangles the mesh drops, and the tool would not close.
+    let keep = |c: usize, r: usize| map.at(c, r).filter(|&z| z > z_cut);
     let mut vertices = Vec::with_capacity(w * h);
     for r in 0..h {
         for c in 0..w {
@@ -252,7 +265,7 @@ pub fn from_points(pts: &[[f64; 3]], o: &ImportOptions, file: &str) -> Result<Gr
         .max_by(|a, b| a[2].total_cmp(&b[2]))
         .ok_or_else(|| format!("{file}: no points"))?;
     let z_cut = tip[2] - o.crop_depth;
-    let kept: Vec<[f64; 3]> = pts.iter().copied().filter(|p| p[2] >= z_cut).collect();
+    let kept: Vec<[f64; 3]> = pts.iter().copied().filter(|p| p[2] > z_cut).collect();
     if kept.len() < 3 {
         return Err(format!(
             "{file}: fewer than 3 points within {:.3} um of the tip; raise the crop depth",
@@ -396,6 +409,79 @@ mod tests {
         // Inside just above the tip, outside below it.
         assert!(mesh.contains(DVec3::new(0.0, 0.5e-6, 0.0)));
         assert!(!mesh.contains(DVec3::new(0.0, -0.1e-6, 0.0)));
+    }
+
+    /// A V-shaped ridge 10 um along the cut, flanks of slope 1/2 (and pixels exactly on the crop
+    /// plane, which must not stop the tool closing): at depth d the groove section
+    /// is d^2 / (1/2) and, level, the footprint is the ridge's whole length times 4 d; tilted by
+    /// 5 degrees (trailing end up) only d / tan 5 deg of it bears, and the tip moves to the
+    /// leading end.
+    #[test]
+    fn engagement_of_a_ridge_level_and_tilted() {
+        let (cols, rows, dx) = (81, 101, 1e-7);
+        let map = HeightMap {
+            cols,
+            rows,
+            dx,
+            dy: dx,
+            z: (0..cols * rows)
+                .map(|k| Some(-0.5 * ((k % cols) as f64 - 40.0).abs() * dx))
+                .collect(),
+        };
+        let d = 0.5e-6;
+        let near = |a: f64, b: f64, tol: f64| (a - b).abs() <= tol * b.abs();
+        for tilt_deg in [0.0f64, 5.0] {
+            let o = ImportOptions {
+                crop_depth: 1.5e-6,
+                triangles: 200_000,
+                tilt: tilt_deg.to_radians(),
+                ..Default::default()
+            };
+            let g = from_height_map(&map, &o, "ridge", vec![]).unwrap();
+            let mesh = TriMesh::new(g.vertices.clone(), g.triangles.clone(), 1e-7).unwrap();
+            assert!(mesh.volume() > 0.0);
+            let (lo, hi) = mesh.bounds();
+            assert!(lo.y.abs() < 1e-12, "tip at y = 0: {}", lo.y);
+            let e = g.report().engagement[1];
+            assert_eq!(e.depth, d);
+            assert!(near(e.width, 4.0 * d, 0.1), "{tilt_deg}: width {}", e.width);
+            assert!(
+                near(e.section_area, 2.0 * d * d, 0.1),
+                "{tilt_deg}: section {}",
+                e.section_area
+            );
+            if tilt_deg == 0.0 {
+                assert!(near(e.contact_length, 10e-6, 0.03), "{}", e.contact_length);
+                assert!(near(e.footprint_area, 10e-6 * 4.0 * d, 0.1));
+            } else {
+                let l = d / tilt_deg.to_radians().tan();
+                assert!(
+                    near(e.contact_length, l, 0.05),
+                    "{} vs {l}",
+                    e.contact_length
+                );
+                // A triangle in plan: half of length x width.
+                assert!(
+                    near(e.footprint_area, 0.5 * l * 4.0 * d, 0.15),
+                    "{}",
+                    e.footprint_area
+                );
+                // The tip is the leading end (-x); the trailing end is raised.
+                let tip = g
+                    .vertices
+                    .iter()
+                    .min_by(|a, b| a.y.total_cmp(&b.y))
+                    .unwrap();
+                assert!(tip.x < lo.x + 0.2e-6, "tip at x = {}", tip.x);
+                let trail = g
+                    .surface
+                    .iter()
+                    .filter(|v| v.x > hi.x - 0.2e-6)
+                    .map(|v| v.y)
+                    .fold(f64::INFINITY, f64::min);
+                assert!(trail > 0.8e-6, "trailing end {trail}");
+            }
+        }
     }
 
     #[test]
