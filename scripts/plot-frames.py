@@ -3,6 +3,7 @@
 the chip root: a look at the shear zone (docs/validation.md, "Resolution and the two-part band").
 
     scripts/plot-frames.py RUN_DIR 16,17,18,19 OUT.png [--strain-max 1.5] [--vm-max 700]
+        [--window X0,X1,Y0,Y1]   (um; default: around the chip root, found from the strain)
 
 RUN_DIR is a `swarf run --out` folder (particles_NNNN.vtu, binary VTK XML as swarf writes it).
 Needs numpy and matplotlib (not used by the build or the tests).
@@ -48,6 +49,7 @@ def main():
     ap.add_argument("out")
     ap.add_argument("--strain-max", type=float, default=1.5)
     ap.add_argument("--vm-max", type=float, default=700.0, help="MPa")
+    ap.add_argument("--window", help="x0,x1,y0,y1 in um: the region to plot")
     args = ap.parse_args()
     frames = [int(k) for k in args.frames.split(",")]
     fig, axs = plt.subplots(2, len(frames), figsize=(3.4 * len(frames), 6.6), squeeze=False)
@@ -56,9 +58,17 @@ def main():
         x = d["points"] * 1e6
         ep = d["plastic_strain"].ravel()
         vm = d["von_mises_Pa"].ravel() / 1e6
-        hot = x[ep > 0.3]
+        # Fragments thrown out of the domain are frozen at its edge with zero velocity: frame
+        # the moving material (the fixed layers at the bottom are far below the window).
+        live = np.linalg.norm(d["velocity_m_s"], axis=1) > 0
+        hot = x[(ep > 0.3) & live]
         cx = np.median(hot[:, 0]) if len(hot) else x[:, 0].mean()
-        window = (x[:, 0] > cx - 4) & (x[:, 0] < cx + 3) & (x[:, 1] > x[:, 1].max() - 7)
+        top = x[live, 1].max() if live.any() else x[:, 1].max()
+        if args.window:
+            x0, x1, y0, y1 = (float(v) for v in args.window.split(","))
+        else:
+            x0, x1, y0, y1 = cx - 4, cx + 3, top - 7, top
+        window = (x[:, 0] > x0) & (x[:, 0] < x1) & (x[:, 1] > y0) & (x[:, 1] <= y1)
         for i, (field, label, vmax) in enumerate(
             [(ep, "plastic strain (-)", args.strain_max), (vm, "von Mises (MPa)", args.vm_max)]
         ):

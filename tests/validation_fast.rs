@@ -106,6 +106,17 @@ fn seed001_scratch_smoke() {
     assert_all(validation::seed001_report(Size::Fast, &out, &[500e-9]));
     let report = std::fs::read_to_string(out.join("report.md")).expect("report written");
     assert!(report.contains("| 500 |"), "{report}");
+    // The normal force read as a pressure on the grain's footprint (207.6 um^2 at 500 nm for
+    // the built-in grain): a row with seed 001's engaged width r h = 8.5 um.
+    let row = report
+        .lines()
+        .find(|l| l.starts_with("| 500 |") && l.contains("| 8.5 |"))
+        .unwrap_or_else(|| panic!("no contact-pressure row at 500 nm: {report}"));
+    let cells: Vec<&str> = row.split('|').map(str::trim).collect();
+    let footprint: f64 = cells[4].parse().unwrap();
+    let pressure: f64 = cells[5].parse().unwrap();
+    assert!((footprint - 207.6).abs() < 1.0, "{row}");
+    assert!(pressure > 0.1 && pressure < 100.0, "{row}");
     assert!(out.join("fig13.png").exists());
     let _ = std::fs::remove_dir_all(&out);
 }

@@ -105,19 +105,16 @@ pub fn build(s: &Scenario, base_dir: &Path) -> Result<(Particles, Model), SetupE
                     query_radius,
                 ),
                 ToolKind::Mesh => {
-                    let spec = t.mesh.as_deref().unwrap_or_default();
-                    let path = base_dir.join(spec);
-                    if spec.starts_with("builtin:") || crate::tool::grain::is_measurement(&path) {
-                        let g = if spec.starts_with("builtin:") {
-                            crate::tool::grain::import_builtin(spec, &grain_options(t))
-                        } else {
-                            crate::tool::grain::import(&path, &grain_options(t))
+                    let path = base_dir.join(t.mesh.as_deref().unwrap_or_default());
+                    match scenario_grain(t, base_dir) {
+                        Some(g) => {
+                            let g = g.map_err(SetupError::Mesh)?;
+                            TriMesh::new(g.vertices, g.triangles, query_radius)
+                                .map_err(|e| SetupError::Mesh(format!("{}: {e}", path.display())))?
                         }
-                        .map_err(SetupError::Mesh)?;
-                        TriMesh::new(g.vertices, g.triangles, query_radius)
-                            .map_err(|e| SetupError::Mesh(format!("{}: {e}", path.display())))?
-                    } else {
-                        load_stl(&path, t.mesh_scale, query_radius).map_err(SetupError::Mesh)?
+                        None => {
+                            load_stl(&path, t.mesh_scale, query_radius).map_err(SetupError::Mesh)?
+                        }
                     }
                 }
             };
@@ -288,6 +285,23 @@ fn fill_body(p: &mut Particles, bi: u16, b: &Body, dim: u32, dx: f64, rho: f64, 
             v
         };
         p.push(bi, x, vel, mass, rho, t0, f);
+    }
+}
+
+/// The grain a mesh tool is made from, when `tool.mesh` names a measurement or a built-in grain
+/// (None for an STL mesh).
+pub fn scenario_grain(
+    t: &crate::scenario::Tool,
+    base_dir: &Path,
+) -> Option<Result<crate::tool::grain::Grain, String>> {
+    let spec = t.mesh.as_deref().unwrap_or_default();
+    let path = base_dir.join(spec);
+    if spec.starts_with("builtin:") {
+        Some(crate::tool::grain::import_builtin(spec, &grain_options(t)))
+    } else if crate::tool::grain::is_measurement(&path) {
+        Some(crate::tool::grain::import(&path, &grain_options(t)))
+    } else {
+        None
     }
 }
 

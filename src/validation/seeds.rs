@@ -964,6 +964,25 @@ pub const SEED001_TABLE3: [(f64, f64, f64, f64, f64); 4] = [
     (1500e-9, 0.152, 0.322, 1700.0, 1300e-9),
 ];
 
+/// Seed 001's grain (Sec. 2.2): width-to-height ratio r at each simulated depth of cut (m).
+pub const SEED001_GRAIN_RATIO: [(f64, f64); 4] = [
+    (200e-9, 27.0),
+    (500e-9, 17.0),
+    (1000e-9, 13.0),
+    (1500e-9, 11.0),
+];
+
+/// The grain of a run's tool at a depth of cut: what it presses into the workpiece, if the
+/// tool is a grain measurement.
+fn run_engagement(spec: &RunSpec, depth: f64) -> Option<crate::tool::grain::describe::Engagement> {
+    let mut sets = spec.sets.clone();
+    sets.extend(super::extra_overrides());
+    let loaded = crate::scenario::load(spec.scenario, &sets).ok()?;
+    let tool = loaded.scenario.tool.as_ref()?;
+    let grain = crate::sim::setup::scenario_grain(tool, &loaded.base_dir)?.ok()?;
+    Some(grain.engagement(depth))
+}
+
 /// Seed 001's experiments (Table 1): residual depth (m), F_n, |F_c| (N), peak values.
 pub const SEED001_TABLE1: [(f64, f64, f64); 20] = [
     (0.55e-6, 0.129, 0.071),
@@ -1056,6 +1075,7 @@ pub fn seed001_report(size: Size, out: &Path, depths: &[f64]) -> Vec<Check> {
     let mut fig13_c = Vec::new();
     let mut fig13_n = Vec::new();
     let mut hist = Vec::new();
+    let mut pressure = String::new();
     for (spec, r) in specs.iter().zip(&results) {
         let d = spec
             .sets
@@ -1102,6 +1122,31 @@ pub fn seed001_report(size: Size, out: &Path, depths: &[f64]) -> Vec<Check> {
             s.peak_pressure * 1e-9,
             s.peak_von_mises * 1e-9,
         );
+        if let Some(e) = run_engagement(spec, d) {
+            // Seed 001's F_n read at swarf's mean contact pressure: the footprint their grain
+            // would need, and with their engaged width (r h) its length along the cut.
+            let p_mean = s.normal_force / e.footprint_area;
+            let width = SEED001_GRAIN_RATIO
+                .iter()
+                .find(|g| (g.0 - d).abs() < 1e-9)
+                .map(|g| g.1 * d);
+            let need = pubrow.map(|p| p.2 / p_mean);
+            let _ = writeln!(
+                pressure,
+                "| {:.0} | {:.1} | {:.1} | {:.2} | {:.2} | {} | {} | {} |",
+                d * 1e9,
+                e.width * 1e6,
+                e.contact_length * 1e6,
+                e.footprint_area * 1e12,
+                p_mean * 1e-9,
+                width.map_or("–".into(), |w| format!("{:.1}", w * 1e6)),
+                need.map_or("–".into(), |a| format!("{:.1}", a * 1e12)),
+                match (need, width) {
+                    (Some(a), Some(w)) => format!("{:.2}", a / w * 1e6),
+                    _ => "–".into(),
+                },
+            );
+        }
         fc_pts.push((d * 1e9, s.cutting_force));
         fn_pts.push((d * 1e9, s.normal_force));
         if let Some(res) = s.residual_depth {
@@ -1241,7 +1286,11 @@ pub fn seed001_report(size: Size, out: &Path, depths: &[f64]) -> Vec<Check> {
         &out.join("force-history.png"),
         (800, 480),
     ));
-    let _ = writeln!(md, "\nSeed 001's simulation: peak hydrostatic pressure about 4 GPa at 200 nm and 13 GPa at 500 nm; peak von Mises stress about 5.5 GPa at 200 nm and 10-11 GPa beyond.\n\n![forces against depth](forces-depth.png) ![Fig. 13](fig13.png) ![history](force-history.png)\n\n## Runs\n");
+    let _ = writeln!(md, "\nSeed 001's simulation: peak hydrostatic pressure about 4 GPa at 200 nm and 13 GPa at 500 nm; peak von Mises stress about 5.5 GPa at 200 nm and 10-11 GPa beyond.\n\n![forces against depth](forces-depth.png) ![Fig. 13](fig13.png) ![history](force-history.png)\n");
+    if !pressure.is_empty() {
+        let _ = writeln!(md, "## The normal force as a contact pressure\n\nThe grain's footprint is the plan-view area of its surface within the depth of cut (docs/grains.md); F_n / footprint is the mean pressure on it if all of it bears. Seed 001's F_n at that same pressure needs the footprint in the seventh column, and with their grain's engaged width (r h, r of Sec. 2.2) a contact that long along the cut.\n\n| depth of cut (nm) | engaged width (µm) | footprint length along the cut (µm) | footprint (µm²) | F_n / footprint (GPa) | seed 001 engaged width r h (µm) | footprint seed 001's F_n needs (µm²) | its length along the cut (µm) |\n|---|---|---|---|---|---|---|---|\n{pressure}");
+    }
+    let _ = writeln!(md, "## Runs\n");
     runs_table(&mut md, &specs, &results);
     finish_report("seed001", out, md, checks, figures_failed)
 }

@@ -154,65 +154,62 @@ fn shoulder(profile: &[(f64, f64)], low: bool) -> Vec<(f64, f64)> {
     Vec::new()
 }
 
+/// What the grain presses into the workpiece at depth of cut `depth` (m); `bin` is the
+/// sampling of the measurement (m).
+pub fn engagement(g: &Grain, depth: f64, bin: f64) -> Engagement {
+    let s: &[DVec3] = &g.surface;
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for p in s.iter().filter(|p| p.y <= depth) {
+        lo = lo.min(p.z);
+        hi = hi.max(p.z);
+    }
+    let width = if hi >= lo { hi - lo } else { 0.0 };
+    let cross = envelope(&s.iter().map(|p| (p.z, p.y)).collect::<Vec<_>>(), bin);
+    let section_area = cross.iter().map(|c| (depth - c.1).max(0.0) * bin).sum();
+    // Plan view: the lowest point of each bin x bin cell of the (x, z) plane.
+    let mut plan = std::collections::HashMap::<(i64, i64), f64>::new();
+    for p in s {
+        let key = ((p.x / bin).round() as i64, (p.z / bin).round() as i64);
+        let e = plan.entry(key).or_insert(p.y);
+        *e = e.min(p.y);
+    }
+    let cells: Vec<(i64, i64)> = plan
+        .iter()
+        .filter(|(_, &y)| y <= depth)
+        .map(|(k, _)| *k)
+        .collect();
+    // Per strip across the cut, the extent along it.
+    let mut strips = std::collections::HashMap::<i64, (i64, i64)>::new();
+    for &(i, k) in &cells {
+        let e = strips.entry(k).or_insert((i, i));
+        e.0 = e.0.min(i);
+        e.1 = e.1.max(i);
+    }
+    let contact_length = strips
+        .values()
+        .map(|e| (e.1 - e.0 + 1) as f64 * bin)
+        .fold(0.0, f64::max);
+    Engagement {
+        depth,
+        width,
+        ratio: width / depth,
+        section_area,
+        footprint_area: cells.len() as f64 * bin * bin,
+        contact_length,
+    }
+}
+
 /// Descriptors of an imported grain; `bin` is the sampling of the measurement (m).
 pub fn describe(g: &Grain, tip_height: f64, bin: f64) -> Report {
     let s: &[DVec3] = &g.surface;
-    let width_at = |d: f64| {
-        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-        for p in s.iter().filter(|p| p.y <= d) {
-            lo = lo.min(p.z);
-            hi = hi.max(p.z);
-        }
-        if hi >= lo {
-            hi - lo
-        } else {
-            0.0
-        }
-    };
     let (zlo, zhi) = s.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |a, p| {
         (a.0.min(p.z), a.1.max(p.z))
     });
     // Cross-section projected along the cut: the envelope over x of (z, y).
     let cross = envelope(&s.iter().map(|p| (p.z, p.y)).collect::<Vec<_>>(), bin);
-    // Plan view: the lowest point of each bin x bin cell of the (x, z) plane.
-    let mut plan = std::collections::HashMap::<(i64, i64), (f64, f64)>::new();
-    for p in s {
-        let key = ((p.x / bin).round() as i64, (p.z / bin).round() as i64);
-        let e = plan.entry(key).or_insert((p.y, p.x));
-        if p.y < e.0 {
-            *e = (p.y, p.x);
-        }
-    }
     let engagement = [0.2e-6, 0.5e-6, 1.0e-6, 1.5e-6]
         .iter()
-        .map(|&d| {
-            let width = width_at(d);
-            let section_area = cross.iter().map(|c| (d - c.1).max(0.0) * bin).sum();
-            let cells: Vec<(i64, i64)> = plan
-                .iter()
-                .filter(|(_, v)| v.0 <= d)
-                .map(|(k, _)| *k)
-                .collect();
-            // Per strip across the cut, the extent along it.
-            let mut strips = std::collections::HashMap::<i64, (i64, i64)>::new();
-            for &(i, k) in &cells {
-                let e = strips.entry(k).or_insert((i, i));
-                e.0 = e.0.min(i);
-                e.1 = e.1.max(i);
-            }
-            let contact_length = strips
-                .values()
-                .map(|e| (e.1 - e.0 + 1) as f64 * bin)
-                .fold(0.0, f64::max);
-            Engagement {
-                depth: d,
-                width,
-                ratio: width / d,
-                section_area,
-                footprint_area: cells.len() as f64 * bin * bin,
-                contact_length,
-            }
-        })
+        .map(|&d| self::engagement(g, d, bin))
         .collect();
     let flank_radii = (
         fit_circle(&shoulder(&cross, true)),

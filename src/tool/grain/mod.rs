@@ -246,6 +246,11 @@ impl Grain {
     pub fn report(&self) -> describe::Report {
         describe::describe(self, self.tip_height, self.sampling)
     }
+
+    /// What it presses into the workpiece at a depth of cut (m).
+    pub fn engagement(&self, depth: f64) -> describe::Engagement {
+        describe::engagement(self, depth, self.sampling)
+    }
 }
 
 /// Grains compiled into the binary, named `builtin:NAME` in `tool.mesh`.
