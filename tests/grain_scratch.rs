@@ -61,6 +61,35 @@ fn check(solver: &mut dyn Solver, steps: usize) {
     assert!(force.x > 0.0 && force.y > 0.0, "tool force {force:?} N");
 }
 
+/// The model's build hands back the grain it meshed (so reports read its footprint without a
+/// second import): the same descriptors as importing the scenario's grain directly, and no grain
+/// for a parametric tool.
+#[test]
+fn the_build_keeps_the_grain_it_meshed() {
+    let l = coarse();
+    let (_, m, grain) = swarf::sim::build_with_grain(&l.scenario, &l.base_dir).unwrap();
+    let grain = grain.expect("a grain-measurement tool gives its grain");
+    let tool = l.scenario.tool.as_ref().unwrap();
+    let direct = swarf::tool::grain::import_builtin(
+        tool.mesh.as_deref().unwrap(),
+        &swarf::sim::grain_options(tool),
+    )
+    .unwrap();
+    let (a, b) = (grain.engagement(0.5e-6), direct.engagement(0.5e-6));
+    assert!(a.footprint_area > 0.0 && a.section_area > 0.0, "{a:?}");
+    assert_eq!(a.footprint_area, b.footprint_area);
+    assert_eq!(a.contact_length, b.contact_length);
+    let mesh = &m.tool.as_ref().unwrap().mesh;
+    assert_eq!(
+        grain.vertices.len(),
+        mesh.vertices.len(),
+        "the tool is this grain's mesh"
+    );
+    let silk = load("silk-orthogonal", &[]).unwrap();
+    let (_, _, none) = swarf::sim::build_with_grain(&silk.scenario, &silk.base_dir).unwrap();
+    assert!(none.is_none(), "a wedge tool has no grain");
+}
+
 #[test]
 fn cpu_scratch_with_the_imported_grain_keeps_particles_out_of_the_tool() {
     let l = coarse();

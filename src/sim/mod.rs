@@ -13,7 +13,7 @@ mod tensor;
 pub mod timestep;
 
 pub use particles::{flags, Particles};
-pub use setup::{build, grain_options, Model, SetupError, ToolState};
+pub use setup::{build, build_with_grain, grain_options, Model, SetupError, ToolState};
 pub use tensor::{eigen_sym, outer};
 
 use glam::DVec3;

@@ -48,6 +48,15 @@ pub enum SetupError {
 
 /// Build the particles and the model of a scenario. `base_dir` resolves relative mesh paths.
 pub fn build(s: &Scenario, base_dir: &Path) -> Result<(Particles, Model), SetupError> {
+    build_with_grain(s, base_dir).map(|(p, m, _)| (p, m))
+}
+
+/// [`build`], also handing back the imported grain when the tool is made from a grain
+/// measurement (for its descriptors: footprint, contact length), so that nothing imports it twice.
+pub fn build_with_grain(
+    s: &Scenario,
+    base_dir: &Path,
+) -> Result<(Particles, Model, Option<crate::tool::grain::Grain>), SetupError> {
     let dim = if s.is_3d() { 3 } else { 2 };
     let dx = s.workpiece.spacing;
     let material =
@@ -70,6 +79,7 @@ pub fn build(s: &Scenario, base_dir: &Path) -> Result<(Particles, Model), SetupE
     let doc = s.kinematics.depth_of_cut;
     let speed = s.kinematics.cutting_speed * s.solver.time_scaling;
     let query_radius = 4.0 * dx;
+    let mut grain = None;
     let tool = match &s.tool {
         None => None,
         Some(t) => {
@@ -109,8 +119,13 @@ pub fn build(s: &Scenario, base_dir: &Path) -> Result<(Particles, Model), SetupE
                     match scenario_grain(t, base_dir) {
                         Some(g) => {
                             let g = g.map_err(SetupError::Mesh)?;
-                            TriMesh::new(g.vertices, g.triangles, query_radius)
-                                .map_err(|e| SetupError::Mesh(format!("{}: {e}", path.display())))?
+                            let mesh =
+                                TriMesh::new(g.vertices.clone(), g.triangles.clone(), query_radius)
+                                    .map_err(|e| {
+                                        SetupError::Mesh(format!("{}: {e}", path.display()))
+                                    })?;
+                            grain = Some(g);
+                            mesh
                         }
                         None => {
                             load_stl(&path, t.mesh_scale, query_radius).map_err(SetupError::Mesh)?
@@ -185,6 +200,7 @@ pub fn build(s: &Scenario, base_dir: &Path) -> Result<(Particles, Model), SetupE
             cut_width,
             scenario: s.clone(),
         },
+        grain,
     ))
 }
 

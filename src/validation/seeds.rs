@@ -7,7 +7,7 @@ use super::{Check, Mode, Size};
 use crate::io::plot::{write_particles, write_plot, ParticlePicture, Plot, Series, Style};
 use crate::run::{solver_from, Backend};
 use crate::sim::analysis::{chip_bands, dominant_period, resample, summarise, ChipBands, Summary};
-use crate::sim::{build, Model, Particles, StepStats};
+use crate::sim::{build_with_grain, Model, Particles, StepStats};
 use rayon::prelude::*;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -73,6 +73,8 @@ pub struct RunResult {
     pub ejected: u64,
     /// The fault that stopped the run early, if any.
     pub error: Option<String>,
+    /// The grain the tool was made from, when it is a grain measurement.
+    pub grain: Option<crate::tool::grain::Grain>,
 }
 
 impl RunResult {
@@ -85,8 +87,8 @@ fn run_one(spec: &RunSpec) -> Result<RunResult, String> {
     let mut sets = spec.sets.clone();
     sets.extend(super::extra_overrides());
     let loaded = crate::scenario::load(spec.scenario, &sets).map_err(|e| e.to_string())?;
-    let (initial, model) =
-        build(&loaded.scenario, &loaded.base_dir).map_err(|e| format!("{}: {e}", loaded.source))?;
+    let (initial, model, grain) = build_with_grain(&loaded.scenario, &loaded.base_dir)
+        .map_err(|e| format!("{}: {e}", loaded.source))?;
     let mut solver = solver_from(model, initial.clone(), backend())
         .map_err(|e| format!("{}: {e}", loaded.source))?;
     let started = Instant::now();
@@ -127,6 +129,7 @@ fn run_one(spec: &RunSpec) -> Result<RunResult, String> {
         model,
         history,
         error,
+        grain,
     })
 }
 
@@ -972,17 +975,6 @@ pub const SEED001_GRAIN_RATIO: [(f64, f64); 4] = [
     (1500e-9, 11.0),
 ];
 
-/// The grain of a run's tool at a depth of cut: what it presses into the workpiece, if the
-/// tool is a grain measurement.
-fn run_engagement(spec: &RunSpec, depth: f64) -> Option<crate::tool::grain::describe::Engagement> {
-    let mut sets = spec.sets.clone();
-    sets.extend(super::extra_overrides());
-    let loaded = crate::scenario::load(spec.scenario, &sets).ok()?;
-    let tool = loaded.scenario.tool.as_ref()?;
-    let grain = crate::sim::setup::scenario_grain(tool, &loaded.base_dir)?.ok()?;
-    Some(grain.engagement(depth))
-}
-
 /// Seed 001's experiments (Table 1): residual depth (m), F_n, |F_c| (N), peak values.
 pub const SEED001_TABLE1: [(f64, f64, f64); 20] = [
     (0.55e-6, 0.129, 0.071),
@@ -1122,7 +1114,7 @@ pub fn seed001_report(size: Size, out: &Path, depths: &[f64]) -> Vec<Check> {
             s.peak_pressure * 1e-9,
             s.peak_von_mises * 1e-9,
         );
-        if let Some(e) = run_engagement(spec, d) {
+        if let Some(e) = r.grain.as_ref().map(|g| g.engagement(d)) {
             // Seed 001's F_n read at swarf's mean contact pressure: the footprint their grain
             // would need, and with their engaged width (r h) its length along the cut.
             let p_mean = s.normal_force / e.footprint_area;

@@ -154,49 +154,78 @@ fn shoulder(profile: &[(f64, f64)], low: bool) -> Vec<(f64, f64)> {
     Vec::new()
 }
 
+/// The grain's surface projected once along the cut and once onto the workpiece plane; the
+/// engagement at any depth of cut is read from these.
+pub struct Projections<'a> {
+    surface: &'a [DVec3],
+    bin: f64,
+    /// The envelope over x of (z, y): the cross-section projected along the cut.
+    cross: Vec<(f64, f64)>,
+    /// The lowest y of each bin x bin cell of the (x, z) plane, keyed (x, z) in bins.
+    plan: Vec<((i64, i64), f64)>,
+}
+
+impl<'a> Projections<'a> {
+    /// `bin` is the sampling of the measurement (m).
+    pub fn new(g: &'a Grain, bin: f64) -> Self {
+        let s: &[DVec3] = &g.surface;
+        let cross = envelope(&s.iter().map(|p| (p.z, p.y)).collect::<Vec<_>>(), bin);
+        let mut plan = std::collections::HashMap::<(i64, i64), f64>::new();
+        for p in s {
+            let key = ((p.x / bin).round() as i64, (p.z / bin).round() as i64);
+            let e = plan.entry(key).or_insert(p.y);
+            *e = e.min(p.y);
+        }
+        Self {
+            surface: s,
+            bin,
+            cross,
+            plan: plan.into_iter().collect(),
+        }
+    }
+
+    /// What the grain presses into the workpiece at depth of cut `depth` (m).
+    pub fn engagement(&self, depth: f64) -> Engagement {
+        let bin = self.bin;
+        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+        for p in self.surface.iter().filter(|p| p.y <= depth) {
+            lo = lo.min(p.z);
+            hi = hi.max(p.z);
+        }
+        let width = if hi >= lo { hi - lo } else { 0.0 };
+        let section_area = self
+            .cross
+            .iter()
+            .map(|c| (depth - c.1).max(0.0) * bin)
+            .sum();
+        // Per strip across the cut, the extent along it of the cells below the depth.
+        let mut cells = 0usize;
+        let mut strips = std::collections::HashMap::<i64, (i64, i64)>::new();
+        for &((i, k), _) in self.plan.iter().filter(|(_, y)| *y <= depth) {
+            cells += 1;
+            let e = strips.entry(k).or_insert((i, i));
+            e.0 = e.0.min(i);
+            e.1 = e.1.max(i);
+        }
+        let contact_length = strips
+            .values()
+            .map(|e| (e.1 - e.0 + 1) as f64 * bin)
+            .fold(0.0, f64::max);
+        Engagement {
+            depth,
+            width,
+            ratio: width / depth,
+            section_area,
+            footprint_area: cells as f64 * bin * bin,
+            contact_length,
+        }
+    }
+}
+
 /// What the grain presses into the workpiece at depth of cut `depth` (m); `bin` is the
 /// sampling of the measurement (m).
 pub fn engagement(g: &Grain, depth: f64, bin: f64) -> Engagement {
-    let s: &[DVec3] = &g.surface;
-    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-    for p in s.iter().filter(|p| p.y <= depth) {
-        lo = lo.min(p.z);
-        hi = hi.max(p.z);
-    }
-    let width = if hi >= lo { hi - lo } else { 0.0 };
-    let cross = envelope(&s.iter().map(|p| (p.z, p.y)).collect::<Vec<_>>(), bin);
-    let section_area = cross.iter().map(|c| (depth - c.1).max(0.0) * bin).sum();
-    // Plan view: the lowest point of each bin x bin cell of the (x, z) plane.
-    let mut plan = std::collections::HashMap::<(i64, i64), f64>::new();
-    for p in s {
-        let key = ((p.x / bin).round() as i64, (p.z / bin).round() as i64);
-        let e = plan.entry(key).or_insert(p.y);
-        *e = e.min(p.y);
-    }
-    let cells: Vec<(i64, i64)> = plan
-        .iter()
-        .filter(|(_, &y)| y <= depth)
-        .map(|(k, _)| *k)
-        .collect();
-    // Per strip across the cut, the extent along it.
-    let mut strips = std::collections::HashMap::<i64, (i64, i64)>::new();
-    for &(i, k) in &cells {
-        let e = strips.entry(k).or_insert((i, i));
-        e.0 = e.0.min(i);
-        e.1 = e.1.max(i);
-    }
-    let contact_length = strips
-        .values()
-        .map(|e| (e.1 - e.0 + 1) as f64 * bin)
-        .fold(0.0, f64::max);
-    Engagement {
-        depth,
-        width,
-        ratio: width / depth,
-        section_area,
-        footprint_area: cells.len() as f64 * bin * bin,
-        contact_length,
-    }
+    Projections::new(g, bin).engagement(depth)
 }
 
 /// Descriptors of an imported grain; `bin` is the sampling of the measurement (m).
@@ -205,15 +234,14 @@ pub fn describe(g: &Grain, tip_height: f64, bin: f64) -> Report {
     let (zlo, zhi) = s.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |a, p| {
         (a.0.min(p.z), a.1.max(p.z))
     });
-    // Cross-section projected along the cut: the envelope over x of (z, y).
-    let cross = envelope(&s.iter().map(|p| (p.z, p.y)).collect::<Vec<_>>(), bin);
+    let proj = Projections::new(g, bin);
     let engagement = [0.2e-6, 0.5e-6, 1.0e-6, 1.5e-6]
         .iter()
-        .map(|&d| self::engagement(g, d, bin))
+        .map(|&d| proj.engagement(d))
         .collect();
     let flank_radii = (
-        fit_circle(&shoulder(&cross, true)),
-        fit_circle(&shoulder(&cross, false)),
+        fit_circle(&shoulder(&proj.cross, true)),
+        fit_circle(&shoulder(&proj.cross, false)),
     );
     // Along the edge: in each lateral strip engaged at 1.5 um, the longitudinal profile's
     // leading shoulder (the -x side, which meets the material first).
