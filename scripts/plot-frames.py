@@ -4,6 +4,8 @@ the chip root: a look at the shear zone (docs/validation.md, "Resolution and the
 
     scripts/plot-frames.py RUN_DIR 16,17,18,19 OUT.png [--strain-max 1.5] [--vm-max 700]
         [--window X0,X1,Y0,Y1]   (um; default: around the chip root, found from the strain)
+        [--mid-slice W] [--marker S]   (3-D runs: the slice W um thick through the block's
+                                        middle across the cut; marker size in points^2)
 
 RUN_DIR is a `swarf run --out` folder (particles_NNNN.vtu, binary VTK XML as swarf writes it).
 Needs numpy and matplotlib (not used by the build or the tests).
@@ -50,12 +52,16 @@ def main():
     ap.add_argument("--strain-max", type=float, default=1.5)
     ap.add_argument("--vm-max", type=float, default=700.0, help="MPa")
     ap.add_argument("--window", help="x0,x1,y0,y1 in um: the region to plot")
+    ap.add_argument("--mid-slice", type=float, help="3-D runs: slice thickness across the cut (um)")
+    ap.add_argument("--marker", type=float, default=1.5, help="marker size (points^2)")
     args = ap.parse_args()
     frames = [int(k) for k in args.frames.split(",")]
     fig, axs = plt.subplots(2, len(frames), figsize=(3.4 * len(frames), 6.6), squeeze=False)
     for j, k in enumerate(frames):
         d = read_vtu(f"{args.run_dir}/particles_{k:04d}.vtu")
         x = d["points"] * 1e6
+        if args.mid_slice and j == 0:
+            zc = np.median(x[:, 2])  # the block is symmetric across the cut
         ep = d["plastic_strain"].ravel()
         vm = d["von_mises_Pa"].ravel() / 1e6
         # Fragments thrown out of the domain are frozen at its edge with zero velocity: frame
@@ -69,11 +75,13 @@ def main():
         else:
             x0, x1, y0, y1 = cx - 4, cx + 3, top - 7, top
         window = (x[:, 0] > x0) & (x[:, 0] < x1) & (x[:, 1] > y0) & (x[:, 1] <= y1)
+        if args.mid_slice:
+            window &= np.abs(x[:, 2] - zc) < 0.5 * args.mid_slice
         for i, (field, label, vmax) in enumerate(
             [(ep, "plastic strain (-)", args.strain_max), (vm, "von Mises (MPa)", args.vm_max)]
         ):
             ax = axs[i, j]
-            sc = ax.scatter(x[window, 0], x[window, 1], c=np.clip(field[window], 0, vmax), s=1.5,
+            sc = ax.scatter(x[window, 0], x[window, 1], c=np.clip(field[window], 0, vmax), s=args.marker,
                             cmap="turbo", vmin=0, vmax=vmax)
             ax.set_aspect("equal")
             ax.set_title(f"frame {k}: {label}", fontsize=8)
