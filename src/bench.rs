@@ -94,6 +94,15 @@ pub fn run(sizes: &str, steps: u64, threads: usize) -> Result<(), String> {
             ));
         }
     }
+    let max = crate::scenario::MAX_THREADS;
+    if threads > max {
+        return Err(format!(
+            "--threads {threads}: allowed 0 (all cores) to {max}"
+        ));
+    }
+    if steps == 0 || steps > 10_000_000 {
+        return Err(format!("--steps {steps}: allowed 1 to 10000000"));
+    }
     println!("machine: {}", machine());
     println!("case, particles, mean neighbours, threads, steps, wall s, particle-steps/s");
     for (size, case) in CASES.iter().filter(|(s, _)| wanted.contains(s)) {

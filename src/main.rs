@@ -34,6 +34,10 @@ enum Command {
         /// Run the step on the GPU back end (see docs/perf.md for what it covers).
         #[arg(long)]
         gpu: bool,
+        /// Take an output directory that already holds files: clear what swarf wrote there
+        /// first (other files are left alone).
+        #[arg(long)]
+        force: bool,
     },
     /// Check a scenario file and print it with every default filled in.
     Check {
@@ -254,6 +258,13 @@ fn grain(cmd: GrainCommand) -> Result<(), String> {
 }
 
 fn main() -> ExitCode {
+    // Output piped into a program that stops reading (`swarf check s.toml | head`) ends swarf
+    // quietly, as it does any Unix tool, instead of a panic on the broken pipe.
+    #[cfg(unix)]
+    // SAFETY: restoring the default disposition of SIGPIPE before any thread starts.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     let cli = Cli::parse();
     match cli.command {
         None => finish(workbench(
@@ -283,6 +294,7 @@ fn main() -> ExitCode {
             set,
             quiet,
             gpu,
+            force,
         }) => {
             let loaded = match scenario::load(&spec, &set) {
                 Ok(l) => l,
@@ -291,13 +303,16 @@ fn main() -> ExitCode {
                     return ExitCode::from(2);
                 }
             };
-            let out = out
-                .or_else(|| loaded.scenario.output.dir.as_ref().map(PathBuf::from))
-                .unwrap_or_else(|| PathBuf::from("out").join(&loaded.scenario.name));
+            // An output directory named by the user is theirs to keep or --force; the default
+            // one moves on to a fresh sibling (out/NAME-2, ...) when a run is already there.
+            let out = match out.or_else(|| loaded.scenario.output.dir.as_ref().map(PathBuf::from)) {
+                Some(o) => o,
+                None => default_out(&loaded.scenario.name, force),
+            };
             eprintln!(
                 "swarf: running {} ({}) into {}",
                 loaded.scenario.name,
-                loaded.source,
+                loaded.describe_source(),
                 out.display()
             );
             let backend = if gpu {
@@ -305,11 +320,35 @@ fn main() -> ExitCode {
             } else {
                 swarf::run::Backend::Cpu
             };
-            match swarf::run::run(&loaded, &out, !quiet, backend) {
+            if let Err(e) = swarf::run::install_interrupt_handler() {
+                eprintln!("warning: {e}");
+            }
+            let opts = swarf::run::RunOptions {
+                progress: !quiet,
+                backend,
+                force,
+            };
+            match swarf::run::run(&loaded, &out, opts) {
                 Ok(report) => {
                     println!("{}", swarf::run::format_summary(&report));
                     println!("outputs: {}", out.display());
-                    ExitCode::SUCCESS
+                    match report.outcome {
+                        swarf::run::Outcome::Complete => ExitCode::SUCCESS,
+                        swarf::run::Outcome::Stopped => {
+                            eprintln!(
+                                "swarf: {} (status.toml: state = \"stopped\")",
+                                report.detail
+                            );
+                            ExitCode::from(4)
+                        }
+                        swarf::run::Outcome::Interrupted => {
+                            eprintln!(
+                                "swarf: {} (status.toml: state = \"interrupted\")",
+                                report.detail
+                            );
+                            ExitCode::from(130)
+                        }
+                    }
                 }
                 Err(e) => {
                     eprintln!("error: {e}");
@@ -324,10 +363,22 @@ fn main() -> ExitCode {
             scenario: spec,
             set,
         }) => match scenario::load(&spec, &set) {
-            Ok(l) => {
-                println!("{}", l.scenario.to_toml());
-                ExitCode::SUCCESS
-            }
+            Ok(l) => match swarf::run::check_memory(&l, swarf::run::Backend::Cpu) {
+                Ok(e) => {
+                    println!("# {}", l.describe_source());
+                    println!(
+                        "# {:.0} particles, about {:.3} GB on the CPU back end",
+                        e.particles,
+                        e.bytes / 1e9
+                    );
+                    println!("{}", l.scenario.to_toml());
+                    ExitCode::SUCCESS
+                }
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    ExitCode::from(2)
+                }
+            },
             Err(e) => {
                 eprintln!("error: {e}");
                 ExitCode::from(2)
@@ -416,6 +467,24 @@ fn main() -> ExitCode {
             }
         }
     }
+}
+
+/// `out/NAME`, or with `--force` always that; else the first of `out/NAME-2`, `-3`, ... that
+/// does not hold files yet.
+fn default_out(name: &str, force: bool) -> PathBuf {
+    let base = PathBuf::from("out").join(name);
+    let free = |p: &std::path::Path| {
+        std::fs::read_dir(p).map_or(!p.exists(), |mut d| {
+            d.all(|e| e.is_ok_and(|e| e.file_name() == swarf::io::LOCK_FILE))
+        })
+    };
+    if force || free(&base) {
+        return base;
+    }
+    (2..10_000)
+        .map(|k| PathBuf::from("out").join(format!("{name}-{k}")))
+        .find(|p| free(p))
+        .unwrap_or(base)
 }
 
 /// Parse WIDTHxHEIGHT.

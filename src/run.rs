@@ -1,23 +1,43 @@
 //! The headless run driver behind `swarf run`: steps a solver, writes the outputs and
 //! the closing summary.
 
-use crate::io::{write_pvd, write_vtu, RunDir, RunStatus, SnapshotWriter, StepCsv};
+use crate::io::{write_pvd, write_vtu, RunDir, RunDirError, RunStatus, SnapshotWriter, StepCsv};
 use crate::scenario::LoadedScenario;
 use crate::sim::analysis::{summarise, Summary};
 use crate::sim::cpu::CpuSolver;
 use crate::sim::gpu::GpuSolver;
+use crate::sim::memory::{self, Estimate};
 use crate::sim::{build, Model, Particles, SimError, Solver, StepStats};
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 #[derive(Debug, thiserror::Error)]
 pub enum RunError {
     #[error("{0}")]
     Setup(String),
+    #[error("{0}")]
+    Dir(#[from] RunDirError),
     #[error("{path}: {message}")]
     Io { path: String, message: String },
-    #[error("the run stopped: {error}\nresults up to the fault are kept in {dir} (files marked -incomplete)")]
-    Unstable { error: SimError, dir: String },
+    #[error("the run stopped: {error}{hint}\nresults up to the fault are kept in {dir} (files marked -incomplete)")]
+    Unstable {
+        error: SimError,
+        /// A word on why a run that fails at once fails (its set-up, not its time step).
+        hint: String,
+        dir: String,
+    },
+}
+
+/// How a run ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Outcome {
+    /// Reached the end time.
+    Complete,
+    /// Reached `solver.max_steps` first.
+    Stopped,
+    /// SIGINT or SIGTERM.
+    Interrupted,
 }
 
 pub struct RunReport {
@@ -30,12 +50,15 @@ pub struct RunReport {
     pub wall_seconds: f64,
     pub files: Vec<PathBuf>,
     pub backend: String,
+    pub outcome: Outcome,
+    /// What the outcome means in words (the end time reached, or where it stopped).
+    pub detail: String,
 }
 
 fn io_err(path: &Path) -> impl Fn(std::io::Error) -> RunError + '_ {
     move |e| RunError::Io {
         path: path.display().to_string(),
-        message: e.to_string(),
+        message: crate::io::io_message(&e),
     }
 }
 
@@ -46,8 +69,48 @@ pub enum Backend {
     Gpu,
 }
 
-/// Build the solver of a back end.
+/// How `run` treats its output directory and the terminal.
+#[derive(Debug, Clone, Copy)]
+pub struct RunOptions {
+    pub progress: bool,
+    pub backend: Backend,
+    /// Take a directory that holds files, clearing what swarf wrote there first.
+    pub force: bool,
+}
+
+static INTERRUPTED: AtomicBool = AtomicBool::new(false);
+
+/// Catch SIGINT and SIGTERM: the run finishes the step in progress, closes its files and
+/// records `state = "interrupted"`. A second signal ends the process at once (its files keep
+/// their `.partial` names).
+pub fn install_interrupt_handler() -> Result<(), String> {
+    ctrlc::set_handler(|| {
+        if INTERRUPTED.swap(true, Ordering::SeqCst) {
+            std::process::exit(130);
+        }
+    })
+    .map_err(|e| format!("cannot install the SIGINT/SIGTERM handler: {e}"))
+}
+
+/// Whether SIGINT or SIGTERM has asked the run to stop.
+pub fn interrupted() -> bool {
+    INTERRUPTED.load(Ordering::SeqCst)
+}
+
+/// Refuse a run that this machine's memory cannot hold, before anything is allocated.
+pub fn check_memory(loaded: &LoadedScenario, backend: Backend) -> Result<Estimate, RunError> {
+    memory::check_fits(
+        &loaded.scenario,
+        backend == Backend::Gpu,
+        &loaded.source,
+        memory::machine_memory(),
+    )
+    .map_err(RunError::Setup)
+}
+
+/// Build the solver of a back end (after checking that the run fits in memory).
 pub fn make_solver(loaded: &LoadedScenario, backend: Backend) -> Result<Box<dyn Solver>, RunError> {
+    check_memory(loaded, backend)?;
     let (particles, model) = build(&loaded.scenario, &loaded.base_dir)
         .map_err(|e| RunError::Setup(format!("{}: {e}", loaded.source)))?;
     solver_from(model, particles, backend)
@@ -68,18 +131,21 @@ pub fn solver_from(
     })
 }
 
-/// Run a scenario, writing outputs under `out`.
-pub fn run(
-    loaded: &LoadedScenario,
-    out: &Path,
-    progress: bool,
-    backend: Backend,
-) -> Result<RunReport, RunError> {
+/// Run a scenario, writing outputs under `out`, which the run owns (see [`RunDir`]).
+pub fn run(loaded: &LoadedScenario, out: &Path, opts: RunOptions) -> Result<RunReport, RunError> {
     let s = &loaded.scenario;
-    let mut solver = make_solver(loaded, backend)?;
-    let mut dir = RunDir::create(out).map_err(io_err(out))?;
-    RunDir::write_atomic(&out.join("scenario-used.toml"), s.to_toml().as_bytes())
-        .map_err(io_err(out))?;
+    check_memory(loaded, opts.backend)?;
+    let mut dir = RunDir::create(out, opts.force)?;
+    let mut solver = match make_solver(loaded, opts.backend) {
+        Ok(solver) => solver,
+        Err(e) => {
+            // Nothing was run: leave the directory as a new run may take it.
+            dir.abandon();
+            return Err(e);
+        }
+    };
+    let scenario_path = dir.partial("scenario-used.toml");
+    RunDir::write_atomic(&scenario_path, s.to_toml().as_bytes()).map_err(io_err(&scenario_path))?;
     let csv_path = dir.partial("steps.csv");
     let mut csv = StepCsv::create(&csv_path).map_err(io_err(&csv_path))?;
     let n = solver.particles().len();
@@ -90,12 +156,13 @@ pub fn run(
         None
     };
     let pvd_path = dir.partial("particles.pvd");
+    // (time, file name without the .partial suffix)
     let mut pvd_entries: Vec<(f64, String)> = Vec::new();
     let end = solver.model().end_time;
     let max_steps = solver.model().max_steps;
     let snap_every = end / s.output.snapshots.max(1) as f64;
     let mut next_snap = 0.0;
-    let bar = if progress {
+    let bar = if opts.progress {
         let b = indicatif::ProgressBar::new(1000);
         b.set_style(
             indicatif::ProgressStyle::with_template(
@@ -110,6 +177,7 @@ pub fn run(
     let started = Instant::now();
     let mut history = Vec::new();
     let snapshot = |solver: &mut Box<dyn Solver>,
+                    dir: &mut RunDir,
                     pvd_entries: &mut Vec<(f64, String)>,
                     store: &mut Option<SnapshotWriter>|
      -> Result<(), RunError> {
@@ -118,13 +186,17 @@ pub fn run(
         let step = solver.steps_done();
         if s.output.vtk {
             let name = format!("particles_{k:04}.vtu");
-            let path = out.join(&name);
+            let path = dir.partial(&name);
             write_vtu(&path, solver.particles(), t).map_err(|m| RunError::Io {
                 path: path.display().to_string(),
                 message: m,
             })?;
             pvd_entries.push((t, name));
-            write_pvd(&pvd_path, pvd_entries).map_err(io_err(&pvd_path))?;
+            let listed: Vec<(f64, String)> = pvd_entries
+                .iter()
+                .map(|(t, f)| (*t, format!("{f}.partial")))
+                .collect();
+            write_pvd(&pvd_path, &listed).map_err(io_err(&pvd_path))?;
         } else {
             pvd_entries.push((t, String::new()));
         }
@@ -135,9 +207,18 @@ pub fn run(
         Ok(())
     };
     let mut failure = None;
-    while solver.time() < end * (1.0 - 1e-12) && solver.steps_done() < max_steps {
+    let mut outcome = Outcome::Complete;
+    while solver.time() < end * (1.0 - 1e-12) {
+        if solver.steps_done() >= max_steps {
+            outcome = Outcome::Stopped;
+            break;
+        }
+        if interrupted() {
+            outcome = Outcome::Interrupted;
+            break;
+        }
         if solver.time() >= next_snap {
-            snapshot(&mut solver, &mut pvd_entries, &mut store)?;
+            snapshot(&mut solver, &mut dir, &mut pvd_entries, &mut store)?;
             next_snap += snap_every;
         }
         match solver.step() {
@@ -162,10 +243,12 @@ pub fn run(
             }
         }
     }
-    snapshot(&mut solver, &mut pvd_entries, &mut store)?;
+    snapshot(&mut solver, &mut dir, &mut pvd_entries, &mut store)?;
     csv.flush().map_err(io_err(&csv_path))?;
     drop(csv);
-    drop(store);
+    if let Some(st) = store.take() {
+        st.finish().map_err(io_err(&store_path))?;
+    }
     if let Some(b) = &bar {
         b.finish_and_clear();
     }
@@ -187,26 +270,58 @@ pub fn run(
         }
         w.flush().map_err(io_err(&path))?;
     }
+    let (status, detail) = match (&failure, outcome) {
+        (Some(e), _) => (RunStatus::Failed, e.to_string()),
+        (None, Outcome::Complete) => (RunStatus::Complete, "reached the end time".to_string()),
+        (None, Outcome::Stopped) => (
+            RunStatus::Stopped,
+            format!(
+                "stopped at solver.max_steps = {max_steps}, t = {:e} s of the end time {end:e} s ({:.1} %)",
+                solver.time(),
+                100.0 * solver.time() / end
+            ),
+        ),
+        (None, Outcome::Interrupted) => (
+            RunStatus::Interrupted,
+            format!(
+                "interrupted by a signal after step {}, t = {:e} s of the end time {end:e} s",
+                solver.steps_done(),
+                solver.time()
+            ),
+        ),
+    };
     let summary_path = dir.partial("summary.toml");
-    let text = toml::to_string_pretty(&summary).unwrap_or_default();
-    std::fs::write(&summary_path, text).map_err(io_err(&summary_path))?;
+    let text = format!(
+        "# state: {}: {detail}\nstate = \"{}\"\n{}",
+        status.state(),
+        status.state(),
+        toml::to_string_pretty(&summary).unwrap_or_default()
+    );
+    RunDir::write_atomic(&summary_path, text.as_bytes()).map_err(io_err(&summary_path))?;
+    if s.output.vtk {
+        // The collection names the files as they will be called once the run is closed.
+        let listed: Vec<(f64, String)> = pvd_entries
+            .iter()
+            .map(|(t, f)| (*t, RunDir::final_name(f, status)))
+            .collect();
+        write_pvd(&pvd_path, &listed).map_err(io_err(&pvd_path))?;
+    }
     let backend = solver.backend_name();
+    let files = dir
+        .finish(status, &detail, solver.steps_done(), solver.time())
+        .map_err(io_err(out))?;
     if let Some(error) = failure {
-        dir.finish(RunStatus::Failed, &error.to_string())
-            .map_err(io_err(out))?;
+        let hint = if solver.steps_done() == 0 {
+            "\nit failed at the first step, so the cause is the set-up rather than the time step: check the starting velocities, the tool's placement against the workpiece and the material constants (swarf check prints them)".to_string()
+        } else {
+            String::new()
+        };
         return Err(RunError::Unstable {
             error,
+            hint,
             dir: out.display().to_string(),
         });
     }
-    let reached = if solver.time() < end * (1.0 - 1e-12) {
-        format!("stopped at solver.max_steps = {max_steps} before the end time {end:e} s")
-    } else {
-        "reached the end time".to_string()
-    };
-    let files = dir
-        .finish(RunStatus::Complete, &reached)
-        .map_err(io_err(out))?;
     Ok(RunReport {
         summary,
         steps: solver.steps_done(),
@@ -216,6 +331,8 @@ pub fn run(
         history,
         files,
         backend,
+        outcome,
+        detail,
     })
 }
 
@@ -227,8 +344,19 @@ pub fn format_summary(r: &RunReport) -> String {
             format!("{:.3} {unit}", v * scale)
         })
     };
+    let state = match r.outcome {
+        Outcome::Complete => String::new(),
+        Outcome::Stopped => format!(
+            "STOPPED before the end: {}; the figures below cover only the part run (files marked -incomplete)\n",
+            r.detail
+        ),
+        Outcome::Interrupted => format!(
+            "INTERRUPTED: {}; the figures below cover only the part run (files marked -incomplete)\n",
+            r.detail
+        ),
+    };
     format!(
-        "particles: {}\nsteps: {} in {:.1} s wall ({:.3e} particle-steps/s, {})\n\
+        "{state}particles: {}\nsteps: {} in {:.1} s wall ({:.3e} particle-steps/s, {})\n\
          steady window: t >= {:.4e} s\n\
          mean cutting force: {:.4e} N (spread {:.0} %)\n\
          mean normal force: {:.4e} N\n\

@@ -208,6 +208,36 @@ fn an_unstable_run_stops_with_the_step_and_keeps_its_results_marked_incomplete()
         !out.join("steps.csv").exists(),
         "a failed run must not leave a complete-looking CSV"
     );
+    assert_every_file_marked_incomplete(&out);
+}
+
+/// Every file of an unfinished run carries `-incomplete` (the snapshots, the scenario and the
+/// collection included) and none is left `.partial`; the collection names the marked files.
+fn assert_every_file_marked_incomplete(out: &Path) {
+    let names: Vec<String> = std::fs::read_dir(out)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    for n in &names {
+        if n == "status.toml" || n == ".swarf-lock" {
+            continue;
+        }
+        assert!(n.contains("-incomplete"), "{n} looks complete: {names:?}");
+        assert!(!n.ends_with(".partial"), "{n} left partial");
+    }
+    for n in [
+        "scenario-used-incomplete.toml",
+        "particles_0000-incomplete.vtu",
+        "particles-incomplete.pvd",
+        "summary-incomplete.toml",
+    ] {
+        assert!(names.iter().any(|x| x == n), "{n} missing: {names:?}");
+    }
+    let pvd = std::fs::read_to_string(out.join("particles-incomplete.pvd")).unwrap();
+    assert!(
+        pvd.contains("particles_0000-incomplete.vtu") && !pvd.contains(".partial"),
+        "{pvd}"
+    );
 }
 
 #[test]
@@ -240,8 +270,12 @@ fn a_killed_run_leaves_only_partial_files() {
     let out = d.join("o");
     assert!(csv.exists(), "the run never started writing");
     assert!(!out.join("steps.csv").exists());
-    assert!(!out.join("status.toml").exists());
     assert!(!out.join("particles.pvd").exists());
+    assert!(!out.join("particles_0000.vtu").exists());
+    assert!(!out.join("scenario-used.toml").exists());
+    // SIGKILL leaves the status the run started with: running, never complete.
+    let status = std::fs::read_to_string(out.join("status.toml")).unwrap();
+    assert!(status.contains("state = \"running\""), "{status}");
 }
 
 #[test]
@@ -327,4 +361,375 @@ fn the_workbench_without_a_display_says_so() {
         .expect("run swarf");
     assert_clean_failure(&o, &["no display", "swarf run"]);
     assert_eq!(o.status.code(), Some(2));
+}
+
+fn status_of(out: &Path) -> String {
+    std::fs::read_to_string(out.join("status.toml")).unwrap_or_default()
+}
+
+/// Start a long run into `o` and wait until it writes.
+fn start_long_run(d: &Path) -> std::process::Child {
+    let child = Command::new(env!("CARGO_BIN_EXE_swarf"))
+        .args([
+            "run",
+            "s.toml",
+            "--quiet",
+            "--out",
+            "o",
+            "--set",
+            "kinematics.travel=1e-3",
+        ])
+        .current_dir(d)
+        .spawn()
+        .unwrap();
+    let csv = d.join("o").join("steps.csv.partial");
+    for _ in 0..400 {
+        if csv.exists() {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    assert!(csv.exists(), "the run never started writing");
+    child
+}
+
+/// Grain measurements that are valid but awkward: a flat map, a dome whose top is on the scan
+/// border, an .al3d whose invalid pixels are NaN. `grain import --report` describes each or
+/// says why not, and never panics.
+#[test]
+fn grain_import_of_flat_border_and_nan_maps_does_not_panic() {
+    use swarf::tool::grain::{al3d, HeightMap};
+    let d = scratch("grainmaps");
+    let (cols, rows) = (40, 30);
+    let map = |f: &dyn Fn(usize, usize) -> Option<f64>| HeightMap {
+        cols,
+        rows,
+        dx: 0.5e-6,
+        dy: 0.5e-6,
+        z: (0..cols * rows).map(|k| f(k % cols, k / cols)).collect(),
+    };
+    let cases: Vec<(&str, HeightMap, f32)> = vec![
+        ("flat.al3d", map(&|_, _| Some(5e-6)), -1e10),
+        (
+            "border-dome.al3d",
+            map(&|c, r| Some(8e-6 - 1e-8 * ((c * c + r * r) as f64))),
+            -1e10,
+        ),
+        (
+            "nan.al3d",
+            map(&|c, r| {
+                ((c + r) % 7 != 0)
+                    .then(|| 6e-6 - 2e-8 * ((c as f64 - 20.0).powi(2) + (r as f64 - 15.0).powi(2)))
+            }),
+            f32::NAN,
+        ),
+    ];
+    for (name, m, invalid) in cases {
+        std::fs::write(d.join(name), al3d::write(&m, invalid)).unwrap();
+        let o = swarf(&["grain", "import", name, "--report"], &d);
+        let err = stderr(&o);
+        assert!(!err.contains("panicked"), "{name}: {err}");
+        assert!(o.status.success(), "{name}: {err}");
+        let out = String::from_utf8_lossy(&o.stdout);
+        assert!(out.contains("width-to-height ratio"), "{name}: {out}");
+    }
+}
+
+/// A run that cannot fit in memory is refused before anything is allocated, by `check` and
+/// by `run`, with the estimate and the machine's memory in the message.
+#[test]
+fn a_run_too_big_for_memory_is_refused_up_front() {
+    let d = scratch("memory");
+    for cmd in ["check", "run"] {
+        let o = Command::new(env!("CARGO_BIN_EXE_swarf"))
+            .args([cmd, "silk-orthogonal", "--set", "workpiece.spacing=3e-9"])
+            .env("SWARF_MEMORY_LIMIT", "4GB")
+            .current_dir(&d)
+            .output()
+            .unwrap();
+        assert_clean_failure(
+            &o,
+            &[
+                "workpiece.spacing",
+                "GB",
+                "available",
+                "use a spacing of at least",
+            ],
+        );
+        assert_eq!(o.status.code(), Some(2));
+    }
+    assert!(
+        !d.join("out").exists(),
+        "nothing is written for a refused run"
+    );
+    let o = Command::new(env!("CARGO_BIN_EXE_swarf"))
+        .args(["check", "silk-orthogonal"])
+        .env("SWARF_MEMORY_LIMIT", "4GB")
+        .current_dir(&d)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("GB on the CPU back end"));
+}
+
+/// Two runs into one directory: the second is refused while the first writes; a finished
+/// directory is not reused without --force, and --force clears the old run's files.
+#[test]
+fn an_output_directory_is_owned_by_one_run() {
+    let d = scratch("owned");
+    std::fs::write(d.join("s.toml"), SMALL).unwrap();
+    let mut first = start_long_run(&d);
+    let o = swarf(&["run", "s.toml", "--quiet", "--out", "o"], &d);
+    assert_clean_failure(&o, &["another swarf run", &first.id().to_string()]);
+    let o = swarf(&["run", "s.toml", "--quiet", "--out", "o", "--force"], &d);
+    assert_clean_failure(&o, &["another swarf run"]);
+    first.kill().unwrap();
+    first.wait().unwrap();
+
+    let d = scratch("reused");
+    std::fs::write(d.join("s.toml"), SMALL).unwrap();
+    let o = swarf(
+        &[
+            "run",
+            "s.toml",
+            "--quiet",
+            "--out",
+            "o",
+            "--set",
+            "output.snapshots=8",
+        ],
+        &d,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(d.join("o/particles_0006.vtu").exists());
+    let o = swarf(&["run", "s.toml", "--quiet", "--out", "o"], &d);
+    assert_clean_failure(&o, &["already holds", "--force"]);
+    assert!(
+        status_of(&d.join("o")).contains("complete"),
+        "the old run is untouched"
+    );
+    std::fs::write(d.join("o/notes.txt"), "mine").unwrap();
+    let o = swarf(&["run", "s.toml", "--quiet", "--out", "o", "--force"], &d);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = d.join("o");
+    assert!(
+        !out.join("particles_0006.vtu").exists(),
+        "a stale snapshot stayed"
+    );
+    assert!(
+        out.join("notes.txt").exists(),
+        "a file swarf did not write was removed"
+    );
+    let used = std::fs::read_to_string(out.join("scenario-used.toml")).unwrap();
+    assert!(used.contains("snapshots = 2"), "{used}");
+    // --out naming a file says so.
+    std::fs::write(d.join("afile"), "x").unwrap();
+    let o = swarf(&["run", "s.toml", "--quiet", "--out", "afile"], &d);
+    assert_clean_failure(&o, &["afile", "not a directory"]);
+}
+
+/// SIGINT and SIGTERM: the run finishes its step, closes its files, marks them incomplete
+/// and records the step reached; exit 130.
+#[test]
+fn an_interrupted_run_closes_its_files_and_says_so() {
+    for signal in ["-INT", "-TERM"] {
+        let d = scratch(&format!("signal{signal}"));
+        std::fs::write(d.join("s.toml"), SMALL).unwrap();
+        let mut child = start_long_run(&d);
+        std::thread::sleep(std::time::Duration::from_millis(300));
+        let k = Command::new("kill")
+            .args([signal, &child.id().to_string()])
+            .status()
+            .unwrap();
+        assert!(k.success());
+        let status = child.wait().unwrap();
+        assert_eq!(status.code(), Some(130), "{signal}");
+        let out = d.join("o");
+        let st = status_of(&out);
+        assert!(
+            st.contains("state = \"interrupted\"") && st.contains("step = "),
+            "{st}"
+        );
+        assert_every_file_marked_incomplete(&out);
+        // The CSV ends on a whole row.
+        let csv = std::fs::read_to_string(out.join("steps-incomplete.csv")).unwrap();
+        assert!(csv.ends_with('\n'), "the CSV was cut mid-row");
+    }
+}
+
+/// A run that reaches solver.max_steps before its end time is stopped, not complete.
+#[test]
+fn a_run_stopped_by_max_steps_is_marked_stopped() {
+    let d = scratch("stopped");
+    std::fs::write(d.join("s.toml"), SMALL).unwrap();
+    let o = swarf(
+        &[
+            "run",
+            "s.toml",
+            "--quiet",
+            "--out",
+            "o",
+            "--set",
+            "solver.max_steps=5",
+        ],
+        &d,
+    );
+    assert_eq!(o.status.code(), Some(4), "{}", stderr(&o));
+    let out = d.join("o");
+    let st = status_of(&out);
+    assert!(
+        st.contains("state = \"stopped\"") && st.contains("step = 5"),
+        "{st}"
+    );
+    let summary = std::fs::read_to_string(out.join("summary-incomplete.toml")).unwrap();
+    assert!(summary.contains("state = \"stopped\""), "{summary}");
+    assert!(String::from_utf8_lossy(&o.stdout).contains("STOPPED"));
+    assert_every_file_marked_incomplete(&out);
+}
+
+/// Values that used to pass validation and fail later (or finish with zero forces): each is
+/// refused up front naming its field.
+#[test]
+fn bad_values_are_refused_before_the_run() {
+    let d = scratch("badvalues");
+    std::fs::write(d.join("s.toml"), SMALL).unwrap();
+    let box_tool = SMALL.replace(
+        "kind = \"wedge\"\nclearance_angle_deg = 10.0",
+        "kind = \"box\"\nbox_min = [1e-3, 0.0, -1e-6]\nbox_max = [1.1e-3, 1e-6, 1e-6]",
+    );
+    std::fs::write(d.join("box.toml"), box_tool).unwrap();
+    for (file, set, field) in [
+        (
+            "s.toml",
+            "workpiece.velocity=[nan, 0.0, 0.0]",
+            "workpiece.velocity[0]",
+        ),
+        (
+            "s.toml",
+            "workpiece.origin=[inf, 0.0, 0.0]",
+            "workpiece.origin[0]",
+        ),
+        (
+            "s.toml",
+            "workpiece.origin=[1e300, 0.0, 0.0]",
+            "workpiece.origin[0]",
+        ),
+        (
+            "s.toml",
+            "workpiece.velocity=[1e9, 0.0, 0.0]",
+            "workpiece.velocity",
+        ),
+        (
+            "grain-scratch",
+            "kinematics.depth_of_cut=nan",
+            "kinematics.depth_of_cut",
+        ),
+        (
+            "grain-scratch",
+            "kinematics.depth_of_cut=1.0",
+            "kinematics.depth_of_cut",
+        ),
+        (
+            "grain-scratch",
+            "kinematics.depth_of_cut=-1e-6",
+            "kinematics.depth_of_cut",
+        ),
+        (
+            "grain-scratch",
+            "tool.grain_smooth=1000000000",
+            "tool.grain_smooth",
+        ),
+        ("box.toml", "solver.cfl=0.3", "tool.box_min"),
+        (
+            "s.toml",
+            "kinematics.start_gap=1e-3",
+            "kinematics.start_gap",
+        ),
+        ("s.toml", "solver.threads=100000", "solver.threads"),
+        ("s.toml", "output.snapshots=100000000", "output.snapshots"),
+    ] {
+        let o = swarf(&["check", file, "--set", set], &d);
+        assert_clean_failure(&o, &[field]);
+        assert_eq!(o.status.code(), Some(2), "{set}");
+    }
+    let fixture = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/grains/grain-trapezoid.al3d");
+    let o = swarf(
+        &[
+            "grain",
+            "import",
+            fixture.to_str().unwrap(),
+            "--smooth",
+            "1000000000",
+        ],
+        &d,
+    );
+    assert_clean_failure(&o, &["smoothing passes", "0 to 100"]);
+    std::fs::write(d.join("two.xyz"), "0 0 0\n1 1 1\n").unwrap();
+    let o = swarf(&["grain", "import", "two.xyz"], &d);
+    assert_clean_failure(&o, &["two.xyz", "only 2 point"]);
+    assert!(!stderr(&o).contains("crop depth"), "{}", stderr(&o));
+}
+
+/// Messages point at the user's own file and line, or at the --set that caused them, and a
+/// file named like a built-in is the one used.
+#[test]
+fn messages_point_to_the_users_file_line_and_set() {
+    let d = scratch("lines");
+    // An unknown key on line 14 of the user's file.
+    let mut lines: Vec<&str> = SMALL.lines().collect();
+    let at = lines.iter().position(|l| *l == "[material]").unwrap() + 1;
+    lines.insert(at, "youngs_modulos = 1.0");
+    let text = lines.join("\n");
+    let line = text
+        .lines()
+        .position(|l| l.starts_with("youngs_modulos"))
+        .unwrap()
+        + 1;
+    std::fs::write(d.join("s.toml"), &text).unwrap();
+    let o = swarf(&["check", "s.toml"], &d);
+    assert_clean_failure(&o, &["s.toml", &format!("line {line}"), "youngs_modulos"]);
+    // A --set that breaks the schema of a built-in names the --set, not a line.
+    let o = swarf(
+        &["check", "silk-orthogonal", "--set", "material.cs.q=5"],
+        &d,
+    );
+    assert_clean_failure(&o, &["--set material.cs.q=5", "q"]);
+    assert!(!stderr(&o).contains("line "), "{}", stderr(&o));
+    // A file named like a built-in wins, and the run says which it used.
+    std::fs::write(
+        d.join("silk-orthogonal"),
+        SMALL.replace("name = \"small\"", "name = \"mine\""),
+    )
+    .unwrap();
+    let o = swarf(&["check", "silk-orthogonal"], &d);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        out.contains("name = \"mine\"") && out.contains("not the built-in"),
+        "{out}"
+    );
+}
+
+/// Output piped into a reader that stops early (`swarf check ... | head -1`) ends swarf
+/// quietly, without a panic on the broken pipe.
+#[test]
+fn a_closed_output_pipe_is_no_panic() {
+    use std::io::Read;
+    let mut child = Command::new(env!("CARGO_BIN_EXE_swarf"))
+        .args(["check", "silk-orthogonal"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Close the reading end before swarf writes.
+    drop(child.stdout.take());
+    let mut err = String::new();
+    child
+        .stderr
+        .take()
+        .unwrap()
+        .read_to_string(&mut err)
+        .unwrap();
+    child.wait().unwrap();
+    assert!(!err.contains("panicked"), "{err}");
 }

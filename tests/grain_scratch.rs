@@ -173,3 +173,133 @@ fn readers_survive_mutated_files() {
     }
     assert!(outcomes[0] > 0 && outcomes[1] > 0, "{outcomes:?}");
 }
+
+/// Arbitrary but valid measurements through the whole import: meshing, the closed tool, the
+/// descriptors and their report, the engagement and (with the workbench) the preview. Height
+/// maps of every awkward kind (flat, a single pixel, one row, a dome whose top is on the scan
+/// border, valid pixels only on the border, NaN holes, spikes, random noise) and point clouds
+/// of 0 to a few hundred points must give a tool or a message, never a panic.
+/// Iterations: SWARF_FUZZ_ITERS (default 400 maps and 400 clouds).
+#[test]
+fn import_survives_arbitrary_height_maps_and_point_clouds() {
+    use swarf::tool::grain::{self, al3d, CutDirection, HeightMap, ImportOptions};
+    let iters: usize = std::env::var("SWARF_FUZZ_ITERS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(400);
+    let mut state = 0x2545f4914f6cdd1du64;
+    let mut rnd = move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        (state >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let options = |rnd: &mut dyn FnMut() -> f64| ImportOptions {
+        crop_depth: 10f64.powf(-9.0 + 5.0 * rnd()),
+        triangles: 64 + (rnd() * 6000.0) as usize,
+        smooth: (rnd() * 3.0) as usize,
+        fill_holes: rnd() < 0.7,
+        cut_direction: [
+            CutDirection::PlusX,
+            CutDirection::MinusX,
+            CutDirection::PlusY,
+            CutDirection::MinusY,
+        ][(rnd() * 4.0) as usize % 4],
+        tilt: (rnd() * 60.0 - 30.0).to_radians(),
+        unit: 1.0,
+    };
+    let exercise = |g: &grain::Grain, rnd: &mut dyn FnMut() -> f64| {
+        let _ = TriMesh::new(g.vertices.clone(), g.triangles.clone(), 1e-7);
+        let report = g.report().to_string();
+        assert!(report.contains("protrusion"), "{report}");
+        let e = g.engagement(rnd() * 3e-6);
+        assert!(e.width >= 0.0 && e.footprint_area >= 0.0 && e.section_area >= 0.0);
+        #[cfg(feature = "workbench")]
+        let _ = swarf::app::grain_preview::GrainPreview::new("fuzz".into(), g.clone(), 1e-6);
+    };
+    let (mut maps_ok, mut maps_refused) = (0, 0);
+    for it in 0..iters {
+        let cols = 1 + (rnd() * 40.0) as usize;
+        let rows = 1 + (rnd() * 40.0) as usize;
+        let dx = 10f64.powf(-8.0 + 3.0 * rnd());
+        let kind = it % 8;
+        // The dome's top: anywhere, the border included.
+        let (tc, tr) = (rnd() * cols as f64, rnd() * rows as f64);
+        let amp = 10f64.powf(-8.0 + 4.0 * rnd());
+        let z: Vec<Option<f64>> = (0..cols * rows)
+            .map(|k| {
+                let (c, r) = ((k % cols) as f64, (k / cols) as f64);
+                let border =
+                    c == 0.0 || r == 0.0 || c as usize == cols - 1 || r as usize == rows - 1;
+                match kind {
+                    0 => Some(1e-6),
+                    1 => (k == 0).then_some(2e-6),
+                    2 => Some(amp * (1.0 - ((c - tc).powi(2) + (r - tr).powi(2)) / 400.0)),
+                    3 => border.then(|| amp * rnd()),
+                    4 => (rnd() > 0.3).then(|| amp * rnd()),
+                    5 => Some(if k == (rnd() * (cols * rows) as f64) as usize {
+                        amp
+                    } else {
+                        0.0
+                    }),
+                    6 => (rnd() > 0.5).then_some(0.0),
+                    _ => Some(amp * (c * 0.3).sin() * (r * 0.2).cos()),
+                }
+            })
+            .collect();
+        let map = HeightMap {
+            cols,
+            rows,
+            dx,
+            dy: dx * (0.5 + rnd()),
+            z,
+        };
+        let invalid = if rnd() < 0.5 { f32::NAN } else { -1e10 };
+        let bytes = al3d::write(&map, invalid);
+        let o = options(&mut rnd);
+        match grain::import_al3d(&bytes, "fuzz.al3d", &o) {
+            Ok(g) => {
+                maps_ok += 1;
+                exercise(&g, &mut rnd);
+            }
+            Err(e) => {
+                maps_refused += 1;
+                assert!(e.contains("fuzz.al3d"), "{e}");
+            }
+        }
+    }
+    let (mut clouds_ok, mut clouds_refused) = (0, 0);
+    for it in 0..iters {
+        let n = match it % 5 {
+            0 => (rnd() * 4.0) as usize,
+            _ => (rnd() * 400.0) as usize,
+        };
+        let scale = 10f64.powf(-7.0 + 2.0 * rnd());
+        let pts: Vec<[f64; 3]> = (0..n)
+            .map(|k| match it % 4 {
+                // Collinear in plan view.
+                0 => [k as f64 * scale, 0.0, rnd() * scale],
+                // Duplicates of one point.
+                1 => [scale, scale, scale],
+                _ => [rnd() * 20.0 * scale, rnd() * 20.0 * scale, rnd() * scale],
+            })
+            .collect();
+        let o = options(&mut rnd);
+        match grain::solid::from_points(&pts, &o, "fuzz.xyz") {
+            Ok(g) => {
+                clouds_ok += 1;
+                exercise(&g, &mut rnd);
+            }
+            Err(e) => {
+                clouds_refused += 1;
+                assert!(e.contains("fuzz.xyz"), "{e}");
+            }
+        }
+    }
+    // Both outcomes occur, so the generator reaches past the first check.
+    assert!(maps_ok > 0 && maps_refused > 0, "{maps_ok} {maps_refused}");
+    assert!(
+        clouds_ok > 0 && clouds_refused > 0,
+        "{clouds_ok} {clouds_refused}"
+    );
+}

@@ -98,3 +98,49 @@ impl Dialogs {
         }
     }
 }
+
+/// A force recording read on a thread of its own, so that a large file never stalls a frame:
+/// what comes back is the recording thinned for the plot and its full sample count.
+#[derive(bevy::prelude::Resource, Default)]
+pub struct RecordingLoad {
+    pending: Option<(String, std::sync::Mutex<Receiver<RecordingLoaded>>)>,
+}
+
+pub type RecordingLoaded = Result<(crate::recording::Recording, usize), String>;
+
+/// Points per channel a recording keeps for the plot.
+pub const RECORDING_PLOT_POINTS: usize = 4000;
+
+impl RecordingLoad {
+    pub fn start(&mut self, path: PathBuf) {
+        let (tx, rx) = channel();
+        let shown = path.display().to_string();
+        std::thread::spawn(move || {
+            let r = crate::recording::Recording::read(&path)
+                .map(|r| (r.for_display(RECORDING_PLOT_POINTS), r.time.len()));
+            let _ = tx.send(r);
+        });
+        self.pending = Some((shown, std::sync::Mutex::new(rx)));
+    }
+
+    /// The file being read, while it is.
+    pub fn busy(&self) -> Option<&str> {
+        self.pending.as_ref().map(|p| p.0.as_str())
+    }
+
+    /// The result once the thread is done: (file, recording or message).
+    pub fn poll(&mut self) -> Option<(String, RecordingLoaded)> {
+        let (shown, rx) = self.pending.as_ref()?;
+        let got = rx.lock().ok()?.try_recv();
+        let r = match got {
+            Ok(r) => r,
+            Err(std::sync::mpsc::TryRecvError::Empty) => return None,
+            Err(std::sync::mpsc::TryRecvError::Disconnected) => {
+                Err(format!("{shown}: the reader stopped without an answer"))
+            }
+        };
+        let shown = shown.clone();
+        self.pending = None;
+        Some((shown, r))
+    }
+}

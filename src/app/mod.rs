@@ -8,7 +8,7 @@
 
 mod dialogs;
 mod draft;
-mod grain_preview;
+pub mod grain_preview;
 mod panel;
 mod plots;
 pub mod screenshot;
@@ -24,7 +24,7 @@ use bevy::ecs::system::SystemParam;
 use bevy::prelude::*;
 use bevy::render::renderer::RenderQueue;
 use bevy_egui::{egui, EguiContexts, EguiPlugin, EguiPrimaryContextPass};
-use dialogs::{Dialogs, Purpose};
+use dialogs::{Dialogs, Purpose, RecordingLoad};
 pub use panel::Action;
 pub use state::Options;
 use state::*;
@@ -51,6 +51,7 @@ pub struct WorkbenchParams<'w, 's> {
     options: Res<'w, Options>,
     pending: ResMut<'w, Pending>,
     grain: ResMut<'w, GrainImport>,
+    recording_load: ResMut<'w, RecordingLoad>,
     sets: Query<'w, 's, &'static ParticleSet>,
     probes: Query<'w, 's, (Entity, &'static ProbeMarker, &'static Transform)>,
     commands: Commands<'w, 's>,
@@ -94,6 +95,7 @@ pub fn add_workbench(app: &mut App, options: Options) {
         .init_resource::<Dialogs>()
         .init_resource::<Pending>()
         .init_resource::<GrainImport>()
+        .init_resource::<RecordingLoad>()
         .add_plugins((sim::SimPlugin, viewport::ViewportPlugin))
         .add_systems(EguiPrimaryContextPass, ui_system)
         .add_systems(Update, (finish_dialogs, measure_fps, capture_window));
@@ -228,6 +230,12 @@ fn go_live(w: &mut WorkbenchParams) {
 }
 
 fn restart(w: &mut WorkbenchParams, loaded: LoadedScenario, why: String) {
+    // A cut this machine cannot hold is refused before anything is allocated.
+    if let Err(e) = crate::run::check_memory(&loaded, crate::run::Backend::Gpu) {
+        w.session
+            .notify(format!("{e} (the current cut keeps running)"), true);
+        return;
+    }
     w.session.loaded = loaded;
     w.session.restart = true;
     w.playback.scrub = None;
@@ -305,6 +313,21 @@ fn open_scenario(w: &mut WorkbenchParams, spec: &str) {
 }
 
 fn finish_dialogs(mut w: WorkbenchParams) {
+    if let Some((shown, r)) = w.recording_load.poll() {
+        match r {
+            Ok((r, samples)) => {
+                w.session.notify(
+                    format!(
+                        "Loaded the recording {shown} ({samples} samples, {} plotted).",
+                        r.time.len()
+                    ),
+                    false,
+                );
+                w.history.recording = Some(r);
+            }
+            Err(e) => w.session.notify(e, true),
+        }
+    }
     let Some((purpose, path)) = w.dialogs.poll() else {
         return;
     };
@@ -328,16 +351,11 @@ fn finish_dialogs(mut w: WorkbenchParams) {
             }
         }
         Purpose::ImportTool => import_tool(&mut w, &path),
-        Purpose::ImportRecording => match crate::recording::Recording::read(&path) {
-            Ok(r) => {
-                w.session.notify(
-                    format!("Loaded the recording {shown} ({} samples).", r.time.len()),
-                    false,
-                );
-                w.history.recording = Some(r);
-            }
-            Err(e) => w.session.notify(e, true),
-        },
+        Purpose::ImportRecording => {
+            w.recording_load.start(path);
+            w.session
+                .notify(format!("Reading the recording {shown}..."), false);
+        }
         Purpose::ExportScreenshot => {
             w.commands
                 .spawn(bevy::render::view::screenshot::Screenshot::primary_window())

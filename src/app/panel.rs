@@ -329,6 +329,10 @@ fn files_section(ui: &mut egui::Ui, w: &mut WorkbenchParams, actions: &mut Vec<A
         }
     });
     if let Some(r) = &w.history.recording {
-        ui.label(format!("recording: {} ({} samples)", r.name, r.time.len()));
+        ui.label(format!(
+            "recording: {} ({} points plotted)",
+            r.name,
+            r.time.len()
+        ));
     }
 }

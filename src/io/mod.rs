@@ -8,6 +8,6 @@ mod snapshot;
 mod vtk;
 
 pub use csv_out::StepCsv;
-pub use rundir::{RunDir, RunStatus};
+pub use rundir::{io_message, is_run_output, RunDir, RunDirError, RunStatus, LOCK_FILE};
 pub use snapshot::{Frame, SnapshotReader, SnapshotWriter, FIELDS};
 pub use vtk::{write_frame_vtu, write_pvd, write_vtu};

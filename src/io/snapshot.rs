@@ -40,6 +40,11 @@ impl SnapshotWriter {
         Ok(SnapshotWriter { w, n })
     }
 
+    /// Flush the last frames, reporting an error that dropping the writer would hide.
+    pub fn finish(mut self) -> std::io::Result<()> {
+        self.w.flush()
+    }
+
     pub fn frame(&mut self, p: &Particles, time: f64, step: u64) -> std::io::Result<()> {
         self.write_frame(&Frame::from_particles(p, time, step))
     }

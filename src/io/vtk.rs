@@ -85,11 +85,18 @@ fn write_points(
             },
         }),
     };
-    let tmp = path.with_extension("vtu.tmp-write");
-    let file = std::fs::File::create(&tmp).map_err(|e| format!("{}: {e}", tmp.display()))?;
-    vtk.write_xml(std::io::BufWriter::new(file))
-        .map_err(|e| format!("{}: cannot write VTK: {e}", path.display()))?;
-    std::fs::rename(&tmp, path).map_err(|e| format!("{}: {e}", path.display()))
+    // Encode in memory, then write atomically: a full disk is an I/O error with its own
+    // words, and no temporary file is left behind.
+    let mut xml = Vec::new();
+    vtk.write_xml(&mut xml)
+        .map_err(|e| format!("{}: cannot encode VTK: {e}", path.display()))?;
+    crate::io::RunDir::write_atomic(path, &xml).map_err(|e| {
+        format!(
+            "{}: cannot write: {}",
+            path.display(),
+            crate::io::io_message(&e)
+        )
+    })
 }
 
 /// Write a ParaView .pvd collection listing (time, file) pairs.
@@ -103,5 +110,5 @@ pub fn write_pvd(path: &Path, entries: &[(f64, String)]) -> std::io::Result<()> 
         ));
     }
     s.push_str("  </Collection>\n</VTKFile>\n");
-    std::fs::write(path, s)
+    crate::io::RunDir::write_atomic(path, s.as_bytes())
 }

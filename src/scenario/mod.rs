@@ -6,8 +6,11 @@ mod validate;
 
 pub use overrides::apply_override;
 pub use schema::*;
-pub use validate::validate;
+pub use validate::{
+    validate, MAX_BODY_SPEED, MAX_ORIGIN, MAX_SMOOTH_PASSES, MAX_SNAPSHOTS, MAX_THREADS,
+};
 
+use serde::Deserialize;
 use std::path::{Path, PathBuf};
 
 /// A problem with a scenario, naming the file, the field and what is allowed.
@@ -44,6 +47,23 @@ pub struct LoadedScenario {
     pub source: String,
     /// Directory that relative paths in the scenario refer to.
     pub base_dir: PathBuf,
+    /// A file was read whose name is also a built-in's (the file wins; say so to the user).
+    pub shadows_builtin: bool,
+}
+
+impl LoadedScenario {
+    /// Which scenario this is, for the user: the file or the built-in, and a file that hides a
+    /// built-in of the same name.
+    pub fn describe_source(&self) -> String {
+        if self.shadows_builtin {
+            format!(
+                "the file {} (not the built-in of the same name: use builtin:{} for that)",
+                self.source, self.source
+            )
+        } else {
+            self.source.clone()
+        }
+    }
 }
 
 /// Built-in scenarios shipped in `assets/scenarios/`, compiled into the binary.
@@ -67,10 +87,12 @@ pub const DEFAULT_SCENARIO: &str = "silk-orthogonal";
 
 /// Load a scenario from a path, or a built-in by name (`silk-orthogonal`), then apply overrides and validate.
 pub fn load(spec: &str, overrides: &[String]) -> Result<LoadedScenario, ScenarioError> {
-    let (text, source, base_dir) = if let Some((_, text)) = BUILTIN
+    let builtin = BUILTIN
         .iter()
-        .find(|(name, _)| *name == spec || format!("builtin:{name}") == spec)
-    {
+        .find(|(name, _)| *name == spec || format!("builtin:{name}") == spec);
+    // A file of that name in the working directory wins over a bare built-in name.
+    let file_wins = builtin.is_some() && !spec.starts_with("builtin:") && Path::new(spec).is_file();
+    let (text, source, base_dir) = if let Some((_, text)) = builtin.filter(|_| !file_wins) {
         (
             text.to_string(),
             format!("builtin:{}", spec.trim_start_matches("builtin:")),
@@ -93,15 +115,20 @@ pub fn load(spec: &str, overrides: &[String]) -> Result<LoadedScenario, Scenario
         scenario,
         source,
         base_dir,
+        shadows_builtin: file_wins,
     })
 }
 
 /// Parse scenario text, apply `key=value` overrides, and validate.
+///
+/// A schema error in the file is reported with the file's own line numbers; one that only an
+/// override brings in names that `--set` assignment instead.
 pub fn parse(text: &str, file: &str, overrides: &[String]) -> Result<Scenario, ScenarioError> {
-    let mut value: toml::Table = toml::from_str(text).map_err(|e| ScenarioError::Parse {
+    let table: toml::Table = toml::from_str(text).map_err(|e| ScenarioError::Parse {
         file: file.to_string(),
         message: format!("malformed TOML: {}", e.to_string().trim_end()),
     })?;
+    let mut value = table.clone();
     for assignment in overrides {
         apply_override(&mut value, assignment).map_err(|message| ScenarioError::Override {
             file: file.to_string(),
@@ -109,23 +136,54 @@ pub fn parse(text: &str, file: &str, overrides: &[String]) -> Result<Scenario, S
             message,
         })?;
     }
-    let scenario: Scenario =
-        Scenario::deserialize_table(value).map_err(|message| ScenarioError::Parse {
-            file: file.to_string(),
-            message,
-        })?;
+    let scenario = match Scenario::deserialize_table(value) {
+        Ok(s) => s,
+        Err(_) if overrides.is_empty() => return Err(schema_error(text, file)),
+        Err(message) => {
+            // The file's own error first, with its lines; else the assignment that broke it.
+            if toml::from_str::<Scenario>(text).is_err() {
+                return Err(schema_error(text, file));
+            }
+            let culprit = overrides.iter().find(|a| {
+                let mut one = table.clone();
+                apply_override(&mut one, a).is_ok() && Scenario::deserialize_table(one).is_err()
+            });
+            return Err(ScenarioError::Override {
+                file: file.to_string(),
+                assignment: culprit
+                    .cloned()
+                    .unwrap_or_else(|| overrides.join(" --set ")),
+                message,
+            });
+        }
+    };
     validate(&scenario, file)?;
     Ok(scenario)
 }
 
+/// A schema error read straight from the user's text, so that its line and column are the file's.
+fn schema_error(text: &str, file: &str) -> ScenarioError {
+    let message = match toml::from_str::<Scenario>(text) {
+        Err(e) => format!(
+            "{} (see docs/scenario.md for every field, its unit and default)",
+            e.to_string().trim_end()
+        ),
+        Ok(_) => "the scenario does not match the schema (see docs/scenario.md)".to_string(),
+    };
+    ScenarioError::Parse {
+        file: file.to_string(),
+        message,
+    }
+}
+
 impl Scenario {
+    /// The schema over a table already parsed: the message names the field, without a line
+    /// (the table is no longer the user's text).
     fn deserialize_table(table: toml::Table) -> Result<Scenario, String> {
-        // Round-trip through text so that error messages carry line numbers and key names.
-        let text = toml::to_string(&table).map_err(|e| e.to_string())?;
-        toml::from_str::<Scenario>(&text).map_err(|e| {
+        Scenario::deserialize(toml::Value::Table(table)).map_err(|e| {
             format!(
                 "{} (see docs/scenario.md for every field, its unit and default)",
-                e.to_string().trim_end()
+                e.message().trim_end()
             )
         })
     }

@@ -2,6 +2,7 @@
 
 use super::schema::*;
 use super::ScenarioError;
+use glam::DVec3;
 
 struct Checker<'a> {
     file: &'a str,
@@ -55,9 +56,46 @@ impl Checker<'_> {
     }
 }
 
+/// The first non-finite number anywhere in a scenario, by its dotted field path.
+fn first_non_finite(v: &toml::Value, path: &str) -> Option<(String, f64)> {
+    match v {
+        toml::Value::Float(f) if !f.is_finite() => Some((path.to_string(), *f)),
+        toml::Value::Table(t) => t.iter().find_map(|(k, v)| {
+            let p = if path.is_empty() {
+                k.clone()
+            } else {
+                format!("{path}.{k}")
+            };
+            first_non_finite(v, &p)
+        }),
+        toml::Value::Array(a) => a
+            .iter()
+            .enumerate()
+            .find_map(|(i, v)| first_non_finite(v, &format!("{path}[{i}]"))),
+        _ => None,
+    }
+}
+
+/// Largest distance of a body's origin from the coordinate origin (m): swarf's workpieces are
+/// micrometres to millimetres; a metre is far beyond any of them.
+pub const MAX_ORIGIN: f64 = 1.0;
+/// Largest body speed (m/s): beyond any cutting or impact test.
+pub const MAX_BODY_SPEED: f64 = 1.0e4;
+/// Most worker threads a run may ask for.
+pub const MAX_THREADS: usize = 256;
+/// Most field snapshots over a run.
+pub const MAX_SNAPSHOTS: u64 = 10_000;
+/// Most smoothing passes over a grain's height map.
+pub const MAX_SMOOTH_PASSES: usize = 100;
+
 /// Check every field that has a physical or numerical range.
 pub fn validate(s: &Scenario, file: &str) -> Result<(), ScenarioError> {
     let c = Checker { file };
+    if let Ok(value) = toml::Value::try_from(s) {
+        if let Some((field, v)) = first_non_finite(&value, "") {
+            return Err(c.fail(&field, v, "must be a finite number"));
+        }
+    }
     let w = &s.workpiece;
     let three_d = w.dimension == Dimension::ThreeD;
     c.positive("workpiece.spacing", w.spacing, "m")?;
@@ -210,6 +248,10 @@ pub fn validate(s: &Scenario, file: &str) -> Result<(), ScenarioError> {
         c.non_negative("kinematics.start_gap", g, "m")?;
     }
 
+    if let Some(t) = &s.tool {
+        check_tool_meets_workpiece(&c, t, s)?;
+    }
+
     c.non_negative("contact.friction", s.contact.friction, "")?;
     c.range(
         "contact.penalty",
@@ -290,10 +332,24 @@ pub fn validate(s: &Scenario, file: &str) -> Result<(), ScenarioError> {
     if sv.resort_every == 0 {
         return Err(c.fail("solver.resort_every", 0, "must be at least 1"));
     }
+    if sv.threads > MAX_THREADS {
+        return Err(c.fail(
+            "solver.threads",
+            sv.threads,
+            &format!("allowed range is [0, {MAX_THREADS}] (0: all cores)"),
+        ));
+    }
 
     let o = &s.output;
     if o.csv_every == 0 {
         return Err(c.fail("output.csv_every", 0, "must be at least 1"));
+    }
+    if o.snapshots > MAX_SNAPSHOTS {
+        return Err(c.fail(
+            "output.snapshots",
+            o.snapshots,
+            &format!("allowed range is [0, {MAX_SNAPSHOTS}]"),
+        ));
     }
     c.range(
         "output.steady_fraction",
@@ -314,6 +370,24 @@ fn check_body(
     spacing: f64,
 ) -> Result<(), ScenarioError> {
     let count = |extent: f64| extent / spacing;
+    for i in 0..3 {
+        c.range(
+            &format!("{name}.origin[{i}]"),
+            b.origin[i],
+            -MAX_ORIGIN,
+            MAX_ORIGIN,
+            "m",
+            (true, true),
+        )?;
+    }
+    let speed = DVec3::from_array(b.velocity).length();
+    if speed > MAX_BODY_SPEED {
+        return Err(c.fail(
+            &format!("{name}.velocity"),
+            format!("{:?} m/s", b.velocity),
+            &format!("the speed must be at most {MAX_BODY_SPEED:e} m/s"),
+        ));
+    }
     match b.shape {
         Shape::Box => {
             let axes = if three_d { 3 } else { 2 };
@@ -490,6 +564,24 @@ fn check_tool(c: &Checker, t: &Tool, s: &Scenario) -> Result<(), ScenarioError> 
                     "a mesh file path (.stl) or a grain measurement (.al3d, .xyz, .txt, .csv, .ply) is required for kind = \"mesh\"",
                 ));
             }
+            let doc = s.kinematics.depth_of_cut;
+            if !(doc > 0.0 && doc < s.workpiece.size[1]) {
+                return Err(c.fail(
+                    "kinematics.depth_of_cut",
+                    format!("{doc} m"),
+                    &format!(
+                        "allowed range is (0, {}) m for a mesh tool: above zero and less than the workpiece height workpiece.size[1]",
+                        s.workpiece.size[1]
+                    ),
+                ));
+            }
+            if t.grain_smooth > MAX_SMOOTH_PASSES {
+                return Err(c.fail(
+                    "tool.grain_smooth",
+                    t.grain_smooth,
+                    &format!("allowed range is [0, {MAX_SMOOTH_PASSES}] passes"),
+                ));
+            }
             c.positive("tool.mesh_scale", t.mesh_scale, "m per mesh unit")?;
             c.positive("tool.grain_crop_depth", t.grain_crop_depth, "m")?;
             c.range(
@@ -519,4 +611,86 @@ fn check_tool(c: &Checker, t: &Tool, s: &Scenario) -> Result<(), ScenarioError> 
         }
     }
     Ok(())
+}
+
+/// The box that holds a body's particles (m); plane strain leaves z at zero.
+fn body_bounds(b: &Body, three_d: bool) -> (DVec3, DVec3) {
+    let o = DVec3::from_array(b.origin);
+    let (lo, hi) = match b.shape {
+        Shape::Box => (o, o + DVec3::from_array(b.size)),
+        Shape::Annulus => (
+            o - DVec3::new(b.outer_radius, b.outer_radius, 0.0),
+            o + DVec3::new(b.outer_radius, b.outer_radius, 0.0),
+        ),
+        Shape::Cylinder => (
+            o - DVec3::new(b.outer_radius, 0.0, b.outer_radius),
+            o + DVec3::new(b.outer_radius, b.size[1], b.outer_radius),
+        ),
+    };
+    if three_d {
+        (lo, hi)
+    } else {
+        (lo.with_z(0.0), hi.with_z(0.0))
+    }
+}
+
+/// A tool that never touches the workpiece gives a run of zero forces that looks complete:
+/// refuse it. A parametric or mesh tool starts `start_gap` ahead of the workpiece and travels
+/// the cut's length; a box tool sits where its corners say and travels the same way. Bodies
+/// that move (impact tests) may reach a resting tool themselves.
+fn check_tool_meets_workpiece(c: &Checker, t: &Tool, s: &Scenario) -> Result<(), ScenarioError> {
+    let k = &s.kinematics;
+    let speed = k.cutting_speed * s.solver.time_scaling;
+    let end_time = match (k.end_time, k.travel) {
+        (Some(t), _) => t,
+        (None, Some(travel)) if speed > 0.0 => travel / speed,
+        _ => return Ok(()),
+    };
+    let travel = speed * end_time;
+    let three_d = s.is_3d();
+    let mut bodies = vec![s.workpiece.body()];
+    bodies.extend(s.extra_bodies.iter().cloned());
+    let bodies_move = bodies.iter().any(|b| b.velocity.iter().any(|v| *v != 0.0));
+    let dx = s.workpiece.spacing;
+    if t.kind != ToolKind::Box {
+        // The gap is between the workpiece's surface (half a spacing past its last
+        // particles) and the tool's leading point.
+        let gap = k.start_gap.unwrap_or(dx);
+        if !bodies_move && travel <= gap {
+            return Err(c.fail(
+                "kinematics.start_gap",
+                format!("{gap:e} m"),
+                &format!(
+                    "the tool starts this far ahead of the workpiece and travels only {travel:e} m (cutting_speed x end time): it never meets the workpiece; lower the start gap or lengthen kinematics.travel"
+                ),
+            ));
+        }
+        return Ok(());
+    }
+    // Box tool: its swept box against every body's swept box, with the contact reach.
+    let reach = 4.0 * dx;
+    let (mut tlo, mut thi) = (DVec3::from_array(t.box_min), DVec3::from_array(t.box_max));
+    tlo.x -= travel;
+    if !three_d {
+        (tlo.z, thi.z) = (0.0, 0.0);
+    }
+    let meets = bodies.iter().any(|b| {
+        let (mut lo, mut hi) = body_bounds(b, three_d);
+        let sweep = DVec3::from_array(b.velocity) * end_time;
+        let sweep = if three_d { sweep } else { sweep.with_z(0.0) };
+        lo = lo.min(lo + sweep) - DVec3::splat(reach);
+        hi = hi.max(hi + sweep) + DVec3::splat(reach);
+        (0..3).all(|i| tlo[i] <= hi[i] && thi[i] >= lo[i])
+    });
+    if meets {
+        return Ok(());
+    }
+    Err(c.fail(
+        "tool.box_min",
+        format!("{:?} m", t.box_min),
+        &format!(
+            "the box tool ({:?} to {:?} m, moving {travel:e} m toward -x) never comes within the contact reach ({reach:e} m) of the workpiece: place it where it meets the bodies",
+            t.box_min, t.box_max
+        ),
+    ))
 }

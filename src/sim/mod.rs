@@ -6,6 +6,7 @@ pub mod analysis;
 pub mod cpu;
 pub mod gpu;
 pub mod kernel;
+pub mod memory;
 pub mod neighbours;
 pub mod particles;
 pub mod setup;
@@ -17,6 +18,16 @@ pub use setup::{build, build_with_grain, grain_options, Model, SetupError, ToolS
 pub use tensor::{eigen_sym, outer};
 
 use glam::DVec3;
+
+/// A particle in a message: its id, or "a particle" where a back end cannot tell which
+/// (the GPU's reductions report `u32::MAX`).
+fn particle_label(id: u32) -> String {
+    if id == u32::MAX {
+        "a particle".to_string()
+    } else {
+        format!("particle {id}")
+    }
+}
 
 /// What one step produced: the reduced quantities recorded every step.
 #[derive(Debug, Clone, Copy, Default)]
@@ -52,7 +63,7 @@ pub struct StepStats {
 /// A run that went unstable, with where and when.
 #[derive(Debug, Clone, thiserror::Error)]
 pub enum SimError {
-    #[error("step {step}, t = {time:.4e} s: particle {id} has a non-finite {field}; likely cause: time step too large for the contact stiffness or the material (lower solver.cfl or contact.penalty)")]
+    #[error("step {step}, t = {time:.4e} s: {} has a non-finite {field}; likely cause: time step too large for the contact stiffness or the material (lower solver.cfl or contact.penalty)", particle_label(*.id))]
     NonFinite {
         step: u64,
         time: f64,

@@ -115,11 +115,17 @@ fn shoulder(profile: &[(f64, f64)], low: bool) -> Vec<(f64, f64)> {
         return Vec::new();
     };
     // Slopes over +-3 samples, so that surface roughness does not pass for curvature.
+    // Only samples with W neighbours on both sides have a slope: a tip among the first or
+    // last W samples (a flat map, a dome cut by the scan border) leaves that side empty.
     const W: usize = 3;
+    let n = profile.len();
+    if n < 2 * W + 1 {
+        return Vec::new();
+    }
     let range: Vec<usize> = if low {
-        (W..kmin).collect()
+        (W..kmin.min(n - W)).collect()
     } else {
-        (kmin + 1..profile.len().saturating_sub(W)).collect()
+        ((kmin + 1).max(W)..n - W).collect()
     };
     let slope = |k: usize| {
         ((profile[k + W].1 - profile[k - W].1) / (profile[k + W].0 - profile[k - W].0)).abs()

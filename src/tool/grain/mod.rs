@@ -312,6 +312,13 @@ fn check_options(o: &ImportOptions, file: &str) -> Result<(), String> {
             o.tilt.to_degrees()
         ));
     }
+    let max_smooth = crate::scenario::MAX_SMOOTH_PASSES;
+    if o.smooth > max_smooth {
+        return Err(format!(
+            "{file}: {} smoothing passes: allowed 0 to {max_smooth} (each pass is a 3x3 mean; 10 already flattens features of 3 pixels)",
+            o.smooth
+        ));
+    }
     if o.triangles < 64 {
         return Err(format!(
             "{file}: target of {} triangles: at least 64 are needed",

@@ -220,8 +220,15 @@ pub fn from_height_map(
         k += 1;
     };
     if top.triangles.is_empty() {
+        let valid = map.valid();
+        if valid < 4 || map.cols < 2 || map.rows < 2 {
+            return Err(format!(
+                "{file}: {} x {} pixels with {valid} valid: a height map needs at least 2 x 2 neighbouring valid pixels to make a surface",
+                map.cols, map.rows
+            ));
+        }
         return Err(format!(
-            "{file}: no part of the grain lies within {:.3} um of its tip at this resolution; raise the crop depth or the triangle count",
+            "{file}: no 2 x 2 block of valid pixels lies within {:.3} um of the tip at this resolution (the grain is a spike, or its pixels are scattered among holes); raise the crop depth or the triangle count",
             o.crop_depth * 1e6
         ));
     }
@@ -264,6 +271,12 @@ pub fn from_points(pts: &[[f64; 3]], o: &ImportOptions, file: &str) -> Result<Gr
         .iter()
         .max_by(|a, b| a[2].total_cmp(&b[2]))
         .ok_or_else(|| format!("{file}: no points"))?;
+    if pts.len() < 3 {
+        return Err(format!(
+            "{file}: only {} point(s): a point cloud needs at least 3 points (a grain measurement has thousands)",
+            pts.len()
+        ));
+    }
     let z_cut = tip[2] - o.crop_depth;
     let kept: Vec<[f64; 3]> = pts.iter().copied().filter(|p| p[2] > z_cut).collect();
     if kept.len() < 3 {
@@ -362,6 +375,12 @@ pub fn from_points(pts: &[[f64; 3]], o: &ImportOptions, file: &str) -> Result<Gr
         vertices: kept.clone(),
         triangles: largest_piece(&tris),
     };
+    if top.triangles.is_empty() {
+        return Err(format!(
+            "{file}: the points within {:.3} um of the tip make no connected surface (too sparse or scattered in plan view)",
+            o.crop_depth * 1e6
+        ));
+    }
     let area = ((hi[0] - lo[0]) * (hi[1] - lo[1])).max(1e-30);
     let spacing = (area / pts.len().max(1) as f64).sqrt();
     Ok(finish(top, pts, tip, o, notes, spacing))
