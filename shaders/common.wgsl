@@ -11,7 +11,7 @@ struct Params {
     f2: vec4<f32>,  // dt, rho0, G, K
     f3: vec4<f32>,  // av alpha, av beta, artificial stress eps, exponent
     f4: vec4<f32>,  // xsph, rate divisor, Taylor-Quinney, c_p
-    f5: vec4<f32>,  // bilinear sigma0, E_p, beta, 0
+    f5: vec4<f32>,  // bilinear sigma0, E_p, beta, reference temperature of the thermal strain
     f6: vec4<f32>,  // CS p, CS D, EOS c0, EOS s
     f7: vec4<f32>,  // JC A, B, n, C
     f8: vec4<f32>,  // JC m, eps0, T_ref, T_melt
@@ -25,9 +25,10 @@ struct Params {
     pe: vec4<f32>,  // E(T): form (0 constant, 1 exp-decay, 2 power, 3 logarithmic), a, b, c or offset
     pc: vec4<f32>,  // c_p(T), same encoding
     pk: vec4<f32>,  // conductivity(T), same encoding
-    f15: vec4<f32>, // Poisson ratio, PSE factor 2/(m2 h^2), 0, 0
-    f16: vec4<f32>, // domain extent xyz (the local frame's domain is [0, extent]), 0
-    tab: array<vec4<f32>, 12>, // tables: 8 (T, value) points per property, 2 per vec4; property k at 4k
+    pa: vec4<f32>,  // secant thermal expansion alpha(T), same encoding (constant 0: none)
+    f15: vec4<f32>, // Poisson ratio, PSE factor 2/(m2 h^2), latent heat (J/kg), melting temperature
+    f16: vec4<f32>, // domain extent xyz (the local frame's domain is [0, extent]), melting range (0: no melting)
+    tab: array<vec4<f32>, 16>, // tables: 8 (T, value) points per property, 2 per vec4; property k at 4k
 }
 
 // A temperature-dependent property (T clamped to [1, 1700] K as on the CPU).
@@ -50,8 +51,9 @@ fn prop(p: vec4<f32>, t_in: f32) -> f32 {
         return prev.y;
     }
     if (form == 1u) { return p.y - p.z * t * exp(-p.w / t); }
-    if (form == 2u) { return p.y * pow(t + p.w, p.z); }
-    if (form == 3u) { return p.y * log(t + p.w) + p.z; }
+    // The fits' argument (T plus the offset, e.g. the temperature in deg C) is kept >= 1.
+    if (form == 2u) { return p.y * pow(max(t + p.w, 1.0), p.z); }
+    if (form == 3u) { return p.y * log(max(t + p.w, 1.0)) + p.z; }
     return p.y;
 }
 
@@ -194,3 +196,38 @@ fn minv_get(i: u32) -> mat3x3<f32> { return sym_a(minv[2u * i], minv[2u * i + 1u
 fn minv_set(i: u32, m: mat3x3<f32>) { minv[2u * i] = sym_pack_a(m); minv[2u * i + 1u] = sym_pack_b(m); }
 fn art_get(i: u32) -> mat3x3<f32> { return sym_a(art[2u * i], art[2u * i + 1u]); }
 fn art_set(i: u32, m: mat3x3<f32>) { art[2u * i] = sym_pack_a(m); art[2u * i + 1u] = sym_pack_b(m); }
+
+// The stress-free density at temperature t: rho0 shrunk by the thermal strain alpha(T) (T - T0).
+fn reference_density(t: f32) -> f32 {
+    let e = 1.0 + prop(P.pa, t) * (t - P.f5.w);
+    return P.f2.y / (e * e * e);
+}
+
+// Temperature after adding heat q (J/kg) at t0 with c_p held: the melting range takes its
+// latent heat (an apparent capacity c_p + L / range), integrated exactly segment by segment.
+fn heat_to_temperature(t0: f32, q_in: f32, cp: f32) -> f32 {
+    if (P.f16.w <= 0.0) { return t0 + q_in / cp; }
+    let ts = P.f15.w - 0.5 * P.f16.w;
+    let tl = P.f15.w + 0.5 * P.f16.w;
+    let c_mush = cp + P.f15.z / P.f16.w;
+    var t = t0;
+    var q = q_in;
+    for (var k = 0; k < 3; k = k + 1) {
+        var c = cp;
+        var lo = -3.0e38;
+        var hi = ts;
+        if (t < ts || (t == ts && q < 0.0)) {
+        } else if (t < tl || (t == tl && q < 0.0)) {
+            c = c_mush; lo = ts; hi = tl;
+        } else {
+            lo = tl; hi = 3.0e38;
+        }
+        let reached = t + q / c;
+        if (reached >= lo && reached <= hi) { return reached; }
+        var edge = lo;
+        if (q > 0.0) { edge = hi; }
+        q = q - c * (edge - t);
+        t = edge;
+    }
+    return t + q / cp;
+}

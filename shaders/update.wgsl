@@ -31,7 +31,14 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(local_invocation
     if (i < n_particles() && P.u3.w == 0u) {
         // Heat only (solver.mechanics = false): conduction, nothing mechanical.
         var ax = aux[i];
-        if (P.u3.x == 1u && (bitcast<u32>(ax.w) & FIX_T) == 0u) { ax.x = ax.x + P.f2.x * xsph[i].w; }
+        if (P.u3.x == 1u && (bitcast<u32>(ax.w) & FIX_T) == 0u) {
+            let cp = prop(P.pc, ax.x);
+            if (P.f16.w > 0.0) {
+                ax.x = heat_to_temperature(ax.x, cp * P.f2.x * xsph[i].w, cp);
+            } else {
+                ax.x = ax.x + P.f2.x * xsph[i].w;
+            }
+        }
         aux[i] = ax;
         acc[i].w = vel[i].w;
         // No XSPH (xsph.x still holds the sound speed the correction pass left there).
@@ -98,7 +105,13 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(local_invocation
             s_new = mat3x3<f32>(vec3<f32>(0.0), vec3<f32>(0.0), vec3<f32>(0.0));
             back = s_new;
         } else if (P.u0.w != 0u) {
-            let sy_now = yield_stress(eps_p, mrate, t0);
+            // Johnson-Cook sees the plastic rate at the end of the step: the yield check is
+            // against the static surface and the increment solves for its own rate.
+            let jc = P.u0.w == 2u;
+            let dtr = dt * P.f4.y;
+            var check_rate = mrate;
+            if (jc) { check_rate = 0.0; }
+            let sy_now = yield_stress(eps_p, check_rate, t0);
             let xi = s_trial - back;
             let q = von_mises(xi);
             if (q > sy_now) {
@@ -109,16 +122,16 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(local_invocation
                     let h_iso = r * P.f5.z * P.f5.y;
                     d_eps = (q - sy_now) / (3.0 * g_mod + h_kin + h_iso);
                 } else {
-                    // Safeguarded Newton on q - 3 G d - sigma_y(eps + d) = 0.
+                    // Safeguarded Newton on q - 3 G d - sigma_y(eps + d, d / dtr) = 0.
                     var lo = 0.0;
                     var hi = q / (3.0 * g_mod);
                     var dd = 0.5 * (q - sy_now) / (3.0 * g_mod);
                     for (var it = 0; it < 40; it = it + 1) {
-                        let fd = q - 3.0 * g_mod * dd - yield_stress(eps_p + dd, mrate, t0);
+                        let fd = q - 3.0 * g_mod * dd - yield_stress(eps_p + dd, dd / dtr, t0);
                         if (abs(fd) <= 1e-6 * q) { break; }
                         if (fd > 0.0) { lo = dd; } else { hi = dd; }
                         let step = max(1e-4 * (eps_p + dd), 1e-9);
-                        let slope = (q - 3.0 * g_mod * (dd + step) - yield_stress(eps_p + dd + step, mrate, t0) - fd) / step;
+                        let slope = (q - 3.0 * g_mod * (dd + step) - yield_stress(eps_p + dd + step, (dd + step) / dtr, t0) - fd) / step;
                         let newton = dd - fd / slope;
                         if (slope < 0.0 && newton > lo && newton < hi) { dd = newton; } else { dd = 0.5 * (lo + hi); }
                     }
@@ -128,7 +141,9 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(local_invocation
                 s_new = s_trial - n * (3.0 * g_mod * d_eps);
                 back = back + n * (h_kin * d_eps);
                 eps_p = eps_p + d_eps;
-                sy = yield_stress(eps_p, mrate, t0);
+                var end_rate = mrate;
+                if (jc) { end_rate = d_eps / dtr; }
+                sy = yield_stress(eps_p, end_rate, t0);
             }
         }
         var d_wp = 0.0;
@@ -138,16 +153,17 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(local_invocation
         let de = (gen + transpose(gen)) * 0.5;
         let sigma_mid = (s_old + s_new) * 0.5 - ident() * p_old;
         var e = ax.y + dt * (ddot3(sigma_mid, de) / rho + acc[i].w);
-        let mu = rho / P.f2.y - 1.0;
+        let rref = reference_density(t0);
+        let mu = rho / rref - 1.0;
         var p_new = k_mod * mu;
         if (P.u1.y == 1u) {
-            let k0 = P.f2.y * P.f6.z * P.f6.z;
+            let k0 = rref * P.f6.z * P.f6.z;
             let g0 = P.f9.x;
             if (mu > 0.0) {
                 let den = 1.0 - (P.f6.w - 1.0) * mu;
-                p_new = k0 * mu * (1.0 + (1.0 - 0.5 * g0) * mu) / (den * den) + g0 * P.f2.y * e;
+                p_new = k0 * mu * (1.0 + (1.0 - 0.5 * g0) * mu) / (den * den) + g0 * rref * e;
             } else {
-                p_new = k0 * mu + g0 * P.f2.y * e;
+                p_new = k0 * mu + g0 * rref * e;
             }
         }
         var dmg = ax.z;
@@ -189,7 +205,12 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(local_invocation
         if ((f & FAILED) != 0u) { p_new = max(p_new, 0.0); }
         var t = t0;
         if (P.u3.x == 1u && (f & FIX_T) == 0u) {
-            t = t0 + dt * xsph[i].w + P.f4.z * d_wp / prop(P.pc, t0);
+            let cp = prop(P.pc, t0);
+            if (P.f16.w > 0.0) {
+                t = heat_to_temperature(t0, cp * dt * xsph[i].w + P.f4.z * d_wp, cp);
+            } else {
+                t = t0 + dt * xsph[i].w + P.f4.z * d_wp / cp;
+            }
         }
         acc[i].w = rho;
         s_a[i] = vec4<f32>(s_new[0].x, s_new[1].y, s_new[2].z, s_new[1].x);

@@ -18,7 +18,7 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Run a scenario headless (a file, or a built-in name: silk-orthogonal, silicon-scratch).
+    /// Run a scenario headless (a file, or a built-in name: silk-orthogonal, silicon-scratch, grain-scratch, ...-as-printed).
     Run {
         #[arg(default_value = scenario::DEFAULT_SCENARIO)]
         scenario: String,
@@ -126,7 +126,7 @@ enum Command {
     /// Run a validation case and print measured against expected (see docs/validation.md).
     Validate {
         /// Case name, or "all" (every verification case): wave, plate, momentum, rings,
-        /// compression, heating, friction, damage, taylor, heat, silk-cut; the seed
+        /// compression, heating, expansion, friction, damage, taylor, heat, silk-cut; the seed
         /// reproductions seed000 and seed001 run by name only.
         name: String,
         /// Resolution: fast (the test-suite size) or full.

@@ -210,6 +210,21 @@ fn parity_with_damage_and_thermal() {
         "3d johnson-cook + plastic heating",
         run_pair(&block("3d", JC), &thermal, &swirl),
     );
+    // Thermal expansion and melting: started just below the melting range, the plastic heat
+    // carries particles into it, and the heated material expands.
+    let melt = vec![
+        "thermal.enabled=true".to_string(),
+        "material.thermal_expansion={ form = \"constant\", value = 2e-5 }".to_string(),
+        "material.melting={ temperature = 600.0, latent_heat = 4e4, range = 20.0 }".to_string(),
+    ];
+    let hot = |p: &mut Particles| {
+        swirl(p);
+        for t in p.temp.iter_mut() {
+            *t = 589.0;
+        }
+    };
+    let r = run_pair(&block("plane-strain", JC), &melt, &hot);
+    assert_parity("plane-strain johnson-cook + expansion + melting", r);
 }
 
 /// Tool contact and friction: the silk cut at coarse resolution with the tool moving fast

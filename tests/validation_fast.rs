@@ -59,6 +59,11 @@ fn plastic_heating_matches_the_work_of_the_flow_law() {
 }
 
 #[test]
+fn a_heated_free_block_expands_by_its_thermal_strain_without_stress() {
+    assert_all(validation::thermal_expansion(Size::Fast));
+}
+
+#[test]
 fn failed_particles_carry_no_shear_or_tension() {
     assert_all(validation::damage_failure(Size::Fast));
 }
@@ -69,11 +74,12 @@ fn friction_heat_is_the_set_fraction_of_friction_work() {
 }
 
 /// The strain limit that closes seed 000's force gap (docs/validation.md): with the failure
-/// strain the three published cases run to the end at the coarse size and land within 35 %
-/// of the published forces (built-in: +38, +24, +8 % high here; with it: -2, -13, -22 %).
+/// strain the three published cases run to the end at the coarse size, fail particles and land
+/// within 30 % of the published forces (at this size -2, -13, -22 %; the built-in is +38, +24,
+/// +8 % and fails no particle, so it fails this test).
 #[test]
 fn seed000_with_the_failure_strain_smoke() {
-    assert_all(validation::seed000_failure_checks(Size::Fast, 0.35));
+    assert_all(validation::seed000_failure_checks(Size::Fast, 0.3));
 }
 
 /// Smoke test of the seed 000 comparison at a coarse size (loose bounds); the full comparison

@@ -118,7 +118,14 @@ impl FlowLaw {
     }
 
     /// Radial return for trial deviatoric stress `s_trial` with back stress `back`.
-    /// `rate` is the effective strain rate the rate law sees; `g` the shear modulus.
+    /// `rate` is the effective total strain rate that Cowper–Symonds sees (LS-DYNA MAT_003);
+    /// `g` the shear modulus; `dt_rate` the step's length in the rate law's time (the time
+    /// step times the time scaling).
+    ///
+    /// Johnson–Cook sees the plastic strain rate at the end of the step (seed 001 eq. 8):
+    /// the yield check is against the static surface (no rate term), and the increment solves
+    /// q* − 3G Δε = σ_y(ε_p + Δε, Δε/Δt, T) (backward Euler, consistent in the rate), so
+    /// elastically loading or unloading material never sees the rate term.
     pub fn radial_return(
         &self,
         s_trial: DMat3,
@@ -127,8 +134,13 @@ impl FlowLaw {
         rate: f64,
         t: f64,
         g: f64,
+        dt_rate: f64,
     ) -> ReturnResult {
-        let sy_now = self.yield_stress(eps_p, rate, t);
+        let check_rate = match self {
+            FlowLaw::JohnsonCook { .. } => 0.0,
+            _ => rate,
+        };
+        let sy_now = self.yield_stress(eps_p, check_rate, t);
         let xi = s_trial - back;
         let q = von_mises(&xi);
         if q <= sy_now || !sy_now.is_finite() {
@@ -147,23 +159,28 @@ impl FlowLaw {
                 let h_iso = r * beta * ep;
                 ((q - sy_now) / (3.0 * g + h_kin + h_iso), h_kin)
             }
-            FlowLaw::JohnsonCook { .. } => (self.solve_jc(q, eps_p, rate, t, g), 0.0),
+            FlowLaw::JohnsonCook { .. } => (self.solve_jc(q, eps_p, t, g, dt_rate), 0.0),
         };
         let scale = 1.0 - (3.0 * g + h_kin) * d_eps / q;
         let n = xi * (1.0 / q);
+        let end_rate = match self {
+            FlowLaw::JohnsonCook { .. } => d_eps / dt_rate,
+            _ => rate,
+        };
         ReturnResult {
             s: back + xi * scale + n * (h_kin * d_eps),
             back: back + n * (h_kin * d_eps),
             d_eps_p: d_eps,
-            yield_stress: self.yield_stress(eps_p + d_eps, rate, t),
+            yield_stress: self.yield_stress(eps_p + d_eps, end_rate, t),
         }
     }
 
-    /// Solve q - 3 G d - sigma_y(eps_p + d) = 0 for d >= 0 (safeguarded Newton).
-    fn solve_jc(&self, q: f64, eps_p: f64, rate: f64, t: f64, g: f64) -> f64 {
-        let f = |d: f64| q - 3.0 * g * d - self.yield_stress(eps_p + d, rate, t);
+    /// Solve q - 3 G d - sigma_y(eps_p + d, d / dt_rate) = 0 for d >= 0 (safeguarded Newton:
+    /// f falls monotonically in d, so the bracket [0, q / 3G] always holds the one root).
+    fn solve_jc(&self, q: f64, eps_p: f64, t: f64, g: f64, dt_rate: f64) -> f64 {
+        let f = |d: f64| q - 3.0 * g * d - self.yield_stress(eps_p + d, d / dt_rate, t);
         let (mut lo, mut hi) = (0.0, q / (3.0 * g));
-        let mut d = 0.5 * (q - self.yield_stress(eps_p, rate, t)) / (3.0 * g);
+        let mut d = 0.5 * (q - self.yield_stress(eps_p, 0.0, t)) / (3.0 * g);
         for _ in 0..60 {
             let fd = f(d);
             if fd.abs() <= 1e-10 * q {
@@ -236,7 +253,7 @@ mod tests {
         for law in laws {
             let g = 2e9;
             let s = uniaxial_dev(20e9);
-            let r = law.radial_return(s, DMat3::ZERO, 0.01, 1e5, 400.0, g);
+            let r = law.radial_return(s, DMat3::ZERO, 0.01, 1e5, 400.0, g, 1e-9);
             let q = von_mises(&(r.s - r.back));
             assert!(r.d_eps_p > 0.0);
             assert!(
@@ -255,8 +272,76 @@ mod tests {
             cs: None,
         };
         let s = uniaxial_dev(10e6);
-        let r = law.radial_return(s, DMat3::ZERO, 0.0, 0.0, 300.0, 1e9);
+        let r = law.radial_return(s, DMat3::ZERO, 0.0, 0.0, 300.0, 1e9, 1e-9);
         assert_eq!(r.d_eps_p, 0.0);
         assert_eq!(r.s, s);
+    }
+
+    /// A material point in isochoric uniaxial compression at a total strain rate that jumps
+    /// from 1e3 to 1e5 1/s: Johnson–Cook's flow stress follows the plastic rate (seed 001
+    /// eq. 8) at each level, and the first yield under fast loading comes at the static
+    /// strength, not at the rate-inflated one the total rate would give.
+    #[test]
+    fn johnson_cook_follows_the_plastic_strain_rate_through_a_rate_jump() {
+        let (a, b, n, c) = (896.394e6, 529.273e6, 0.3758, 0.4242);
+        let law = FlowLaw::JohnsonCook {
+            a,
+            b,
+            n,
+            c,
+            m: 1.0,
+            eps0: 1.0,
+            t_ref: 300.0,
+            t_melt: 1688.15,
+        };
+        let g = 50e9;
+        let flow = |eps: f64, rate: f64| (a + b * eps.powf(n)) * (1.0 + c * rate.ln());
+        // Deviatoric rate of uniaxial compression with equivalent rate `rate`.
+        let dev = |rate: f64| DMat3::from_diagonal(DVec3::new(-1.0, 0.5, 0.5) * rate);
+        let (mut s, mut eps) = (DMat3::ZERO, 0.0);
+        let mut first_yield = None;
+        let run =
+            |rate: f64, strain: f64, s: &mut DMat3, eps: &mut f64, first: &mut Option<f64>| {
+                let dt = 2e-4 / rate;
+                let steps = (strain / (rate * dt)) as usize;
+                for _ in 0..steps {
+                    let trial = *s + dev(rate) * (2.0 * g * dt);
+                    let r = law.radial_return(trial, DMat3::ZERO, *eps, rate, 300.0, g, dt);
+                    if r.d_eps_p > 0.0 && first.is_none() {
+                        *first = Some(von_mises(&r.s));
+                    }
+                    *s = r.s;
+                    *eps += r.d_eps_p;
+                }
+            };
+        run(1e5, 0.1, &mut s, &mut eps, &mut first_yield);
+        let q0 = first_yield.unwrap();
+        assert!(
+            q0 < 1.05 * a,
+            "first yield at {:.0} MPa, A = {:.0} MPa",
+            q0 / 1e6,
+            a / 1e6
+        );
+        let q = von_mises(&s);
+        let expect = flow(eps, 1e5);
+        assert!(
+            (q - expect).abs() < 0.01 * expect,
+            "{q:e} vs {expect:e} at 1e5 1/s"
+        );
+        // Down to 1e3 1/s: the flow stress falls to that rate's curve once the elastic strain
+        // has relaxed (it unloads elastically, without the 1e5 rate term).
+        run(1e3, 0.05, &mut s, &mut eps, &mut first_yield);
+        let (q, expect) = (von_mises(&s), flow(eps, 1e3));
+        assert!(
+            (q - expect).abs() < 0.01 * expect,
+            "{q:e} vs {expect:e} at 1e3 1/s"
+        );
+        // And back up to 1e5 1/s.
+        run(1e5, 0.05, &mut s, &mut eps, &mut first_yield);
+        let (q, expect) = (von_mises(&s), flow(eps, 1e5));
+        assert!(
+            (q - expect).abs() < 0.01 * expect,
+            "{q:e} vs {expect:e} after the jump"
+        );
     }
 }

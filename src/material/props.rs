@@ -42,8 +42,10 @@ impl Props {
         match p {
             Property::Constant { value } => *value,
             Property::ExpDecay { a, b, c } => a - b * t * (-c / t).exp(),
-            Property::Power { a, b, offset } => a * (t + offset).powf(*b),
-            Property::Logarithmic { a, b, offset } => a * (t + offset).ln() + b,
+            // The fits' argument (T plus the offset: the temperature in deg C for an offset
+            // of -273.15 K) is kept >= 1, where the fits stop meaning anything.
+            Property::Power { a, b, offset } => a * (t + offset).max(1.0).powf(*b),
+            Property::Logarithmic { a, b, offset } => a * (t + offset).max(1.0).ln() + b,
             Property::Table { points } => table(points, t),
         }
     }
@@ -94,6 +96,61 @@ mod tests {
             offset: 273.0,
         };
         assert!((Props::eval(&k, 300.0) - (-32.98 * 573f64.ln() + 251.62)).abs() < 1e-9);
+    }
+
+    /// Seed 001 Table 2's fits against reference data for silicon (assets/data/): read with
+    /// their argument in deg C (the built-ins) they follow the measured conductivity within 11 %
+    /// up to 1300 K and the specific heat within 5 %; with "+273 K" in kelvin (the
+    /// as-printed variant) the conductivity is 45-90 % low everywhere.
+    #[test]
+    fn silicon_fits_read_in_celsius_follow_the_reference_data() {
+        let data = include_str!("../../assets/data/silicon-thermal-reference.csv");
+        let rows: Vec<[f64; 3]> = data
+            .lines()
+            .filter(|l| !l.starts_with('#') && !l.starts_with("temperature"))
+            .map(|l| {
+                let v: Vec<f64> = l.split(',').map(|x| x.parse().unwrap()).collect();
+                [v[0], v[1], v[2]]
+            })
+            .collect();
+        assert!(rows.len() >= 10);
+        let fits = |offset: f64| {
+            (
+                Property::Logarithmic {
+                    a: -32.98,
+                    b: 251.62,
+                    offset,
+                },
+                Property::Power {
+                    a: 498.243,
+                    b: 0.0978,
+                    offset,
+                },
+            )
+        };
+        let (k_c, cp_c) = fits(-273.15);
+        let (k_lit, _) = fits(273.0);
+        for [t, k_ref, cp_ref] in rows {
+            let k = Props::eval(&k_c, t);
+            if t <= 1300.0 {
+                assert!(
+                    (k / k_ref - 1.0).abs() < 0.11,
+                    "lambda({t} K) = {k:.1} vs {k_ref}"
+                );
+            }
+            let cp = Props::eval(&cp_c, t);
+            assert!(
+                (cp / cp_ref - 1.0).abs() < 0.05,
+                "c_p({t} K) = {cp:.0} vs {cp_ref}"
+            );
+            let lit = Props::eval(&k_lit, t);
+            assert!(
+                lit < 0.55 * k_ref,
+                "as printed: lambda({t} K) = {lit:.1} vs {k_ref}"
+            );
+        }
+        // Below 0 deg C the argument is held at 1 deg C: finite and positive.
+        assert!(Props::eval(&k_c, 200.0).is_finite() && Props::eval(&cp_c, 200.0) > 0.0);
     }
 
     #[test]

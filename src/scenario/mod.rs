@@ -82,11 +82,43 @@ pub const BUILTIN: &[(&str, &str)] = &[
     ),
 ];
 
+/// Named variants of the built-ins: a base and the overrides that make it.
+pub const BUILTIN_VARIANTS: &[(&str, &str, &[&str])] = &[
+    (
+        "grain-scratch-as-printed",
+        "grain-scratch",
+        SEED001_AS_PRINTED_THERMAL,
+    ),
+    (
+        "silicon-scratch-as-printed",
+        "silicon-scratch",
+        SEED001_AS_PRINTED_THERMAL,
+    ),
+];
+
+/// Seed 001 Table 2's c_p and lambda with the printed "+273 K" read literally, T in kelvin
+/// (for reproducing the paper as printed; docs/physics.md says why the default reads deg C).
+pub const SEED001_AS_PRINTED_THERMAL: &[&str] = &[
+    "material.specific_heat.offset=273.0",
+    "material.conductivity.offset=273.0",
+];
+
 /// The scenario the README's main command runs.
 pub const DEFAULT_SCENARIO: &str = "silk-orthogonal";
 
 /// Load a scenario from a path, or a built-in by name (`silk-orthogonal`), then apply overrides and validate.
 pub fn load(spec: &str, overrides: &[String]) -> Result<LoadedScenario, ScenarioError> {
+    let bare = spec.trim_start_matches("builtin:");
+    if let Some((name, base, sets)) = BUILTIN_VARIANTS.iter().find(|v| v.0 == bare) {
+        if spec.starts_with("builtin:") || !Path::new(spec).is_file() {
+            let mut all: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+            all.push(format!("name=\"{name}\""));
+            all.extend(overrides.iter().cloned());
+            let mut l = load(&format!("builtin:{base}"), &all)?;
+            l.source = format!("builtin:{name}");
+            return Ok(l);
+        }
+    }
     let builtin = BUILTIN
         .iter()
         .find(|(name, _)| *name == spec || format!("builtin:{name}") == spec);

@@ -196,6 +196,31 @@ pub struct Material {
     /// Thermal conductivity (W/(m K)).
     #[serde(default = "default_k")]
     pub conductivity: Property,
+    /// Isotropic thermal expansion: the secant coefficient alpha(T) from the initial
+    /// temperature (1/K), so that the free thermal strain is alpha(T) (T - T0); omitted: none.
+    #[serde(default)]
+    pub thermal_expansion: Option<Property>,
+    /// Melting with a latent heat of fusion, absorbed over a melting range; omitted: none.
+    #[serde(default)]
+    pub melting: Option<Melting>,
+}
+
+/// Solid-liquid transition: the latent heat is taken up between `temperature - range / 2` and
+/// `temperature + range / 2` (an apparent heat capacity, integrated exactly over each step).
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Melting {
+    /// Melting temperature (K).
+    pub temperature: f64,
+    /// Latent heat of fusion (J/kg).
+    pub latent_heat: f64,
+    /// Width of the melting range (K).
+    #[serde(default = "default_melting_range")]
+    pub range: f64,
+}
+
+fn default_melting_range() -> f64 {
+    20.0
 }
 
 fn default_cp() -> Property {

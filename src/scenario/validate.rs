@@ -226,6 +226,31 @@ pub fn validate(s: &Scenario, file: &str) -> Result<(), ScenarioError> {
         }
     }
 
+    if let Some(a) = &m.thermal_expansion {
+        for t in [200.0, 300.0, 600.0, 1000.0, 1700.0] {
+            let v = crate::material::Props::eval(a, t);
+            if !(v.is_finite() && (0.0..1e-3).contains(&v)) {
+                return Err(c.fail(
+                    "material.thermal_expansion",
+                    format!("{v} 1/K at T = {t} K"),
+                    "the coefficient must lie in [0, 1e-3) 1/K between 200 K and 1700 K",
+                ));
+            }
+        }
+    }
+    if let Some(ml) = &m.melting {
+        c.positive("material.melting.temperature", ml.temperature, "K")?;
+        c.non_negative("material.melting.latent_heat", ml.latent_heat, "J/kg")?;
+        c.range(
+            "material.melting.range",
+            ml.range,
+            0.0,
+            0.5 * ml.temperature,
+            "K",
+            (false, true),
+        )?;
+    }
+
     if let Some(t) = &s.tool {
         check_tool(&c, t, s)?;
     }

@@ -59,8 +59,12 @@ pub fn build_with_grain(
 ) -> Result<(Particles, Model, Option<crate::tool::grain::Grain>), SetupError> {
     let dim = if s.is_3d() { 3 } else { 2 };
     let dx = s.workpiece.spacing;
-    let material =
-        Material::from_scenario(&s.material, s.solver.mass_scaling, s.solver.time_scaling);
+    let material = Material::from_scenario(
+        &s.material,
+        s.solver.mass_scaling,
+        s.solver.time_scaling,
+        s.workpiece.initial_temperature,
+    );
     let kernel = Kernel::new(s.solver.kernel, s.solver.h_over_dx * dx, dim);
     let mut particles = Particles::default();
     let t0 = s.workpiece.initial_temperature;

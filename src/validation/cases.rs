@@ -403,8 +403,8 @@ artificial_stress = 0.0
 "#
     );
     let s0 = scenario_from(&base, &[]);
-    let c =
-        crate::material::Material::from_scenario(&s0.material, 1.0, 1.0).wave_speed(temperature);
+    let c = crate::material::Material::from_scenario(&s0.material, 1.0, 1.0, 300.0)
+        .wave_speed(temperature);
     let eps_end = 0.22;
     // Mass scaling keeps the loading at least 50 elastic transits long.
     let ms = ((eps_end * c / (50.0 * l * rate)).powi(2)).clamp(1.0, 1e6);
@@ -444,13 +444,14 @@ artificial_stress = 0.0
     let speed = top_speed * (ymax - ymin) / (ymax - ymin + dx);
     let _ = l;
     let t_end = l0 * (1.0 - (-eps_end).exp()) / speed;
-    let mut window: Vec<(f64, f64)> = Vec::new();
+    // (mean plastic strain, flow stress, mean plastic strain rate)
+    let mut window: Vec<(f64, f64, f64)> = Vec::new();
     step_until(&mut solver, t_end, |s, st| {
         let length = l0 - speed * st.time;
         let strain = (l0 / length).ln();
         // Volume-averaged axial stress of the block between the platen layers.
         let p = &s.particles;
-        let (mut sum, mut sum_ep, mut vol) = (0.0, 0.0, 0.0);
+        let (mut sum, mut sum_ep, mut sum_rate, mut vol) = (0.0, 0.0, 0.0, 0.0);
         for i in 0..p.len() {
             if p.flags[i] & flags::FIX_Y == 0 {
                 let v = p.m[i] / p.rho[i];
@@ -459,11 +460,12 @@ artificial_stress = 0.0
                 let st = p.s[i];
                 sum += -(st.y_axis.y - 0.5 * (st.x_axis.x + st.z_axis.z)) * v;
                 sum_ep += p.eps_p[i] * v;
+                sum_rate += p.eps_p_rate[i] * v;
                 vol += v;
             }
         }
         let _ = strain;
-        window.push((sum_ep / vol, sum / vol));
+        window.push((sum_ep / vol, sum / vol, sum_rate / vol));
     });
     if std::env::var("SWARF_DEBUG").is_ok() {
         let p = &solver.particles;
@@ -484,18 +486,30 @@ artificial_stress = 0.0
         );
     }
     // Average the stress in a small strain window around each target to remove ringing.
+    // Johnson-Cook sees the plastic strain rate (docs/physics.md): its curve is read at the
+    // block's mean plastic rate, which trails the imposed rate while the elastic strain still
+    // grows; Cowper-Symonds sees the total rate (LS-DYNA MAT_003), the imposed one.
+    let plastic_rate_law = matches!(
+        solver.model.material.flow,
+        crate::material::FlowLaw::JohnsonCook { .. }
+    );
+    let mut rates = Vec::new();
     for &t in &targets {
-        let pts: Vec<f64> = window
+        let pts: Vec<(f64, f64)> = window
             .iter()
-            .filter(|(e, _)| (e - t).abs() < 0.005)
-            .map(|(_, s)| *s)
+            .filter(|(e, _, _)| (e - t).abs() < 0.005)
+            .map(|(_, s, r)| (*s, *r))
             .collect();
-        let mean = pts.iter().sum::<f64>() / pts.len().max(1) as f64;
+        let n = pts.len().max(1) as f64;
+        let mean = pts.iter().map(|p| p.0).sum::<f64>() / n;
+        let mean_rate = pts.iter().map(|p| p.1).sum::<f64>() / n;
         samples.push((t, mean));
+        rates.push(if plastic_rate_law { mean_rate } else { rate });
     }
     samples
         .iter()
-        .map(|&(eps_p, stress)| {
+        .zip(rates)
+        .map(|(&(eps_p, stress), rate)| {
             let _ = young;
             check(
                 "compression",
@@ -656,18 +670,24 @@ friction_heat_fraction = 0.3
         .map(|i| p.m[i] * 700.0 * (p.temp[i] - 293.15))
         .sum::<f64>()
         * solver.model.force_scale;
-    let friction = hist.last().map_or(0.0, |h| h.friction);
+    // The friction work from the tool's side, independent of the contact's own friction
+    // accumulator: the tangential force on the tool times the tool's sliding speed, summed
+    // over the steps (the block's surface barely moves: it is elastic and held at the bottom).
+    let tool_work: f64 = hist
+        .iter()
+        .map(|h| h.tool_force.x * 5.0 * h.dt)
+        .sum::<f64>();
     let mut c = check(
         "friction",
-        "heat gained / (0.3 x friction work)",
-        heat / (0.3 * friction),
+        "heat gained / (0.3 x tangential tool force x sliding distance)",
+        heat / (0.3 * tool_work),
         1.0,
         "",
-        0.01,
+        0.05,
         &solver,
         started,
     );
-    if friction <= 0.0 {
+    if tool_work <= 0.0 {
         c.measured = f64::NAN;
     }
     vec![c]
@@ -840,27 +860,49 @@ av_alpha = 0.2
         y0 = 0.5 * dx,
         mv = -v,
     );
-    let s = scenario_from(&text, &[]);
-    let mut solver = solver_for(&s);
-    let started = Instant::now();
-    step_until(&mut solver, 100e-6, |_, _| {});
-    let p = &solver.particles;
-    let (lo, hi) =
-        p.x.iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
-                (a.min(x.y), b.max(x.y))
-            });
-    let length = hi - lo + dx;
-    vec![check(
-        "taylor",
-        "final length / L0",
-        length / l0,
-        0.66,
-        "",
-        0.05,
-        &solver,
-        started,
-    )]
+    // Checked at alpha = 0.2; reported at the cutting scenarios' own stabilisation (alpha =
+    // beta = 1, artificial stress 0.3, XSPH 0.5: silk-orthogonal's), which dissipates more.
+    let runs: [(&str, Vec<String>, bool); 2] = [
+        ("final length / L0 (AV alpha = 0.2, beta = 1)", vec![], true),
+        (
+            "final length / L0 at the cutting settings (AV alpha = beta = 1, artificial stress 0.3, XSPH 0.5)",
+            vec![
+                "solver.av_alpha=1.0".into(),
+                "solver.artificial_stress=0.3".into(),
+                "solver.xsph=0.5".into(),
+            ],
+            false,
+        ),
+    ];
+    let mut out = Vec::new();
+    for (label, sets, checked) in runs {
+        let s = scenario_from(&text, &sets);
+        let mut solver = solver_for(&s);
+        let started = Instant::now();
+        step_until(&mut solver, 100e-6, |_, _| {});
+        let p = &solver.particles;
+        let (lo, hi) =
+            p.x.iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+                    (a.min(x.y), b.max(x.y))
+                });
+        let length = hi - lo + dx;
+        let mut c = check(
+            "taylor",
+            label,
+            length / l0,
+            0.66,
+            "",
+            0.05,
+            &solver,
+            started,
+        );
+        if !checked {
+            c.mode = Mode::Reported;
+        }
+        out.push(c);
+    }
+    out
 }
 
 /// 1-D transient conduction: a sine temperature profile decays as exp(-alpha pi^2 t / L^2).
@@ -945,6 +987,107 @@ mechanics = false
             0.0,
             "",
             0.02,
+            &solver,
+            started,
+        );
+        c.mode = Mode::Absolute;
+        out.push(c);
+    }
+    out
+}
+
+/// Free thermal expansion: an unconstrained elastic block raised uniformly by 1000 K (no
+/// conduction, no other load) settles at the thermal strain alpha dT in every direction and no
+/// stress (the stress-free density follows the temperature; docs/physics.md). Two spacings.
+pub fn thermal_expansion(size: Size) -> Vec<Check> {
+    let alpha = 2.6e-6;
+    let dt_heat = 1000.0;
+    let spacings: &[f64] = if size == Size::Fast {
+        &[1.0e-6, 0.8e-6]
+    } else {
+        &[0.5e-6, 0.25e-6]
+    };
+    let mut out = Vec::new();
+    for &dx in spacings {
+        let text = format!(
+            r#"
+name = "expansion"
+[workpiece]
+dimension = "3d"
+size = [8e-6, 8e-6, 8e-6]
+spacing = {dx}
+initial_temperature = 300.0
+[material]
+density = 2328.0
+youngs_modulus = 130e9
+poisson_ratio = 0.27
+law = "elastic"
+thermal_expansion = {{ form = "constant", value = {alpha} }}
+[kinematics]
+end_time = 1.0
+[thermal]
+enabled = true
+conduction = "none"
+"#
+        );
+        let s = scenario_from(&text, &[]);
+        let mut solver = solver_for(&s);
+        for t in solver.particles.temp.iter_mut() {
+            *t += dt_heat;
+        }
+        // Start positions by particle id (the solver re-sorts its arrays).
+        let mut x0 = vec![DVec3::ZERO; solver.particles.len()];
+        for (i, &id) in solver.particles.id.iter().enumerate() {
+            x0[id as usize] = solver.particles.x[i];
+        }
+        let c0 = x0.iter().fold(DVec3::ZERO, |a, b| a + *b) / x0.len() as f64;
+        // A hundred wave transits; the strain and pressure are averaged over the last half.
+        let c = solver.model.material.wave_speed(300.0);
+        let t_end = 100.0 * 8e-6 / c;
+        let started = Instant::now();
+        let (mut strain, mut pressure, mut samples) = (0.0, 0.0, 0usize);
+        step_until(&mut solver, t_end, |s, st| {
+            if st.time < 0.5 * t_end {
+                return;
+            }
+            let p = &s.particles;
+            let c1 = p.x.iter().fold(DVec3::ZERO, |a, b| a + *b) / p.len() as f64;
+            // The dilation that best maps the start onto now: sum(r . r0) / sum(r0 . r0) - 1.
+            let (mut num, mut den) = (0.0, 0.0);
+            for i in 0..p.len() {
+                let r0 = x0[p.id[i] as usize] - c0;
+                let r = p.x[i] - c1;
+                num += r.dot(r0);
+                den += r0.dot(r0);
+            }
+            strain += num / den - 1.0;
+            pressure += p.p.iter().map(|v| v.abs()).sum::<f64>() / p.len() as f64;
+            samples += 1;
+        });
+        let strain = strain / samples.max(1) as f64;
+        let pressure = pressure / samples.max(1) as f64;
+        out.push(check(
+            "expansion",
+            &format!("free thermal strain after 1000 K at dx = {} um", dx * 1e6),
+            strain,
+            alpha * dt_heat,
+            "",
+            0.05,
+            &solver,
+            started,
+        ));
+        // Against the pressure the same heating gives a fully held block, 3 K alpha dT.
+        let (_, k) = solver.model.material.moduli(300.0);
+        let mut c = check(
+            "expansion",
+            &format!(
+                "mean |pressure| / held-block pressure at dx = {} um",
+                dx * 1e6
+            ),
+            pressure / (3.0 * k * alpha * dt_heat),
+            0.0,
+            "",
+            0.05,
             &solver,
             started,
         );

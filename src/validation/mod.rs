@@ -35,12 +35,16 @@ pub enum Mode {
     Absolute,
     /// measured >= expected (tolerance unused)
     AtLeast,
+    /// Reported beside the expected value, not checked (a sensitivity row).
+    Reported,
 }
 
 impl Check {
     pub fn deviation(&self) -> f64 {
         match self.mode {
-            Mode::Absolute | Mode::AtLeast => (self.measured - self.expected).abs(),
+            Mode::Absolute | Mode::AtLeast | Mode::Reported => {
+                (self.measured - self.expected).abs()
+            }
             Mode::Relative => ((self.measured - self.expected) / self.expected).abs(),
         }
     }
@@ -49,6 +53,7 @@ impl Check {
         self.measured.is_finite()
             && match self.mode {
                 Mode::AtLeast => self.measured >= self.expected,
+                Mode::Reported => true,
                 _ => self.deviation() <= self.tolerance,
             }
     }
@@ -63,6 +68,10 @@ impl Check {
                 )
             }
             Mode::AtLeast => "(must be at least the expected value)".to_string(),
+            Mode::Reported => format!(
+                "{:+.2} % (reported, not checked)",
+                100.0 * (self.measured - self.expected) / self.expected
+            ),
             Mode::Relative => format!(
                 "{:+.2} % (allowed ±{:.1} %)",
                 100.0 * (self.measured - self.expected) / self.expected,
@@ -71,7 +80,13 @@ impl Check {
         };
         format!(
             "{} {}: {}: measured {:.5e} {}, expected {:.5e} {}, {} [{} particles, {} steps, {:.1} s]",
-            if self.passed() { "PASS" } else { "FAIL" },
+            if self.mode == Mode::Reported {
+                "INFO"
+            } else if self.passed() {
+                "PASS"
+            } else {
+                "FAIL"
+            },
             self.case,
             self.quantity,
             self.measured,
@@ -161,6 +176,7 @@ pub const CASES: &[&str] = &[
     "rings",
     "compression",
     "heating",
+    "expansion",
     "friction",
     "damage",
     "taylor",
@@ -214,6 +230,7 @@ pub fn run_named(
             "rings" => rubber_rings(size),
             "compression" => compression_all(size),
             "heating" => adiabatic_heating(size),
+            "expansion" => thermal_expansion(size),
             "friction" => friction_heating(size),
             "damage" => damage_failure(size),
             "taylor" => taylor_bar(size),

@@ -610,7 +610,9 @@ pub fn seed000_failure_checks(size: Size, tol: f64) -> Vec<Check> {
 /// of [`seed000_variants`] (nine more).
 pub fn seed000_report(size: Size, out: &Path, study: bool) -> Vec<Check> {
     let started = Instant::now();
-    let tol = if size == Size::Fast { 1.0 } else { 0.2 };
+    // At the fast size the built-in lands +38, +24, +8 % from the published forces (0.5 um
+    // resolves the chip coarsely); 60 % still fails a force of zero or twice the published.
+    let tol = if size == Size::Fast { 0.6 } else { 0.2 };
     let (dx, travel) = seed000_size(size);
     let end = travel.parse::<f64>().unwrap_or(14.85e-6) / 6.75;
     let mut specs: Vec<RunSpec> = SEED000_PUBLISHED

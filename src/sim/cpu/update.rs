@@ -90,6 +90,7 @@ impl CpuSolver {
                                 rate / mat.rate_divisor,
                                 t0,
                                 g,
+                                dt * mat.rate_divisor,
                             );
                             (r.s, r.back, r.d_eps_p, r.yield_stress)
                         };
@@ -102,7 +103,7 @@ impl CpuSolver {
                         let sigma_mid = (s_old + s_new) * 0.5 - DMat3::IDENTITY * *pr;
                         let d_energy = (ge + ge.transpose()) * 0.5;
                         *e += dt * (ddot(&sigma_mid, &d_energy) / *rho + visc[i]);
-                        let mut p_new = mat.eos.pressure(*rho, mat.rho0, k, *e);
+                        let mut p_new = mat.eos.pressure(*rho, mat.reference_density(t0), k, *e);
                         if !failed && mat.damage.is_active() {
                             let q = crate::material::flow_von_mises(&s_new);
                             let t_star = jc_temps
@@ -131,7 +132,11 @@ impl CpuSolver {
                     }
                     if thermal && *f & flags::FIX_T == 0 {
                         let cp = mat.cp(t0);
-                        *t = t0 + dt * heat[i] + tq * d_wp / cp;
+                        *t = if mat.melting.is_none() {
+                            t0 + dt * heat[i] + tq * d_wp / cp
+                        } else {
+                            mat.heat_to_temperature(t0, cp * dt * heat[i] + tq * d_wp, cp)
+                        };
                     }
                     m[i] * d_wp
                 },

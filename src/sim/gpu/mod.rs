@@ -37,10 +37,10 @@ struct Params {
     f: [[f32; 4]; 11],
     u4: [u32; 4],
     tool: [[f32; 4]; 4],
-    props: [[f32; 4]; 3],
+    props: [[f32; 4]; 4],
     f15: [f32; 4],
     f16: [f32; 4],
-    tables: [[f32; 4]; 12],
+    tables: [[f32; 4]; 16],
 }
 
 /// Points a table property may have on the GPU.
@@ -48,7 +48,7 @@ const TABLE_POINTS: usize = 8;
 
 /// A property as (form, a, b, c) for the shaders; a table goes into `tables` at slot `k`.
 /// None for a table with more points than the GPU holds.
-fn encode_property(p: &Property, k: usize, tables: &mut [[f32; 4]; 12]) -> Option<[f32; 4]> {
+fn encode_property(p: &Property, k: usize, tables: &mut [[f32; 4]; 16]) -> Option<[f32; 4]> {
     Some(match p {
         Property::Constant { value } => [0.0, *value as f32, 0.0, 0.0],
         Property::ExpDecay { a, b, c } => [1.0, *a as f32, *b as f32, *c as f32],
@@ -162,7 +162,7 @@ impl GpuSolver {
                 &format!("a table of more than {TABLE_POINTS} points"),
             )
         };
-        let mut tables = [[0.0f32; 4]; 12];
+        let mut tables = [[0.0f32; 4]; 16];
         let pe = match &model.material.youngs_of_t {
             Some(p) => encode_property(p, 0, &mut tables)
                 .ok_or_else(|| table("material.elastic_temperature"))?,
@@ -172,6 +172,16 @@ impl GpuSolver {
             .ok_or_else(|| table("material.specific_heat"))?;
         let pk = encode_property(&model.material.conductivity, 2, &mut tables)
             .ok_or_else(|| table("material.conductivity"))?;
+        // No expansion: a coefficient of 0, which leaves the stress-free density at rho0.
+        let (pa, t_exp) = match &model.material.expansion {
+            Some((a, t0)) => (
+                encode_property(a, 3, &mut tables)
+                    .ok_or_else(|| table("material.thermal_expansion"))?,
+                *t0,
+            ),
+            None => ([0.0; 4], 0.0),
+        };
+        let (t_melt, latent, melt_range) = model.material.melting.unwrap_or((0.0, 0.0, 0.0));
         let n = particles.len() as u32;
         let groups = n.div_ceil(WG).max(1);
         let k = model.kernel;
@@ -276,7 +286,7 @@ impl GpuSolver {
                     s.thermal.taylor_quinney as f32,
                     cp as f32,
                 ],
-                f5,
+                [f5[0], f5[1], f5[2], t_exp as f32],
                 [f6a[0], f6a[1], c0 as f32, slope as f32],
                 f7,
                 f8,
@@ -293,17 +303,17 @@ impl GpuSolver {
                 0,
             ],
             tool: tool_params(&model, origin),
-            props: [pe, pc, pk],
+            props: [pe, pc, pk, pa],
             tables,
             f15: [
                 model.material.poisson as f32,
                 (2.0 / (k.second_moment() * k.h * k.h)) as f32,
-                0.0,
-                0.0,
+                latent as f32,
+                t_melt as f32,
             ],
             f16: {
                 let e = (hi - lo).as_vec3();
-                [e.x, e.y, e.z, 0.0]
+                [e.x, e.y, e.z, melt_range as f32]
             },
         };
         let params_buf = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
