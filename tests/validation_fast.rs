@@ -63,6 +63,13 @@ fn a_heated_free_block_expands_by_its_thermal_strain_without_stress() {
     assert_all(validation::thermal_expansion(Size::Fast));
 }
 
+/// The ploughing regime at the coarse size: edge radii from 0.06 um to the depth of cut run to
+/// the end, and the forces follow the measured edge-radius trend.
+#[test]
+fn ploughing_regime_runs_and_follows_the_edge_radius_trend() {
+    assert_all(validation::ploughing(Size::Fast));
+}
+
 #[test]
 fn failed_particles_carry_no_shear_or_tension() {
     assert_all(validation::damage_failure(Size::Fast));

@@ -182,6 +182,7 @@ pub const CASES: &[&str] = &[
     "taylor",
     "heat",
     "silk-cut",
+    "ploughing",
     "seed000",
     "seed001",
 ];
@@ -236,6 +237,7 @@ pub fn run_named(
             "taylor" => taylor_bar(size),
             "heat" => heat_conduction(size),
             "silk-cut" => silk_cut(size),
+            "ploughing" => ploughing(size),
             "seed000" => seed000_report(
                 size,
                 &out.map_or_else(|| default_out("seed000", size), |o| o.join("seed000")),

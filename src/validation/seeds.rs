@@ -327,6 +327,94 @@ fn silk(label: &str, size: Size, extra: &[String]) -> RunSpec {
     RunSpec::new(label, "silk-orthogonal", sets)
 }
 
+/// Edge radii of the ploughing series (m), sharp to as large as the depth of cut.
+pub const PLOUGHING_EDGE_RADII: [f64; 4] = [0.06e-6, 0.25e-6, 0.6e-6, 1.0e-6];
+
+/// The ploughing regime: the silk cut at a depth of cut of 1 um with edge radii from 0.06 to
+/// 1 um. Every run must reach its end; both forces must rise with the edge radius and the
+/// normal force faster than the cutting force (F_n / F_c rising), the trend measured in
+/// orthogonal cutting (Albrecht 1960; Wyen & Wegener 2010, CIRP Annals 59, 93). The forces
+/// themselves are reported, not checked.
+pub fn ploughing(size: Size) -> Vec<Check> {
+    let specs: Vec<RunSpec> = PLOUGHING_EDGE_RADII
+        .iter()
+        .map(|r| {
+            let mut spec = silk(
+                &format!("edge radius {:.2} um, 1 um depth", r * 1e6),
+                size,
+                &[
+                    format!("tool.edge_radius={r}"),
+                    "kinematics.depth_of_cut=1e-6".to_string(),
+                ],
+            );
+            spec.must_complete = true;
+            spec
+        })
+        .collect();
+    let results = run_all(&specs);
+    let mut checks = Vec::new();
+    let mut done = Vec::new();
+    for (spec, r) in specs.iter().zip(&results) {
+        match r {
+            Ok(r) if r.error.is_none() => done.push(r),
+            Ok(r) => checks.push(failed(
+                "ploughing",
+                &spec.label,
+                &format!("the run stopped: {}", r.error.as_deref().unwrap_or("")),
+            )),
+            Err(e) => checks.push(failed("ploughing", &spec.label, e)),
+        }
+    }
+    for r in &done {
+        let s = &r.summary;
+        let mut c = check(
+            "ploughing",
+            format!("specific cutting force, {}", r.spec.label),
+            s.specific_cutting_force,
+            s.specific_cutting_force,
+            "Pa",
+            0.0,
+            r,
+        );
+        c.mode = Mode::Reported;
+        checks.push(c);
+        let mut c = check(
+            "ploughing",
+            format!("F_n / F_c, {}", r.spec.label),
+            s.normal_force / s.cutting_force,
+            s.normal_force / s.cutting_force,
+            "",
+            0.0,
+            r,
+        );
+        c.mode = Mode::Reported;
+        checks.push(c);
+    }
+    if done.len() == specs.len() {
+        let (sharp, round) = (&done[0].summary, &done[done.len() - 1].summary);
+        for (what, v) in [
+            (
+                "F_c(1 um edge) / F_c(0.06 um edge)",
+                round.cutting_force / sharp.cutting_force,
+            ),
+            (
+                "F_n(1 um edge) / F_n(0.06 um edge)",
+                round.normal_force / sharp.normal_force,
+            ),
+            (
+                "(F_n/F_c)(1 um edge) / (F_n/F_c)(0.06 um edge)",
+                (round.normal_force / round.cutting_force)
+                    / (sharp.normal_force / sharp.cutting_force),
+            ),
+        ] {
+            let mut c = check("ploughing", what.to_string(), v, 1.0, "", 0.0, done[0]);
+            c.mode = Mode::AtLeast;
+            checks.push(c);
+        }
+    }
+    checks
+}
+
 /// Specific cutting force history F_c / (doc x width) over time (s, Pa).
 fn specific_force_history(r: &RunResult) -> Vec<(f64, f64)> {
     let area = r.model.depth_of_cut * r.model.cut_width;
