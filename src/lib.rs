@@ -12,5 +12,6 @@ pub mod run;
 pub mod scenario;
 pub mod sim;
 pub mod tool;
+pub mod units;
 pub mod validation;
 pub mod workbench;

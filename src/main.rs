@@ -188,22 +188,14 @@ enum GrainCommand {
 
 /// A length with an optional unit suffix (m, mm, um, µm, nm).
 fn parse_length(s: &str, what: &str) -> Result<f64, String> {
-    let t = s.trim();
-    let (num, scale) = [
+    let units = [
         ("nm", 1e-9),
         ("um", 1e-6),
         ("µm", 1e-6),
         ("mm", 1e-3),
         ("m", 1.0),
-    ]
-    .iter()
-    .find_map(|(u, f)| t.strip_suffix(u).map(|n| (n, *f)))
-    .unwrap_or((t, 1.0));
-    num.trim()
-        .parse::<f64>()
-        .ok()
-        .filter(|v| v.is_finite())
-        .map(|v| v * scale)
+    ];
+    swarf::units::number_with_unit(s, &units)
         .ok_or_else(|| format!("{what} `{s}`: expected a length such as 3um, 500nm or 3e-6"))
 }
 

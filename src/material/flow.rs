@@ -42,6 +42,16 @@ pub struct ReturnResult {
     pub yield_stress: f64,
 }
 
+/// What the rate laws see of a step, in the rate law's time (divided by any time scaling).
+#[derive(Debug, Clone, Copy)]
+pub struct StepRates {
+    /// Effective total strain rate sqrt(2/3 D':D') (1/s): what Cowper–Symonds sees (LS-DYNA
+    /// MAT_003).
+    pub total: f64,
+    /// The step's length (s): Johnson–Cook's plastic rate is the increment over it.
+    pub dt: f64,
+}
+
 /// Von Mises equivalent of a deviatoric tensor: sqrt(3/2 s:s).
 pub fn von_mises(s: &DMat3) -> f64 {
     (1.5 * ddot(s, s)).sqrt()
@@ -117,10 +127,8 @@ impl FlowLaw {
         }
     }
 
-    /// Radial return for trial deviatoric stress `s_trial` with back stress `back`.
-    /// `rate` is the effective total strain rate that Cowper–Symonds sees (LS-DYNA MAT_003);
-    /// `g` the shear modulus; `dt_rate` the step's length in the rate law's time (the time
-    /// step times the time scaling).
+    /// Radial return for trial deviatoric stress `s_trial` with back stress `back`; `g` is the
+    /// shear modulus and `rates` the step's total strain rate and length (see [`StepRates`]).
     ///
     /// Johnson–Cook sees the plastic strain rate at the end of the step (seed 001 eq. 8):
     /// the yield check is against the static surface (no rate term), and the increment solves
@@ -131,11 +139,14 @@ impl FlowLaw {
         s_trial: DMat3,
         back: DMat3,
         eps_p: f64,
-        rate: f64,
+        rates: StepRates,
         t: f64,
         g: f64,
-        dt_rate: f64,
     ) -> ReturnResult {
+        let StepRates {
+            total: rate,
+            dt: dt_rate,
+        } = rates;
         let check_rate = match self {
             FlowLaw::JohnsonCook { .. } => 0.0,
             _ => rate,
@@ -253,7 +264,17 @@ mod tests {
         for law in laws {
             let g = 2e9;
             let s = uniaxial_dev(20e9);
-            let r = law.radial_return(s, DMat3::ZERO, 0.01, 1e5, 400.0, g, 1e-9);
+            let r = law.radial_return(
+                s,
+                DMat3::ZERO,
+                0.01,
+                StepRates {
+                    total: 1e5,
+                    dt: 1e-9,
+                },
+                400.0,
+                g,
+            );
             let q = von_mises(&(r.s - r.back));
             assert!(r.d_eps_p > 0.0);
             assert!(
@@ -272,7 +293,17 @@ mod tests {
             cs: None,
         };
         let s = uniaxial_dev(10e6);
-        let r = law.radial_return(s, DMat3::ZERO, 0.0, 0.0, 300.0, 1e9, 1e-9);
+        let r = law.radial_return(
+            s,
+            DMat3::ZERO,
+            0.0,
+            StepRates {
+                total: 0.0,
+                dt: 1e-9,
+            },
+            300.0,
+            1e9,
+        );
         assert_eq!(r.d_eps_p, 0.0);
         assert_eq!(r.s, s);
     }
@@ -306,7 +337,14 @@ mod tests {
                 let steps = (strain / (rate * dt)) as usize;
                 for _ in 0..steps {
                     let trial = *s + dev(rate) * (2.0 * g * dt);
-                    let r = law.radial_return(trial, DMat3::ZERO, *eps, rate, 300.0, g, dt);
+                    let r = law.radial_return(
+                        trial,
+                        DMat3::ZERO,
+                        *eps,
+                        StepRates { total: rate, dt },
+                        300.0,
+                        g,
+                    );
                     if r.d_eps_p > 0.0 && first.is_none() {
                         *first = Some(von_mises(&r.s));
                     }

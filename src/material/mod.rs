@@ -8,7 +8,7 @@ mod props;
 
 pub use damage::DamageModel;
 pub use eos::EquationOfState;
-pub use flow::{ddot, von_mises as flow_von_mises, FlowLaw, ReturnResult};
+pub use flow::{ddot, von_mises as flow_von_mises, FlowLaw, ReturnResult, StepRates};
 pub use props::Props;
 
 use crate::scenario::{self, Property};
@@ -149,7 +149,7 @@ mod tests {
             .unwrap()
             .scenario
             .material;
-        m.melting = melting.then(|| scenario::Melting {
+        m.melting = melting.then_some(scenario::Melting {
             temperature: 1687.0,
             latent_heat: 1.8e6,
             range: 20.0,

@@ -90,7 +90,6 @@ pub const MEMORY_LIMIT_VAR: &str = "SWARF_MEMORY_LIMIT";
 
 /// A size in bytes with an optional unit (B, KB, MB, GB, TB; powers of 1000; KiB..TiB powers of 1024).
 pub fn parse_bytes(s: &str) -> Option<f64> {
-    let t = s.trim();
     let units = [
         ("KiB", 1024f64),
         ("MiB", 1024f64.powi(2)),
@@ -102,15 +101,7 @@ pub fn parse_bytes(s: &str) -> Option<f64> {
         ("TB", 1e12),
         ("B", 1.0),
     ];
-    let (num, scale) = units
-        .iter()
-        .find_map(|(u, f)| t.strip_suffix(u).map(|n| (n, *f)))
-        .unwrap_or((t, 1.0));
-    num.trim()
-        .parse::<f64>()
-        .ok()
-        .filter(|v| v.is_finite() && *v > 0.0)
-        .map(|v| v * scale)
+    crate::units::number_with_unit(s, &units).filter(|v| *v > 0.0)
 }
 
 /// This machine's memory for a run: (available, total) in bytes. Available is the least of

@@ -87,10 +87,12 @@ impl CpuSolver {
                                 s_trial,
                                 back_rot,
                                 *ep,
-                                rate / mat.rate_divisor,
+                                crate::material::StepRates {
+                                    total: rate / mat.rate_divisor,
+                                    dt: dt * mat.rate_divisor,
+                                },
                                 t0,
                                 g,
-                                dt * mat.rate_divisor,
                             );
                             (r.s, r.back, r.d_eps_p, r.yield_stress)
                         };
