@@ -111,7 +111,8 @@ fn seed000_specific_cutting_forces_smoke() {
 }
 
 /// Smoke test of the seed 001 comparison: one depth of cut (500 nm) at 1 um spacing with the imported
-/// grain (loose bounds: forces and pressure positive, a groove measured); the full comparison
+/// grain (forces positive, a groove measured, the normal force a pressure near silicon's hardness on
+/// the grain's footprint); the full comparison
 /// is `swarf validate seed001 --size full --backend gpu` (docs/validation.md).
 #[test]
 fn seed001_scratch_smoke() {
@@ -129,7 +130,9 @@ fn seed001_scratch_smoke() {
     let footprint: f64 = cells[4].parse().unwrap();
     let pressure: f64 = cells[5].parse().unwrap();
     assert!((footprint - 207.6).abs() < 1.0, "{row}");
-    assert!(pressure > 0.1 && pressure < 100.0, "{row}");
+    // The flat bears at about silicon's hardness (10-12 GPa; 10.0 GPa at this size): a factor
+    // of three either way is a real regression in the normal force, not resolution.
+    assert!(pressure > 3.5 && pressure < 30.0, "{row}");
     assert!(out.join("fig13.png").exists());
     let _ = std::fs::remove_dir_all(&out);
 }

@@ -327,24 +327,28 @@ fn silk(label: &str, size: Size, extra: &[String]) -> RunSpec {
     RunSpec::new(label, "silk-orthogonal", sets)
 }
 
-/// Edge radii of the ploughing series (m), sharp to as large as the depth of cut.
-pub const PLOUGHING_EDGE_RADII: [f64; 4] = [0.06e-6, 0.25e-6, 0.6e-6, 1.0e-6];
+/// Edge radii of the ploughing series as fractions of the depth of cut, sharp to as large as
+/// the depth of cut.
+pub const PLOUGHING_EDGE_RATIOS: [f64; 4] = [0.06, 0.25, 0.6, 1.0];
 
-/// The ploughing regime: the silk cut at a depth of cut of 1 um with edge radii from 0.06 to
-/// 1 um. Every run must reach its end; both forces must rise with the edge radius and the
-/// normal force faster than the cutting force (F_n / F_c rising), the trend measured in
-/// orthogonal cutting (Albrecht 1960; Wyen & Wegener 2010, CIRP Annals 59, 93). The forces
-/// themselves are reported, not checked.
+/// The ploughing regime: the silk cut with edge radii from 0.06 to 1 times the depth of cut
+/// (1 um at the full size's 0.25 um spacing; 2 um at the fast size's 0.5 um, the same four
+/// spacings in the uncut chip). Every run must reach its end; both forces must rise with the
+/// edge radius and the normal force faster than the cutting force (F_n / F_c rising), the
+/// trend measured in orthogonal cutting (Albrecht 1960; Wyen & Wegener 2010, CIRP Annals 59,
+/// 93). The forces themselves are reported, not checked.
 pub fn ploughing(size: Size) -> Vec<Check> {
-    let specs: Vec<RunSpec> = PLOUGHING_EDGE_RADII
+    let depth = if size == Size::Fast { 2e-6 } else { 1e-6 };
+    let specs: Vec<RunSpec> = PLOUGHING_EDGE_RATIOS
         .iter()
-        .map(|r| {
+        .map(|k| {
+            let r = k * depth;
             let mut spec = silk(
-                &format!("edge radius {:.2} um, 1 um depth", r * 1e6),
+                &format!("edge radius {:.2} um, {:.0} um depth", r * 1e6, depth * 1e6),
                 size,
                 &[
                     format!("tool.edge_radius={r}"),
-                    "kinematics.depth_of_cut=1e-6".to_string(),
+                    format!("kinematics.depth_of_cut={depth}"),
                 ],
             );
             spec.must_complete = true;
@@ -394,15 +398,15 @@ pub fn ploughing(size: Size) -> Vec<Check> {
         let (sharp, round) = (&done[0].summary, &done[done.len() - 1].summary);
         for (what, v) in [
             (
-                "F_c(1 um edge) / F_c(0.06 um edge)",
+                "F_c(roundest edge) / F_c(sharpest edge)",
                 round.cutting_force / sharp.cutting_force,
             ),
             (
-                "F_n(1 um edge) / F_n(0.06 um edge)",
+                "F_n(roundest edge) / F_n(sharpest edge)",
                 round.normal_force / sharp.normal_force,
             ),
             (
-                "(F_n/F_c)(1 um edge) / (F_n/F_c)(0.06 um edge)",
+                "(F_n/F_c)(roundest edge) / (F_n/F_c)(sharpest edge)",
                 (round.normal_force / round.cutting_force)
                     / (sharp.normal_force / sharp.cutting_force),
             ),
