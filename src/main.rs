@@ -465,11 +465,8 @@ fn main() -> ExitCode {
 /// does not hold files yet.
 fn default_out(name: &str, force: bool) -> PathBuf {
     let base = PathBuf::from("out").join(name);
-    let free = |p: &std::path::Path| {
-        std::fs::read_dir(p).map_or(!p.exists(), |mut d| {
-            d.all(|e| e.is_ok_and(|e| e.file_name() == swarf::io::LOCK_FILE))
-        })
-    };
+    let free =
+        |p: &std::path::Path| swarf::io::RunDir::files_in(p).is_ok_and(|files| files.is_empty());
     if force || free(&base) {
         return base;
     }

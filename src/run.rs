@@ -111,6 +111,11 @@ pub fn check_memory(loaded: &LoadedScenario, backend: Backend) -> Result<Estimat
 /// Build the solver of a back end (after checking that the run fits in memory).
 pub fn make_solver(loaded: &LoadedScenario, backend: Backend) -> Result<Box<dyn Solver>, RunError> {
     check_memory(loaded, backend)?;
+    build_solver(loaded, backend)
+}
+
+/// [`make_solver`] once the memory check is done.
+fn build_solver(loaded: &LoadedScenario, backend: Backend) -> Result<Box<dyn Solver>, RunError> {
     let (particles, model) = build(&loaded.scenario, &loaded.base_dir)
         .map_err(|e| RunError::Setup(format!("{}: {e}", loaded.source)))?;
     solver_from(model, particles, backend)
@@ -136,7 +141,7 @@ pub fn run(loaded: &LoadedScenario, out: &Path, opts: RunOptions) -> Result<RunR
     let s = &loaded.scenario;
     check_memory(loaded, opts.backend)?;
     let mut dir = RunDir::create(out, opts.force)?;
-    let mut solver = match make_solver(loaded, opts.backend) {
+    let mut solver = match build_solver(loaded, opts.backend) {
         Ok(solver) => solver,
         Err(e) => {
             // Nothing was run: leave the directory as a new run may take it.

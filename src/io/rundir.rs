@@ -88,10 +88,9 @@ pub fn is_run_output(name: &str) -> bool {
     if NAMES.contains(&name) {
         return true;
     }
-    let vtu = name.strip_prefix("particles_").and_then(|n| {
-        n.strip_suffix(".vtu")
-            .or_else(|| n.strip_suffix(".vtu.tmp-write"))
-    });
+    let vtu = name
+        .strip_prefix("particles_")
+        .and_then(|n| n.strip_suffix(".vtu"));
     vtu.is_some_and(|d| !d.is_empty() && d.bytes().all(|b| b.is_ascii_digit()))
 }
 
@@ -142,13 +141,7 @@ impl RunDir {
             }
             Err(std::fs::TryLockError::Error(e)) => return Err(io(e)),
         }
-        let mut present: Vec<String> = std::fs::read_dir(root)
-            .map_err(io)?
-            .filter_map(|e| e.ok())
-            .map(|e| e.file_name().to_string_lossy().into_owned())
-            .filter(|n| n != LOCK_FILE)
-            .collect();
-        present.sort();
+        let present = Self::files_in(root).map_err(io)?;
         if !present.is_empty() {
             if !force {
                 let shown = present
@@ -185,6 +178,20 @@ impl RunDir {
         )
         .map_err(io)?;
         Ok(d)
+    }
+
+    /// The files in `root` besides the lock, sorted; none for a directory that does not exist.
+    pub fn files_in(root: &Path) -> std::io::Result<Vec<String>> {
+        if !root.exists() {
+            return Ok(Vec::new());
+        }
+        let mut present: Vec<String> = std::fs::read_dir(root)?
+            .filter_map(|e| e.ok())
+            .map(|e| e.file_name().to_string_lossy().into_owned())
+            .filter(|n| n != LOCK_FILE)
+            .collect();
+        present.sort();
+        Ok(present)
     }
 
     /// Give the directory up before anything ran (the set-up failed): its status file goes,

@@ -81,6 +81,9 @@ fn first_non_finite(v: &toml::Value, path: &str) -> Option<(String, f64)> {
 pub const MAX_ORIGIN: f64 = 1.0;
 /// Largest body speed (m/s): beyond any cutting or impact test.
 pub const MAX_BODY_SPEED: f64 = 1.0e4;
+/// Temperatures (K) at which a temperature-dependent property is checked: the range a run can
+/// see (the properties are clamped to [1, 1700] K).
+const PROPERTY_CHECK_TEMPERATURES: [f64; 5] = [200.0, 300.0, 600.0, 1000.0, 1700.0];
 /// Most worker threads a run may ask for.
 pub const MAX_THREADS: usize = 256;
 /// Most field snapshots over a run.
@@ -227,7 +230,7 @@ pub fn validate(s: &Scenario, file: &str) -> Result<(), ScenarioError> {
     }
 
     if let Some(a) = &m.thermal_expansion {
-        for t in [200.0, 300.0, 600.0, 1000.0, 1700.0] {
+        for t in PROPERTY_CHECK_TEMPERATURES {
             let v = crate::material::Props::eval(a, t);
             if !(v.is_finite() && (0.0..1e-3).contains(&v)) {
                 return Err(c.fail(
@@ -477,7 +480,7 @@ fn check_body(
 
 fn check_property(c: &Checker, field: &str, p: &Property, unit: &str) -> Result<(), ScenarioError> {
     // A property must be positive and finite over the temperatures a run can see.
-    for t in [200.0, 300.0, 600.0, 1000.0, 1700.0] {
+    for t in PROPERTY_CHECK_TEMPERATURES {
         let v = crate::material::Props::eval(p, t);
         if !(v.is_finite() && v > 0.0) {
             return Err(c.fail(
