@@ -3,7 +3,7 @@
 
 struct Params {
     u0: vec4<u32>,  // n, dim, kernel (0 cubic spline, 1 Wendland), law (0 elastic, 1 bilinear, 2 Johnson-Cook)
-    u1: vec4<u32>,  // correction, eos (0 linear, 1 Mie-Gruneisen), damage (0 none, 1 strain, 2 JC, 3 tensile), has_cs
+    u1: vec4<u32>,  // correction, eos (0 linear, 1 Mie-Gruneisen), damage (0 none, 1 strain, 2 JC, 3 tensile, 4 brittle), has_cs
     u2: vec4<u32>,  // grid dims x, y, z, cell count
     u3: vec4<u32>,  // thermal on, workgroups of the particle passes, conduction (0 none, 1 Brookshaw, 2 PSE), mechanics on
     f0: vec4<f32>,  // h, support, kernel norm, W(dx)

@@ -23,6 +23,73 @@ fn von_mises(s: mat3x3<f32>) -> f32 {
     return sqrt(1.5 * ddot3(s, s));
 }
 
+// Largest principal value of a symmetric 3x3 matrix (closed form, Smith 1961).
+fn max_principal(sig: mat3x3<f32>) -> f32 {
+    let p1 = sig[1].x * sig[1].x + sig[2].x * sig[2].x + sig[2].y * sig[2].y;
+    let qm = (sig[0].x + sig[1].y + sig[2].z) / 3.0;
+    var e1 = max(sig[0].x, max(sig[1].y, sig[2].z));
+    if (p1 > 0.0) {
+        let p2 = (sig[0].x - qm) * (sig[0].x - qm) + (sig[1].y - qm) * (sig[1].y - qm) + (sig[2].z - qm) * (sig[2].z - qm) + 2.0 * p1;
+        let pp = sqrt(p2 / 6.0);
+        let b = (sig - ident() * qm) * (1.0 / pp);
+        let rr = clamp(determinant(b) / 2.0, -1.0, 1.0);
+        e1 = qm + 2.0 * pp * cos(acos(rr) / 3.0);
+    }
+    return e1;
+}
+
+// Pressure of the equation of state (linear or Mie-Gruneisen) at density rho, energy e.
+fn eos_pressure(rho: f32, rref: f32, k_mod: f32, e: f32) -> f32 {
+    let mu = rho / rref - 1.0;
+    if (P.u1.y == 1u) {
+        let k0 = rref * P.f6.z * P.f6.z;
+        let g0 = P.f9.x;
+        if (mu > 0.0) {
+            let den = 1.0 - (P.f6.w - 1.0) * mu;
+            return k0 * mu * (1.0 + (1.0 - 0.5 * g0) * mu) / (den * den) + g0 * rref * e;
+        }
+        return k0 * mu + g0 * rref * e;
+    }
+    return k_mod * mu;
+}
+
+// Brittle fracture (damage kind 4): f10.z tensile strength, f9.y K_IC, f9.z residual friction,
+// f9.w band width. Strains at the onset of softening and at full damage for Young's modulus e
+// and P-wave modulus m (the equivalent strain is the largest principal effective stress over m).
+fn brittle_strains(e: f32, m: f32) -> vec2<f32> {
+    let nu = P.f15.x;
+    let gf = P.f9.y * P.f9.y * (1.0 - nu * nu) / e;
+    let e0 = P.f10.z / m;
+    let ef = 2.0 * gf / (P.f10.z * P.f9.w);
+    return vec2<f32>(e0, max(ef, e0 * (1.0 + 1e-6)));
+}
+
+fn brittle_damage_at(kappa: f32, st: vec2<f32>) -> f32 {
+    if (kappa <= st.x) { return 0.0; }
+    if (kappa >= st.y) { return 1.0; }
+    let d = 1.0 - st.x * (st.y - kappa) / (kappa * (st.y - st.x));
+    if (d >= 1.0 - 1e-4) { return 1.0; }
+    return d;
+}
+
+fn brittle_kappa_of(d: f32, st: vec2<f32>) -> f32 {
+    if (d >= 1.0) { return st.y; }
+    return st.x * st.y / ((1.0 - d) * (st.y - st.x) + st.x);
+}
+
+fn brittle_deviator_factor(d: f32, q_eff: f32, p_plus: f32) -> f32 {
+    if (d <= 0.0) { return 1.0; }
+    var fric = 1.0;
+    if (q_eff > 0.0) { fric = min(P.f9.z * p_plus / q_eff, 1.0); }
+    return (1.0 - d) + d * fric;
+}
+
+fn brittle_effective_q(d: f32, q_nom: f32, p_plus: f32) -> f32 {
+    let fric = P.f9.z * p_plus;
+    if (d <= 0.0 || d >= 1.0 || q_nom <= fric) { return q_nom; }
+    return (q_nom - d * fric) / (1.0 - d);
+}
+
 @compute @workgroup_size(256)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(local_invocation_id) lid: vec3<u32>,
         @builtin(workgroup_id) wid: vec3<u32>) {
@@ -92,14 +159,24 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(local_invocation
         if ((f & FAILED) != 0u) { rho = max(rho, P.f2.y); }
         let rate = sqrt(2.0 / 3.0 * ddot3(dev, dev));
         let s_old = sym_a(s_a[i], s_b[i]);
-        let s_trial = s_old + (dev * (2.0 * g_mod) + w * s_old - s_old * w) * dt;
+        let brittle = P.u1.z == 4u;
+        var dmg = ax.z;
+        // The brittle model stores the nominal deviator; the flow rule acts on the effective one.
+        var s_eff = s_old;
+        if (brittle && dmg > 0.0) {
+            let qn = von_mises(s_old);
+            if (qn > 0.0) { s_eff = s_old * (brittle_effective_q(dmg, qn, max(s_b[i].z, 0.0)) / qn); }
+        }
+        let s_trial = s_eff + (dev * (2.0 * g_mod) + w * s_eff - s_eff * w) * dt;
         var back = sym_a(back_a[i], back_b[i]);
         back = back + (w * back - back * w) * dt;
         var eps_p = s_b[i].w;
         var s_new = s_trial;
         var d_eps = 0.0;
         var sy = 0.0;
-        let failed = (f & FAILED) != 0u;
+        // Fragments of the other damage kinds have no strength; a cracked particle of the
+        // brittle model keeps compression and friction.
+        let failed = (f & FAILED) != 0u && !brittle;
         let mrate = rate / P.f4.y;
         if (failed) {
             s_new = mat3x3<f32>(vec3<f32>(0.0), vec3<f32>(0.0), vec3<f32>(0.0));
@@ -146,28 +223,35 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(local_invocation
                 sy = yield_stress(eps_p, end_rate, t0);
             }
         }
+        let rref = reference_density(t0);
+        // Crack band: damage from the largest principal effective stress, with the pressure of
+        // the step's start energy (the energy needs the nominal stress, which needs the damage).
+        var dev_factor = 1.0;
+        if (brittle) {
+            let young = 9.0 * k_mod * g_mod / (3.0 * k_mod + g_mod);
+            let m_mod = k_mod + 4.0 / 3.0 * g_mod;
+            let st = brittle_strains(young, m_mod);
+            let p_eff = eos_pressure(rho, rref, k_mod, ax.y);
+            let e1 = max_principal(s_new - ident() * p_eff) / m_mod;
+            let kappa = max(brittle_kappa_of(dmg, st), e1);
+            dmg = max(brittle_damage_at(kappa, st), dmg);
+            if (dmg > 0.0) {
+                dev_factor = brittle_deviator_factor(dmg, von_mises(s_new), max(p_eff, 0.0));
+                s_new = s_new * dev_factor;
+            }
+            if (dmg >= 1.0) { f = f | FAILED; }
+        }
         var d_wp = 0.0;
-        if (d_eps > 0.0) { d_wp = sy * d_eps / rho; }
+        if (d_eps > 0.0) { d_wp = dev_factor * sy * d_eps / rho; }
         let p_old = s_b[i].z;
         let gen = ge * (1.0 / rhoi);
         let de = (gen + transpose(gen)) * 0.5;
         let sigma_mid = (s_old + s_new) * 0.5 - ident() * p_old;
         var e = ax.y + dt * (ddot3(sigma_mid, de) / rho + acc[i].w);
-        let rref = reference_density(t0);
-        let mu = rho / rref - 1.0;
-        var p_new = k_mod * mu;
-        if (P.u1.y == 1u) {
-            let k0 = rref * P.f6.z * P.f6.z;
-            let g0 = P.f9.x;
-            if (mu > 0.0) {
-                let den = 1.0 - (P.f6.w - 1.0) * mu;
-                p_new = k0 * mu * (1.0 + (1.0 - 0.5 * g0) * mu) / (den * den) + g0 * rref * e;
-            } else {
-                p_new = k0 * mu + g0 * rref * e;
-            }
-        }
-        var dmg = ax.z;
-        if (!failed && P.u1.z != 0u) {
+        var p_new = eos_pressure(rho, rref, k_mod, e);
+        if (brittle) {
+            if (p_new < 0.0) { p_new = (1.0 - dmg) * p_new; }
+        } else if (!failed && P.u1.z != 0u) {
             if (P.u1.z == 1u) {
                 dmg = min(dmg + d_eps / P.f10.z, 1.0);
             } else if (P.u1.z == 2u && d_eps > 0.0) {
@@ -181,19 +265,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(local_invocation
             }
             var fails = dmg >= 1.0;
             if (P.u1.z == 3u) {
-                // Largest principal stress (closed form for symmetric 3x3).
-                let sig = s_new - ident() * p_new;
-                let p1 = sig[1].x * sig[1].x + sig[2].x * sig[2].x + sig[2].y * sig[2].y;
-                let qm = (sig[0].x + sig[1].y + sig[2].z) / 3.0;
-                var e1 = max(sig[0].x, max(sig[1].y, sig[2].z));
-                if (p1 > 0.0) {
-                    let p2 = (sig[0].x - qm) * (sig[0].x - qm) + (sig[1].y - qm) * (sig[1].y - qm) + (sig[2].z - qm) * (sig[2].z - qm) + 2.0 * p1;
-                    let pp = sqrt(p2 / 6.0);
-                    let b = (sig - ident() * qm) * (1.0 / pp);
-                    let rr = clamp(determinant(b) / 2.0, -1.0, 1.0);
-                    e1 = qm + 2.0 * pp * cos(acos(rr) / 3.0);
-                }
-                fails = fails || e1 > P.f10.z;
+                fails = fails || max_principal(s_new - ident() * p_new) > P.f10.z;
             }
             if (fails) {
                 dmg = 1.0;

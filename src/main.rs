@@ -126,7 +126,7 @@ enum Command {
     /// Run a validation case and print measured against expected (see docs/validation.md).
     Validate {
         /// Case name, or "all" (every verification case): wave, plate, momentum, rings,
-        /// compression, heating, expansion, friction, damage, taylor, heat, silk-cut, ploughing; the seed
+        /// compression, heating, expansion, friction, damage, fracture, taylor, heat, silk-cut, ploughing; the seed
         /// reproductions seed000 and seed001 run by name only.
         name: String,
         /// Resolution: fast (the test-suite size) or full.

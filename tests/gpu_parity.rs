@@ -225,6 +225,14 @@ fn parity_with_damage_and_thermal() {
     };
     let r = run_pair(&block("plane-strain", JC), &melt, &hot);
     assert_parity("plane-strain johnson-cook + expansion + melting", r);
+    // Regularised brittle fracture: the swirl's tension cracks particles on both back ends.
+    let brittle = vec![
+        "material.damage={ kind = \"brittle\", tensile_strength = 150e6, fracture_toughness = 0.2e6 }"
+            .to_string(),
+    ];
+    let r = run_pair(&block("plane-strain", BILINEAR), &brittle, &swirl);
+    assert!(r.failed.0 > 0, "the brittle case must crack some particles");
+    assert_parity("plane-strain bilinear + brittle fracture", r);
 }
 
 /// Tool contact and friction: the silk cut at coarse resolution with the tool moving fast

@@ -143,6 +143,13 @@ impl Draft {
             3 => Damage::Tensile {
                 tensile_strength: self.scenario.material.youngs_modulus / 1000.0,
             },
+            // Silicon's toughness (0.7-0.9 MPa m^0.5) and a strength of E / 65.
+            4 => Damage::Brittle {
+                tensile_strength: self.scenario.material.youngs_modulus / 65.0,
+                fracture_toughness: 0.8e6,
+                residual_friction: 0.5,
+                band_width: None,
+            },
             _ => Damage::None,
         };
         for k in DAMAGE_KEYS {
@@ -160,17 +167,19 @@ pub fn damage_kind(d: &Damage) -> usize {
         Damage::FailureStrain { .. } => 1,
         Damage::JohnsonCook { .. } => 2,
         Damage::Tensile { .. } => 3,
+        Damage::Brittle { .. } => 4,
     }
 }
 
-pub const DAMAGE_NAMES: [&str; 4] = [
+pub const DAMAGE_NAMES: [&str; 5] = [
     "none",
     "failure strain",
     "Johnson-Cook",
-    "tensile (brittle)",
+    "tensile (instant)",
+    "brittle fracture (K_IC)",
 ];
 
-const DAMAGE_KEYS: [&str; 7] = [
+const DAMAGE_KEYS: [&str; 9] = [
     "material.damage.failure_strain",
     "material.damage.d1",
     "material.damage.d2",
@@ -178,6 +187,8 @@ const DAMAGE_KEYS: [&str; 7] = [
     "material.damage.d4",
     "material.damage.d5",
     "material.damage.tensile_strength",
+    "material.damage.fracture_toughness",
+    "material.damage.residual_friction",
 ];
 
 macro_rules! spec {
@@ -378,6 +389,24 @@ fn damage_get(s: &Scenario, k: usize) -> f64 {
         (Damage::JohnsonCook { d4, .. }, 4) => *d4,
         (Damage::JohnsonCook { d5, .. }, 5) => *d5,
         (Damage::Tensile { tensile_strength }, 6) => *tensile_strength,
+        (
+            Damage::Brittle {
+                tensile_strength, ..
+            },
+            6,
+        ) => *tensile_strength,
+        (
+            Damage::Brittle {
+                fracture_toughness, ..
+            },
+            7,
+        ) => *fracture_toughness,
+        (
+            Damage::Brittle {
+                residual_friction, ..
+            },
+            8,
+        ) => *residual_friction,
         _ => NAN,
     }
 }
@@ -390,6 +419,24 @@ fn damage_set(s: &mut Scenario, k: usize, v: f64) {
         (Damage::JohnsonCook { d4, .. }, 4) => *d4 = v,
         (Damage::JohnsonCook { d5, .. }, 5) => *d5 = v,
         (Damage::Tensile { tensile_strength }, 6) => *tensile_strength = v,
+        (
+            Damage::Brittle {
+                tensile_strength, ..
+            },
+            6,
+        ) => *tensile_strength = v,
+        (
+            Damage::Brittle {
+                fracture_toughness, ..
+            },
+            7,
+        ) => *fracture_toughness = v,
+        (
+            Damage::Brittle {
+                residual_friction, ..
+            },
+            8,
+        ) => *residual_friction = v,
         _ => {}
     }
 }
@@ -450,6 +497,22 @@ pub const DAMAGE: &[NumberSpec] = &[
         1e6,
         |s| damage_get(s, 6),
         |s, v| damage_set(s, 6, v)
+    ),
+    spec!(
+        "material.damage.fracture_toughness",
+        "fracture toughness K_IC",
+        "MPa m^0.5",
+        1e6,
+        |s| damage_get(s, 7),
+        |s, v| damage_set(s, 7, v)
+    ),
+    spec!(
+        "material.damage.residual_friction",
+        "friction of cracked material",
+        "-",
+        1.0,
+        |s| damage_get(s, 8),
+        |s, v| damage_set(s, 8, v)
     ),
 ];
 

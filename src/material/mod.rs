@@ -6,7 +6,7 @@ mod eos;
 mod flow;
 mod props;
 
-pub use damage::DamageModel;
+pub use damage::{max_principal, BrittleFracture, DamageModel};
 pub use eos::EquationOfState;
 pub use flow::{ddot, von_mises as flow_von_mises, FlowLaw, ReturnResult, StepRates};
 pub use props::Props;

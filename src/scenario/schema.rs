@@ -315,6 +315,22 @@ pub enum Damage {
     },
     /// Brittle failure when the largest principal stress exceeds the tensile strength (Pa).
     Tensile { tensile_strength: f64 },
+    /// Regularised brittle fracture (crack band): softening from the tensile strength (Pa)
+    /// with the fracture energy of the toughness K_IC (Pa m^0.5) over a band of `band_width`
+    /// (m, default the kernel's support 2h); cracks close under compression and keep a
+    /// frictional strength `residual_friction` times the pressure.
+    Brittle {
+        tensile_strength: f64,
+        fracture_toughness: f64,
+        #[serde(default = "default_residual_friction")]
+        residual_friction: f64,
+        #[serde(default)]
+        band_width: Option<f64>,
+    },
+}
+
+fn default_residual_friction() -> f64 {
+    0.5
 }
 
 /// A material property against temperature T (K).

@@ -214,6 +214,57 @@ pub fn validate(s: &Scenario, file: &str) -> Result<(), ScenarioError> {
         Damage::Tensile { tensile_strength } => {
             c.positive("material.damage.tensile_strength", *tensile_strength, "Pa")?
         }
+        Damage::Brittle {
+            tensile_strength,
+            fracture_toughness,
+            residual_friction,
+            band_width,
+        } => {
+            c.positive("material.damage.tensile_strength", *tensile_strength, "Pa")?;
+            c.positive(
+                "material.damage.fracture_toughness",
+                *fracture_toughness,
+                "Pa m^0.5",
+            )?;
+            c.range(
+                "material.damage.residual_friction",
+                *residual_friction,
+                0.0,
+                2.0,
+                "-",
+                (true, true),
+            )?;
+            if let Some(w) = band_width {
+                c.positive("material.damage.band_width", *w, "m")?;
+            }
+            // Softening without snap-back needs the band narrower than 2 E G_f / sigma_t^2.
+            let b = crate::material::BrittleFracture {
+                tensile_strength: *tensile_strength,
+                toughness: *fracture_toughness,
+                residual_friction: *residual_friction,
+                band_width: band_width.unwrap_or(s.solver.h_over_dx * s.workpiece.spacing),
+            };
+            let limit = b.max_band_width(m.youngs_modulus, m.poisson_ratio);
+            if b.band_width >= limit {
+                let why = format!(
+                    "the crack band ({:.3e} m) must be narrower than 2 E G_f / sigma_t^2 = \
+                     {limit:.3e} m or it snaps back: refine the spacing, lower the tensile \
+                     strength or raise the toughness",
+                    b.band_width
+                );
+                return Err(match band_width {
+                    Some(w) => c.fail("material.damage.band_width", w, &why),
+                    None => c.fail(
+                        "workpiece.spacing",
+                        s.workpiece.spacing,
+                        &format!(
+                            "below {:.3e} m ({why}; the band is the smoothing length h)",
+                            limit / s.solver.h_over_dx
+                        ),
+                    ),
+                });
+            }
+        }
     }
     for (field, prop, unit) in [
         ("material.specific_heat", Some(&m.specific_heat), "J/(kg K)"),

@@ -59,12 +59,13 @@ pub fn build_with_grain(
 ) -> Result<(Particles, Model, Option<crate::tool::grain::Grain>), SetupError> {
     let dim = if s.is_3d() { 3 } else { 2 };
     let dx = s.workpiece.spacing;
-    let material = Material::from_scenario(
+    let mut material = Material::from_scenario(
         &s.material,
         s.solver.mass_scaling,
         s.solver.time_scaling,
         s.workpiece.initial_temperature,
     );
+    material.damage.resolve_band_width(s.solver.h_over_dx * dx);
     let kernel = Kernel::new(s.solver.kernel, s.solver.h_over_dx * dx, dim);
     let mut particles = Particles::default();
     let t0 = s.workpiece.initial_temperature;

@@ -2,8 +2,10 @@
 //! (fast sizes) and `swarf validate` (full sizes). Each returns measured against expected.
 
 mod cases;
+mod fracture;
 mod seeds;
 pub use cases::*;
+pub use fracture::{fracture, lefm_fracture_stress};
 pub use seeds::*;
 
 use crate::scenario::{self, Scenario};
@@ -179,6 +181,7 @@ pub const CASES: &[&str] = &[
     "expansion",
     "friction",
     "damage",
+    "fracture",
     "taylor",
     "heat",
     "silk-cut",
@@ -234,6 +237,7 @@ pub fn run_named(
             "expansion" => thermal_expansion(size),
             "friction" => friction_heating(size),
             "damage" => damage_failure(size),
+            "fracture" => fracture(size),
             "taylor" => taylor_bar(size),
             "heat" => heat_conduction(size),
             "silk-cut" => silk_cut(size),

@@ -546,4 +546,86 @@ end_time = 1.0
             .expect("the run stops");
         assert!(matches!(err, SimError::LeftDomain { .. }), "{err}");
     }
+
+    fn stretched(extra: &[&str], rate: f64, steps: usize) -> CpuSolver {
+        let mut s = block(extra);
+        let n = s.particles.len();
+        let c = s.particles.x.iter().fold(DVec3::ZERO, |a, x| a + *x) / n as f64;
+        for i in 0..n {
+            let d = s.particles.x[i] - c;
+            s.particles.v[i] = DVec3::new(d.x * 0.3, d.y, 0.0) * rate;
+        }
+        for _ in 0..steps {
+            s.step().unwrap();
+        }
+        s
+    }
+
+    /// The brittle model at a strength no stress reaches is the base run, bit for bit (the
+    /// diagnosis switches it on from there).
+    #[test]
+    fn brittle_fracture_out_of_reach_is_the_base_run_exactly() {
+        let brittle = "material.damage={ kind = \"brittle\", tensile_strength = 1e15, fracture_toughness = 1e15 }";
+        let a = stretched(&[], 2e7, 60);
+        let b = stretched(&[brittle], 2e7, 60);
+        assert!(b.particles.damage.iter().all(|&d| d == 0.0));
+        for i in 0..a.particles.len() {
+            assert_eq!(
+                a.particles.x[i], b.particles.x[i],
+                "position of particle {i}"
+            );
+            assert_eq!(a.particles.s[i], b.particles.s[i], "stress of particle {i}");
+            assert_eq!(
+                a.particles.p[i], b.particles.p[i],
+                "pressure of particle {i}"
+            );
+            assert_eq!(a.particles.e[i], b.particles.e[i], "energy of particle {i}");
+        }
+    }
+
+    /// Pulled apart, brittle material cracks and loses its tension; pushed together again, the
+    /// cracked material carries compression (the crack closes).
+    #[test]
+    fn brittle_cracks_in_tension_and_closes_in_compression() {
+        let brittle = "material.damage={ kind = \"brittle\", tensile_strength = 20e6, fracture_toughness = 0.02e6 }";
+        let mut s = stretched(&[brittle], 2e7, 150);
+        let n = s.particles.len();
+        let cracked = (0..n).filter(|&i| s.particles.damage[i] >= 1.0).count();
+        assert!(cracked > n / 4, "only {cracked} of {n} particles cracked");
+        let most_tension = (0..n)
+            .filter(|&i| s.particles.damage[i] >= 1.0)
+            .map(|i| -s.particles.p[i])
+            .fold(0.0, f64::max);
+        assert!(
+            most_tension <= 0.0,
+            "a cracked particle carries {most_tension} Pa of tension"
+        );
+        // Cracked all through and pushed together, the material carries compression (the
+        // cracks close) and a frictional shear strength.
+        let mut s = block(&[brittle]);
+        let n = s.particles.len();
+        let c = s.particles.x.iter().fold(DVec3::ZERO, |a, x| a + *x) / n as f64;
+        for i in 0..n {
+            s.particles.damage[i] = 1.0;
+            s.particles.flags[i] |= flags::FAILED;
+            let d = s.particles.x[i] - c;
+            s.particles.v[i] = -DVec3::new(d.x * 0.3, d.y, 0.0) * 2e7;
+        }
+        // The free block bounces back within a wave transit: take the most over the steps.
+        let (mut pressed, mut sheared) = (0, 0);
+        for _ in 0..60 {
+            s.step().unwrap();
+            let p = &s.particles;
+            pressed = pressed.max((0..n).filter(|&i| p.p[i] > 20e6).count());
+            sheared = sheared.max((0..n).filter(|&i| p.von_mises(i) > 1e6).count());
+        }
+        assert!(
+            pressed > n / 4,
+            "{pressed} of {n} cracked particles took compression"
+        );
+        assert!(
+            sheared > 0,
+            "no cracked particle kept a frictional shear stress"
+        );
+    }
 }

@@ -2,7 +2,7 @@
 //! thermal update and equation of state.
 
 use super::CpuSolver;
-use crate::material::ddot;
+use crate::material::{ddot, BrittleFracture};
 use crate::sim::particles::flags;
 use glam::DMat3;
 use rayon::prelude::*;
@@ -22,6 +22,7 @@ impl CpuSolver {
         let visc = &self.visc_heat;
         let p = &mut self.particles;
         let n = p.len();
+        let brittle = mat.damage.brittle().copied();
         let jc_temps = match mat.flow {
             crate::material::FlowLaw::JohnsonCook { t_ref, t_melt, .. } => Some((t_ref, t_melt)),
             _ => None,
@@ -73,14 +74,32 @@ impl CpuSolver {
                             // crack (void), not dilated material (docs/physics.md).
                             *rho = rho.max(mat.rho0);
                         }
+                        // Fragments of the other damage kinds have no strength; a cracked
+                        // particle of the brittle model keeps compression and friction.
+                        let fragment = failed && brittle.is_none();
                         let ge = grad_e[i];
                         let (g, k) = mat.moduli(t0);
                         let rate = (2.0 / 3.0 * ddot(&dev, &dev)).sqrt();
                         *sr = rate;
                         let s_old = *s;
-                        let s_trial = *s + (dev * (2.0 * g) + w * *s - *s * w) * dt;
+                        // The brittle model stores the nominal deviator; the flow rule acts on
+                        // the effective one behind it.
+                        let s_eff_old = match brittle {
+                            Some(b) if *dmg > 0.0 => {
+                                let qn = crate::material::flow_von_mises(s);
+                                let qe = b.effective_q(*dmg, qn, pr.max(0.0));
+                                if qn > 0.0 {
+                                    *s * (qe / qn)
+                                } else {
+                                    *s
+                                }
+                            }
+                            _ => *s,
+                        };
+                        let s_trial =
+                            s_eff_old + (dev * (2.0 * g) + w * s_eff_old - s_eff_old * w) * dt;
                         let back_rot = *back + (w * *back - *back * w) * dt;
-                        let (s_new, back_new, d_eps, sy) = if failed {
+                        let (mut s_new, back_new, d_eps, sy) = if fragment {
                             (DMat3::ZERO, DMat3::ZERO, 0.0, 0.0)
                         } else {
                             let r = mat.flow.radial_return(
@@ -96,17 +115,46 @@ impl CpuSolver {
                             );
                             (r.s, r.back, r.d_eps_p, r.yield_stress)
                         };
+                        // Crack band: damage from the largest principal effective stress, with
+                        // the pressure of the step's start energy (the energy needs the
+                        // nominal stress, which needs the damage).
+                        let mut dev_factor = 1.0;
+                        if let Some(b) = brittle {
+                            let young = 9.0 * k * g / (3.0 * k + g);
+                            let st = b.strains(young, mat.poisson);
+                            let m_mod = k + 4.0 / 3.0 * g;
+                            let rref = mat.reference_density(t0);
+                            let p_eff = mat.eos.pressure(*rho, rref, k, *e);
+                            let sig_eff = s_new - DMat3::IDENTITY * p_eff;
+                            let e1 = crate::material::max_principal(&sig_eff) / m_mod;
+                            let kappa = BrittleFracture::kappa_of(*dmg, st).max(e1);
+                            *dmg = BrittleFracture::damage_at(kappa, st).max(*dmg);
+                            if *dmg > 0.0 {
+                                let q = crate::material::flow_von_mises(&s_new);
+                                dev_factor = b.deviator_factor(*dmg, q, p_eff.max(0.0));
+                                s_new *= dev_factor;
+                            }
+                            if *dmg >= 1.0 {
+                                *f |= flags::FAILED;
+                            }
+                        }
                         *s = s_new;
                         *back = back_new;
                         *ep += d_eps;
                         *epr = d_eps / dt;
-                        d_wp = if d_eps > 0.0 { sy * d_eps / *rho } else { 0.0 };
+                        d_wp = if d_eps > 0.0 {
+                            dev_factor * sy * d_eps / *rho
+                        } else {
+                            0.0
+                        };
                         // Internal energy from the stress power at the mid-step stress.
                         let sigma_mid = (s_old + s_new) * 0.5 - DMat3::IDENTITY * *pr;
                         let d_energy = (ge + ge.transpose()) * 0.5;
                         *e += dt * (ddot(&sigma_mid, &d_energy) / *rho + visc[i]);
                         let mut p_new = mat.eos.pressure(*rho, mat.reference_density(t0), k, *e);
-                        if !failed && mat.damage.is_active() {
+                        if brittle.is_some() {
+                            p_new = BrittleFracture::nominal_pressure(*dmg, p_new);
+                        } else if !failed && mat.damage.is_active() {
                             let q = crate::material::flow_von_mises(&s_new);
                             let t_star = jc_temps
                                 .map_or(0.0, |(tr, tm)| ((t0 - tr) / (tm - tr)).clamp(0.0, 1.0));

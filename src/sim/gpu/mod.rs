@@ -237,6 +237,12 @@ impl GpuSolver {
             DamageModel::FailureStrain(e) => (1, [0.0; 5], e),
             DamageModel::JohnsonCook { d } => (2, d, 0.0),
             DamageModel::Tensile(st) => (3, [0.0; 5], st),
+            // f9.yzw: K_IC, residual friction, band width; f10.z: tensile strength.
+            DamageModel::Brittle(b) => (
+                4,
+                [b.toughness, b.residual_friction, b.band_width, 0.0, 0.0],
+                b.tensile_strength,
+            ),
         };
         let cp = match mat.specific_heat {
             Property::Constant { value } => value,
