@@ -70,6 +70,13 @@ fn ploughing_regime_runs_and_follows_the_edge_radius_trend() {
     assert_all(validation::ploughing(Size::Fast));
 }
 
+/// Regularised brittle fracture: a centre-cracked plate breaks within 15 % of the load linear
+/// elastic fracture mechanics predicts, at two spacings (0.7 and 0.5 um).
+#[test]
+fn a_centre_crack_runs_at_the_lefm_load_at_two_spacings() {
+    assert_all(validation::fracture(Size::Fast));
+}
+
 #[test]
 fn failed_particles_carry_no_shear_or_tension() {
     assert_all(validation::damage_failure(Size::Fast));
@@ -110,27 +117,28 @@ fn seed000_specific_cutting_forces_smoke() {
     let _ = std::fs::remove_dir_all(&out);
 }
 
-/// Smoke test of the seed 001 comparison: one depth of cut (500 nm) at 1 um spacing with the imported
-/// grain (forces positive, a groove measured, the normal force a pressure near silicon's hardness on
-/// the grain's footprint); the full comparison
+/// Smoke test of the seed 001 comparison: one depth of cut (200 nm, the deepest that 1 um spacing
+/// leaves a groove shallower than the cut at: 500 nm scrapes a whole 1 um layer off) with the
+/// imported grain (forces positive, a groove no deeper than the cut, the normal force a pressure
+/// near silicon's hardness on the grain's footprint); the full comparison
 /// is `swarf validate seed001 --size full --backend gpu` (docs/validation.md).
 #[test]
 fn seed001_scratch_smoke() {
     let out = std::env::temp_dir().join(format!("swarf-seed001-{}", std::process::id()));
-    assert_all(validation::seed001_report(Size::Fast, &out, &[500e-9]));
+    assert_all(validation::seed001_report(Size::Fast, &out, &[200e-9]));
     let report = std::fs::read_to_string(out.join("report.md")).expect("report written");
-    assert!(report.contains("| 500 |"), "{report}");
-    // The normal force read as a pressure on the grain's footprint (207.6 um^2 at 500 nm for
-    // the built-in grain): a row with seed 001's engaged width r h = 8.5 um.
+    assert!(report.contains("| 200 |"), "{report}");
+    // The normal force read as a pressure on the grain's footprint (51.3 um^2 at 200 nm for
+    // the built-in grain): a row with seed 001's engaged width r h = 5.4 um.
     let row = report
         .lines()
-        .find(|l| l.starts_with("| 500 |") && l.contains("| 8.5 |"))
-        .unwrap_or_else(|| panic!("no contact-pressure row at 500 nm: {report}"));
+        .find(|l| l.starts_with("| 200 |") && l.contains("| 5.4 |"))
+        .unwrap_or_else(|| panic!("no contact-pressure row at 200 nm: {report}"));
     let cells: Vec<&str> = row.split('|').map(str::trim).collect();
     let footprint: f64 = cells[4].parse().unwrap();
     let pressure: f64 = cells[5].parse().unwrap();
-    assert!((footprint - 207.6).abs() < 1.0, "{row}");
-    // The flat bears at about silicon's hardness (10-12 GPa; 10.0 GPa at this size): a factor
+    assert!((footprint - 51.3).abs() < 1.0, "{row}");
+    // The flat bears at about silicon's hardness (10-12 GPa; 8.5 GPa at this size): a factor
     // of three either way is a real regression in the normal force, not resolution.
     assert!(pressure > 3.5 && pressure < 30.0, "{row}");
     assert!(out.join("fig13.png").exists());

@@ -1287,16 +1287,22 @@ pub fn seed001_report(size: Size, out: &Path, depths: &[f64]) -> Vec<Check> {
             c.mode = Mode::AtLeast;
             checks.push(c);
         }
+        // The groove behind the grain: measured, and no deeper than the cut (residual depth
+        // over depth of cut in [0, 1]; a layer scraped off at a spacing coarser than the cut
+        // reads deeper and fails).
         let mut g = check(
             "seed001",
-            format!("a groove is measured behind the grain at {:.0} nm", d * 1e9),
-            if s.residual_depth.is_some() { 1.0 } else { 0.0 },
-            1.0,
+            format!(
+                "residual depth over depth of cut behind the grain at {:.0} nm (a groove no deeper than the cut)",
+                d * 1e9
+            ),
+            s.residual_depth.map_or(f64::NAN, |r| r / d),
+            0.5,
             "",
-            0.0,
+            0.5,
             r,
         );
-        g.mode = Mode::AtLeast;
+        g.mode = Mode::Absolute;
         checks.push(g);
     }
     let mut figures_failed = Vec::new();
