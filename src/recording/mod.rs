@@ -5,6 +5,8 @@
 //! `time_ms`, `time_us`) and force columns (`cutting_force_N` / `normal_force_N`, or `_mN`).
 //! swarf's own `steps.csv` is such a file.
 
+pub mod chain;
+
 use std::path::Path;
 
 #[derive(Debug, Clone, PartialEq)]

@@ -588,7 +588,7 @@ end_time = 1.0
     #[test]
     fn brittle_cracks_in_tension_and_closes_in_compression() {
         let brittle = "material.damage={ kind = \"brittle\", tensile_strength = 20e6, fracture_toughness = 0.02e6 }";
-        let mut s = stretched(&[brittle], 2e7, 150);
+        let s = stretched(&[brittle], 2e7, 150);
         let n = s.particles.len();
         let cracked = (0..n).filter(|&i| s.particles.damage[i] >= 1.0).count();
         assert!(cracked > n / 4, "only {cracked} of {n} particles cracked");
