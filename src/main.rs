@@ -123,6 +123,11 @@ enum Command {
         #[command(subcommand)]
         action: GrainCommand,
     },
+    /// Recording sets (experiments as data): check a manifest and print it with units.
+    Recording {
+        #[command(subcommand)]
+        action: RecordingCommand,
+    },
     /// Run a validation case and print measured against expected (see docs/validation.md).
     Validate {
         /// Case name, or "all" (every verification case): wave, plate, momentum, rings,
@@ -146,6 +151,13 @@ enum Command {
         #[arg(long)]
         published_only: bool,
     },
+}
+
+#[derive(Subcommand)]
+enum RecordingCommand {
+    /// Read a recording set's manifest and everything it names; print it with units, or say
+    /// what is wrong (file, line, field) and exit non-zero.
+    Check { manifest: PathBuf },
 }
 
 #[derive(Subcommand)]
@@ -427,6 +439,13 @@ fn main() -> ExitCode {
             }
         },
         Some(Command::Grain { action }) => finish(grain(action)),
+        Some(Command::Recording {
+            action: RecordingCommand::Check { manifest },
+        }) => finish(
+            swarf::recording::set::RecordingSet::read(&manifest).map(|s| {
+                print!("{}", s.describe());
+            }),
+        ),
         Some(Command::Validate {
             name,
             size,

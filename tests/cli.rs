@@ -733,3 +733,45 @@ fn a_closed_output_pipe_is_no_panic() {
     child.wait().unwrap();
     assert!(!err.contains("panicked"), "{err}");
 }
+
+/// `swarf recording check` prints the shipped seed sets with units, and names the file and
+/// line of a broken table with a non-zero exit.
+#[test]
+fn recording_check_prints_the_seed_sets_and_refuses_a_broken_one() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let o = swarf(
+        &[
+            "recording",
+            "check",
+            "assets/recordings/seed001-table1/recording.toml",
+        ],
+        root,
+    );
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        out.contains("20 cuts") && out.contains("depth_of_cut = unknown"),
+        "{out}"
+    );
+    assert!(
+        out.contains("cut 20:") && out.contains("peak_normal_force = 2.3500 N"),
+        "{out}"
+    );
+    let o = swarf(
+        &[
+            "recording",
+            "check",
+            "assets/recordings/seed000-silk/recording.toml",
+        ],
+        root,
+    );
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(out.contains("specific_cutting_force = 640.2 MPa"), "{out}");
+    let d = scratch("recording");
+    let src = root.join("assets/recordings/seed001-table1");
+    std::fs::copy(src.join("recording.toml"), d.join("recording.toml")).unwrap();
+    let table = std::fs::read_to_string(src.join("table1.csv")).unwrap();
+    std::fs::write(d.join("table1.csv"), table.replace("0.984", "n/a")).unwrap();
+    let o = swarf(&["recording", "check", "recording.toml"], &d);
+    assert_clean_failure(&o, &["table1.csv", "line 19", "normal_force_N", "`n/a`"]);
+}

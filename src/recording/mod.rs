@@ -6,6 +6,7 @@
 //! swarf's own `steps.csv` is such a file.
 
 pub mod chain;
+pub mod set;
 
 use std::path::Path;
 

@@ -1,0 +1,746 @@
+//! A recording set: one TOML manifest describing the cuts of one experiment campaign, their
+//! conditions (known or unknown), the measurement chain, and where the data are: reduced values
+//! per cut (a table with uncertainties) and/or force time series (CSV or whitespace text with
+//! declared columns, units, signs and offsets). Everything is converted to SI on reading.
+
+use super::chain::MeasurementChain;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// A condition of a cut: a number in SI units (given with its unit in the manifest), or unknown.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum Condition {
+    Number(f64),
+    Text(String),
+}
+
+/// The manifest as written.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Manifest {
+    pub name: String,
+    #[serde(default)]
+    pub description: String,
+    /// Where the data come from (paper, table, figure, instrument log).
+    #[serde(default)]
+    pub provenance: BTreeMap<String, String>,
+    pub chain: MeasurementChain,
+    /// Conditions every cut shares, with units: `cutting_speed = "10 m/s"`, `depth_of_cut =
+    /// "unknown"`, `material = "silicon <100>"`.
+    #[serde(default)]
+    pub conditions: BTreeMap<String, Condition>,
+    #[serde(default)]
+    pub reduced: Option<ReducedTable>,
+    #[serde(default)]
+    pub cuts: Vec<CutEntry>,
+}
+
+/// A table of reduced values, one row per cut.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ReducedTable {
+    /// CSV file, relative to the manifest.
+    pub file: PathBuf,
+    /// Column naming the cut.
+    pub cut_column: String,
+    /// Columns that are per-cut conditions (numbers with `unit`, or text).
+    #[serde(default)]
+    pub conditions: Vec<Column>,
+    pub observables: Vec<Observable>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Column {
+    /// Name in the swarf set (e.g. depth_of_cut, removal_mode).
+    pub name: String,
+    pub column: String,
+    /// Unit of the column's numbers; absent for text.
+    #[serde(default)]
+    pub unit: Option<String>,
+}
+
+/// A reduced observable: its column, unit, sign convention and uncertainty.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Observable {
+    /// swarf's name: peak_normal_force, peak_cutting_force, mean_cutting_force,
+    /// residual_depth, specific_cutting_force, chip_thickness_ratio, band_spacing, ...
+    pub name: String,
+    pub column: String,
+    pub unit: String,
+    /// +1 or -1: multiplies the column so that the value follows swarf's convention (forces
+    /// the workpiece exerts on the tool, cutting force positive along the cut).
+    #[serde(default = "one")]
+    pub sign: f64,
+    /// One standard uncertainty in the column's unit, if the table has no column for it.
+    #[serde(default)]
+    pub uncertainty: Option<f64>,
+    /// Or a column holding each row's standard uncertainty (column's unit).
+    #[serde(default)]
+    pub uncertainty_column: Option<String>,
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+/// A cut with its own conditions and/or time series.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CutEntry {
+    pub id: String,
+    #[serde(default)]
+    pub conditions: BTreeMap<String, Condition>,
+    #[serde(default)]
+    pub series: Option<Series>,
+}
+
+/// A force time series file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Series {
+    pub file: PathBuf,
+    pub time_column: String,
+    pub time_unit: String,
+    /// Channels: `{ column = "Fz", quantity = "normal_force", unit = "N", sign = -1, offset = 0.0 }`.
+    pub channels: Vec<Channel>,
+    /// The steady part, [start, end] in the file's time unit, if the experiment marked one.
+    #[serde(default)]
+    pub steady: Option<[f64; 2]>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Channel {
+    pub column: String,
+    /// cutting_force, normal_force or passive_force.
+    pub quantity: String,
+    pub unit: String,
+    #[serde(default = "one")]
+    pub sign: f64,
+    /// Subtracted (in the column's unit) before the sign is applied.
+    #[serde(default)]
+    pub offset: f64,
+}
+
+/// A value with its standard uncertainty, SI.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Measured {
+    pub value: f64,
+    pub sigma: Option<f64>,
+}
+
+/// One cut, read and converted to SI.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Cut {
+    pub id: String,
+    /// Numeric conditions (SI); a condition the set says is unknown is absent here and named
+    /// in `unknown`.
+    pub conditions: BTreeMap<String, f64>,
+    pub labels: BTreeMap<String, String>,
+    pub unknown: Vec<String>,
+    pub observables: BTreeMap<String, Measured>,
+    /// Time (s) and channels (N) by quantity.
+    pub series: Option<(Vec<f64>, BTreeMap<String, Vec<f64>>)>,
+}
+
+/// A whole set, read and checked.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RecordingSet {
+    pub manifest: Manifest,
+    pub cuts: Vec<Cut>,
+    pub path: PathBuf,
+}
+
+/// SI factor of a unit, with its dimension, for the units a recording uses.
+pub fn unit_factor(unit: &str) -> Option<(f64, &'static str)> {
+    Some(match unit.trim() {
+        "N" => (1.0, "force"),
+        "mN" => (1e-3, "force"),
+        "uN" | "µN" => (1e-6, "force"),
+        "kN" => (1e3, "force"),
+        "m" => (1.0, "length"),
+        "mm" => (1e-3, "length"),
+        "um" | "µm" => (1e-6, "length"),
+        "nm" => (1e-9, "length"),
+        "s" => (1.0, "time"),
+        "ms" => (1e-3, "time"),
+        "us" | "µs" => (1e-6, "time"),
+        "Pa" => (1.0, "stress"),
+        "kPa" => (1e3, "stress"),
+        "MPa" | "N/mm2" | "uN/um2" => (1e6, "stress"),
+        "GPa" => (1e9, "stress"),
+        "m/s" => (1.0, "speed"),
+        "m/min" => (1.0 / 60.0, "speed"),
+        "mm/s" => (1e-3, "speed"),
+        "1" | "-" => (1.0, "ratio"),
+        "K" => (1.0, "temperature"),
+        _ => return None,
+    })
+}
+
+const UNITS: &str = "N, mN, uN, kN; m, mm, um, nm; s, ms, us; Pa, kPa, MPa, GPa; m/s, m/min, mm/s; 1 or - (ratios); K";
+
+/// The dimension an observable or condition of that name must have.
+fn dimension_of(name: &str) -> Option<&'static str> {
+    let n = name;
+    let has = |w: &str| n.contains(w);
+    if has("specific_cutting_force") || has("pressure") || has("stress") {
+        Some("stress")
+    } else if n.ends_with("force") {
+        Some("force")
+    } else if has("ratio") || has("index") {
+        Some("ratio")
+    } else if has("depth")
+        || has("spacing")
+        || has("thickness")
+        || has("radius")
+        || has("length")
+        || has("width")
+    {
+        Some("length")
+    } else if has("speed") {
+        Some("speed")
+    } else {
+        None
+    }
+}
+
+/// A condition value with its unit ("10 m/s", "2 um", "unknown", a bare number for ratios) in
+/// SI, or `Ok(None)` for unknown, or text kept as a label.
+fn condition_value(at: &str, name: &str, c: &Condition) -> Result<CondValue, String> {
+    match c {
+        Condition::Number(v) => {
+            if dimension_of(name).is_some_and(|d| d != "ratio") {
+                return Err(format!(
+                    "{at}: `{name} = {v}` needs a unit, e.g. \"{v} um\" (units: {UNITS})"
+                ));
+            }
+            finite(at, name, *v).map(CondValue::Number)
+        }
+        Condition::Text(t) if t.trim().eq_ignore_ascii_case("unknown") => Ok(CondValue::Unknown),
+        Condition::Text(t) => {
+            let mut parts = t.split_whitespace();
+            let (num, unit) = (parts.next(), parts.collect::<Vec<_>>().join(" "));
+            match (num.and_then(|n| n.parse::<f64>().ok()), unit_factor(&unit)) {
+                (Some(v), Some((f, dim))) => {
+                    if let Some(want) = dimension_of(name) {
+                        if want != dim {
+                            return Err(format!(
+                                "{at}: `{name} = \"{t}\"`: {name} is a {want}, {unit} is a {dim} unit"
+                            ));
+                        }
+                    }
+                    finite(at, name, v * f).map(CondValue::Number)
+                }
+                (Some(_), None) => Err(format!(
+                    "{at}: `{name} = \"{t}\"`: unknown unit `{unit}` (units: {UNITS})"
+                )),
+                _ if dimension_of(name).is_some() => Err(format!(
+                    "{at}: `{name} = \"{t}\"` is not a number with a unit nor \"unknown\""
+                )),
+                _ => Ok(CondValue::Label(t.clone())),
+            }
+        }
+    }
+}
+
+enum CondValue {
+    Number(f64),
+    Unknown,
+    Label(String),
+}
+
+fn finite(at: &str, name: &str, v: f64) -> Result<f64, String> {
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(format!("{at}: `{name}` = {v} is not a finite number"))
+    }
+}
+
+/// Split a data line into cells: commas, or whitespace when the file has no comma.
+fn cells(line: &str, commas: bool) -> Vec<String> {
+    if commas {
+        line.split(',')
+            .map(|c| c.trim().trim_matches('"').to_string())
+            .collect()
+    } else {
+        line.split_whitespace().map(|c| c.to_string()).collect()
+    }
+}
+
+/// A table file: header and rows, `#` comments skipped; the line number of each row.
+struct Table {
+    file: String,
+    header: Vec<String>,
+    rows: Vec<(usize, Vec<String>)>,
+}
+
+impl Table {
+    fn read(path: &Path) -> Result<Table, String> {
+        let file = path.display().to_string();
+        let size = std::fs::metadata(path)
+            .map_err(|e| format!("{file}: cannot read: {e}"))?
+            .len();
+        if size > super::MAX_RECORDING_BYTES {
+            return Err(format!(
+                "{file}: {size} bytes is larger than a recording may be"
+            ));
+        }
+        let text =
+            std::fs::read_to_string(path).map_err(|e| format!("{file}: cannot read: {e}"))?;
+        let mut lines = text
+            .lines()
+            .enumerate()
+            .filter(|(_, l)| !l.trim().is_empty() && !l.trim_start().starts_with('#'));
+        let (_, head) = lines
+            .next()
+            .ok_or_else(|| format!("{file}: no header line (only comments or empty)"))?;
+        let commas = head.contains(',');
+        let header = cells(head, commas);
+        let rows: Vec<(usize, Vec<String>)> =
+            lines.map(|(i, l)| (i + 1, cells(l, commas))).collect();
+        for (line, r) in &rows {
+            if r.len() != header.len() {
+                return Err(format!(
+                    "{file}, line {line}: {} cells where the header has {}",
+                    r.len(),
+                    header.len()
+                ));
+            }
+        }
+        Ok(Table { file, header, rows })
+    }
+
+    fn index(&self, column: &str, field: &str) -> Result<usize, String> {
+        self.header.iter().position(|h| h == column).ok_or_else(|| {
+            format!(
+                "{}: no column `{column}` (named by {field}); the columns are: {}",
+                self.file,
+                self.header.join(", ")
+            )
+        })
+    }
+
+    fn number(&self, line: usize, cell: &str, column: &str) -> Result<f64, String> {
+        match cell.parse::<f64>() {
+            Ok(v) if v.is_finite() => Ok(v),
+            _ => Err(format!(
+                "{}, line {line}, column `{column}`: `{cell}` is not a finite number",
+                self.file
+            )),
+        }
+    }
+}
+
+fn unit_of(at: &str, unit: &str, want: Option<&str>, what: &str) -> Result<f64, String> {
+    let (f, dim) =
+        unit_factor(unit).ok_or_else(|| format!("{at}: unknown unit `{unit}` (units: {UNITS})"))?;
+    if let Some(w) = want {
+        if w != dim {
+            return Err(format!("{at}: {what} is a {w}, `{unit}` is a {dim} unit"));
+        }
+    }
+    Ok(f)
+}
+
+impl RecordingSet {
+    /// Read a manifest and everything it names; every mistake names the file, line and field.
+    pub fn read(path: &Path) -> Result<RecordingSet, String> {
+        let file = path.display().to_string();
+        let text =
+            std::fs::read_to_string(path).map_err(|e| format!("{file}: cannot read: {e}"))?;
+        let manifest: Manifest = toml::from_str(&text).map_err(|e| format!("{file}: {e}"))?;
+        let dir = path.parent().unwrap_or(Path::new("."));
+        Self::from_manifest(manifest, dir, path)
+    }
+
+    fn from_manifest(manifest: Manifest, dir: &Path, path: &Path) -> Result<RecordingSet, String> {
+        let file = path.display().to_string();
+        manifest.chain.check(&format!("{file}: chain"))?;
+        let mut shared = (BTreeMap::new(), BTreeMap::new(), Vec::new());
+        for (k, c) in &manifest.conditions {
+            match condition_value(&format!("{file}: conditions"), k, c)? {
+                CondValue::Number(v) => {
+                    shared.0.insert(k.clone(), v);
+                }
+                CondValue::Label(t) => {
+                    shared.1.insert(k.clone(), t);
+                }
+                CondValue::Unknown => shared.2.push(k.clone()),
+            }
+        }
+        let new_cut = |id: &str| Cut {
+            id: id.to_string(),
+            conditions: shared.0.clone(),
+            labels: shared.1.clone(),
+            unknown: shared.2.clone(),
+            observables: BTreeMap::new(),
+            series: None,
+        };
+        let mut cuts: Vec<Cut> = Vec::new();
+        if let Some(r) = &manifest.reduced {
+            let t = Table::read(&dir.join(&r.file))?;
+            let ic = t.index(&r.cut_column, "reduced.cut_column")?;
+            let mut obs = Vec::new();
+            for (k, o) in r.observables.iter().enumerate() {
+                let at = format!("{file}: reduced.observables[{k}] ({})", o.name);
+                let f = unit_of(&at, &o.unit, dimension_of(&o.name), &o.name)?;
+                if o.sign != 1.0 && o.sign != -1.0 {
+                    return Err(format!("{at}: sign = {}: allowed +1 or -1", o.sign));
+                }
+                let iu = match &o.uncertainty_column {
+                    Some(c) => Some(t.index(c, &format!("{at}.uncertainty_column"))?),
+                    None => None,
+                };
+                if let Some(u) = o.uncertainty {
+                    if !(u.is_finite() && u > 0.0) {
+                        return Err(format!("{at}: uncertainty = {u}: must be > 0 ({})", o.unit));
+                    }
+                }
+                obs.push((o, t.index(&o.column, &format!("{at}.column"))?, f, iu));
+            }
+            let mut conds = Vec::new();
+            for (k, c) in r.conditions.iter().enumerate() {
+                let at = format!("{file}: reduced.conditions[{k}] ({})", c.name);
+                let f = match &c.unit {
+                    Some(u) => Some(unit_of(&at, u, dimension_of(&c.name), &c.name)?),
+                    None => None,
+                };
+                conds.push((c, t.index(&c.column, &format!("{at}.column"))?, f));
+            }
+            for (line, row) in &t.rows {
+                let id = row[ic].clone();
+                if cuts.iter().any(|c| c.id == id) {
+                    return Err(format!("{}, line {line}: cut `{id}` appears twice", t.file));
+                }
+                let mut cut = new_cut(&id);
+                for (c, i, f) in &conds {
+                    match f {
+                        Some(f) => {
+                            let v = t.number(*line, &row[*i], &c.column)? * f;
+                            cut.unknown.retain(|u| u != &c.name);
+                            cut.conditions.insert(c.name.clone(), v);
+                        }
+                        None => {
+                            cut.labels.insert(c.name.clone(), row[*i].clone());
+                        }
+                    }
+                }
+                for (o, i, f, iu) in &obs {
+                    let v = t.number(*line, &row[*i], &o.column)? * f * o.sign;
+                    let sigma = match iu {
+                        Some(iu) => Some(t.number(*line, &row[*iu], &t.header[*iu])?.abs() * f),
+                        None => o.uncertainty.map(|u| u * f),
+                    };
+                    cut.observables
+                        .insert(o.name.clone(), Measured { value: v, sigma });
+                }
+                cuts.push(cut);
+            }
+        }
+        for (k, e) in manifest.cuts.iter().enumerate() {
+            let at = format!("{file}: cuts[{k}] ({})", e.id);
+            let pos = match cuts.iter().position(|c| c.id == e.id) {
+                Some(p) => p,
+                None => {
+                    cuts.push(new_cut(&e.id));
+                    cuts.len() - 1
+                }
+            };
+            for (name, c) in &e.conditions {
+                match condition_value(&format!("{at}.conditions"), name, c)? {
+                    CondValue::Number(v) => {
+                        cuts[pos].unknown.retain(|u| u != name);
+                        cuts[pos].conditions.insert(name.clone(), v);
+                    }
+                    CondValue::Label(t) => {
+                        cuts[pos].labels.insert(name.clone(), t);
+                    }
+                    CondValue::Unknown => {
+                        cuts[pos].conditions.remove(name);
+                        if !cuts[pos].unknown.contains(name) {
+                            cuts[pos].unknown.push(name.clone());
+                        }
+                    }
+                }
+            }
+            if let Some(s) = &e.series {
+                cuts[pos].series = Some(read_series(&at, dir, s)?);
+            }
+        }
+        if cuts.is_empty() {
+            return Err(format!(
+                "{file}: the set has no cut (give a [reduced] table or [[cuts]])"
+            ));
+        }
+        Ok(RecordingSet {
+            manifest,
+            cuts,
+            path: path.to_path_buf(),
+        })
+    }
+
+    /// The set as a person reads it: conditions and observables with units.
+    pub fn describe(&self) -> String {
+        use std::fmt::Write;
+        let m = &self.manifest;
+        let mut out = String::new();
+        let _ = writeln!(
+            out,
+            "recording set `{}`: {} cuts ({})",
+            m.name,
+            self.cuts.len(),
+            self.path.display()
+        );
+        if !m.description.is_empty() {
+            let _ = writeln!(out, "  {}", m.description);
+        }
+        for (k, v) in &m.provenance {
+            let _ = writeln!(out, "  {k}: {v}");
+        }
+        let c = &m.chain;
+        let _ = writeln!(out, "  chain: sampling {} Hz", c.sampling_rate);
+        if let Some(d) = &c.dynamometer {
+            let _ = writeln!(
+                out,
+                "    dynamometer: eigenfrequency {} Hz, damping ratio {}",
+                d.eigenfrequency, d.damping
+            );
+        }
+        if let Some(a) = &c.amplifier {
+            let _ = writeln!(
+                out,
+                "    amplifier: Butterworth order {}, cut-off {} Hz",
+                a.order, a.cutoff
+            );
+        }
+        let _ = writeln!(out, "    reduction: {:?}", c.reduction);
+        for cut in &self.cuts {
+            let mut line = format!("  cut {}:", cut.id);
+            for (k, v) in &cut.conditions {
+                line += &format!(" {k} = {}", with_unit(k, *v));
+            }
+            for (k, v) in &cut.labels {
+                line += &format!(" {k} = {v}");
+            }
+            for k in &cut.unknown {
+                line += &format!(" {k} = unknown");
+            }
+            for (k, o) in &cut.observables {
+                line += &format!(" | {k} = {}", with_unit(k, o.value));
+                if let Some(s) = o.sigma {
+                    line += &format!(" ± {}", with_unit(k, s));
+                }
+            }
+            if let Some((t, ch)) = &cut.series {
+                line += &format!(
+                    " | series: {} samples over {:.4} s, channels {}",
+                    t.len(),
+                    t.last().unwrap_or(&0.0) - t.first().unwrap_or(&0.0),
+                    ch.keys().cloned().collect::<Vec<_>>().join(", ")
+                );
+            }
+            let _ = writeln!(out, "{line}");
+        }
+        out
+    }
+}
+
+/// A value printed in the unit a person expects for its dimension.
+pub fn with_unit(name: &str, v: f64) -> String {
+    match dimension_of(name) {
+        Some("force") => format!("{:.4} N", v),
+        Some("length") => format!("{:.4} um", v * 1e6),
+        Some("stress") => format!("{:.1} MPa", v / 1e6),
+        Some("speed") => format!("{} m/s", v),
+        _ => format!("{v}"),
+    }
+}
+
+fn read_series(
+    at: &str,
+    dir: &Path,
+    s: &Series,
+) -> Result<(Vec<f64>, BTreeMap<String, Vec<f64>>), String> {
+    let t = Table::read(&dir.join(&s.file))?;
+    let ft = unit_of(
+        &format!("{at}.series.time_unit"),
+        &s.time_unit,
+        Some("time"),
+        "time",
+    )?;
+    let it = t.index(&s.time_column, &format!("{at}.series.time_column"))?;
+    let mut chans = Vec::new();
+    for (k, c) in s.channels.iter().enumerate() {
+        let cat = format!("{at}.series.channels[{k}]");
+        if !["cutting_force", "normal_force", "passive_force"].contains(&c.quantity.as_str()) {
+            return Err(format!(
+                "{cat}: quantity `{}`: allowed cutting_force, normal_force, passive_force",
+                c.quantity
+            ));
+        }
+        if c.sign != 1.0 && c.sign != -1.0 {
+            return Err(format!("{cat}: sign = {}: allowed +1 or -1", c.sign));
+        }
+        let f = unit_of(&cat, &c.unit, Some("force"), &c.quantity)?;
+        chans.push((c, t.index(&c.column, &format!("{cat}.column"))?, f));
+    }
+    let mut time = Vec::with_capacity(t.rows.len());
+    let mut out: BTreeMap<String, Vec<f64>> = BTreeMap::new();
+    for (line, row) in &t.rows {
+        let tv = t.number(*line, &row[it], &s.time_column)? * ft;
+        if let Some(&last) = time.last() {
+            if tv <= last {
+                return Err(format!(
+                    "{}, line {line}: time {} s does not follow {} s (times must increase)",
+                    t.file, tv, last
+                ));
+            }
+        }
+        time.push(tv);
+        for (c, i, f) in &chans {
+            let v = (t.number(*line, &row[*i], &c.column)? - c.offset) * c.sign * f;
+            out.entry(c.quantity.clone()).or_default().push(v);
+        }
+    }
+    if time.len() < 2 {
+        return Err(format!(
+            "{}: a time series needs at least two samples",
+            t.file
+        ));
+    }
+    Ok((time, out))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+        let p = dir.join(name);
+        std::fs::write(&p, text).unwrap();
+        p
+    }
+
+    const MANIFEST: &str = r#"
+name = "test"
+[chain]
+sampling_rate = 10000.0
+reduction = { kind = "peak" }
+[chain.amplifier]
+order = 2
+cutoff = 1000.0
+[conditions]
+cutting_speed = "10 m/s"
+depth_of_cut = "unknown"
+material = "silicon"
+[reduced]
+file = "table.csv"
+cut_column = "cut"
+conditions = [{ name = "removal_mode", column = "mode" }]
+observables = [
+  { name = "peak_normal_force", column = "fn_mN", unit = "mN", uncertainty = 5.0 },
+  { name = "peak_cutting_force", column = "fc_N", unit = "N", sign = -1 },
+  { name = "residual_depth", column = "depth_um", unit = "um" },
+]
+[[cuts]]
+id = "2"
+conditions = { depth_of_cut = "1.5 um" }
+series = { file = "s2.txt", time_column = "t", time_unit = "ms", channels = [{ column = "Fz", quantity = "normal_force", unit = "N", sign = -1, offset = 0.01 }] }
+"#;
+
+    fn fixture(tag: &str) -> PathBuf {
+        let dir = std::env::temp_dir().join(format!("swarf-set-{tag}-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        write(&dir, "table.csv", "# a comment\ncut,mode,fn_mN,fc_N,depth_um\n1,ductile,129,-0.071,0.55\n2,brittle,440,-0.174,1.48\n");
+        write(&dir, "s2.txt", "t Fz\n0.0 0.01\n0.5 -0.2\n1.0 -0.4\n");
+        write(&dir, "set.toml", MANIFEST)
+    }
+
+    #[test]
+    fn a_set_reads_to_si_with_its_conditions_series_and_uncertainties() {
+        let p = fixture("ok");
+        let s = RecordingSet::read(&p).unwrap();
+        assert_eq!(s.cuts.len(), 2);
+        let c1 = &s.cuts[0];
+        assert_eq!(c1.unknown, vec!["depth_of_cut".to_string()]);
+        assert_eq!(c1.conditions["cutting_speed"], 10.0);
+        assert_eq!(c1.labels["removal_mode"], "ductile");
+        let fn1 = c1.observables["peak_normal_force"];
+        assert!((fn1.value - 0.129).abs() < 1e-12 && (fn1.sigma.unwrap() - 0.005).abs() < 1e-12);
+        assert!((c1.observables["peak_cutting_force"].value - 0.071).abs() < 1e-12);
+        assert!((c1.observables["residual_depth"].value - 0.55e-6).abs() < 1e-15);
+        let c2 = &s.cuts[1];
+        assert!(c2.unknown.is_empty());
+        assert!((c2.conditions["depth_of_cut"] - 1.5e-6).abs() < 1e-15);
+        let (t, ch) = c2.series.as_ref().unwrap();
+        assert_eq!(t, &vec![0.0, 0.5e-3, 1.0e-3]);
+        assert!((ch["normal_force"][2] - 0.41).abs() < 1e-12);
+        let text = s.describe();
+        assert!(
+            text.contains("depth_of_cut = unknown") && text.contains("0.1290 N"),
+            "{text}"
+        );
+        // Round trip: the manifest written back reads to the same set.
+        let back = toml::to_string(&s.manifest).unwrap();
+        let p2 = write(p.parent().unwrap(), "again.toml", &back);
+        assert_eq!(RecordingSet::read(&p2).unwrap().cuts, s.cuts);
+    }
+
+    #[test]
+    fn every_mistake_names_file_line_and_field() {
+        let p = fixture("bad");
+        let dir = p.parent().unwrap().to_path_buf();
+        let cases: &[(&str, &str, &str, &str)] = &[
+            ("set.toml", "fn_mN", "fn_kN", "no column `fn_kN`"),
+            (
+                "set.toml",
+                "unit = \"mN\"",
+                "unit = \"mm\"",
+                "peak_normal_force is a force",
+            ),
+            (
+                "set.toml",
+                "\"10 m/s\"",
+                "\"10 furlongs\"",
+                "unknown unit `furlongs`",
+            ),
+            ("set.toml", "\"1.5 um\"", "1.5", "needs a unit"),
+            (
+                "set.toml",
+                "cutoff = 1000.0",
+                "cutoff = 9000.0",
+                "chain.amplifier.cutoff",
+            ),
+            (
+                "set.toml",
+                "quantity = \"normal_force\"",
+                "quantity = \"torque\"",
+                "allowed cutting_force",
+            ),
+            ("table.csv", "0.55", "NaN", "line 3, column `depth_um`"),
+            (
+                "table.csv",
+                "2,brittle",
+                "1,brittle",
+                "cut `1` appears twice",
+            ),
+            ("table.csv", "1.48\n", "1.48,7\n", "line 4: 6 cells"),
+            ("s2.txt", "1.0 -0.4", "0.5 -0.4", "times must increase"),
+        ];
+        for (target, from, to, expect) in cases {
+            let _ = fixture("bad");
+            let f = dir.join(target);
+            let text = std::fs::read_to_string(&f).unwrap();
+            assert!(text.contains(from), "{target} lacks {from}");
+            std::fs::write(&f, text.replacen(from, to, 1)).unwrap();
+            let e = RecordingSet::read(&p).unwrap_err();
+            assert!(e.contains(expect), "{target}: {from} -> {to}: {e}");
+        }
+    }
+}
