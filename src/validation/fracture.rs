@@ -50,6 +50,10 @@ law = "elastic"
 damage = {{ kind = "brittle", tensile_strength = {st}, fracture_toughness = {K_IC} }}
 [kinematics]
 end_time = 1.0
+[solver]
+# The silicon scratches' setting: XSPH smears the opening of a crack over its neighbours (with
+# 0.5 the damaged band is 3-6 spacings wide, and the load 12-22 % lower at 0.5-0.35 um).
+xsph = 0.0
 "#,
         st = tensile_strength(),
     );
