@@ -5,6 +5,7 @@
 #[cfg(feature = "workbench")]
 pub mod app;
 pub mod bench;
+pub mod diagnose;
 pub mod io;
 pub mod material;
 pub mod recording;

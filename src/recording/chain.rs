@@ -143,7 +143,7 @@ impl MeasurementChain {
             Reduction::Mean { start, end } if !(start >= 0.0 && end > start) => Err(format!(
                 "{at}.reduction: mean over [{start}, {end}] s needs 0 <= start < end"
             )),
-            Reduction::SteadyMean { after } if !(after >= 0.0) => {
+            Reduction::SteadyMean { after } if after.is_nan() || after < 0.0 => {
                 Err(format!("{at}.reduction.after = {after} s: must be >= 0"))
             }
             _ => Ok(()),
@@ -185,7 +185,9 @@ impl MeasurementChain {
                 f.len()
             ));
         }
-        if t.windows(2).any(|w| !(w[1] > w[0])) {
+        if t.windows(2)
+            .any(|w| w[1].partial_cmp(&w[0]) != Some(std::cmp::Ordering::Greater))
+        {
             return Err("the history's times must increase".into());
         }
         let dt = 1.0 / self.sampling_rate;

@@ -133,6 +133,9 @@ pub struct Measured {
     pub sigma: Option<f64>,
 }
 
+/// A force time series: time (s) and the channels (N) by quantity.
+pub type ForceSeries = (Vec<f64>, BTreeMap<String, Vec<f64>>);
+
 /// One cut, read and converted to SI.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Cut {
@@ -144,7 +147,7 @@ pub struct Cut {
     pub unknown: Vec<String>,
     pub observables: BTreeMap<String, Measured>,
     /// Time (s) and channels (N) by quantity.
-    pub series: Option<(Vec<f64>, BTreeMap<String, Vec<f64>>)>,
+    pub series: Option<ForceSeries>,
 }
 
 /// A whole set, read and checked.
@@ -562,11 +565,7 @@ pub fn with_unit(name: &str, v: f64) -> String {
     }
 }
 
-fn read_series(
-    at: &str,
-    dir: &Path,
-    s: &Series,
-) -> Result<(Vec<f64>, BTreeMap<String, Vec<f64>>), String> {
+fn read_series(at: &str, dir: &Path, s: &Series) -> Result<ForceSeries, String> {
     let t = Table::read(&dir.join(&s.file))?;
     let ft = unit_of(
         &format!("{at}.series.time_unit"),
