@@ -128,6 +128,26 @@ enum Command {
         #[command(subcommand)]
         action: RecordingCommand,
     },
+    /// Compare a simulated recording set with a measured one and locate the mismatch
+    /// (standardised residuals, noise from the data, Benjamini-Hochberg; docs/recordings.md).
+    Compare {
+        /// The measured set's manifest.
+        #[arg(long)]
+        recording: PathBuf,
+        /// A set of simulated values in the same format (cuts by id, or --along).
+        #[arg(long)]
+        simulated: PathBuf,
+        /// Compare along a condition or a measured observable (e.g. residual_depth) by
+        /// interpolating the simulated values; default: match cuts by id.
+        #[arg(long)]
+        along: Option<String>,
+        /// False discovery rate over all the tests.
+        #[arg(long, default_value_t = 0.05)]
+        fdr: f64,
+        /// Write the tests and the located mismatch as JSON here.
+        #[arg(long)]
+        json: Option<PathBuf>,
+    },
     /// Run a validation case and print measured against expected (see docs/validation.md).
     Validate {
         /// Case name, or "all" (every verification case): wave, plate, momentum, rings,
@@ -439,6 +459,19 @@ fn main() -> ExitCode {
             }
         },
         Some(Command::Grain { action }) => finish(grain(action)),
+        Some(Command::Compare {
+            recording,
+            simulated,
+            along,
+            fdr,
+            json,
+        }) => finish(compare(
+            &recording,
+            &simulated,
+            along.as_deref(),
+            fdr,
+            json.as_deref(),
+        )),
         Some(Command::Recording {
             action: RecordingCommand::Check { manifest },
         }) => finish(
@@ -607,6 +640,62 @@ fn workbench(
 #[cfg(not(feature = "workbench"))]
 fn bench_ui(_: &str, _: u32, _: &str) -> Result<(), String> {
     Err(NO_WORKBENCH.into())
+}
+
+fn compare(
+    recording: &std::path::Path,
+    simulated: &std::path::Path,
+    along: Option<&str>,
+    fdr: f64,
+    json: Option<&std::path::Path>,
+) -> Result<(), String> {
+    use swarf::diagnose::compare;
+    use swarf::recording::set::{with_unit, RecordingSet};
+    if !(fdr > 0.0 && fdr < 1.0) {
+        return Err(format!("--fdr {fdr}: allowed (0, 1)"));
+    }
+    let m = RecordingSet::read(recording)?;
+    let s = RecordingSet::read(simulated)?;
+    let (pairs, outside) = compare::pairs_between(&m, &s, along)?;
+    let axis = along.unwrap_or("condition");
+    let unit = if axis.contains("depth") { "um" } else { "" };
+    let scaled: Vec<compare::Pair> = pairs
+        .iter()
+        .cloned()
+        .map(|mut p| {
+            if unit == "um" {
+                p.condition *= 1e6;
+            }
+            p
+        })
+        .collect();
+    let l = compare::locate(&scaled, fdr, axis, unit);
+    println!(
+        "{} pairs ({} cuts outside the simulated range left out)",
+        pairs.len(),
+        outside
+    );
+    println!("| observable | noise | from | cuts | mean residual | mean relative | flagged cuts |");
+    println!("|---|---|---|---|---|---|---|");
+    for o in &l.observables {
+        println!(
+            "| {} | {} | {:?} | {} | {:+.2} sigma | {:+.1} % | {} |",
+            o.observable,
+            with_unit(&o.observable, o.noise),
+            o.noise_source,
+            o.cuts,
+            o.mean_z,
+            100.0 * o.mean_relative,
+            o.flagged.join(" ")
+        );
+    }
+    println!("{}", l.sentence);
+    if let Some(j) = json {
+        let text = serde_json::to_string_pretty(&l).map_err(|e| e.to_string())?;
+        swarf::io::RunDir::write_atomic(j, text.as_bytes())
+            .map_err(|e| format!("{}: cannot write: {e}", j.display()))?;
+    }
+    Ok(())
 }
 
 fn finish(r: Result<(), String>) -> ExitCode {

@@ -775,3 +775,110 @@ fn recording_check_prints_the_seed_sets_and_refuses_a_broken_one() {
     let o = swarf(&["recording", "check", "recording.toml"], &d);
     assert_clean_failure(&o, &["table1.csv", "line 19", "normal_force_N", "`n/a`"]);
 }
+
+/// `swarf compare` on sets where the answer is known: a simulated set with an offset planted in
+/// the normal force at the deep cuts only is located there; one that differs by noise alone is
+/// within the noise; the JSON is written.
+#[test]
+fn compare_locates_a_planted_offset_and_passes_noise() {
+    let d = scratch("compare");
+    let manifest = |file: &str| {
+        format!(
+            "name = \"{file}\"\n[chain]\nsampling_rate = 10000.0\nreduction = {{ kind = \"peak\" }}\n\
+             [reduced]\nfile = \"{file}.csv\"\ncut_column = \"cut\"\n\
+             conditions = [{{ name = \"depth_of_cut\", column = \"doc_um\", unit = \"um\" }}]\n\
+             observables = [{{ name = \"peak_normal_force\", column = \"fn\", unit = \"N\" }},\n\
+             {{ name = \"peak_cutting_force\", column = \"fc\", unit = \"N\" }}]\n"
+        )
+    };
+    let mut seed = 7u64;
+    let mut noise = || {
+        let mut s = 0.0;
+        for _ in 0..12 {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            s += (seed >> 11) as f64 / (1u64 << 53) as f64;
+        }
+        s - 6.0
+    };
+    let (mut meas, mut planted, mut same) = (String::new(), String::new(), String::new());
+    for t in [&mut meas, &mut planted, &mut same] {
+        t.push_str("cut,doc_um,fn,fc\n");
+    }
+    for i in 0..20 {
+        let doc = 0.2 + 0.1 * i as f64;
+        let (fn_, fc) = (0.3 * doc, 0.1 * doc);
+        meas.push_str(&format!(
+            "{i},{doc},{},{}\n",
+            fn_ + 0.01 * noise(),
+            fc + 0.01 * noise()
+        ));
+        let extra = if doc > 1.5 { 0.08 } else { 0.0 };
+        planted.push_str(&format!("{i},{doc},{},{fc}\n", fn_ + extra));
+        same.push_str(&format!("{i},{doc},{fn_},{fc}\n"));
+    }
+    for (name, text) in [("meas", &meas), ("planted", &planted), ("same", &same)] {
+        std::fs::write(d.join(format!("{name}.csv")), text).unwrap();
+        std::fs::write(d.join(format!("{name}.toml")), manifest(name)).unwrap();
+    }
+    let o = swarf(
+        &[
+            "compare",
+            "--recording",
+            "meas.toml",
+            "--simulated",
+            "planted.toml",
+            "--along",
+            "depth_of_cut",
+            "--json",
+            "c.json",
+        ],
+        &d,
+    );
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        out.contains("peak_normal_force is simulated higher"),
+        "{out}"
+    );
+    assert!(
+        out.contains("peak_cutting_force is within the noise"),
+        "{out}"
+    );
+    let json = std::fs::read_to_string(d.join("c.json")).unwrap();
+    assert!(
+        json.contains("\"sentence\"") && json.contains("\"false_discovery_rate\""),
+        "{json}"
+    );
+    let o = swarf(
+        &[
+            "compare",
+            "--recording",
+            "meas.toml",
+            "--simulated",
+            "same.toml",
+        ],
+        &d,
+    );
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        out.contains("peak_normal_force is within the noise"),
+        "{out}"
+    );
+    assert!(
+        out.contains("peak_cutting_force is within the noise"),
+        "{out}"
+    );
+    let o = swarf(
+        &[
+            "compare",
+            "--recording",
+            "meas.toml",
+            "--simulated",
+            "nope.toml",
+        ],
+        &d,
+    );
+    assert_clean_failure(&o, &["nope.toml"]);
+}
