@@ -79,6 +79,7 @@ impl CpuSolver {
                         let fragment = failed && brittle.is_none();
                         let ge = grad_e[i];
                         let (g, k) = mat.moduli(t0);
+                        let rref = mat.reference_density(t0);
                         let rate = (2.0 / 3.0 * ddot(&dev, &dev)).sqrt();
                         *sr = rate;
                         let s_old = *s;
@@ -123,7 +124,6 @@ impl CpuSolver {
                             let young = 9.0 * k * g / (3.0 * k + g);
                             let st = b.strains(young, mat.poisson);
                             let m_mod = k + 4.0 / 3.0 * g;
-                            let rref = mat.reference_density(t0);
                             let p_eff = mat.eos.pressure(*rho, rref, k, *e);
                             let sig_eff = s_new - DMat3::IDENTITY * p_eff;
                             let e1 = crate::material::max_principal(&sig_eff) / m_mod;
@@ -151,7 +151,7 @@ impl CpuSolver {
                         let sigma_mid = (s_old + s_new) * 0.5 - DMat3::IDENTITY * *pr;
                         let d_energy = (ge + ge.transpose()) * 0.5;
                         *e += dt * (ddot(&sigma_mid, &d_energy) / *rho + visc[i]);
-                        let mut p_new = mat.eos.pressure(*rho, mat.reference_density(t0), k, *e);
+                        let mut p_new = mat.eos.pressure(*rho, rref, k, *e);
                         if brittle.is_some() {
                             p_new = BrittleFracture::nominal_pressure(*dmg, p_new);
                         } else if !failed && mat.damage.is_active() {
