@@ -321,6 +321,116 @@ fn describe(s: &ObservableSummary, condition: &str, unit: &str) -> String {
     t
 }
 
+/// A cut's value of `axis`: a numeric condition, or else a measured observable.
+fn axis_value(c: &crate::recording::set::Cut, axis: &str) -> Option<f64> {
+    c.conditions
+        .get(axis)
+        .copied()
+        .or_else(|| c.observables.get(axis).map(|m| m.value))
+}
+
+/// Pairs of simulated and measured observables. Without `along`, cuts are matched by id (the
+/// simulated set made at the measured cuts' conditions). With `along` (a condition, or a
+/// measured observable when a condition is unknown, e.g. forces against residual depth as seed
+/// 001's Fig. 13), each simulated observable is interpolated linearly in the axis at each
+/// measured cut's axis value; cuts outside the simulated range are left out and counted.
+pub fn pairs_between(
+    measured: &crate::recording::set::RecordingSet,
+    simulated: &crate::recording::set::RecordingSet,
+    along: Option<&str>,
+) -> Result<(Vec<Pair>, usize), String> {
+    let mut out = Vec::new();
+    let mut outside = 0;
+    let names: Vec<String> = measured
+        .cuts
+        .iter()
+        .flat_map(|c| c.observables.keys().cloned())
+        .filter(|k| Some(k.as_str()) != along)
+        .collect::<std::collections::BTreeSet<_>>()
+        .into_iter()
+        .collect();
+    let shared: Vec<&String> = names
+        .iter()
+        .filter(|n| {
+            simulated
+                .cuts
+                .iter()
+                .any(|c| c.observables.contains_key(*n))
+        })
+        .collect();
+    if shared.is_empty() {
+        return Err(format!(
+            "the simulated set {} has none of the measured observables ({})",
+            simulated.path.display(),
+            names.join(", ")
+        ));
+    }
+    for m in &measured.cuts {
+        for obs in &shared {
+            let Some(meas) = m.observables.get(*obs) else {
+                continue;
+            };
+            let (sim, x) = match along {
+                None => {
+                    let Some(s) = simulated.cuts.iter().find(|c| c.id == m.id) else {
+                        return Err(format!(
+                            "cut `{}` of {} has no simulated cut of that id in {} (or compare --along a condition)",
+                            m.id,
+                            measured.path.display(),
+                            simulated.path.display()
+                        ));
+                    };
+                    let Some(v) = s.observables.get(*obs) else {
+                        continue;
+                    };
+                    (
+                        v.value,
+                        m.conditions.values().next().copied().unwrap_or(0.0),
+                    )
+                }
+                Some(axis) => {
+                    let Some(x) = axis_value(m, axis) else {
+                        return Err(format!(
+                            "cut `{}` of {} has no condition or observable `{axis}` to compare along",
+                            m.id,
+                            measured.path.display()
+                        ));
+                    };
+                    let mut pts: Vec<(f64, f64)> = simulated
+                        .cuts
+                        .iter()
+                        .filter_map(|c| {
+                            Some((axis_value(c, axis)?, c.observables.get(*obs)?.value))
+                        })
+                        .collect();
+                    pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+                    if pts.len() < 2 || x < pts[0].0 || x > pts[pts.len() - 1].0 {
+                        outside += 1;
+                        continue;
+                    }
+                    let k = pts.windows(2).position(|w| x <= w[1].0).unwrap_or(0);
+                    let (a, b) = (pts[k], pts[k + 1]);
+                    let w = if b.0 > a.0 {
+                        (x - a.0) / (b.0 - a.0)
+                    } else {
+                        0.5
+                    };
+                    (a.1 + w * (b.1 - a.1), x)
+                }
+            };
+            out.push(Pair {
+                cut: m.id.clone(),
+                observable: obs.to_string(),
+                condition: x,
+                simulated: sim,
+                measured: meas.value,
+                stated_sigma: meas.sigma,
+            });
+        }
+    }
+    Ok((out, outside))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -465,114 +575,4 @@ mod tests {
         let y = [0.0, 2.0, 5.0, 7.0];
         assert!((replicate_scatter(&x, &y).unwrap() - 2.0f64.sqrt()).abs() < 1e-12);
     }
-}
-
-/// A cut's value of `axis`: a numeric condition, or else a measured observable.
-fn axis_value(c: &crate::recording::set::Cut, axis: &str) -> Option<f64> {
-    c.conditions
-        .get(axis)
-        .copied()
-        .or_else(|| c.observables.get(axis).map(|m| m.value))
-}
-
-/// Pairs of simulated and measured observables. Without `along`, cuts are matched by id (the
-/// simulated set made at the measured cuts' conditions). With `along` (a condition, or a
-/// measured observable when a condition is unknown, e.g. forces against residual depth as seed
-/// 001's Fig. 13), each simulated observable is interpolated linearly in the axis at each
-/// measured cut's axis value; cuts outside the simulated range are left out and counted.
-pub fn pairs_between(
-    measured: &crate::recording::set::RecordingSet,
-    simulated: &crate::recording::set::RecordingSet,
-    along: Option<&str>,
-) -> Result<(Vec<Pair>, usize), String> {
-    let mut out = Vec::new();
-    let mut outside = 0;
-    let names: Vec<String> = measured
-        .cuts
-        .iter()
-        .flat_map(|c| c.observables.keys().cloned())
-        .filter(|k| Some(k.as_str()) != along)
-        .collect::<std::collections::BTreeSet<_>>()
-        .into_iter()
-        .collect();
-    let shared: Vec<&String> = names
-        .iter()
-        .filter(|n| {
-            simulated
-                .cuts
-                .iter()
-                .any(|c| c.observables.contains_key(*n))
-        })
-        .collect();
-    if shared.is_empty() {
-        return Err(format!(
-            "the simulated set {} has none of the measured observables ({})",
-            simulated.path.display(),
-            names.join(", ")
-        ));
-    }
-    for m in &measured.cuts {
-        for obs in &shared {
-            let Some(meas) = m.observables.get(*obs) else {
-                continue;
-            };
-            let (sim, x) = match along {
-                None => {
-                    let Some(s) = simulated.cuts.iter().find(|c| c.id == m.id) else {
-                        return Err(format!(
-                            "cut `{}` of {} has no simulated cut of that id in {} (or compare --along a condition)",
-                            m.id,
-                            measured.path.display(),
-                            simulated.path.display()
-                        ));
-                    };
-                    let Some(v) = s.observables.get(*obs) else {
-                        continue;
-                    };
-                    (
-                        v.value,
-                        m.conditions.values().next().copied().unwrap_or(0.0),
-                    )
-                }
-                Some(axis) => {
-                    let Some(x) = axis_value(m, axis) else {
-                        return Err(format!(
-                            "cut `{}` of {} has no condition or observable `{axis}` to compare along",
-                            m.id,
-                            measured.path.display()
-                        ));
-                    };
-                    let mut pts: Vec<(f64, f64)> = simulated
-                        .cuts
-                        .iter()
-                        .filter_map(|c| {
-                            Some((axis_value(c, axis)?, c.observables.get(*obs)?.value))
-                        })
-                        .collect();
-                    pts.sort_by(|a, b| a.0.total_cmp(&b.0));
-                    if pts.len() < 2 || x < pts[0].0 || x > pts[pts.len() - 1].0 {
-                        outside += 1;
-                        continue;
-                    }
-                    let k = pts.windows(2).position(|w| x <= w[1].0).unwrap_or(0);
-                    let (a, b) = (pts[k], pts[k + 1]);
-                    let w = if b.0 > a.0 {
-                        (x - a.0) / (b.0 - a.0)
-                    } else {
-                        0.5
-                    };
-                    (a.1 + w * (b.1 - a.1), x)
-                }
-            };
-            out.push(Pair {
-                cut: m.id.clone(),
-                observable: obs.to_string(),
-                condition: x,
-                simulated: sim,
-                measured: meas.value,
-                stated_sigma: meas.sigma,
-            });
-        }
-    }
-    Ok((out, outside))
 }
