@@ -82,7 +82,15 @@ pub fn machine() -> String {
 }
 
 /// Run the benchmark cases named by `sizes` (small, medium, large, all).
-pub fn run(sizes: &str, steps: u64, threads: usize) -> Result<(), String> {
+/// With `profile`, each case is followed by its wall time split by pass (ms per step and share).
+/// `sets` are scenario overrides (KEY=VALUE) applied after the bench's own.
+pub fn run(
+    sizes: &str,
+    steps: u64,
+    threads: usize,
+    profile: bool,
+    sets: &[String],
+) -> Result<(), String> {
     let wanted: Vec<&str> = match sizes {
         "all" => vec!["small", "medium", "large"],
         s => s.split(',').map(str::trim).collect(),
@@ -115,7 +123,7 @@ pub fn run(sizes: &str, steps: u64, threads: usize) -> Result<(), String> {
         ];
         // The silk cut at the bench size, h/dx = 1.55 in plane strain (28 lattice neighbours).
         let h = if three { 1.3 } else { 1.55 };
-        let overrides = vec![
+        let mut overrides = vec![
             format!("workpiece.dimension=\"{}\"", case.dimension),
             format!("workpiece.size=[{}, {}, {}]", size3[0], size3[1], size3[2]),
             format!("workpiece.spacing={dx}"),
@@ -124,6 +132,7 @@ pub fn run(sizes: &str, steps: u64, threads: usize) -> Result<(), String> {
             format!("solver.threads={threads}"),
             "kinematics.start_gap=0.0".into(),
         ];
+        overrides.extend(sets.iter().cloned());
         let loaded = scenario::load("silk-orthogonal", &overrides).map_err(|e| e.to_string())?;
         let (p, m) = build(&loaded.scenario, &loaded.base_dir).map_err(|e| e.to_string())?;
         let mut solver = CpuSolver::new(m, p);
@@ -132,6 +141,7 @@ pub fn run(sizes: &str, steps: u64, threads: usize) -> Result<(), String> {
             solver.step().map_err(|e| e.to_string())?;
         }
         let n = solver.particles.len();
+        solver.times.reset();
         let start = Instant::now();
         for _ in 0..steps {
             solver.step().map_err(|e| e.to_string())?;
@@ -144,6 +154,20 @@ pub fn run(sizes: &str, steps: u64, threads: usize) -> Result<(), String> {
             solver.backend_name(),
             n as f64 * steps as f64 / wall
         );
+        if profile {
+            let split = solver.times.seconds();
+            let parts: Vec<String> = split
+                .iter()
+                .map(|(name, t)| {
+                    format!(
+                        "{name} {:.3} ms ({:.0} %)",
+                        1e3 * t / steps as f64,
+                        100.0 * t / wall
+                    )
+                })
+                .collect();
+            println!("  per step: {}", parts.join(", "));
+        }
     }
     Ok(())
 }

@@ -59,6 +59,12 @@ enum Command {
         /// Benchmark the GPU back end instead (about 10k, 100k and 1M particles).
         #[arg(long)]
         gpu: bool,
+        /// Print each CPU case's wall time split by pass (neighbours, forces, update, ...).
+        #[arg(long)]
+        profile: bool,
+        /// Scenario overrides for the CPU cases (e.g. solver.artificial_stress=0).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
         /// Benchmark the workbench UI instead: frames per second of the whole window, headless,
         /// while the default scenario plays.
         #[arg(long)]
@@ -413,6 +419,8 @@ fn main() -> ExitCode {
             steps,
             threads,
             gpu,
+            profile,
+            set,
             ui,
             frames,
             size,
@@ -421,7 +429,7 @@ fn main() -> ExitCode {
         } else if gpu {
             swarf::bench::run_gpu(&sizes, steps)
         } else {
-            swarf::bench::run(&sizes, steps, threads)
+            swarf::bench::run(&sizes, steps, threads, profile, &set)
         } {
             Ok(()) => ExitCode::SUCCESS,
             Err(e) => {

@@ -57,6 +57,38 @@ impl Kernel {
         }
     }
 
+    /// W and (dW/dr)/r at squared distance r2, for the pair loop: grad_i W = x_ij (dW/dr)/r
+    /// needs no division by r (none at all for Wendland and the cubic spline's inner part).
+    /// Zero beyond the support; at r = 0 the gradient is zero.
+    #[inline(always)]
+    pub fn eval_r2(&self, r2: f64) -> (f64, f64) {
+        let inv_h = 1.0 / self.h;
+        let q = r2.sqrt() * inv_h;
+        if q >= 2.0 {
+            return (0.0, 0.0);
+        }
+        let n = self.norm;
+        let n_h2 = n * inv_h * inv_h;
+        match self.kind {
+            KernelKind::CubicSpline => {
+                if q < 1.0 {
+                    (
+                        n * (1.0 - 1.5 * q * q + 0.75 * q * q * q),
+                        n_h2 * (-3.0 + 2.25 * q),
+                    )
+                } else {
+                    let t = 2.0 - q;
+                    (n * 0.25 * t * t * t, -n_h2 * 0.75 * t * t / q)
+                }
+            }
+            KernelKind::Wendland => {
+                let t = 1.0 - 0.5 * q;
+                let t3 = t * t * t;
+                (n * t3 * t * (2.0 * q + 1.0), -n_h2 * 5.0 * t3)
+            }
+        }
+    }
+
     pub fn w(&self, r: f64) -> f64 {
         self.eval(r).0
     }
@@ -110,6 +142,12 @@ mod tests {
                     let fd = (k.w(r + e) - k.w(r - e)) / (2.0 * e);
                     assert!(
                         (fd - k.eval(r).1).abs() < 1e-5 * k.eval(0.0).0,
+                        "{kind:?} {r}"
+                    );
+                    let (w, dw_r) = k.eval_r2(r * r);
+                    assert!((w - k.w(r)).abs() < 1e-14 * k.eval(0.0).0, "{kind:?} {r}");
+                    assert!(
+                        (dw_r * r - k.eval(r).1).abs() < 1e-12 * k.eval(0.0).0,
                         "{kind:?} {r}"
                     );
                 }

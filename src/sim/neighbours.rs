@@ -1,8 +1,14 @@
-//! Cell-list neighbour search (Hockney & Eastwood 1988) with cached kernel values.
+//! Neighbour search: a cell list (Hockney & Eastwood 1988) builds a Verlet list of candidates
+//! within the support plus a skin (Verlet 1967); each step filters it to the pairs inside the
+//! support and caches W and grad_i W per pair. The candidate list is rebuilt when a particle
+//! has moved more than half the skin since it was built, or when asked (after a re-sort).
 
 use super::kernel::Kernel;
-use glam::DVec3;
+use glam::{DVec3, IVec3};
 use rayon::prelude::*;
+
+/// Skin of the Verlet list as a fraction of the smoothing length.
+pub const SKIN_OVER_H: f64 = 0.2;
 
 /// Neighbour lists in fixed-stride slots, with W and grad_i W cached per pair.
 #[derive(Debug, Default, Clone)]
@@ -13,8 +19,14 @@ pub struct Neighbours {
     pub w: Vec<f64>,
     /// grad_i W(x_i - x_j)
     pub grad: Vec<DVec3>,
-    /// Particle indices in cell order, from the last build (for re-sorting).
-    pub cell_order: Vec<u32>,
+    /// Verlet candidates (within support + skin at `x_built`), fixed stride.
+    cand_stride: usize,
+    cand_count: Vec<u32>,
+    cand: Vec<u32>,
+    /// Positions the candidates were built at; empty when they must be rebuilt.
+    x_built: Vec<DVec3>,
+    /// Candidate builds since creation (for tests and reports).
+    pub rebuilds: u64,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -27,57 +39,129 @@ pub enum NeighbourError {
 
 const MAX_STRIDE: usize = 1024;
 
-impl Neighbours {
-    pub fn neighbours_of(&self, i: usize) -> std::ops::Range<usize> {
-        let base = i * self.stride;
-        base..base + self.count[i] as usize
-    }
+/// Particles binned in cubic cells (a counting sort): `sorted[start[c]..start[c + 1]]` are
+/// the particles of linear cell c, x fastest.
+struct CellGrid {
+    lo: DVec3,
+    cell: f64,
+    dims: IVec3,
+    three: bool,
+    start: Vec<u32>,
+    sorted: Vec<u32>,
+}
 
-    /// Rebuild for positions `x` with kernel `k`. `dim` 2 ignores z.
-    pub fn build(&mut self, x: &[DVec3], k: &Kernel) -> Result<(), NeighbourError> {
+impl CellGrid {
+    fn new(x: &[DVec3], cell: f64, three: bool) -> Result<Self, NeighbourError> {
         let n = x.len();
-        let cell = k.support();
-        let three = k.dim == 3;
         let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
         for p in x {
             lo = lo.min(*p);
             hi = hi.max(*p);
         }
         if n == 0 {
-            return Ok(());
+            lo = DVec3::ZERO;
+            hi = DVec3::ZERO;
         }
-        let dims = ((hi - lo) / cell).floor().as_ivec3() + glam::IVec3::ONE;
+        let dims = ((hi - lo) / cell).floor().as_ivec3() + IVec3::ONE;
         let dims = if three { dims } else { dims.with_z(1) };
         let total = dims.x as usize * dims.y as usize * dims.z as usize;
         if total > 8 * n + 1_000_000 {
             return Err(NeighbourError::DomainTooLarge(total));
         }
-        let cell_of = |p: DVec3| -> glam::IVec3 {
-            let c = ((p - lo) / cell).floor().as_ivec3();
-            if three {
-                c
-            } else {
-                c.with_z(0)
-            }
+        let mut g = CellGrid {
+            lo,
+            cell,
+            dims,
+            three,
+            start: vec![0u32; total + 1],
+            sorted: vec![0u32; n],
         };
-        let lin = |c: glam::IVec3| (c.x + dims.x * (c.y + dims.y * c.z)) as usize;
-        // Counting sort of particles by cell.
-        let cells: Vec<u32> = x.par_iter().map(|p| lin(cell_of(*p)) as u32).collect();
-        let mut start = vec![0u32; total + 1];
+        let cells: Vec<u32> = x.par_iter().map(|p| g.lin(g.cell_of(*p)) as u32).collect();
         for &c in &cells {
-            start[c as usize + 1] += 1;
+            g.start[c as usize + 1] += 1;
         }
         for c in 0..total {
-            start[c + 1] += start[c];
+            g.start[c + 1] += g.start[c];
         }
-        let mut fill = start.clone();
-        let mut sorted = vec![0u32; n];
+        let mut fill = g.start.clone();
         for (i, &c) in cells.iter().enumerate() {
-            sorted[fill[c as usize] as usize] = i as u32;
+            g.sorted[fill[c as usize] as usize] = i as u32;
             fill[c as usize] += 1;
         }
-        let support2 = cell * cell;
-        let zr = if three { -1..=1 } else { 0..=0 };
+        Ok(g)
+    }
+
+    fn cell_of(&self, p: DVec3) -> IVec3 {
+        let c = ((p - self.lo) / self.cell).floor().as_ivec3();
+        if self.three {
+            c
+        } else {
+            c.with_z(0)
+        }
+    }
+
+    fn lin(&self, c: IVec3) -> usize {
+        (c.x + self.dims.x * (c.y + self.dims.y * c.z)) as usize
+    }
+
+    /// Calls `f(j)` for every particle in the 3 x 3 (x 3) cells around `p`, row by row: the
+    /// three cells of a row are one contiguous run of `sorted`.
+    #[inline(always)]
+    fn for_each_near(&self, p: DVec3, mut f: impl FnMut(u32) -> bool) {
+        let c = self.cell_of(p);
+        let d = self.dims;
+        let (x0, x1) = ((c.x - 1).max(0), (c.x + 1).min(d.x - 1));
+        let zr = if self.three { -1..=1 } else { 0..=0 };
+        for dz in zr {
+            let cz = c.z + dz;
+            if cz < 0 || cz >= d.z {
+                continue;
+            }
+            for dy in -1..=1 {
+                let cy = c.y + dy;
+                if cy < 0 || cy >= d.y {
+                    continue;
+                }
+                let row = self.lin(IVec3::new(0, cy, cz));
+                let run = self.start[row + x0 as usize] as usize
+                    ..self.start[row + x1 as usize + 1] as usize;
+                for &j in &self.sorted[run] {
+                    if !f(j) {
+                        return;
+                    }
+                }
+            }
+        }
+    }
+}
+
+impl Neighbours {
+    pub fn neighbours_of(&self, i: usize) -> std::ops::Range<usize> {
+        let base = i * self.stride;
+        base..base + self.count[i] as usize
+    }
+
+    /// The particles in cell order (x fastest) with cells of the kernel's support, for
+    /// re-sorting the particle arrays; the candidate list is invalidated (the indices change).
+    pub fn cell_order(&mut self, x: &[DVec3], k: &Kernel) -> Result<Vec<u32>, NeighbourError> {
+        self.x_built.clear();
+        Ok(CellGrid::new(x, k.support(), k.dim == 3)?.sorted)
+    }
+
+    /// Forget the candidate list (particles were re-ordered or moved by hand).
+    pub fn invalidate(&mut self) {
+        self.x_built.clear();
+    }
+
+    /// Pairs within the support at positions `x`, with W and grad_i W. `dim` 2 ignores z.
+    pub fn build(&mut self, x: &[DVec3], k: &Kernel) -> Result<(), NeighbourError> {
+        let n = x.len();
+        let skin = SKIN_OVER_H * k.h;
+        if self.x_built.len() != n || self.moved_more_than(x, 0.5 * skin) {
+            self.build_candidates(x, k.support() + skin, k.dim == 3)?;
+        }
+        let support2 = k.support() * k.support();
+        let three = k.dim == 3;
         loop {
             let stride = self.stride.max(if three { 96 } else { 40 });
             self.stride = stride;
@@ -86,6 +170,7 @@ impl Neighbours {
             self.w.resize(n * stride, 0.0);
             self.grad.resize(n * stride, DVec3::ZERO);
             let overflow = std::sync::atomic::AtomicBool::new(false);
+            let (cand, cand_count, cs) = (&self.cand, &self.cand_count, self.cand_stride);
             self.count
                 .par_iter_mut()
                 .zip(self.j.par_chunks_mut(stride))
@@ -94,47 +179,78 @@ impl Neighbours {
                 .enumerate()
                 .for_each(|(i, (((cnt, js), ws), gs))| {
                     let xi = x[i];
-                    let c = cell_of(xi);
                     let mut m = 0usize;
-                    for dz in zr.clone() {
-                        for dy in -1..=1 {
-                            for dx in -1..=1 {
-                                let cc = c + glam::IVec3::new(dx, dy, dz);
-                                if cc.x < 0
-                                    || cc.y < 0
-                                    || cc.z < 0
-                                    || cc.x >= dims.x
-                                    || cc.y >= dims.y
-                                    || cc.z >= dims.z
-                                {
-                                    continue;
-                                }
-                                let l = lin(cc);
-                                for &jj in &sorted[start[l] as usize..start[l + 1] as usize] {
-                                    let j = jj as usize;
-                                    if j == i {
-                                        continue;
-                                    }
-                                    let d = xi - x[j];
-                                    let r2 = d.length_squared();
-                                    if r2 >= support2 {
-                                        continue;
-                                    }
-                                    if m == stride {
-                                        overflow.store(true, std::sync::atomic::Ordering::Relaxed);
-                                        *cnt = m as u32;
-                                        return;
-                                    }
-                                    let r = r2.sqrt();
-                                    let (w, dw) = k.eval(r);
-                                    js[m] = jj;
-                                    ws[m] = w;
-                                    gs[m] = if r > 0.0 { d * (dw / r) } else { DVec3::ZERO };
-                                    m += 1;
-                                }
-                            }
+                    for &jj in &cand[i * cs..i * cs + cand_count[i] as usize] {
+                        let d = xi - x[jj as usize];
+                        let r2 = d.length_squared();
+                        if r2 >= support2 {
+                            continue;
                         }
+                        if m == stride {
+                            overflow.store(true, std::sync::atomic::Ordering::Relaxed);
+                            break;
+                        }
+                        let (w, dw_r) = k.eval_r2(r2);
+                        js[m] = jj;
+                        ws[m] = w;
+                        gs[m] = d * dw_r;
+                        m += 1;
                     }
+                    *cnt = m as u32;
+                });
+            if !overflow.load(std::sync::atomic::Ordering::Relaxed) {
+                return Ok(());
+            }
+            if stride * 2 > MAX_STRIDE {
+                return Err(NeighbourError::TooMany(stride));
+            }
+            self.stride = stride * 2;
+        }
+    }
+
+    fn moved_more_than(&self, x: &[DVec3], limit: f64) -> bool {
+        let l2 = limit * limit;
+        x.par_iter()
+            .zip(self.x_built.par_iter())
+            .any(|(a, b)| (*a - *b).length_squared() > l2 || !a.is_finite())
+    }
+
+    /// The Verlet list: every other particle within `reach` of each particle.
+    fn build_candidates(
+        &mut self,
+        x: &[DVec3],
+        reach: f64,
+        three: bool,
+    ) -> Result<(), NeighbourError> {
+        let n = x.len();
+        let grid = CellGrid::new(x, reach, three)?;
+        let reach2 = reach * reach;
+        loop {
+            let stride = self.cand_stride.max(if three { 128 } else { 48 });
+            self.cand_stride = stride;
+            self.cand_count.resize(n, 0);
+            self.cand.resize(n * stride, 0);
+            let overflow = std::sync::atomic::AtomicBool::new(false);
+            self.cand_count
+                .par_iter_mut()
+                .zip(self.cand.par_chunks_mut(stride))
+                .enumerate()
+                .for_each(|(i, (cnt, js))| {
+                    let xi = x[i];
+                    let mut m = 0usize;
+                    grid.for_each_near(xi, |jj| {
+                        let j = jj as usize;
+                        if j == i || (xi - x[j]).length_squared() >= reach2 {
+                            return true;
+                        }
+                        if m == stride {
+                            overflow.store(true, std::sync::atomic::Ordering::Relaxed);
+                            return false;
+                        }
+                        js[m] = jj;
+                        m += 1;
+                        true
+                    });
                     *cnt = m as u32;
                 });
             if !overflow.load(std::sync::atomic::Ordering::Relaxed) {
@@ -143,9 +259,11 @@ impl Neighbours {
             if stride * 2 > MAX_STRIDE {
                 return Err(NeighbourError::TooMany(stride));
             }
-            self.stride = stride * 2;
+            self.cand_stride = stride * 2;
         }
-        self.cell_order = sorted;
+        self.x_built.clear();
+        self.x_built.extend_from_slice(x);
+        self.rebuilds += 1;
         Ok(())
     }
 }

@@ -1,12 +1,40 @@
 //! Neighbour loops: correction matrices, artificial stress, momentum and energy rates,
 //! heat conduction, velocity gradient and XSPH.
 
+use super::space::{Plane, Solid, Space};
 use super::CpuSolver;
 use crate::scenario::Conduction;
+use crate::sim::eigen_sym;
 use crate::sim::particles::flags;
-use crate::sim::{eigen_sym, outer};
 use glam::{DMat3, DVec3};
 use rayon::prelude::*;
+
+/// x^n for a small non-negative integer n by repeated squaring, inline (`f64::powi` is a
+/// library call, and this is in the innermost pair loop).
+#[inline(always)]
+fn int_power(x: f64, n: i32) -> f64 {
+    let (mut base, mut e, mut out) = (x, n.unsigned_abs(), 1.0);
+    while e > 0 {
+        if e & 1 == 1 {
+            out *= base;
+        }
+        base *= base;
+        e >>= 1;
+    }
+    if n < 0 {
+        1.0 / out
+    } else {
+        out
+    }
+}
+
+/// V_j = m_j / rho_j, once per pass instead of once per pair.
+fn volumes(p: &crate::sim::Particles) -> Vec<f64> {
+    p.m.par_iter()
+        .zip(p.rho.par_iter())
+        .map(|(m, r)| m / r)
+        .collect()
+}
 
 impl CpuSolver {
     /// Randles & Libersky (1996) correction: M_i = sum_j V_j (x_j - x_i) ⊗ grad_i W_ij, stored inverted.
@@ -17,22 +45,28 @@ impl CpuSolver {
             self.minv.iter_mut().for_each(|m| *m = DMat3::IDENTITY);
             return;
         }
+        if self.model.dim == 2 {
+            self.correction_in::<Plane>();
+        } else {
+            self.correction_in::<Solid>();
+        }
+    }
+
+    fn correction_in<S: Space>(&mut self) {
         let p = &self.particles;
         let nb = &self.nb;
-        let two_d = self.model.dim == 2;
+        let xs: Vec<S::V> = p.x.par_iter().map(|x| S::v(*x)).collect();
+        let vol = volumes(p);
         self.minv.par_iter_mut().enumerate().for_each(|(i, out)| {
-            let mut m = DMat3::ZERO;
+            let mut m = S::ZERO_M;
+            let xi = xs[i];
             for k in nb.neighbours_of(i) {
                 let j = nb.j[k] as usize;
-                let vj = p.m[j] / p.rho[j];
-                m += outer((p.x[j] - p.x[i]) * vj, nb.grad[k]);
+                m += S::outer((xs[j] - xi) * vol[j], S::v(nb.grad[k]));
             }
-            if two_d {
-                m.z_axis.z = 1.0;
-            }
-            let det = m.determinant();
+            let det = S::det(&m);
             *out = if det.is_finite() && det > 1e-3 {
-                m.inverse()
+                S::to_m3(S::inverse(&m), 1.0)
             } else {
                 DMat3::IDENTITY
             };
@@ -73,6 +107,15 @@ impl CpuSolver {
         self.acc.resize(n, DVec3::ZERO);
         self.heat.resize(n, 0.0);
         self.visc_heat.resize(n, 0.0);
+        if self.model.dim == 2 {
+            self.forces_in::<Plane>();
+        } else {
+            self.forces_in::<Solid>();
+        }
+    }
+
+    fn forces_in<S: Space>(&mut self) {
+        let n = self.particles.len();
         let p = &self.particles;
         let nb = &self.nb;
         let art = &self.art;
@@ -91,8 +134,12 @@ impl CpuSolver {
         let n_exp = sv.artificial_stress_exponent;
         let n_int = (n_exp.fract() == 0.0).then_some(n_exp as i32);
         let use_art = sv.artificial_stress > 0.0;
+        let vol = volumes(p);
         let has_art: Vec<bool> = art.par_iter().map(|a| *a != DMat3::ZERO).collect();
-        let w_dp = self.w_dp;
+        let art: Vec<S::M> = art.par_iter().map(S::m).collect();
+        let xs: Vec<S::V> = p.x.par_iter().map(|x| S::v(*x)).collect();
+        let vs: Vec<S::V> = p.v.par_iter().map(|v| S::v(*v)).collect();
+        let inv_w_dp = 1.0 / self.w_dp;
         let pse = self.pse_factor;
         let sound: Vec<f64> = (0..n)
             .into_par_iter()
@@ -106,9 +153,9 @@ impl CpuSolver {
         } else {
             Vec::new()
         };
-        let sigma_over_rho2: Vec<DMat3> = (0..n)
+        let sigma_over_rho2: Vec<S::M> = (0..n)
             .into_par_iter()
-            .map(|i| p.stress(i) * (1.0 / (p.rho[i] * p.rho[i])))
+            .map(|i| S::m(&(p.stress(i) * (1.0 / (p.rho[i] * p.rho[i])))))
             .collect();
         self.acc
             .par_iter_mut()
@@ -116,45 +163,52 @@ impl CpuSolver {
             .zip(self.visc_heat.par_iter_mut())
             .enumerate()
             .for_each(|(i, ((acc, heat), vh))| {
-                let (xi, vi, ai) = (p.x[i], p.v[i], sigma_over_rho2[i]);
-                let mut a = DVec3::ZERO;
+                let (xi, vi, ai) = (xs[i], vs[i], sigma_over_rho2[i]);
+                let art_i = has_art[i];
+                // a_i = sum_j m_j (A_i + A_j + Pi_ij + R_ij f_ij) grad_i W_ij with A = sigma/rho^2:
+                // the A_i term is A_i (sum_j m_j grad_i W_ij), applied once after the loop.
+                let mut mg = S::ZERO_V;
+                let mut a = S::ZERO_V;
                 let mut de = 0.0;
                 let mut lap = 0.0;
                 for k in nb.neighbours_of(i) {
                     let j = nb.j[k] as usize;
-                    let g = nb.grad[k];
-                    let xij = xi - p.x[j];
-                    let r2 = xij.length_squared();
+                    let g = S::v(nb.grad[k]);
+                    let xij = xi - xs[j];
+                    let r2 = S::dot(xij, xij);
                     if mech {
-                        let vij = vi - p.v[j];
-                        let mut t = ai + sigma_over_rho2[j];
-                        let vx = vij.dot(xij);
-                        let mut t_extra = DMat3::ZERO;
+                        let mj = p.m[j];
+                        let vij = vi - vs[j];
+                        mg += g * mj;
+                        a += (sigma_over_rho2[j] * g) * mj;
+                        let vx = S::dot(vij, xij);
                         if vx < 0.0 {
                             let mu = h * vx / (r2 + eta2);
                             let c = 0.5 * (sound[i] + sound[j]);
                             let rho = 0.5 * (p.rho[i] + p.rho[j]);
                             let pi = (-alpha * c * mu + beta * mu * mu) / rho;
-                            t_extra -= DMat3::IDENTITY * pi;
+                            // Pi_ij enters as -Pi_ij I: a -= m_j Pi g, heating +m_j Pi v_ij.g / 2.
+                            let mpi = mj * pi;
+                            a -= g * mpi;
+                            de += 0.5 * mpi * S::dot(vij, g);
                         }
-                        if use_art && (has_art[i] || has_art[j]) {
-                            let ratio = nb.w[k] / w_dp;
+                        if use_art && (art_i || has_art[j]) {
+                            let ratio = nb.w[k] * inv_w_dp;
                             let f = match n_int {
-                                Some(n) => ratio.powi(n),
+                                Some(n) => int_power(ratio, n),
                                 None => ratio.powf(n_exp),
                             };
-                            t_extra += (art[i] + art[j]) * f;
+                            let rg = ((art[i] + art[j]) * g) * (f * mj);
+                            a += rg;
+                            de -= 0.5 * S::dot(vij, rg);
                         }
-                        t += t_extra;
-                        a += (t * g) * p.m[j];
-                        de -= 0.5 * p.m[j] * vij.dot(t_extra * g);
                     }
                     if conduction != Conduction::None {
-                        let vj = p.m[j] / p.rho[j];
+                        let vj = vol[j];
                         let dtemp = p.temp[j] - p.temp[i];
                         lap += match conduction {
                             Conduction::Brookshaw => {
-                                -vj * (cond[i] + cond[j]) * dtemp * xij.dot(g) / (r2 + eta2)
+                                -vj * (cond[i] + cond[j]) * dtemp * S::dot(xij, g) / (r2 + eta2)
                             }
                             Conduction::Pse => {
                                 let kbar = 2.0 * cond[i] * cond[j] / (cond[i] + cond[j]);
@@ -164,7 +218,8 @@ impl CpuSolver {
                         };
                     }
                 }
-                *acc = a;
+                a += ai * mg;
+                *acc = S::to_v3(a);
                 *vh = de;
                 *heat = if p.flags[i] & flags::FIX_T != 0 {
                     0.0
@@ -179,26 +234,37 @@ impl CpuSolver {
         let n = self.particles.len();
         self.grad_v.resize(n, DMat3::ZERO);
         self.xsph.resize(n, DVec3::ZERO);
+        self.grad_v_energy.resize(n, DMat3::ZERO);
+        if self.model.dim == 2 {
+            self.velocity_gradient_in::<Plane>();
+        } else {
+            self.velocity_gradient_in::<Solid>();
+        }
+    }
+
+    fn velocity_gradient_in<S: Space>(&mut self) {
         let p = &self.particles;
         let nb = &self.nb;
         let minv = &self.minv;
         let eps = self.model.scenario.solver.xsph;
-        self.grad_v_energy.resize(n, DMat3::ZERO);
+        let vs: Vec<S::V> = p.v.par_iter().map(|v| S::v(*v)).collect();
+        let vol = volumes(p);
         self.grad_v
             .par_iter_mut()
             .zip(self.grad_v_energy.par_iter_mut())
             .zip(self.xsph.par_iter_mut())
             .enumerate()
             .for_each(|(i, ((gv, ge), xs))| {
-                let vi = p.v[i];
-                let mut g = DMat3::ZERO;
-                let mut g_energy = DMat3::ZERO;
-                let mut dv = DVec3::ZERO;
+                let vi = vs[i];
+                let mut g = S::ZERO_M;
+                let mut g_energy = S::ZERO_M;
+                let mut dv = S::ZERO_V;
                 for k in nb.neighbours_of(i) {
                     let j = nb.j[k] as usize;
-                    let vji = p.v[j] - vi;
-                    g += outer(vji * (p.m[j] / p.rho[j]), nb.grad[k]);
-                    g_energy += outer(vji * p.m[j], nb.grad[k]);
+                    let vji = vs[j] - vi;
+                    let grad = S::v(nb.grad[k]);
+                    g += S::outer(vji * vol[j], grad);
+                    g_energy += S::outer(vji * p.m[j], grad);
                     if eps > 0.0 {
                         dv += vji * (2.0 * p.m[j] / (p.rho[i] + p.rho[j]) * nb.w[k]);
                     }
@@ -207,14 +273,30 @@ impl CpuSolver {
                 // one-sided correction: it amplifies the contact jitter into spurious
                 // compression. Contact particles keep the plain SPH gradient.
                 *gv = if p.flags[i] & flags::CONTACT != 0 {
-                    g
+                    S::to_m3(g, 0.0)
                 } else {
-                    g * minv[i]
+                    S::to_m3(g * S::m(&minv[i]), 0.0)
                 };
                 // The gradient the momentum equation is the dual of: stress power with it
                 // conserves total energy exactly in the semi-discrete equations.
-                *ge = g_energy * (1.0 / p.rho[i]);
-                *xs = dv * eps;
+                *ge = S::to_m3(g_energy * (1.0 / p.rho[i]), 0.0);
+                *xs = S::to_v3(dv * eps);
             });
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn int_power_is_powi() {
+        for x in [0.0, 0.3, 1.0, 1.7] {
+            for n in [-3, 0, 1, 2, 3, 4, 6] {
+                let (a, b) = (super::int_power(x, n), f64::powi(x, n));
+                assert!(
+                    (a - b).abs() <= 1e-15 * b.abs() || a == b,
+                    "{x}^{n}: {a} against {b}"
+                );
+            }
+        }
     }
 }

@@ -12,7 +12,11 @@
 
 mod contact;
 mod forces;
+mod profile;
+mod space;
 mod update;
+
+pub use profile::{Pass, PassTimes};
 
 use super::kernel::Kernel;
 use super::neighbours::Neighbours;
@@ -52,6 +56,8 @@ pub struct CpuSolver {
     w_dp: f64,
     pse_factor: f64,
     pool: Option<rayon::ThreadPool>,
+    /// Wall time per pass (for `swarf bench --profile`).
+    pub times: PassTimes,
 }
 
 impl CpuSolver {
@@ -89,6 +95,7 @@ impl CpuSolver {
             external_work: 0.0,
             initial_energy: 0.0,
             pool,
+            times: PassTimes::default(),
         };
         s.initial_energy = s.kinetic_energy();
         s.dt = s.stable_dt();
@@ -140,29 +147,38 @@ impl CpuSolver {
         }
         let dt = self.dt;
         let mech = self.model.scenario.solver.mechanics;
+        self.times.start();
         if self
             .step
             .is_multiple_of(self.model.scenario.solver.resort_every)
         {
             self.resort()?;
         }
+        self.times.mark(Pass::Resort);
         self.build_neighbours()?;
+        self.times.mark(Pass::Neighbours);
         if mech {
             self.correction_matrices();
             self.artificial_stress();
         }
+        self.times.mark(Pass::Correction);
         self.forces();
+        self.times.mark(Pass::Forces);
         let contact = if mech {
             self.contact(dt)
         } else {
             Default::default()
         };
+        self.times.mark(Pass::Contact);
         let (kinetic, reaction_moving, constraint_power) = self.kick(dt);
+        self.times.mark(Pass::Kick);
         if mech {
             self.velocity_gradient();
         }
+        self.times.mark(Pass::VelocityGradient);
         let plastic = self.constitutive(dt);
         self.plastic_work += plastic;
+        self.times.mark(Pass::Update);
         self.drift(dt);
         let scale = self.model.force_scale;
         self.contact_work += contact.dissipated * scale;
@@ -179,12 +195,21 @@ impl CpuSolver {
         let stats = self.reduce(dt, kinetic * scale, contact, reaction_moving * scale);
         self.check(&stats)?;
         self.dt = self.stable_dt();
+        self.times.mark(Pass::Drift);
         Ok(stats)
     }
 
     fn resort(&mut self) -> Result<(), SimError> {
-        self.build_neighbours()?;
-        let perm = std::mem::take(&mut self.nb.cell_order);
+        let (step, time) = (self.step, self.time);
+        let k = self.model.kernel;
+        let perm = self
+            .nb
+            .cell_order(&self.particles.x, &k)
+            .map_err(|e| SimError::Neighbours {
+                step,
+                time,
+                message: e.to_string(),
+            })?;
         self.particles.permute(&perm);
         Ok(())
     }
