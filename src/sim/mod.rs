@@ -15,7 +15,7 @@ pub mod timestep;
 
 pub use particles::{flags, Particles};
 pub use setup::{build, build_with_grain, grain_options, Model, SetupError, ToolState};
-pub use tensor::{eigen_sym, outer};
+pub use tensor::{eigen_sym, map_principal_plane, outer};
 
 use glam::DVec3;
 

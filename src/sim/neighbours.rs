@@ -10,15 +10,17 @@ use rayon::prelude::*;
 /// Skin of the Verlet list as a fraction of the smoothing length.
 pub const SKIN_OVER_H: f64 = 0.2;
 
-/// Neighbour lists in fixed-stride slots, with W and grad_i W cached per pair.
+/// Neighbour lists in fixed-stride slots, with W and (dW/dr)/r cached per pair:
+/// grad_i W_ij = (x_i − x_j) (dW/dr)/r, formed where it is used from positions the pass has
+/// at hand (a scalar per pair moves a third of the memory a stored gradient would).
 #[derive(Debug, Default, Clone)]
 pub struct Neighbours {
     pub stride: usize,
     pub count: Vec<u32>,
     pub j: Vec<u32>,
     pub w: Vec<f64>,
-    /// grad_i W(x_i - x_j)
-    pub grad: Vec<DVec3>,
+    /// (dW/dr)/r at the pair's distance.
+    pub dw_r: Vec<f64>,
     /// Verlet candidates (within support + skin at `x_built`), fixed stride.
     cand_stride: usize,
     cand_count: Vec<u32>,
@@ -153,7 +155,7 @@ impl Neighbours {
         self.x_built.clear();
     }
 
-    /// Pairs within the support at positions `x`, with W and grad_i W. `dim` 2 ignores z.
+    /// Pairs within the support at positions `x`, with W and (dW/dr)/r. `dim` 2 ignores z.
     pub fn build(&mut self, x: &[DVec3], k: &Kernel) -> Result<(), NeighbourError> {
         let n = x.len();
         let skin = SKIN_OVER_H * k.h;
@@ -168,14 +170,14 @@ impl Neighbours {
             self.count.resize(n, 0);
             self.j.resize(n * stride, 0);
             self.w.resize(n * stride, 0.0);
-            self.grad.resize(n * stride, DVec3::ZERO);
+            self.dw_r.resize(n * stride, 0.0);
             let overflow = std::sync::atomic::AtomicBool::new(false);
             let (cand, cand_count, cs) = (&self.cand, &self.cand_count, self.cand_stride);
             self.count
                 .par_iter_mut()
                 .zip(self.j.par_chunks_mut(stride))
                 .zip(self.w.par_chunks_mut(stride))
-                .zip(self.grad.par_chunks_mut(stride))
+                .zip(self.dw_r.par_chunks_mut(stride))
                 .enumerate()
                 .for_each(|(i, (((cnt, js), ws), gs))| {
                     let xi = x[i];
@@ -193,7 +195,7 @@ impl Neighbours {
                         let (w, dw_r) = k.eval_r2(r2);
                         js[m] = jj;
                         ws[m] = w;
-                        gs[m] = d * dw_r;
+                        gs[m] = dw_r;
                         m += 1;
                     }
                     *cnt = m as u32;

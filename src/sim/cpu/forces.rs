@@ -4,8 +4,8 @@
 use super::space::{Plane, Solid, Space};
 use super::CpuSolver;
 use crate::scenario::Conduction;
-use crate::sim::eigen_sym;
 use crate::sim::particles::flags;
+use crate::sim::{eigen_sym, map_principal_plane};
 use glam::{DMat3, DVec3};
 use rayon::prelude::*;
 
@@ -26,6 +26,15 @@ fn int_power(x: f64, n: i32) -> f64 {
     } else {
         out
     }
+}
+
+/// All eigenvalues of the symmetric `a` negative: −a positive definite, by its leading
+/// principal minors (Sylvester's criterion).
+fn negative_definite(a: &DMat3) -> bool {
+    let m1 = -a.x_axis.x;
+    let m2 = a.x_axis.x * a.y_axis.y - a.x_axis.y * a.y_axis.x;
+    let m3 = -a.determinant();
+    m1 > 0.0 && m2 > 0.0 && m3 > 0.0
 }
 
 /// V_j = m_j / rho_j, once per pass instead of once per pair.
@@ -62,7 +71,9 @@ impl CpuSolver {
             let xi = xs[i];
             for k in nb.neighbours_of(i) {
                 let j = nb.j[k] as usize;
-                m += S::outer((xs[j] - xi) * vol[j], S::v(nb.grad[k]));
+                let xji = xs[j] - xi;
+                // grad_i W_ij = x_ij (dW/dr)/r = −x_ji (dW/dr)/r
+                m += S::outer(xji * vol[j], xji * -nb.dw_r[k]);
             }
             let det = S::det(&m);
             *out = if det.is_finite() && det > 1e-3 {
@@ -83,8 +94,19 @@ impl CpuSolver {
             return;
         }
         let p = &self.particles;
+        let plane = self.model.dim == 2;
         self.art.par_iter_mut().enumerate().for_each(|(i, out)| {
             let sigma = p.stress(i);
+            if plane {
+                let r2 = p.rho[i] * p.rho[i];
+                *out = map_principal_plane(&sigma, |l| if l > 0.0 { -eps * l / r2 } else { 0.0 });
+                return;
+            }
+            if negative_definite(&sigma) || sigma == DMat3::ZERO {
+                // No tensile principal stress: nothing to add (and no eigen-solve).
+                *out = DMat3::ZERO;
+                return;
+            }
             let (l, q) = eigen_sym(&sigma);
             let r2 = p.rho[i] * p.rho[i];
             let r = DVec3::new(
@@ -173,8 +195,8 @@ impl CpuSolver {
                 let mut lap = 0.0;
                 for k in nb.neighbours_of(i) {
                     let j = nb.j[k] as usize;
-                    let g = S::v(nb.grad[k]);
                     let xij = xi - xs[j];
+                    let g = xij * nb.dw_r[k];
                     let r2 = S::dot(xij, xij);
                     if mech {
                         let mj = p.m[j];
@@ -248,21 +270,22 @@ impl CpuSolver {
         let minv = &self.minv;
         let eps = self.model.scenario.solver.xsph;
         let vs: Vec<S::V> = p.v.par_iter().map(|v| S::v(*v)).collect();
+        let xs: Vec<S::V> = p.x.par_iter().map(|x| S::v(*x)).collect();
         let vol = volumes(p);
         self.grad_v
             .par_iter_mut()
             .zip(self.grad_v_energy.par_iter_mut())
             .zip(self.xsph.par_iter_mut())
             .enumerate()
-            .for_each(|(i, ((gv, ge), xs))| {
-                let vi = vs[i];
+            .for_each(|(i, ((gv, ge), xsph))| {
+                let (vi, xi) = (vs[i], xs[i]);
                 let mut g = S::ZERO_M;
                 let mut g_energy = S::ZERO_M;
                 let mut dv = S::ZERO_V;
                 for k in nb.neighbours_of(i) {
                     let j = nb.j[k] as usize;
                     let vji = vs[j] - vi;
-                    let grad = S::v(nb.grad[k]);
+                    let grad = (xi - xs[j]) * nb.dw_r[k];
                     g += S::outer(vji * vol[j], grad);
                     g_energy += S::outer(vji * p.m[j], grad);
                     if eps > 0.0 {
@@ -280,13 +303,28 @@ impl CpuSolver {
                 // The gradient the momentum equation is the dual of: stress power with it
                 // conserves total energy exactly in the semi-discrete equations.
                 *ge = S::to_m3(g_energy * (1.0 / p.rho[i]), 0.0);
-                *xs = S::to_v3(dv * eps);
+                *xsph = S::to_v3(dv * eps);
             });
     }
 }
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn negative_definite_is_all_eigenvalues_negative() {
+        use glam::{DMat3, DVec3};
+        let r = DMat3::from_rotation_x(0.4) * DMat3::from_rotation_z(1.1);
+        for (l, expect) in [
+            ([-1.0, -2.0, -3.0], true),
+            ([-1.0, -2.0, 1e-9], false),
+            ([-1.0, 1e-6, -3.0], false),
+            ([4.0, -2.0, -3.0], false),
+        ] {
+            let a = r * DMat3::from_diagonal(DVec3::from_array(l)) * r.transpose();
+            assert_eq!(super::negative_definite(&a), expect, "{l:?}");
+        }
+    }
+
     #[test]
     fn int_power_is_powi() {
         for x in [0.0, 0.3, 1.0, 1.7] {
