@@ -4,6 +4,7 @@
 
 #[cfg(feature = "workbench")]
 pub mod app;
+pub mod batch;
 pub mod bench;
 pub mod diagnose;
 pub mod io;
