@@ -197,8 +197,28 @@ enum Command {
         #[arg(long)]
         recording: PathBuf,
         /// A set of simulated values in the same format (cuts by id, or --along).
+        #[arg(
+            long,
+            conflicts_with = "scenario",
+            required_unless_present = "scenario"
+        )]
+        simulated: Option<PathBuf>,
+        /// Or a scenario, run at every cut's conditions (a batch, through the set's chain).
         #[arg(long)]
-        simulated: PathBuf,
+        scenario: Option<String>,
+        /// With --scenario: the batch's directory (resumable) and the report (report.md,
+        /// compare.json); default out/compare-SETNAME.
+        #[arg(long)]
+        report: Option<PathBuf>,
+        /// With --scenario: overrides for every run.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+        /// With --scenario: local (default) or slurm (see swarf sweep).
+        #[arg(long, default_value = "local")]
+        backend: String,
+        /// With --scenario, local back end: runs at a time.
+        #[arg(long)]
+        jobs: Option<usize>,
         /// Compare along a condition or a measured observable (e.g. residual_depth) by
         /// interpolating the simulated values; default: match cuts by id.
         #[arg(long)]
@@ -581,12 +601,18 @@ fn main() -> ExitCode {
         Some(Command::Compare {
             recording,
             simulated,
+            scenario,
+            report,
+            set,
+            backend,
+            jobs,
             along,
             fdr,
             json,
         }) => finish(compare(
             &recording,
-            &simulated,
+            simulated.as_deref(),
+            scenario.map(|s| (s, report, set, backend, jobs)),
             along.as_deref(),
             fdr,
             json.as_deref(),
@@ -761,9 +787,13 @@ fn bench_ui(_: &str, _: u32, _: &str) -> Result<(), String> {
     Err(NO_WORKBENCH.into())
 }
 
+/// `compare --scenario`: the scenario, the report directory, overrides, back end, jobs.
+type ScenarioCompare = (String, Option<PathBuf>, Vec<String>, String, Option<usize>);
+
 fn compare(
     recording: &std::path::Path,
-    simulated: &std::path::Path,
+    simulated: Option<&std::path::Path>,
+    scenario: Option<ScenarioCompare>,
     along: Option<&str>,
     fdr: f64,
     json: Option<&std::path::Path>,
@@ -774,9 +804,64 @@ fn compare(
         return Err(format!("--fdr {fdr}: allowed (0, 1)"));
     }
     let m = RecordingSet::read(recording)?;
-    let s = RecordingSet::read(simulated)?;
-    let (pairs, outside) = compare::pairs_between(&m, &s, along)?;
-    let axis = along.unwrap_or("condition");
+    let mut report_dir = None;
+    let mut notes = Vec::new();
+    let (pairs, outside) = match (simulated, scenario) {
+        (Some(simulated), _) => {
+            let s = RecordingSet::read(simulated)?;
+            compare::pairs_between(&m, &s, along)?
+        }
+        (None, Some((spec, report, set, backend, jobs))) => {
+            if along.is_some() {
+                return Err(
+                    "--along is for --simulated sets; --scenario runs at each cut's own conditions"
+                        .into(),
+                );
+            }
+            let dir = report.unwrap_or_else(|| {
+                PathBuf::from("out").join(format!("compare-{}", m.manifest.name))
+            });
+            let backend = match backend.as_str() {
+                "local" => swarf::batch::Backend::Local {
+                    jobs: jobs.unwrap_or(2).clamp(1, 256),
+                },
+                "slurm" => swarf::batch::Backend::Slurm(swarf::batch::SlurmOptions::default()),
+                other => return Err(format!("--backend {other}: allowed are local and slurm")),
+            };
+            let exe = std::env::current_exe().map_err(|e| e.to_string())?;
+            if let Err(e) = swarf::run::install_interrupt_handler() {
+                eprintln!("warning: {e}");
+            }
+            let sim = swarf::diagnose::simulate::run(
+                &m,
+                &spec,
+                &set,
+                &dir.join("runs"),
+                &backend,
+                &exe,
+                false,
+            )?;
+            notes = sim.notes;
+            report_dir = Some(dir);
+            (sim.pairs, 0)
+        }
+        (None, None) => return Err("give --simulated SET or --scenario S".into()),
+    };
+    for n in &notes {
+        println!("note: {n}");
+    }
+    if pairs.is_empty() {
+        return Err("no observable could be compared (see the notes above)".into());
+    }
+    let by_depth = report_dir.is_some()
+        && m.cuts
+            .iter()
+            .all(|c| c.conditions.contains_key("depth_of_cut"));
+    let axis = along.unwrap_or(if by_depth {
+        "depth_of_cut"
+    } else {
+        "condition"
+    });
     let unit = if axis.contains("depth") { "um" } else { "" };
     let scaled: Vec<compare::Pair> = pairs
         .iter()
@@ -809,6 +894,58 @@ fn compare(
         );
     }
     println!("{}", l.sentence);
+    if let Some(dir) = &report_dir {
+        let json = serde_json::to_string_pretty(&serde_json::json!({
+            "recording": m.path.display().to_string(),
+            "pairs": pairs,
+            "located": l,
+            "notes": notes,
+        }))
+        .map_err(|e| e.to_string())?;
+        let path = dir.join("compare.json");
+        swarf::io::RunDir::write_atomic(&path, json.as_bytes())
+            .map_err(|e| format!("{}: cannot write: {e}", path.display()))?;
+        let mut md = format!(
+            "# swarf compare: {}\n\nRecording set `{}`; simulated by the runs in `runs/` (results.csv there).\n\n",
+            m.manifest.name,
+            m.path.display()
+        );
+        md.push_str(
+            "| cut | observable | condition | simulated | measured |\n|---|---|---|---|---|\n",
+        );
+        for p in &pairs {
+            md.push_str(&format!(
+                "| {} | {} | {:.4e} | {} | {} |\n",
+                p.cut,
+                p.observable,
+                p.condition,
+                with_unit(&p.observable, p.simulated),
+                with_unit(&p.observable, p.measured)
+            ));
+        }
+        md.push_str("\n| observable | noise | from | cuts | mean residual | mean relative | flagged cuts |\n|---|---|---|---|---|---|---|\n");
+        for o in &l.observables {
+            md.push_str(&format!(
+                "| {} | {} | {:?} | {} | {:+.2} sigma | {:+.1} % | {} |\n",
+                o.observable,
+                with_unit(&o.observable, o.noise),
+                o.noise_source,
+                o.cuts,
+                o.mean_z,
+                100.0 * o.mean_relative,
+                o.flagged.join(" ")
+            ));
+        }
+        md.push_str(&format!("\n**{}**\n", l.sentence));
+        for n in &notes {
+            md.push_str(&format!("\n- note: {n}"));
+        }
+        md.push('\n');
+        let path = dir.join("report.md");
+        swarf::io::RunDir::write_atomic(&path, md.as_bytes())
+            .map_err(|e| format!("{}: cannot write: {e}", path.display()))?;
+        println!("report: {}", path.display());
+    }
     if let Some(j) = json {
         let text = serde_json::to_string_pretty(&l).map_err(|e| e.to_string())?;
         swarf::io::RunDir::write_atomic(j, text.as_bytes())

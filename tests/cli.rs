@@ -882,3 +882,94 @@ fn compare_locates_a_planted_offset_and_passes_noise() {
     );
     assert_clean_failure(&o, &["nope.toml"]);
 }
+
+/// `compare --scenario` runs the scenario at each cut's depth of cut (a resumable batch), takes
+/// the steady cutting force through the set's chain (dynamometer, Butterworth, steady mean:
+/// unit gain at a steady force) and compares: a "measured" set made 30 % above the coarse
+/// runs' own forces, with a 2 % stated uncertainty, is located as simulated lower, at every cut.
+#[test]
+fn compare_runs_a_scenario_at_the_sets_conditions_and_locates_the_offset() {
+    let d = scratch("compare-scenario");
+    let coarse = [
+        "--set",
+        "workpiece.spacing=1e-6",
+        "--set",
+        "kinematics.travel=4e-6",
+    ];
+    // The coarse runs' own forces first (a two-point sweep of the same scenario).
+    let o = swarf(
+        &[
+            &[
+                "sweep",
+                "silk-orthogonal",
+                "--vary",
+                "kinematics.depth_of_cut=2e-6,3e-6",
+            ][..],
+            &coarse,
+            &["--quiet", "--out", d.join("ref").to_str().unwrap()],
+        ]
+        .concat(),
+        &d,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let table = std::fs::read_to_string(d.join("ref/results.csv")).unwrap();
+    let mut rows = table.lines();
+    let header: Vec<&str> = rows.next().unwrap().split(',').collect();
+    let k = header
+        .iter()
+        .position(|h| *h == "cutting_force [N]")
+        .unwrap();
+    let forces: Vec<f64> = rows
+        .map(|r| r.split(',').nth(k).unwrap().parse().unwrap())
+        .collect();
+    let mut csv = String::from("cut,doc_um,fc_mN\n");
+    for (i, (doc, f)) in [2.0, 3.0].iter().zip(&forces).enumerate() {
+        csv.push_str(&format!("c{i},{doc},{}\n", 1.3 * f * 1e3));
+    }
+    std::fs::write(d.join("m.csv"), csv).unwrap();
+    std::fs::write(
+        d.join("m.toml"),
+        "name = \"planted\"\n[chain]\nsampling_rate = 100000.0\nreduction = { kind = \"steady-mean\", after = 0.05 }\n\
+         [chain.dynamometer]\neigenfrequency = 6000.0\ndamping = 0.05\n\
+         [chain.amplifier]\nkind = \"butterworth\"\norder = 2\ncutoff = 1000.0\n\
+         [reduced]\nfile = \"m.csv\"\ncut_column = \"cut\"\n\
+         conditions = [{ name = \"depth_of_cut\", column = \"doc_um\", unit = \"um\" }]\n\
+         observables = [{ name = \"mean_cutting_force\", column = \"fc_mN\", unit = \"mN\", uncertainty = 0.01 }]\n",
+    )
+    .unwrap();
+    let report = d.join("report");
+    let o = swarf(
+        &[
+            &[
+                "compare",
+                "--recording",
+                "m.toml",
+                "--scenario",
+                "silk-orthogonal",
+            ][..],
+            &coarse,
+            &["--report", report.to_str().unwrap()],
+        ]
+        .concat(),
+        &d,
+    );
+    let out = String::from_utf8_lossy(&o.stdout).to_string();
+    assert!(o.status.success(), "{out}{}", stderr(&o));
+    assert!(
+        out.contains("mean_cutting_force is simulated lower than measured by -23 %"),
+        "{out}"
+    );
+    assert!(out.contains("at 2 of 2 cuts"), "{out}");
+    let md = std::fs::read_to_string(report.join("report.md")).unwrap();
+    assert!(md.contains("| c0 | mean_cutting_force |"), "{md}");
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(report.join("compare.json")).unwrap())
+            .unwrap();
+    let sim = json["pairs"][0]["simulated"].as_f64().unwrap();
+    assert!(
+        (sim / forces[0] - 1.0).abs() < 1e-3,
+        "the chain changed a steady force: {sim} N against {} N",
+        forces[0]
+    );
+    std::fs::remove_dir_all(&d).unwrap();
+}

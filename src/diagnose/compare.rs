@@ -17,6 +17,9 @@ pub enum NoiseSource {
     Replicates,
     /// The scatter of the measurements about a smooth trend along the condition.
     TrendScatter,
+    /// None of these: no stated uncertainty, no replicates, fewer than four cuts. Nothing can
+    /// be said about whether the misfit is more than noise.
+    Unknown,
 }
 
 /// One cut's observable: simulated beside measured, at a condition value (the axis along which
@@ -182,7 +185,7 @@ pub fn locate(pairs: &[Pair], fdr: f64, condition_name: &str, unit: &str) -> Loc
             // n - 2 residuals about the trend, correlated by their shared neighbours.
             (s, NoiseSource::TrendScatter, (ps.len() as f64 - 2.0) / 1.5)
         } else {
-            (f64::NAN, NoiseSource::TrendScatter, 1.0)
+            (f64::NAN, NoiseSource::Unknown, 1.0)
         };
         noises.insert(obs.to_string(), (noise, source));
         let sigma = |p: &Pair| {
@@ -289,6 +292,16 @@ pub fn locate(pairs: &[Pair], fdr: f64, condition_name: &str, unit: &str) -> Loc
 }
 
 fn describe(s: &ObservableSummary, condition: &str, unit: &str) -> String {
+    if s.noise_source == NoiseSource::Unknown {
+        return format!(
+            "{} is simulated {:+.0} % against measured, but the set gives no noise level to \
+             judge that by (no stated uncertainty, no replicates, {} cut(s): a trend scatter \
+             needs four); state the uncertainty in the manifest",
+            s.observable,
+            100.0 * s.mean_relative,
+            s.cuts
+        );
+    }
     let pattern = s.offset_significant || s.trend_significant;
     if !pattern && s.flagged.len() <= 1 {
         let outlier = s.flagged.first().map_or(String::new(), |c| {
@@ -472,6 +485,27 @@ mod tests {
             });
         }
         out
+    }
+
+    #[test]
+    fn without_any_noise_level_nothing_is_called_within_the_noise() {
+        let pairs: Vec<Pair> = [(1.5e-6, 300e6, 650e6), (2e-6, 240e6, 530e6)]
+            .iter()
+            .enumerate()
+            .map(|(k, &(d, sim, meas))| Pair {
+                cut: format!("c{k}"),
+                observable: "specific_cutting_force".into(),
+                condition: d,
+                simulated: sim,
+                measured: meas,
+                stated_sigma: None,
+            })
+            .collect();
+        let l = locate(&pairs, 0.05, "depth_of_cut", "m");
+        assert_eq!(l.observables[0].noise_source, NoiseSource::Unknown);
+        assert!(!l.sentence.contains("within the noise"), "{}", l.sentence);
+        assert!(l.sentence.contains("no noise level"), "{}", l.sentence);
+        assert!(l.tests.iter().all(|t| !t.significant));
     }
 
     #[test]

@@ -2,3 +2,4 @@
 //! left out. Headless; the workbench only shows it.
 
 pub mod compare;
+pub mod simulate;
