@@ -206,8 +206,8 @@ enum Command {
         /// Or a scenario, run at every cut's conditions (a batch, through the set's chain).
         #[arg(long)]
         scenario: Option<String>,
-        /// With --scenario: the batch's directory (resumable) and the report (report.md,
-        /// compare.json); default out/compare-SETNAME.
+        /// Write the report here (report.md, report.html with plots, compare.json); with
+        /// --scenario also the batch of runs (DIR/runs, resumable); default out/compare-SETNAME.
         #[arg(long)]
         report: Option<PathBuf>,
         /// With --scenario: overrides for every run.
@@ -612,7 +612,8 @@ fn main() -> ExitCode {
         }) => finish(compare(
             &recording,
             simulated.as_deref(),
-            scenario.map(|s| (s, report, set, backend, jobs)),
+            scenario.map(|s| (s, set, backend, jobs)),
+            report,
             along.as_deref(),
             fdr,
             json.as_deref(),
@@ -787,13 +788,14 @@ fn bench_ui(_: &str, _: u32, _: &str) -> Result<(), String> {
     Err(NO_WORKBENCH.into())
 }
 
-/// `compare --scenario`: the scenario, the report directory, overrides, back end, jobs.
-type ScenarioCompare = (String, Option<PathBuf>, Vec<String>, String, Option<usize>);
+/// `compare --scenario`: the scenario, overrides, back end, jobs.
+type ScenarioCompare = (String, Vec<String>, String, Option<usize>);
 
 fn compare(
     recording: &std::path::Path,
     simulated: Option<&std::path::Path>,
     scenario: Option<ScenarioCompare>,
+    report: Option<PathBuf>,
     along: Option<&str>,
     fdr: f64,
     json: Option<&std::path::Path>,
@@ -804,14 +806,14 @@ fn compare(
         return Err(format!("--fdr {fdr}: allowed (0, 1)"));
     }
     let m = RecordingSet::read(recording)?;
-    let mut report_dir = None;
+    let mut report_dir = report.clone();
     let mut notes = Vec::new();
     let (pairs, outside) = match (simulated, scenario) {
         (Some(simulated), _) => {
             let s = RecordingSet::read(simulated)?;
             compare::pairs_between(&m, &s, along)?
         }
-        (None, Some((spec, report, set, backend, jobs))) => {
+        (None, Some((spec, set, backend, jobs))) => {
             if along.is_some() {
                 return Err(
                     "--along is for --simulated sets; --scenario runs at each cut's own conditions"
@@ -853,7 +855,7 @@ fn compare(
     if pairs.is_empty() {
         return Err("no observable could be compared (see the notes above)".into());
     }
-    let by_depth = report_dir.is_some()
+    let by_depth = simulated.is_none()
         && m.cuts
             .iter()
             .all(|c| c.conditions.contains_key("depth_of_cut"));
@@ -895,56 +897,33 @@ fn compare(
     }
     println!("{}", l.sentence);
     if let Some(dir) = &report_dir {
-        let json = serde_json::to_string_pretty(&serde_json::json!({
-            "recording": m.path.display().to_string(),
-            "pairs": pairs,
-            "located": l,
-            "notes": notes,
-        }))
-        .map_err(|e| e.to_string())?;
-        let path = dir.join("compare.json");
-        swarf::io::RunDir::write_atomic(&path, json.as_bytes())
-            .map_err(|e| format!("{}: cannot write: {e}", path.display()))?;
-        let mut md = format!(
-            "# swarf compare: {}\n\nRecording set `{}`; simulated by the runs in `runs/` (results.csv there).\n\n",
-            m.manifest.name,
-            m.path.display()
-        );
-        md.push_str(
-            "| cut | observable | condition | simulated | measured |\n|---|---|---|---|---|\n",
-        );
-        for p in &pairs {
-            md.push_str(&format!(
-                "| {} | {} | {:.4e} | {} | {} |\n",
-                p.cut,
-                p.observable,
-                p.condition,
-                with_unit(&p.observable, p.simulated),
-                with_unit(&p.observable, p.measured)
-            ));
-        }
-        md.push_str("\n| observable | noise | from | cuts | mean residual | mean relative | flagged cuts |\n|---|---|---|---|---|---|---|\n");
-        for o in &l.observables {
-            md.push_str(&format!(
-                "| {} | {} | {:?} | {} | {:+.2} sigma | {:+.1} % | {} |\n",
-                o.observable,
-                with_unit(&o.observable, o.noise),
-                o.noise_source,
-                o.cuts,
-                o.mean_z,
-                100.0 * o.mean_relative,
-                o.flagged.join(" ")
-            ));
-        }
-        md.push_str(&format!("\n**{}**\n", l.sentence));
-        for n in &notes {
-            md.push_str(&format!("\n- note: {n}"));
-        }
-        md.push('\n');
-        let path = dir.join("report.md");
-        swarf::io::RunDir::write_atomic(&path, md.as_bytes())
-            .map_err(|e| format!("{}: cannot write: {e}", path.display()))?;
-        println!("report: {}", path.display());
+        let source = match simulated {
+            Some(sim) => format!(
+                "Recording set `{}` against the simulated set `{}`.",
+                m.path.display(),
+                sim.display()
+            ),
+            None => format!(
+                "Recording set `{}` against runs of the scenario at each cut's conditions (`{}`, results.csv there).",
+                m.path.display(),
+                dir.join("runs").display()
+            ),
+        };
+        let axis_info = swarf::diagnose::report::Axis {
+            name: axis,
+            scale: if unit == "um" { 1e6 } else { 1.0 },
+            unit: if unit == "um" { "µm" } else { "" },
+        };
+        swarf::diagnose::report::write_report(
+            dir,
+            &m.manifest.name,
+            &source,
+            &pairs,
+            &l,
+            &notes,
+            &axis_info,
+        )?;
+        println!("report: {}", dir.join("report.html").display());
     }
     if let Some(j) = json {
         let text = serde_json::to_string_pretty(&l).map_err(|e| e.to_string())?;

@@ -962,6 +962,40 @@ fn compare_runs_a_scenario_at_the_sets_conditions_and_locates_the_offset() {
     assert!(out.contains("at 2 of 2 cuts"), "{out}");
     let md = std::fs::read_to_string(report.join("report.md")).unwrap();
     assert!(md.contains("| c0 | mean_cutting_force |"), "{md}");
+    let html = std::fs::read_to_string(report.join("report.html")).unwrap();
+    for f in [
+        "plots/mean_cutting_force-values.png",
+        "plots/mean_cutting_force-residuals.png",
+    ] {
+        assert!(html.contains(f), "report.html does not show {f}");
+        let png = std::fs::read(report.join(f)).unwrap();
+        assert!(png.len() > 5000 && png.starts_with(b"\x89PNG"), "{f}");
+    }
+    // Run again: the batch resumes and runs nothing.
+    let summary = report.join("runs/runs/0000/summary.toml");
+    let before = std::fs::metadata(&summary).unwrap().modified().unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(1100));
+    let o = swarf(
+        &[
+            &[
+                "compare",
+                "--recording",
+                "m.toml",
+                "--scenario",
+                "silk-orthogonal",
+            ][..],
+            &coarse,
+            &["--report", report.to_str().unwrap()],
+        ]
+        .concat(),
+        &d,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(
+        std::fs::metadata(&summary).unwrap().modified().unwrap(),
+        before,
+        "the second compare ran the cut again"
+    );
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(report.join("compare.json")).unwrap())
             .unwrap();

@@ -2,4 +2,5 @@
 //! left out. Headless; the workbench only shows it.
 
 pub mod compare;
+pub mod report;
 pub mod simulate;
