@@ -42,59 +42,7 @@ enum Command {
     /// Run a scenario at every point of a design (grid, list, Latin hypercube), locally or on a
     /// Slurm cluster, into one directory per run; collect results.csv and plots. The same
     /// command resumes a sweep that was stopped (docs/batch.md).
-    Sweep {
-        scenario: String,
-        /// A key and its values, KEY=V1,V2,... (grid) or KEY=LO:HI (lhs); repeatable.
-        #[arg(long = "vary", value_name = "KEY=VALUES")]
-        vary: Vec<String>,
-        /// grid (default), list FILE (a CSV: header of keys, one row per point), or lhs N.
-        #[arg(long, num_args = 1..=2, value_names = ["KIND", "ARG"])]
-        design: Vec<String>,
-        /// Seed of the Latin hypercube.
-        #[arg(long, default_value_t = 1)]
-        seed: u64,
-        /// local (default) or slurm.
-        #[arg(long, default_value = "local")]
-        backend: String,
-        /// The sweep's directory (its state: rerun the command to resume).
-        #[arg(long)]
-        out: PathBuf,
-        /// Overrides common to every point.
-        #[arg(long = "set", value_name = "KEY=VALUE")]
-        set: Vec<String>,
-        /// Local back end: runs at a time (default: 2 on 2 or more cores, else 1).
-        #[arg(long)]
-        jobs: Option<usize>,
-        /// Run every point again, also those already complete.
-        #[arg(long)]
-        rerun: bool,
-        /// Each run on the GPU back end.
-        #[arg(long)]
-        gpu: bool,
-        /// No progress bar.
-        #[arg(long)]
-        quiet: bool,
-        /// Slurm: a TOML file with a [slurm] table (partition, time, cpus_per_task, ...).
-        #[arg(long)]
-        slurm_config: Option<PathBuf>,
-        #[arg(long)]
-        partition: Option<String>,
-        /// Slurm time limit per task, e.g. 02:00:00.
-        #[arg(long)]
-        time: Option<String>,
-        #[arg(long)]
-        cpus_per_task: Option<u32>,
-        #[arg(long)]
-        gpus_per_task: Option<u32>,
-        #[arg(long)]
-        account: Option<String>,
-        /// A further #SBATCH option, e.g. --sbatch=--mem=8G (repeatable).
-        #[arg(long = "sbatch", value_name = "OPTION", allow_hyphen_values = true)]
-        sbatch: Vec<String>,
-        /// Slurm: resubmissions of a failed or cancelled point.
-        #[arg(long)]
-        retries: Option<u32>,
-    },
+    Sweep(swarf::batch::cli::SweepRequest),
     /// Check a scenario file and print it with every default filled in.
     Check {
         scenario: String,
@@ -490,50 +438,7 @@ fn main() -> ExitCode {
                 ExitCode::from(2)
             }
         },
-        Some(Command::Sweep {
-            scenario: spec,
-            vary,
-            design,
-            seed,
-            backend,
-            out,
-            set,
-            jobs,
-            rerun,
-            gpu,
-            quiet,
-            slurm_config,
-            partition,
-            time,
-            cpus_per_task,
-            gpus_per_task,
-            account,
-            sbatch,
-            retries,
-        }) => {
-            let req = swarf::batch::cli::SweepRequest {
-                scenario: spec,
-                vary,
-                design,
-                seed,
-                backend,
-                out,
-                set,
-                jobs,
-                rerun,
-                gpu,
-                quiet,
-                slurm_config,
-                slurm: swarf::batch::cli::SlurmFlags {
-                    partition,
-                    time,
-                    cpus_per_task,
-                    gpus_per_task,
-                    account,
-                    sbatch,
-                    retries,
-                },
-            };
+        Some(Command::Sweep(req)) => {
             if let Err(e) = swarf::run::install_interrupt_handler() {
                 eprintln!("warning: {e}");
             }

@@ -938,21 +938,24 @@ fn compare_runs_a_scenario_at_the_sets_conditions_and_locates_the_offset() {
     )
     .unwrap();
     let report = d.join("report");
-    let o = swarf(
-        &[
+    let compare = || {
+        swarf(
             &[
-                "compare",
-                "--recording",
-                "m.toml",
-                "--scenario",
-                "silk-orthogonal",
-            ][..],
-            &coarse,
-            &["--report", report.to_str().unwrap()],
-        ]
-        .concat(),
-        &d,
-    );
+                &[
+                    "compare",
+                    "--recording",
+                    "m.toml",
+                    "--scenario",
+                    "silk-orthogonal",
+                ][..],
+                &coarse,
+                &["--report", report.to_str().unwrap()],
+            ]
+            .concat(),
+            &d,
+        )
+    };
+    let o = compare();
     let out = String::from_utf8_lossy(&o.stdout).to_string();
     assert!(o.status.success(), "{out}{}", stderr(&o));
     assert!(
@@ -975,21 +978,7 @@ fn compare_runs_a_scenario_at_the_sets_conditions_and_locates_the_offset() {
     let summary = report.join("runs/runs/0000/summary.toml");
     let before = std::fs::metadata(&summary).unwrap().modified().unwrap();
     std::thread::sleep(std::time::Duration::from_millis(1100));
-    let o = swarf(
-        &[
-            &[
-                "compare",
-                "--recording",
-                "m.toml",
-                "--scenario",
-                "silk-orthogonal",
-            ][..],
-            &coarse,
-            &["--report", report.to_str().unwrap()],
-        ]
-        .concat(),
-        &d,
-    );
+    let o = compare();
     assert!(o.status.success(), "{}", stderr(&o));
     assert_eq!(
         std::fs::metadata(&summary).unwrap().modified().unwrap(),

@@ -4,31 +4,65 @@ use super::{Backend, DesignKind, SlurmOptions, Sweep, SweepError, Vary};
 use std::path::PathBuf;
 
 /// The Slurm flags; each one given overrides the config file's value.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone, Default, clap::Args)]
 pub struct SlurmFlags {
+    #[arg(long)]
     pub partition: Option<String>,
+    /// Slurm time limit per task, e.g. 02:00:00.
+    #[arg(long)]
     pub time: Option<String>,
+    #[arg(long)]
     pub cpus_per_task: Option<u32>,
+    #[arg(long)]
     pub gpus_per_task: Option<u32>,
+    #[arg(long)]
     pub account: Option<String>,
+    /// A further #SBATCH option, e.g. --sbatch=--mem=8G (repeatable).
+    #[arg(long = "sbatch", value_name = "OPTION", allow_hyphen_values = true)]
     pub sbatch: Vec<String>,
+    /// Slurm: resubmissions of a failed or cancelled point.
+    #[arg(long)]
     pub retries: Option<u32>,
 }
 
-#[derive(Debug, Clone)]
+/// `swarf sweep`'s command line.
+#[derive(Debug, Clone, clap::Args)]
 pub struct SweepRequest {
     pub scenario: String,
+    /// A key and its values, KEY=V1,V2,... (grid) or KEY=LO:HI (lhs); repeatable.
+    #[arg(long = "vary", value_name = "KEY=VALUES")]
     pub vary: Vec<String>,
+    /// grid (default), list FILE (a CSV: header of keys, one row per point), or lhs N.
+    #[arg(long, num_args = 1..=2, value_names = ["KIND", "ARG"])]
     pub design: Vec<String>,
+    /// Seed of the Latin hypercube.
+    #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// local (default) or slurm.
+    #[arg(long, default_value = "local")]
     pub backend: String,
+    /// The sweep's directory (its state: rerun the command to resume).
+    #[arg(long)]
     pub out: PathBuf,
+    /// Overrides common to every point.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
+    /// Local back end: runs at a time (default: 2 on 2 or more cores, else 1).
+    #[arg(long)]
     pub jobs: Option<usize>,
+    /// Run every point again, also those already complete.
+    #[arg(long)]
     pub rerun: bool,
+    /// Each run on the GPU back end.
+    #[arg(long)]
     pub gpu: bool,
+    /// No progress bar.
+    #[arg(long)]
     pub quiet: bool,
+    /// Slurm: a TOML file with a [slurm] table (partition, time, cpus_per_task, ...).
+    #[arg(long)]
     pub slurm_config: Option<PathBuf>,
+    #[command(flatten)]
     pub slurm: SlurmFlags,
 }
 
