@@ -167,6 +167,10 @@ enum Command {
         /// With --scenario, local back end: runs at a time.
         #[arg(long)]
         jobs: Option<usize>,
+        /// With --scenario: run over these values of a condition the set does not know
+        /// (KEY=V1,V2,..., repeatable) and compare --along a measured observable.
+        #[arg(long = "vary", value_name = "KEY=VALUES")]
+        vary: Vec<String>,
         /// Compare along a condition or a measured observable (e.g. residual_depth) by
         /// interpolating the simulated values; default: match cuts by id.
         #[arg(long)]
@@ -511,13 +515,14 @@ fn main() -> ExitCode {
             set,
             backend,
             jobs,
+            vary,
             along,
             fdr,
             json,
         }) => finish(compare(
             &recording,
             simulated.as_deref(),
-            scenario.map(|s| (s, set, backend, jobs)),
+            scenario.map(|s| (s, set, backend, jobs, vary)),
             report,
             along.as_deref(),
             fdr,
@@ -693,8 +698,8 @@ fn bench_ui(_: &str, _: u32, _: &str) -> Result<(), String> {
     Err(NO_WORKBENCH.into())
 }
 
-/// `compare --scenario`: the scenario, overrides, back end, jobs.
-type ScenarioCompare = (String, Vec<String>, String, Option<usize>);
+/// `compare --scenario`: the scenario, overrides, back end, jobs, the design of unknown conditions.
+type ScenarioCompare = (String, Vec<String>, String, Option<usize>, Vec<String>);
 
 fn compare(
     recording: &std::path::Path,
@@ -718,13 +723,11 @@ fn compare(
             let s = RecordingSet::read(simulated)?;
             compare::pairs_between(&m, &s, along)?
         }
-        (None, Some((spec, set, backend, jobs))) => {
-            if along.is_some() {
-                return Err(
-                    "--along is for --simulated sets; --scenario runs at each cut's own conditions"
-                        .into(),
-                );
-            }
+        (None, Some((spec, set, backend, jobs, vary))) => {
+            let vary = vary
+                .iter()
+                .map(|v| swarf::batch::Vary::parse(v))
+                .collect::<Result<Vec<_>, _>>()?;
             let dir = report.unwrap_or_else(|| {
                 PathBuf::from("out").join(format!("compare-{}", m.manifest.name))
             });
@@ -743,6 +746,8 @@ fn compare(
                 &m,
                 &spec,
                 &set,
+                &vary,
+                along,
                 &dir.join("runs"),
                 &backend,
                 &exe,
@@ -750,7 +755,7 @@ fn compare(
             )?;
             notes = sim.notes;
             report_dir = Some(dir);
-            (sim.pairs, 0)
+            (sim.pairs, sim.outside)
         }
         (None, None) => return Err("give --simulated SET or --scenario S".into()),
     };

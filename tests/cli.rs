@@ -996,3 +996,123 @@ fn compare_runs_a_scenario_at_the_sets_conditions_and_locates_the_offset() {
     );
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+/// Seed 001's situation in plane strain: the set does not know each cut's depth and reduces to
+/// the peak over a 4 ms half-sine engagement. `compare --scenario --vary depth --along
+/// peak_cutting_force` runs a ladder of depths, takes each through the engagement and chain,
+/// and compares the normal force at equal cutting force: a set whose normal force is 1.5 times
+/// the runs' own (2 % stated uncertainty) is located as simulated lower by about a third.
+#[test]
+fn compare_along_an_observable_where_the_depth_is_unknown() {
+    let d = scratch("compare-along");
+    let coarse = [
+        "--set",
+        "workpiece.spacing=1e-6",
+        "--set",
+        "kinematics.travel=4e-6",
+    ];
+    let o = swarf(
+        &[
+            &[
+                "sweep",
+                "silk-orthogonal",
+                "--vary",
+                "kinematics.depth_of_cut=2e-6,3e-6",
+            ][..],
+            &coarse,
+            &["--quiet", "--out", d.join("ref").to_str().unwrap()],
+        ]
+        .concat(),
+        &d,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let table = std::fs::read_to_string(d.join("ref/results.csv")).unwrap();
+    let mut rows = table.lines();
+    let header: Vec<&str> = rows.next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let (kc, kn) = (col("cutting_force [N]"), col("normal_force [N]"));
+    let rows: Vec<Vec<f64>> = rows
+        .map(|r| {
+            let f: Vec<&str> = r.split(',').collect();
+            vec![f[kc].parse().unwrap(), f[kn].parse().unwrap()]
+        })
+        .collect();
+    let mut csv = String::from("cut,fc_mN,fn_mN,fn_sd\n");
+    for (k, w) in [0.25, 0.5, 0.75].iter().enumerate() {
+        let fc = rows[0][0] + w * (rows[1][0] - rows[0][0]);
+        let fn_ = 1.5 * (rows[0][1] + w * (rows[1][1] - rows[0][1]));
+        csv.push_str(&format!(
+            "s{k},{},{},{}\n",
+            fc * 1e3,
+            fn_ * 1e3,
+            0.02 * fn_ * 1e3
+        ));
+    }
+    std::fs::write(d.join("m.csv"), csv).unwrap();
+    std::fs::write(
+        d.join("m.toml"),
+        "name = \"unknown-depth\"\n[chain]\nsampling_rate = 211640.0\nreduction = { kind = \"peak\" }\n\
+         [chain.dynamometer]\neigenfrequency = 6000.0\ndamping = 0.05\n\
+         [chain.amplifier]\nkind = \"butterworth\"\norder = 2\ncutoff = 1000.0\n\
+         [engagement]\nshape = \"half-sine\"\nduration = 0.004\n\
+         [conditions]\ncutting_speed = \"6.75 m/s\"\ndepth_of_cut = \"unknown\"\n\
+         [reduced]\nfile = \"m.csv\"\ncut_column = \"cut\"\n\
+         observables = [{ name = \"peak_cutting_force\", column = \"fc_mN\", unit = \"mN\" },\n\
+         { name = \"peak_normal_force\", column = \"fn_mN\", unit = \"mN\", uncertainty_column = \"fn_sd\" }]\n",
+    )
+    .unwrap();
+    // Without a design of the unknown depth, the compare says what to give.
+    let o = swarf(
+        &[
+            "compare",
+            "--recording",
+            "m.toml",
+            "--scenario",
+            "silk-orthogonal",
+        ],
+        &d,
+    );
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("--vary kinematics.depth_of_cut"),
+        "{}",
+        stderr(&o)
+    );
+    let o = swarf(
+        &[
+            &[
+                "compare",
+                "--recording",
+                "m.toml",
+                "--scenario",
+                "silk-orthogonal",
+                "--vary",
+                "kinematics.depth_of_cut=2e-6,3e-6",
+                "--along",
+                "peak_cutting_force",
+            ][..],
+            &coarse,
+            &["--report", d.join("report").to_str().unwrap()],
+        ]
+        .concat(),
+        &d,
+    );
+    let out = String::from_utf8_lossy(&o.stdout).to_string();
+    assert!(o.status.success(), "{out}{}", stderr(&o));
+    assert!(out.contains("3 pairs"), "{out}");
+    assert!(
+        out.contains("peak_normal_force is simulated lower than measured"),
+        "{out}"
+    );
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("report/compare.json")).unwrap())
+            .unwrap();
+    let rel = json["located"]["observables"][0]["mean_relative"]
+        .as_f64()
+        .unwrap();
+    assert!(
+        (-0.38..=-0.28).contains(&rel),
+        "mean relative residual {rel}"
+    );
+    std::fs::remove_dir_all(&d).unwrap();
+}

@@ -1,11 +1,14 @@
-//! `swarf compare --scenario`: run the scenario at every measured cut's conditions (a batch
-//! through `batch::run`, locally or on Slurm), pass each run's steady forces through the
-//! set's measurement chain and reduction, and pair the simulated observables with the
-//! measured ones for `compare::locate`.
+//! `swarf compare --scenario`: run the scenario at every measured cut's conditions, or over a
+//! design of the conditions the set does not know (`--vary`, compared `--along` a measured
+//! observable), as one batch through `batch::run` (locally or on Slurm); pass each run's steady
+//! forces through the set's measurement chain and reduction at the experiment's time scale;
+//! pair the simulated observables with the measured ones for `compare::locate`.
 
 use super::compare::Pair;
-use crate::batch::{self, Backend, Point, PointState, Sweep};
-use crate::recording::set::RecordingSet;
+use crate::batch::{self, Backend, Point, PointState, Sweep, Vary};
+use crate::recording::chain::{engagement_history, steady_force_curve, Reduction};
+use crate::recording::set::{Cut, Measured, RecordingSet};
+use std::collections::BTreeMap;
 use std::path::Path;
 
 /// The scenario key a recording condition sets (SI in both).
@@ -18,6 +21,14 @@ pub fn condition_key(name: &str) -> Option<&'static str> {
     }
 }
 
+/// The recording condition a scenario key stands for.
+fn condition_of_key(key: &str) -> String {
+    ["depth_of_cut", "cutting_speed", "edge_radius"]
+        .into_iter()
+        .find(|c| condition_key(c) == Some(key))
+        .map_or_else(|| key.to_string(), str::to_string)
+}
+
 /// The run summary's value for a recording observable, and whether it is a force (then it
 /// goes through the chain).
 fn summary_value(summary: &toml::Table, observable: &str) -> Option<(f64, bool)> {
@@ -27,8 +38,12 @@ fn summary_value(summary: &toml::Table, observable: &str) -> Option<(f64, bool)>
         "band_spacing" | "shear_band_spacing" => get("shear_band_spacing").map(|v| (v, false)),
         "chip_thickness_ratio" => get("chip_thickness_ratio").map(|v| (v, false)),
         "residual_depth" => get("residual_depth").map(|v| (v, false)),
-        "mean_cutting_force" | "cutting_force" => get("cutting_force").map(|v| (v, true)),
-        "mean_normal_force" | "normal_force" => get("normal_force").map(|v| (v, true)),
+        "mean_cutting_force" | "cutting_force" | "peak_cutting_force" => {
+            get("cutting_force").map(|v| (v, true))
+        }
+        "mean_normal_force" | "normal_force" | "peak_normal_force" => {
+            get("normal_force").map(|v| (v, true))
+        }
         _ => None,
     }
 }
@@ -36,26 +51,24 @@ fn summary_value(summary: &toml::Table, observable: &str) -> Option<(f64, bool)>
 /// What the comparison ran and found.
 pub struct Simulated {
     pub pairs: Vec<Pair>,
+    /// Measured cuts outside the simulated range along the axis (left out).
+    pub outside: usize,
     /// What was left out and why (unknown conditions, observables the runs do not give).
     pub notes: Vec<String>,
     pub sweep: Sweep,
 }
 
-/// A steady force through the chain and its reduction: the force is held over an engagement
-/// long enough for the dynamometer and the filter to settle (ten of their time constants,
-/// at least a thousand samples), so what comes back is what the instrument reports of a
-/// steady cut. A peak reduction needs the engagement's own depth history, which the set
-/// does not describe: refused with that said.
-fn through_chain(set: &RecordingSet, force: f64) -> Result<f64, String> {
+/// The reduced value the set's instrument gives of a cut at depth `depth` whose steady force
+/// against depth is `curve` (sorted (depth, force) points of the simulated runs).
+///
+/// With an `[engagement]` in the manifest the depth follows it (depth × shape factor over its
+/// duration) and the force follows the curve (linear between simulated depths, zero at zero
+/// depth); the history goes through the dynamometer and filter and the set's reduction. Without
+/// one, a steady or windowed mean is taken of the force held long enough for the chain to settle
+/// and for the reduction's window (it comes back unchanged: the chain's static gain is one); a
+/// peak is refused, because it depends on the engagement.
+pub fn reduced_force(set: &RecordingSet, curve: &[(f64, f64)], depth: f64) -> Result<f64, String> {
     let c = &set.manifest.chain;
-    if matches!(c.reduction, crate::recording::chain::Reduction::Peak) {
-        return Err(format!(
-            "{}: the set reduces each cut to its peak, which depends on the engagement's depth \
-             history (the grain's path in and out), not described in the manifest: compare \
-             these observables with --simulated (values made along that engagement)",
-            set.path.display()
-        ));
-    }
     let mut slowest: f64 = 0.0;
     if let Some(d) = &c.dynamometer {
         slowest = slowest.max(1.0 / (d.damping.max(0.01) * d.eigenfrequency));
@@ -63,87 +76,145 @@ fn through_chain(set: &RecordingSet, force: f64) -> Result<f64, String> {
     if let Some(a) = &c.amplifier {
         slowest = slowest.max(1.0 / a.cutoff);
     }
-    // Long enough to settle and to hold the reduction's own window.
-    let window_end = match c.reduction {
-        crate::recording::chain::Reduction::SteadyMean { after } => after + 10.0 * slowest,
-        crate::recording::chain::Reduction::Mean { end, .. } => end,
-        crate::recording::chain::Reduction::Peak => 0.0,
+    let force_at = steady_force_curve(curve);
+    let (t, f) = match &set.manifest.engagement {
+        Some(e) => {
+            let duration = e.duration + 10.0 * slowest;
+            let n = ((duration * c.sampling_rate) as usize + 1).clamp(1000, 2_000_000);
+            engagement_history(duration, n, |t| depth * e.depth_factor(t), &force_at)
+        }
+        None => {
+            if matches!(c.reduction, Reduction::Peak) {
+                return Err(format!(
+                    "{}: the set reduces each cut to its peak, which depends on how the cut \
+                     engages (the depth along the grain's path in and out): describe it in the \
+                     manifest, e.g. [engagement] shape = \"half-sine\", duration = 0.004 (s) \
+                     (docs/recordings.md)",
+                    set.path.display()
+                ));
+            }
+            let window_end = match c.reduction {
+                Reduction::SteadyMean { after } => after + 10.0 * slowest,
+                Reduction::Mean { end, .. } => end,
+                Reduction::Peak => 0.0,
+            };
+            let duration = (10.0 * slowest)
+                .max(1000.0 / c.sampling_rate)
+                .max(window_end);
+            let n = ((duration * c.sampling_rate) as usize + 1).clamp(1000, 2_000_000);
+            let steady = force_at(depth);
+            engagement_history(duration, n, |_| 1.0, |_| steady)
+        }
     };
-    let duration = (10.0 * slowest)
-        .max(1000.0 / c.sampling_rate)
-        .max(window_end);
-    let n = ((duration * c.sampling_rate) as usize + 1).clamp(1000, 2_000_000);
-    let (t, f) = crate::recording::chain::engagement_history(duration, n, |_| 1.0, |_| force);
     let (tr, fr) = c.record(&t, &f)?;
     c.reduce(&tr, &fr)
 }
 
-/// Plan, run and pair. `out` holds the batch (a sweep directory, resumable).
-pub fn run(
-    set: &RecordingSet,
-    scenario: &str,
-    sets: &[String],
-    out: &Path,
-    backend: &Backend,
-    exe: &Path,
-    quiet: bool,
-) -> Result<Simulated, String> {
-    let mut notes = Vec::new();
-    // One point per distinct set of known, mapped conditions.
+/// The points to run: one per distinct set of the cuts' known conditions, or the `vary` grid
+/// with the conditions every cut shares. Returns the keys, points and, per measured cut, its
+/// point (None with `vary`).
+type Plan = (Vec<String>, Vec<Point>, Vec<Option<usize>>, Vec<String>);
+
+fn plan(set: &RecordingSet, vary: &[Vary]) -> Result<Plan, String> {
+    let name = set.path.display();
+    let mut common = Vec::new();
+    if !vary.is_empty() {
+        // The design names the conditions; the set's shared known ones are applied to all.
+        let varied: Vec<&str> = vary.iter().map(|v| v.key.as_str()).collect();
+        let mut shared: BTreeMap<&'static str, f64> = BTreeMap::new();
+        for cut in &set.cuts {
+            for (c, v) in &cut.conditions {
+                let Some(k) = condition_key(c) else { continue };
+                if varied.contains(&k) {
+                    continue;
+                }
+                match shared.get(k) {
+                    Some(old) if (old - v).abs() > 1e-12 * old.abs().max(v.abs()) => {
+                        return Err(format!(
+                            "{name}: {c} differs between cuts; with --vary the other \
+                             conditions must be the same for every cut"
+                        ))
+                    }
+                    _ => {
+                        shared.insert(k, *v);
+                    }
+                }
+            }
+        }
+        for (k, v) in &shared {
+            common.push(format!("{k}={v:?}"));
+        }
+        let points = batch::design::points(&batch::DesignKind::Grid, vary)?;
+        let keys = vary.iter().map(|v| v.key.clone()).collect();
+        return Ok((keys, points, vec![None; set.cuts.len()], common));
+    }
     let mut keys: Vec<String> = Vec::new();
     for cut in &set.cuts {
-        for name in cut.conditions.keys() {
-            if let Some(k) = condition_key(name) {
+        for c in cut.conditions.keys() {
+            if let Some(k) = condition_key(c) {
                 if !keys.iter().any(|x| x == k) {
                     keys.push(k.to_string());
                 }
             }
         }
-        for name in &cut.unknown {
-            if condition_key(name).is_some() {
-                return Err(format!(
-                    "{}: cut `{}`: {name} is unknown, and the scenario needs it: compare with \
-                     --simulated along a measured observable (docs/recordings.md)",
-                    set.path.display(),
-                    cut.id
-                ));
-            }
+        if let Some(c) = cut.unknown.iter().find(|c| condition_key(c).is_some()) {
+            return Err(format!(
+                "{name}: cut `{}`: {c} is unknown, and the scenario needs it: give a design of \
+                 it and an axis to compare along, e.g. --vary {}=V1,V2,V3 --along residual_depth \
+                 (docs/recordings.md)",
+                cut.id,
+                condition_key(c).unwrap_or(c)
+            ));
         }
     }
     keys.sort();
     let mut points: Vec<Point> = Vec::new();
     let mut of_cut = Vec::new();
     for cut in &set.cuts {
-        let p = Point {
-            values: keys
+        let mut values = Vec::new();
+        for k in &keys {
+            let v = cut
+                .conditions
                 .iter()
-                .map(|k| {
-                    let name = cut
-                        .conditions
-                        .keys()
-                        .find(|n| condition_key(n) == Some(k.as_str()));
-                    let v = name.and_then(|n| cut.conditions.get(n));
-                    (k.clone(), v.map_or("nan".into(), |v| format!("{v:?}")))
-                })
-                .collect(),
-        };
-        if p.values.iter().any(|(_, v)| v == "nan") {
-            return Err(format!(
-                "{}: cut `{}` lacks one of the conditions other cuts give ({})",
-                set.path.display(),
-                cut.id,
-                keys.join(", ")
-            ));
+                .find(|(c, _)| condition_key(c) == Some(k.as_str()))
+                .map(|(_, v)| *v)
+                .ok_or_else(|| {
+                    format!(
+                        "{name}: cut `{}` lacks one of the conditions other cuts give ({})",
+                        cut.id,
+                        keys.join(", ")
+                    )
+                })?;
+            values.push((k.clone(), format!("{v:?}")));
         }
-        let i = match points.iter().position(|q| *q == p) {
-            Some(i) => i,
-            None => {
-                points.push(p);
-                points.len() - 1
-            }
-        };
-        of_cut.push(i);
+        let p = Point { values };
+        let i = points.iter().position(|q| *q == p).unwrap_or_else(|| {
+            points.push(p);
+            points.len() - 1
+        });
+        of_cut.push(Some(i));
     }
+    Ok((keys, points, of_cut, common))
+}
+
+/// Plan, run and pair. `out` holds the batch (a sweep directory, resumable).
+#[allow(clippy::too_many_arguments)]
+pub fn run(
+    set: &RecordingSet,
+    scenario: &str,
+    sets: &[String],
+    vary: &[Vary],
+    along: Option<&str>,
+    out: &Path,
+    backend: &Backend,
+    exe: &Path,
+    quiet: bool,
+) -> Result<Simulated, String> {
+    if !vary.is_empty() && along.is_none() {
+        return Err("with --vary give --along AXIS: the measured observable (or condition) the simulated values are interpolated in, e.g. residual_depth".into());
+    }
+    let mut notes = Vec::new();
+    let (keys, points, of_cut, common) = plan(set, vary)?;
     let unmapped: std::collections::BTreeSet<&String> = set
         .cuts
         .iter()
@@ -156,61 +227,151 @@ pub fn run(
             unmapped.into_iter().cloned().collect::<Vec<_>>().join(", ")
         ));
     }
+    let mut all_sets = sets.to_vec();
+    all_sets.extend(common);
     let design = format!("the cuts of recording set {}", set.manifest.name);
-    let sweep =
-        Sweep::open(out, scenario, sets, &design, &keys, points, &[]).map_err(|e| e.to_string())?;
+    let sweep = Sweep::open(out, scenario, &all_sets, &design, &keys, points, &[])
+        .map_err(|e| e.to_string())?;
     batch::run(&sweep, backend, exe, false, quiet).map_err(|e| e.to_string())?;
-    let mut pairs = Vec::new();
-    let mut skipped = std::collections::BTreeSet::new();
-    for (cut, &i) in set.cuts.iter().zip(&of_cut) {
+    // Each done run as a simulated cut: its conditions and raw summary values.
+    let depth_key = "kinematics.depth_of_cut";
+    let wanted: std::collections::BTreeSet<&String> =
+        set.cuts.iter().flat_map(|c| c.observables.keys()).collect();
+    let mut runs: Vec<Option<(BTreeMap<String, f64>, toml::Table)>> = Vec::new();
+    for i in 0..sweep.len() {
         let state = sweep.state(i);
-        let PointState::Done(_) = state else {
+        if !matches!(state, PointState::Done(_)) {
             notes.push(format!(
-                "cut `{}`: its run (point {i}) is {}: {}",
-                cut.id,
+                "point {i} ({}) is {}: {}",
+                sweep.points[i].overrides().join(" "),
                 state.word(),
                 match &state {
                     PointState::Failed(w) | PointState::Invalid(w) => w.as_str(),
                     _ => "",
                 }
             ));
+            runs.push(None);
             continue;
-        };
+        }
         let path = sweep.run_dir(i).join("summary.toml");
         let summary: toml::Table = std::fs::read_to_string(&path)
             .map_err(|e| format!("{}: {e}", path.display()))?
             .parse()
             .map_err(|e| format!("{}: {e}", path.display()))?;
-        let condition = cut
-            .conditions
-            .get("depth_of_cut")
-            .or_else(|| cut.conditions.values().next())
-            .copied()
-            .unwrap_or(0.0);
-        for (obs, m) in &cut.observables {
-            let Some((v, force)) = summary_value(&summary, obs) else {
-                skipped.insert(obs.clone());
+        let conditions = sweep.points[i]
+            .values
+            .iter()
+            .filter_map(|(k, v)| Some((condition_of_key(k), v.parse::<f64>().ok()?)))
+            .collect();
+        runs.push(Some((conditions, summary)));
+    }
+    let depth_of = |i: usize| {
+        let p = &sweep.points[i];
+        p.values
+            .iter()
+            .find(|(k, _)| k == depth_key)
+            .and_then(|(_, v)| v.parse::<f64>().ok())
+    };
+    // The steady force against depth among runs that agree in every other key.
+    let curve = |i: usize, obs: &str| -> Vec<(f64, f64)> {
+        let others = |j: usize| -> Vec<&(String, String)> {
+            sweep.points[j]
+                .values
+                .iter()
+                .filter(|(k, _)| k != depth_key)
+                .collect()
+        };
+        let mut pts: Vec<(f64, f64)> = (0..sweep.len())
+            .filter(|&j| others(j) == others(i))
+            .filter_map(|j| {
+                let (_, s) = runs[j].as_ref()?;
+                Some((depth_of(j)?, summary_value(s, obs)?.0))
+            })
+            .collect();
+        pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+        pts
+    };
+    let mut skipped = std::collections::BTreeSet::new();
+    let mut sim_cuts = Vec::new();
+    for (i, run) in runs.iter().enumerate() {
+        let Some((conditions, summary)) = run else {
+            continue;
+        };
+        let mut observables = BTreeMap::new();
+        for obs in &wanted {
+            let Some((v, force)) = summary_value(summary, obs) else {
+                skipped.insert(obs.to_string());
                 continue;
             };
-            let simulated = if force { through_chain(set, v)? } else { v };
-            pairs.push(Pair {
-                cut: cut.id.clone(),
-                observable: obs.clone(),
-                condition,
-                simulated,
-                measured: m.value,
-                stated_sigma: m.sigma,
-            });
+            let value = if force {
+                match depth_of(i) {
+                    Some(d) => reduced_force(set, &curve(i, obs), d)?,
+                    None => reduced_force(set, &[(1.0, v)], 1.0)?,
+                }
+            } else {
+                v
+            };
+            observables.insert(obs.to_string(), Measured { value, sigma: None });
         }
+        sim_cuts.push((
+            i,
+            Cut {
+                id: format!("run-{i:04}"),
+                conditions: conditions.clone(),
+                labels: BTreeMap::new(),
+                unknown: Vec::new(),
+                observables,
+                series: None,
+            },
+        ));
     }
     if !skipped.is_empty() {
         notes.push(format!(
-            "observables missing from some runs' summaries (e.g. no periodic shear bands found), left out there: {}",
+            "observables missing from some runs' summaries (e.g. no periodic shear bands found, \
+             no groove in plane strain), left out there: {}",
             skipped.into_iter().collect::<Vec<_>>().join(", ")
         ));
     }
+    let (pairs, outside) = if vary.is_empty() {
+        // Cut by cut: each measured cut against the run at its own conditions.
+        let mut pairs = Vec::new();
+        for (cut, point) in set.cuts.iter().zip(&of_cut) {
+            let Some((_, sim)) = sim_cuts.iter().find(|(i, _)| Some(*i) == *point) else {
+                notes.push(format!("cut `{}`: its run did not complete", cut.id));
+                continue;
+            };
+            let condition = cut
+                .conditions
+                .get("depth_of_cut")
+                .or_else(|| cut.conditions.values().next())
+                .copied()
+                .unwrap_or(0.0);
+            for (obs, m) in &cut.observables {
+                let Some(s) = sim.observables.get(obs) else {
+                    continue;
+                };
+                pairs.push(Pair {
+                    cut: cut.id.clone(),
+                    observable: obs.clone(),
+                    condition,
+                    simulated: s.value,
+                    measured: m.value,
+                    stated_sigma: m.sigma,
+                });
+            }
+        }
+        (pairs, 0)
+    } else {
+        let simulated = RecordingSet {
+            manifest: set.manifest.clone(),
+            cuts: sim_cuts.into_iter().map(|(_, c)| c).collect(),
+            path: sweep.dir.clone(),
+        };
+        super::compare::pairs_between(set, &simulated, along)?
+    };
     Ok(Simulated {
         pairs,
+        outside,
         notes,
         sweep,
     })

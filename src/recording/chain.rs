@@ -263,6 +263,50 @@ impl MeasurementChain {
     }
 }
 
+/// How a cut engages at the experiment's time scale, for building the force history the chain
+/// records from the simulation's steady forces: the depth of cut along the engagement is the
+/// cut's depth times a shape factor in [0, 1] over `duration` (s), zero after it.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Engagement {
+    pub shape: EngagementShape,
+    /// Contact time of one cut (s).
+    pub duration: f64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum EngagementShape {
+    /// The full depth from entry to exit.
+    Steady,
+    /// Depth rising and falling as sin(π t / duration): a surface tilted against the path (a
+    /// perpendicularity error) or a shallow arc.
+    HalfSine,
+}
+
+impl Engagement {
+    pub fn check(&self, at: &str) -> Result<(), String> {
+        if !(self.duration.is_finite() && self.duration > 0.0 && self.duration <= 100.0) {
+            return Err(format!(
+                "{at}.duration = {} s: allowed (0, 100] s",
+                self.duration
+            ));
+        }
+        Ok(())
+    }
+
+    /// The share of the cut's depth engaged at time t (s) after entry.
+    pub fn depth_factor(&self, t: f64) -> f64 {
+        if !(0.0..=self.duration).contains(&t) {
+            return 0.0;
+        }
+        match self.shape {
+            EngagementShape::Steady => 1.0,
+            EngagementShape::HalfSine => (std::f64::consts::PI * t / self.duration).sin(),
+        }
+    }
+}
+
 /// A force history at the experiment's time scale from the simulation's steady forces: a
 /// simulated cut lasts microseconds, a scratch's engagement milliseconds, so the chain acts on
 /// the engagement the experiment had, not on the raw trace. `depth(t)` is the depth of cut along
@@ -470,5 +514,56 @@ mod tests {
         });
         assert!(c.check("x").unwrap_err().contains("x.dynamometer.damping"));
         assert!(c.record(&[0.0, 0.0], &[1.0, 1.0]).is_err());
+    }
+
+    /// A half-sine engagement of 4 ms (seed 001's 4 cm at 10 m/s) through the 6 kHz dynamometer
+    /// and the 1 kHz Butterworth keeps its peak (within 3 % of the steady force at the deepest
+    /// point); a 0.2 ms engagement (a cut 50 times shorter) is cut down by the filter. The
+    /// engagement's depth factor is zero outside its duration.
+    #[test]
+    fn an_engagement_at_the_experiments_time_scale_keeps_its_peak_through_the_chain() {
+        let c = MeasurementChain {
+            dynamometer: Some(Dynamometer {
+                eigenfrequency: 6000.0,
+                damping: 0.05,
+            }),
+            amplifier: Some(LowPass {
+                kind: FilterKind::Butterworth,
+                order: 2,
+                cutoff: 1000.0,
+            }),
+            sampling_rate: 211_640.0,
+            reduction: Reduction::Peak,
+        };
+        let curve = [(0.5e-6, 0.4), (1.0e-6, 0.7), (1.5e-6, 1.0)];
+        let peak = |duration: f64| {
+            let e = Engagement {
+                shape: EngagementShape::HalfSine,
+                duration,
+            };
+            assert_eq!(e.depth_factor(-1e-9), 0.0);
+            assert_eq!(e.depth_factor(duration * 1.01), 0.0);
+            assert!((e.depth_factor(0.5 * duration) - 1.0).abs() < 1e-12);
+            let total = duration + 0.01;
+            let n = (total * c.sampling_rate) as usize;
+            let (t, f) = engagement_history(
+                total,
+                n,
+                |t| 1.5e-6 * e.depth_factor(t),
+                steady_force_curve(&curve),
+            );
+            let (tr, fr) = c.record(&t, &f).unwrap();
+            c.reduce(&tr, &fr).unwrap()
+        };
+        let slow = peak(4e-3);
+        assert!(
+            (slow - 1.0).abs() < 0.03,
+            "4 ms engagement: peak {slow} N of 1 N"
+        );
+        let fast = peak(0.2e-3);
+        assert!(
+            fast < 0.6,
+            "0.2 ms engagement: peak {fast} N, the filter should cut it"
+        );
     }
 }

@@ -27,6 +27,9 @@ pub struct Manifest {
     #[serde(default)]
     pub provenance: BTreeMap<String, String>,
     pub chain: MeasurementChain,
+    /// How each cut engages (for simulated forces at the experiment's time scale); optional.
+    #[serde(default)]
+    pub engagement: Option<super::chain::Engagement>,
     /// Conditions every cut shares, with units: `cutting_speed = "10 m/s"`, `depth_of_cut =
     /// "unknown"`, `material = "silicon <100>"`.
     #[serde(default)]
@@ -365,6 +368,9 @@ impl RecordingSet {
     fn from_manifest(manifest: Manifest, dir: &Path, path: &Path) -> Result<RecordingSet, String> {
         let file = path.display().to_string();
         manifest.chain.check(&format!("{file}: chain"))?;
+        if let Some(e) = &manifest.engagement {
+            e.check(&format!("{file}: engagement"))?;
+        }
         let mut shared = (BTreeMap::new(), BTreeMap::new(), Vec::new());
         for (k, c) in &manifest.conditions {
             match condition_value(&format!("{file}: conditions"), k, c)? {
