@@ -28,6 +28,7 @@ struct Params {
     pa: vec4<f32>,  // secant thermal expansion alpha(T), same encoding (constant 0: none)
     f15: vec4<f32>, // Poisson ratio, PSE factor 2/(m2 h^2), latent heat (J/kg), melting temperature
     f16: vec4<f32>, // domain extent xyz (the local frame's domain is [0, extent]), melting range (0: no melting)
+    f17: vec4<f32>, // friction speed drop, its decay speed (m/s), 0, 0
     tab: array<vec4<f32>, 16>, // tables: 8 (T, value) points per property, 2 per vec4; property k at 4k
 }
 

@@ -126,7 +126,11 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(local_invocation
                 let vts = length(vt);
                 var f = n * fn_;
                 var power = 0.0;
-                let mu = P.f13.w;
+                // Speed-dependent friction (Contact::friction_at on the CPU).
+                var mu = P.f13.w;
+                if (P.f17.x != 0.0) {
+                    mu = mu + P.f17.x * exp(-vts / P.f17.y);
+                }
                 if (mu > 0.0 && vts > 0.0) {
                     let ft = min(mu * fn_, kappa * m * vts / dt);
                     f = f - vt * (ft / vts);

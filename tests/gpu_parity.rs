@@ -319,6 +319,7 @@ fn cut_pair(scenario: &str, overrides: &[&str], steps: usize) -> (Parity, f64, f
 }
 
 #[test]
+/// Speed-dependent friction (mu from 0.42 falling to 0.12 over 20 m/s of sliding) included.
 fn parity_with_tool_contact_friction_and_friction_heat() {
     let (r, force_diff, fc) = cut_pair(
         "silk-orthogonal",
@@ -328,6 +329,8 @@ fn parity_with_tool_contact_friction_and_friction_heat() {
             "kinematics.cutting_speed=50",
             "thermal.enabled=true",
             "thermal.friction_heat_fraction=0.5",
+            "contact.friction_speed_drop=0.3",
+            "contact.friction_decay_speed=20",
         ],
         200,
     );

@@ -502,6 +502,13 @@ pub struct Contact {
     /// Contact surface offset from particle centres, as a fraction of the spacing (-).
     #[serde(default = "half")]
     pub offset: f64,
+    /// Speed-dependent friction: the coefficient at zero sliding speed exceeds `friction` by
+    /// this much, decaying as exp(−v_t / friction_decay_speed) (-). 0: Coulomb friction.
+    #[serde(default)]
+    pub friction_speed_drop: f64,
+    /// The sliding speed over which the extra friction decays by 1/e (m/s).
+    #[serde(default = "one_m_s")]
+    pub friction_decay_speed: f64,
 }
 
 impl Default for Contact {
@@ -510,8 +517,26 @@ impl Default for Contact {
             friction: 0.0,
             penalty: default_penalty(),
             offset: half(),
+            friction_speed_drop: 0.0,
+            friction_decay_speed: one_m_s(),
         }
     }
+}
+
+impl Contact {
+    /// The friction coefficient at sliding speed `v_t` (m/s):
+    /// μ(v_t) = friction + friction_speed_drop · exp(−v_t / friction_decay_speed)
+    /// (docs/physics.md, friction). With no speed drop it is `friction` exactly.
+    pub fn friction_at(&self, v_t: f64) -> f64 {
+        if self.friction_speed_drop == 0.0 {
+            return self.friction;
+        }
+        self.friction + self.friction_speed_drop * (-v_t / self.friction_decay_speed).exp()
+    }
+}
+
+fn one_m_s() -> f64 {
+    1.0
 }
 fn default_penalty() -> f64 {
     0.3

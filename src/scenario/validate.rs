@@ -333,6 +333,19 @@ pub fn validate(s: &Scenario, file: &str) -> Result<(), ScenarioError> {
 
     c.non_negative("contact.friction", s.contact.friction, "")?;
     c.range(
+        "contact.friction_speed_drop",
+        s.contact.friction_speed_drop,
+        -s.contact.friction,
+        10.0,
+        "",
+        (true, true),
+    )?;
+    c.positive(
+        "contact.friction_decay_speed",
+        s.contact.friction_decay_speed,
+        "m/s",
+    )?;
+    c.range(
         "contact.penalty",
         s.contact.penalty,
         0.0,

@@ -18,7 +18,7 @@ pub struct ContactResult {
 
 impl CpuSolver {
     /// Penalty force f_n = kappa m delta / dt^2 along the outward normal, friction
-    /// f_t = -min(mu f_n, kappa m |v_t| / dt) t; adds contact accelerations and friction heat.
+    /// f_t = -min(mu(|v_t|) f_n, kappa m |v_t| / dt) t (mu speed-dependent, `Contact::friction_at`); adds contact accelerations and friction heat.
     pub(super) fn contact(&mut self, dt: f64) -> ContactResult {
         let Some(tool) = self.model.tool.as_ref() else {
             return ContactResult::default();
@@ -31,7 +31,7 @@ impl CpuSolver {
             0.0
         };
         let offset = c.offset * self.model.spacing;
-        let (kappa, mu) = (c.penalty, c.friction);
+        let kappa = c.penalty;
         let (mlo, mhi) = tool.mesh.bounds();
         let reach = DVec3::splat(offset + self.model.spacing);
         let (lo, hi) = (tool.position + mlo - reach, tool.position + mhi + reach);
@@ -62,6 +62,7 @@ impl CpuSolver {
                 let vts = vt.length();
                 let mut f = n * fn_;
                 let mut power = 0.0;
+                let mu = c.friction_at(vts);
                 if mu > 0.0 && vts > 0.0 {
                     let ft = (mu * fn_).min(kappa * m * vts / dt);
                     f -= vt * (ft / vts);
@@ -88,5 +89,87 @@ impl CpuSolver {
             }
         }
         out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::Solver;
+
+    /// A coarse silk cut, `steps` steps: the solver and the mean cutting force over the last half.
+    fn cut(extra: &[&str], steps: usize) -> (CpuSolver, f64) {
+        let mut sets: Vec<String> = [
+            "workpiece.spacing=1e-6",
+            "kinematics.start_gap=0.0",
+            "contact.friction=0.1",
+            "solver.threads=1",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+        sets.extend(extra.iter().map(|s| s.to_string()));
+        let l = crate::scenario::load("silk-orthogonal", &sets).unwrap();
+        let (p, m) = crate::sim::build(&l.scenario, &l.base_dir).unwrap();
+        let mut s = CpuSolver::new(m, p);
+        let mut fx = Vec::new();
+        for _ in 0..steps {
+            fx.push(s.step().unwrap().tool_force.x);
+        }
+        let half = &fx[steps / 2..];
+        let mean = half.iter().sum::<f64>() / half.len() as f64;
+        (s, mean)
+    }
+
+    #[test]
+    fn the_friction_coefficient_falls_with_sliding_speed_and_is_coulombs_without_a_drop() {
+        let mut c = crate::scenario::Contact {
+            friction: 0.1,
+            ..Default::default()
+        };
+        assert_eq!(c.friction_at(0.0), 0.1);
+        assert_eq!(c.friction_at(50.0), 0.1);
+        c.friction_speed_drop = 0.3;
+        c.friction_decay_speed = 2.0;
+        assert!((c.friction_at(0.0) - 0.4).abs() < 1e-15);
+        assert!((c.friction_at(2.0) - (0.1 + 0.3 / std::f64::consts::E)).abs() < 1e-15);
+        assert!((c.friction_at(100.0) - 0.1).abs() < 1e-12);
+    }
+
+    /// No speed drop is the Coulomb run bit for bit (whatever the decay speed); with a decay
+    /// speed far above every sliding speed the law is Coulomb friction at friction + drop. (A
+    /// mean force over a short coarse cut is no test of the law in between: a change of 1e-7
+    /// in mu moves it by 3 %, friction 0.1 against 0.6 by 5 %.)
+    #[test]
+    fn speed_dependent_friction_at_zero_drop_is_the_base_run_and_coulomb_in_its_limit() {
+        let steps = 3000;
+        let (a, low) = cut(&[], steps);
+        let (b, fb) = cut(&["contact.friction_decay_speed=3.0"], steps);
+        assert_eq!(low, fb);
+        assert_eq!(a.particles.x, b.particles.x);
+        assert_eq!(a.particles.s, b.particles.s);
+        assert!(low > 0.0, "the tool is not cutting: {low} N");
+        // With a decay speed far above every sliding speed the law is Coulomb friction at
+        // friction + drop: the same state after a few hundred steps (before the cut's own
+        // sensitivity amplifies the 1e-7 difference in mu).
+        let (c, _) = cut(&["contact.friction=0.6"], 300);
+        let (d, _) = cut(
+            &[
+                "contact.friction_speed_drop=0.5",
+                "contact.friction_decay_speed=1e7",
+            ],
+            300,
+        );
+        let dx = c
+            .particles
+            .x
+            .iter()
+            .zip(&d.particles.x)
+            .map(|(a, b)| (*a - *b).length())
+            .fold(0.0, f64::max);
+        assert!(
+            dx < 1e-6 * 1e-6,
+            "positions differ by up to {dx} m after 300 steps"
+        );
     }
 }

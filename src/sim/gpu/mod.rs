@@ -40,6 +40,7 @@ struct Params {
     props: [[f32; 4]; 4],
     f15: [f32; 4],
     f16: [f32; 4],
+    f17: [f32; 4],
     tables: [[f32; 4]; 16],
 }
 
@@ -321,6 +322,12 @@ impl GpuSolver {
                 let e = (hi - lo).as_vec3();
                 [e.x, e.y, e.z, melt_range as f32]
             },
+            f17: [
+                model.scenario.contact.friction_speed_drop as f32,
+                model.scenario.contact.friction_decay_speed as f32,
+                0.0,
+                0.0,
+            ],
         };
         let params_buf = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("params"),
