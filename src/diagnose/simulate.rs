@@ -17,16 +17,22 @@ pub fn condition_key(name: &str) -> Option<&'static str> {
         "depth_of_cut" => Some("kinematics.depth_of_cut"),
         "cutting_speed" => Some("kinematics.cutting_speed"),
         "edge_radius" => Some("tool.edge_radius"),
+        "cut_length_before" | "cumulative_cut_length" => Some("kinematics.cut_length_before"),
         _ => None,
     }
 }
 
 /// The recording condition a scenario key stands for.
 fn condition_of_key(key: &str) -> String {
-    ["depth_of_cut", "cutting_speed", "edge_radius"]
-        .into_iter()
-        .find(|c| condition_key(c) == Some(key))
-        .map_or_else(|| key.to_string(), str::to_string)
+    [
+        "depth_of_cut",
+        "cutting_speed",
+        "edge_radius",
+        "cut_length_before",
+    ]
+    .into_iter()
+    .find(|c| condition_key(c) == Some(key))
+    .map_or_else(|| key.to_string(), str::to_string)
 }
 
 /// The run summary's value for a recording observable, and whether it is a force (then it

@@ -389,9 +389,13 @@ pub struct Tool {
     pub rake_angle_deg: f64,
     #[serde(default = "default_clearance")]
     pub clearance_angle_deg: f64,
-    /// Cutting-edge radius (m).
+    /// Cutting-edge radius (m) of the new tool.
     #[serde(default)]
     pub edge_radius: f64,
+    /// Tool wear: growth of the edge radius per metre of cut length (m/m); the edge radius of
+    /// a cut is edge_radius + edge_radius_wear · kinematics.cut_length_before. 0: no wear.
+    #[serde(default)]
+    pub edge_radius_wear: f64,
     /// Tool width across the cut (m); plane strain: defaults to the workpiece width.
     #[serde(default)]
     pub width: Option<f64>,
@@ -441,6 +445,17 @@ pub struct Tool {
     pub grain_tilt_deg: f64,
 }
 
+impl Tool {
+    /// The edge radius after `cut_length_before` metres of cutting (m): the new edge plus the
+    /// wear (docs/physics.md, tool wear). Without wear it is `edge_radius` exactly.
+    pub fn worn_edge_radius(&self, cut_length_before: f64) -> f64 {
+        if self.edge_radius_wear == 0.0 {
+            return self.edge_radius;
+        }
+        self.edge_radius + self.edge_radius_wear * cut_length_before
+    }
+}
+
 fn default_grain_crop() -> f64 {
     3e-6
 }
@@ -476,6 +491,10 @@ pub struct Kinematics {
     /// Simulated end time (s).
     #[serde(default)]
     pub end_time: Option<f64>,
+    /// Cut length the tool has cut before this cut (m): with `tool.edge_radius_wear` it sets
+    /// the worn edge radius of a cut in a sequence.
+    #[serde(default)]
+    pub cut_length_before: f64,
 }
 
 impl Default for Kinematics {
@@ -486,6 +505,7 @@ impl Default for Kinematics {
             start_gap: None,
             travel: None,
             end_time: None,
+            cut_length_before: 0.0,
         }
     }
 }

@@ -568,6 +568,13 @@ fn check_property(c: &Checker, field: &str, p: &Property, unit: &str) -> Result<
 
 fn check_tool(c: &Checker, t: &Tool, s: &Scenario) -> Result<(), ScenarioError> {
     let spacing = s.workpiece.spacing;
+    if t.kind != ToolKind::Wedge && t.edge_radius_wear != 0.0 {
+        return Err(c.fail(
+            "tool.edge_radius_wear",
+            t.edge_radius_wear,
+            "wear grows the wedge's edge radius (tool.kind = \"wedge\"); a grain's or a mesh's shape comes from its dimensions or its file",
+        ));
+    }
     match t.kind {
         ToolKind::Wedge | ToolKind::Grain => {
             c.range(
@@ -587,6 +594,32 @@ fn check_tool(c: &Checker, t: &Tool, s: &Scenario) -> Result<(), ScenarioError> 
                 (false, true),
             )?;
             c.non_negative("tool.edge_radius", t.edge_radius, "m")?;
+            c.range(
+                "tool.edge_radius_wear",
+                t.edge_radius_wear,
+                0.0,
+                1e-3,
+                "m/m",
+                (true, true),
+            )?;
+            c.non_negative(
+                "kinematics.cut_length_before",
+                s.kinematics.cut_length_before,
+                "m",
+            )?;
+            let worn = t.worn_edge_radius(s.kinematics.cut_length_before);
+            if worn > 10.0 * s.kinematics.depth_of_cut.max(t.edge_radius)
+                && t.edge_radius_wear > 0.0
+            {
+                return Err(c.fail(
+                    "tool.edge_radius_wear",
+                    t.edge_radius_wear,
+                    &format!(
+                        "the worn edge radius {worn:e} m after kinematics.cut_length_before = {} m is more than ten times the depth of cut and the new edge: the wear rate or the cut length is not physical",
+                        s.kinematics.cut_length_before
+                    ),
+                ));
+            }
             if t.rake_angle_deg + t.clearance_angle_deg >= 85.0 {
                 return Err(c.fail(
                     "tool.rake_angle_deg",

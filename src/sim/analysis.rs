@@ -95,7 +95,7 @@ pub fn chip_geometry(model: &Model, p: &Particles) -> Option<Chip> {
     let dx = model.spacing;
     let t = &model.scenario.tool.as_ref()?;
     let rake = t.rake_angle_deg.to_radians();
-    let r = t.edge_radius;
+    let r = t.worn_edge_radius(model.scenario.kinematics.cut_length_before);
     // Rake face line: through the upper end of the edge arc, direction (sin, cos), outward normal (-cos, sin).
     let origin = tool.position + DVec3::new(-r * rake.cos(), r + r * rake.sin(), 0.0);
     let up = DVec3::new(rake.sin(), rake.cos(), 0.0);

@@ -94,7 +94,7 @@ pub fn build_with_grain(
                 ToolKind::Wedge => wedge_mesh(
                     t.rake_angle_deg.to_radians(),
                     t.clearance_angle_deg.to_radians(),
-                    t.edge_radius,
+                    t.worn_edge_radius(s.kinematics.cut_length_before),
                     height,
                     length,
                     if dim == 2 {
@@ -337,5 +337,66 @@ pub fn grain_options(t: &crate::scenario::Tool) -> crate::tool::grain::ImportOpt
         cut_direction: crate::tool::grain::CutDirection::parse(&t.grain_cut_direction)
             .unwrap_or(crate::tool::grain::CutDirection::PlusY),
         unit: t.mesh_scale,
+    }
+}
+
+#[cfg(test)]
+mod wear_tests {
+    fn tool_vertices(sets: &[&str]) -> Vec<glam::DVec3> {
+        let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+        let l = crate::scenario::load("silk-orthogonal", &sets).unwrap();
+        let (_, m) = super::build(&l.scenario, &l.base_dir).unwrap();
+        m.tool.unwrap().mesh.vertices
+    }
+
+    /// Tool wear is the edge radius grown by rate × cut length: no wear is the new tool bit for
+    /// bit whatever the cut length, and a worn tool is the tool built with that radius.
+    #[test]
+    fn a_worn_edge_is_the_edge_of_the_grown_radius_and_no_wear_is_the_new_tool() {
+        let new = tool_vertices(&[]);
+        assert_eq!(tool_vertices(&["kinematics.cut_length_before=0.05"]), new);
+        let (r0, rate, length) = (0.0, 1e-5, 0.05);
+        let l = crate::scenario::load("silk-orthogonal", &[]).unwrap();
+        let r0 = l.scenario.tool.as_ref().map_or(r0, |t| t.edge_radius);
+        let worn = r0 + rate * length;
+        let w = tool_vertices(&[
+            &format!("tool.edge_radius_wear={rate:?}"),
+            &format!("kinematics.cut_length_before={length:?}"),
+        ]);
+        assert_eq!(w, tool_vertices(&[&format!("tool.edge_radius={worn:?}")]));
+        assert_ne!(w, new, "wear did not change the tool");
+    }
+
+    #[test]
+    fn non_physical_wear_is_refused_naming_the_field() {
+        for (sets, field) in [
+            (
+                &["tool.edge_radius_wear=-1e-6"][..],
+                "tool.edge_radius_wear",
+            ),
+            (
+                &["kinematics.cut_length_before=-1"],
+                "kinematics.cut_length_before",
+            ),
+            (
+                &[
+                    "tool.edge_radius_wear=1e-4",
+                    "kinematics.cut_length_before=10",
+                ],
+                "tool.edge_radius_wear",
+            ),
+        ] {
+            let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+            let e = crate::scenario::load("silk-orthogonal", &sets)
+                .err()
+                .unwrap_or_else(|| panic!("{sets:?} accepted"))
+                .to_string();
+            assert!(e.contains(field), "{sets:?}: {e}");
+        }
+        let e = crate::scenario::load("grain-scratch", &["tool.edge_radius_wear=1e-6".into()])
+            .err()
+            .expect("wear on a grain accepted")
+            .to_string();
+        assert!(e.contains("wedge"), "{e}");
     }
 }
