@@ -393,10 +393,11 @@ mod wear_tests {
                 .to_string();
             assert!(e.contains(field), "{sets:?}: {e}");
         }
-        let e = crate::scenario::load("grain-scratch", &["tool.edge_radius_wear=1e-6".into()])
-            .err()
-            .expect("wear on a grain accepted")
-            .to_string();
+        let e = match crate::scenario::load("grain-scratch", &["tool.edge_radius_wear=1e-6".into()])
+        {
+            Ok(_) => panic!("wear on a grain accepted"),
+            Err(e) => e.to_string(),
+        };
         assert!(e.contains("wedge"), "{e}");
     }
 }
