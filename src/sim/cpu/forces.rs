@@ -286,10 +286,8 @@ impl CpuSolver {
                     let j = nb.j[k] as usize;
                     let vji = vs[j] - vi;
                     let grad = (xi - xs[j]) * nb.dw_r[k];
-                    // One outer product, weighted twice: V_j for L, m_j for the energy's dual.
-                    let o = S::outer(vji, grad);
-                    g += o * vol[j];
-                    g_energy += o * p.m[j];
+                    g += S::outer(vji * vol[j], grad);
+                    g_energy += S::outer(vji * p.m[j], grad);
                     if eps > 0.0 {
                         dv += vji * (2.0 * p.m[j] / (p.rho[i] + p.rho[j]) * nb.w[k]);
                     }
