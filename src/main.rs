@@ -731,13 +731,8 @@ fn compare(
             let dir = report.unwrap_or_else(|| {
                 PathBuf::from("out").join(format!("compare-{}", m.manifest.name))
             });
-            let backend = match backend.as_str() {
-                "local" => swarf::batch::Backend::Local {
-                    jobs: jobs.unwrap_or(2).clamp(1, 256),
-                },
-                "slurm" => swarf::batch::Backend::Slurm(swarf::batch::SlurmOptions::default()),
-                other => return Err(format!("--backend {other}: allowed are local and slurm")),
-            };
+            let backend = swarf::batch::cli::backend(&backend, jobs, None, &Default::default())
+                .map_err(|e| e.to_string())?;
             let exe = std::env::current_exe().map_err(|e| e.to_string())?;
             if let Err(e) = swarf::run::install_interrupt_handler() {
                 eprintln!("warning: {e}");

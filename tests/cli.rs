@@ -883,20 +883,17 @@ fn compare_locates_a_planted_offset_and_passes_noise() {
     assert_clean_failure(&o, &["nope.toml"]);
 }
 
-/// `compare --scenario` runs the scenario at each cut's depth of cut (a resumable batch), takes
-/// the steady cutting force through the set's chain (dynamometer, Butterworth, steady mean:
-/// unit gain at a steady force) and compares: a "measured" set made 30 % above the coarse
-/// runs' own forces, with a 2 % stated uncertainty, is located as simulated lower, at every cut.
-#[test]
-fn compare_runs_a_scenario_at_the_sets_conditions_and_locates_the_offset() {
-    let d = scratch("compare-scenario");
-    let coarse = [
-        "--set",
-        "workpiece.spacing=1e-6",
-        "--set",
-        "kinematics.travel=4e-6",
-    ];
-    // The coarse runs' own forces first (a two-point sweep of the same scenario).
+/// The coarse silk cut the compare tests run at.
+const COARSE: [&str; 4] = [
+    "--set",
+    "workpiece.spacing=1e-6",
+    "--set",
+    "kinematics.travel=4e-6",
+];
+
+/// The coarse runs' own steady [cutting, normal] forces (N) at 2 and 3 µm depth of cut: a
+/// two-point sweep of the scenario the compare tests then run, into `dir/ref`.
+fn reference_forces(dir: &Path) -> Vec<[f64; 2]> {
     let o = swarf(
         &[
             &[
@@ -905,23 +902,33 @@ fn compare_runs_a_scenario_at_the_sets_conditions_and_locates_the_offset() {
                 "--vary",
                 "kinematics.depth_of_cut=2e-6,3e-6",
             ][..],
-            &coarse,
-            &["--quiet", "--out", d.join("ref").to_str().unwrap()],
+            &COARSE,
+            &["--quiet", "--out", dir.join("ref").to_str().unwrap()],
         ]
         .concat(),
-        &d,
+        dir,
     );
     assert!(o.status.success(), "{}", stderr(&o));
-    let table = std::fs::read_to_string(d.join("ref/results.csv")).unwrap();
+    let table = std::fs::read_to_string(dir.join("ref/results.csv")).unwrap();
     let mut rows = table.lines();
     let header: Vec<&str> = rows.next().unwrap().split(',').collect();
-    let k = header
-        .iter()
-        .position(|h| *h == "cutting_force [N]")
-        .unwrap();
-    let forces: Vec<f64> = rows
-        .map(|r| r.split(',').nth(k).unwrap().parse().unwrap())
-        .collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let (kc, kn) = (col("cutting_force [N]"), col("normal_force [N]"));
+    rows.map(|r| {
+        let f: Vec<&str> = r.split(',').collect();
+        [f[kc].parse().unwrap(), f[kn].parse().unwrap()]
+    })
+    .collect()
+}
+
+/// `compare --scenario` runs the scenario at each cut's depth of cut (a resumable batch), takes
+/// the steady cutting force through the set's chain (dynamometer, Butterworth, steady mean:
+/// unit gain at a steady force) and compares: a "measured" set made 30 % above the coarse
+/// runs' own forces, with a 2 % stated uncertainty, is located as simulated lower, at every cut.
+#[test]
+fn compare_runs_a_scenario_at_the_sets_conditions_and_locates_the_offset() {
+    let d = scratch("compare-scenario");
+    let forces: Vec<f64> = reference_forces(&d).iter().map(|f| f[0]).collect();
     let mut csv = String::from("cut,doc_um,fc_mN\n");
     for (i, (doc, f)) in [2.0, 3.0].iter().zip(&forces).enumerate() {
         csv.push_str(&format!("c{i},{doc},{}\n", 1.3 * f * 1e3));
@@ -948,7 +955,7 @@ fn compare_runs_a_scenario_at_the_sets_conditions_and_locates_the_offset() {
                     "--scenario",
                     "silk-orthogonal",
                 ][..],
-                &coarse,
+                &COARSE,
                 &["--report", report.to_str().unwrap()],
             ]
             .concat(),
@@ -1005,38 +1012,7 @@ fn compare_runs_a_scenario_at_the_sets_conditions_and_locates_the_offset() {
 #[test]
 fn compare_along_an_observable_where_the_depth_is_unknown() {
     let d = scratch("compare-along");
-    let coarse = [
-        "--set",
-        "workpiece.spacing=1e-6",
-        "--set",
-        "kinematics.travel=4e-6",
-    ];
-    let o = swarf(
-        &[
-            &[
-                "sweep",
-                "silk-orthogonal",
-                "--vary",
-                "kinematics.depth_of_cut=2e-6,3e-6",
-            ][..],
-            &coarse,
-            &["--quiet", "--out", d.join("ref").to_str().unwrap()],
-        ]
-        .concat(),
-        &d,
-    );
-    assert!(o.status.success(), "{}", stderr(&o));
-    let table = std::fs::read_to_string(d.join("ref/results.csv")).unwrap();
-    let mut rows = table.lines();
-    let header: Vec<&str> = rows.next().unwrap().split(',').collect();
-    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
-    let (kc, kn) = (col("cutting_force [N]"), col("normal_force [N]"));
-    let rows: Vec<Vec<f64>> = rows
-        .map(|r| {
-            let f: Vec<&str> = r.split(',').collect();
-            vec![f[kc].parse().unwrap(), f[kn].parse().unwrap()]
-        })
-        .collect();
+    let rows = reference_forces(&d);
     let mut csv = String::from("cut,fc_mN,fn_mN,fn_sd\n");
     for (k, w) in [0.25, 0.5, 0.75].iter().enumerate() {
         let fc = rows[0][0] + w * (rows[1][0] - rows[0][0]);
@@ -1091,7 +1067,7 @@ fn compare_along_an_observable_where_the_depth_is_unknown() {
                 "--along",
                 "peak_cutting_force",
             ][..],
-            &coarse,
+            &COARSE,
             &["--report", d.join("report").to_str().unwrap()],
         ]
         .concat(),

@@ -66,11 +66,18 @@ pub struct SweepRequest {
     pub slurm: SlurmFlags,
 }
 
-fn backend(req: &SweepRequest) -> Result<Backend, SweepError> {
-    match req.backend.as_str() {
+/// The back end named on a command line (`--backend local|slurm`, `--jobs`, the Slurm config
+/// file and flags), for `swarf sweep` and `swarf compare --scenario`.
+pub fn backend(
+    name: &str,
+    jobs: Option<usize>,
+    slurm_config: Option<&std::path::Path>,
+    f: &SlurmFlags,
+) -> Result<Backend, SweepError> {
+    match name {
         "local" => {
             let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-            let jobs = req.jobs.unwrap_or(if cores >= 2 { 2 } else { 1 });
+            let jobs = jobs.unwrap_or(if cores >= 2 { 2 } else { 1 });
             if !(1..=256).contains(&jobs) {
                 return Err(SweepError::Setup(format!(
                     "--jobs {jobs}: allowed 1 to 256"
@@ -79,11 +86,10 @@ fn backend(req: &SweepRequest) -> Result<Backend, SweepError> {
             Ok(Backend::Local { jobs })
         }
         "slurm" => {
-            let mut o = match &req.slurm_config {
-                Some(f) => SlurmOptions::from_file(f)?,
+            let mut o = match slurm_config {
+                Some(file) => SlurmOptions::from_file(file)?,
                 None => SlurmOptions::default(),
             };
-            let f = &req.slurm;
             if f.partition.is_some() {
                 o.partition = f.partition.clone();
             }
@@ -123,7 +129,12 @@ pub fn sweep(req: SweepRequest) -> Result<u8, SweepError> {
     let kind = DesignKind::parse(&req.design, req.seed).map_err(SweepError::Setup)?;
     let keys = super::design::keys(&kind, &varies).map_err(SweepError::Setup)?;
     let points = super::design::points(&kind, &varies).map_err(SweepError::Setup)?;
-    let backend = backend(&req)?;
+    let backend = backend(
+        &req.backend,
+        req.jobs,
+        req.slurm_config.as_deref(),
+        &req.slurm,
+    )?;
     let flags: Vec<String> = if req.gpu {
         vec!["--gpu".into()]
     } else {

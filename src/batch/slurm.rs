@@ -157,10 +157,6 @@ pub fn script(sweep: &Sweep, opts: &SlurmOptions, exe: &Path) -> String {
     s
 }
 
-fn tool(name: &str) -> Command {
-    Command::new(name)
-}
-
 fn slurm_missing(name: &str, e: &std::io::Error) -> SweepError {
     SweepError::Setup(format!(
         "{name}: {e}: the Slurm back end needs the Slurm client commands (sbatch, squeue) on \
@@ -175,7 +171,7 @@ fn submit(sweep: &Sweep, points: &[usize]) -> Result<String, SweepError> {
     for &i in points {
         sweep.clear_marker(i);
     }
-    let out = tool("sbatch")
+    let out = Command::new("sbatch")
         .arg("--parsable")
         .arg(format!("--array={}", list.join(",")))
         .arg(&script)
@@ -209,7 +205,7 @@ fn queued(jobs: &BTreeSet<String>) -> Result<BTreeMap<usize, String>, SweepError
         return Ok(out);
     }
     let list: Vec<&str> = jobs.iter().map(String::as_str).collect();
-    let res = tool("squeue")
+    let res = Command::new("squeue")
         .args(["-h", "-r", "-o", "%A %K %T", "-j", &list.join(",")])
         .output()
         .map_err(|e| slurm_missing("squeue", &e))?;
@@ -291,7 +287,7 @@ pub fn run(
     while !active.is_empty() {
         if crate::run::interrupted() {
             let ids: Vec<String> = jobs.iter().cloned().collect();
-            let _ = tool("scancel").args(&ids).status();
+            let _ = Command::new("scancel").args(&ids).status();
             return Err(SweepError::Setup(format!(
                 "interrupted: cancelled the sweep's jobs ({}); run the same command again to resume {}",
                 ids.join(", "),

@@ -6,33 +6,36 @@
 
 use super::compare::Pair;
 use crate::batch::{self, Backend, Point, PointState, Sweep, Vary};
-use crate::recording::chain::{engagement_history, steady_force_curve, Reduction};
+use crate::recording::chain::{
+    engagement_history, steady_force_curve, Engagement, EngagementShape, Reduction,
+};
 use crate::recording::set::{Cut, Measured, RecordingSet};
 use std::collections::BTreeMap;
 use std::path::Path;
 
-/// The scenario key a recording condition sets (SI in both).
+/// Recording conditions and the scenario keys they set (SI in both).
+const CONDITION_KEYS: &[(&str, &str)] = &[
+    ("depth_of_cut", "kinematics.depth_of_cut"),
+    ("cutting_speed", "kinematics.cutting_speed"),
+    ("edge_radius", "tool.edge_radius"),
+    ("cut_length_before", "kinematics.cut_length_before"),
+    ("cumulative_cut_length", "kinematics.cut_length_before"),
+];
+
+/// The scenario key a recording condition sets.
 pub fn condition_key(name: &str) -> Option<&'static str> {
-    match name {
-        "depth_of_cut" => Some("kinematics.depth_of_cut"),
-        "cutting_speed" => Some("kinematics.cutting_speed"),
-        "edge_radius" => Some("tool.edge_radius"),
-        "cut_length_before" | "cumulative_cut_length" => Some("kinematics.cut_length_before"),
-        _ => None,
-    }
+    CONDITION_KEYS
+        .iter()
+        .find(|(c, _)| *c == name)
+        .map(|(_, k)| *k)
 }
 
-/// The recording condition a scenario key stands for.
+/// The recording condition a scenario key stands for (the first name that maps to it).
 fn condition_of_key(key: &str) -> String {
-    [
-        "depth_of_cut",
-        "cutting_speed",
-        "edge_radius",
-        "cut_length_before",
-    ]
-    .into_iter()
-    .find(|c| condition_key(c) == Some(key))
-    .map_or_else(|| key.to_string(), str::to_string)
+    CONDITION_KEYS
+        .iter()
+        .find(|(_, k)| *k == key)
+        .map_or_else(|| key.to_string(), |(c, _)| c.to_string())
 }
 
 /// The run summary's value for a recording observable, and whether it is a force (then it
@@ -75,43 +78,43 @@ pub struct Simulated {
 /// peak is refused, because it depends on the engagement.
 pub fn reduced_force(set: &RecordingSet, curve: &[(f64, f64)], depth: f64) -> Result<f64, String> {
     let c = &set.manifest.chain;
-    let mut slowest: f64 = 0.0;
-    if let Some(d) = &c.dynamometer {
-        slowest = slowest.max(1.0 / (d.damping.max(0.01) * d.eigenfrequency));
-    }
-    if let Some(a) = &c.amplifier {
-        slowest = slowest.max(1.0 / a.cutoff);
-    }
-    let force_at = steady_force_curve(curve);
-    let (t, f) = match &set.manifest.engagement {
-        Some(e) => {
-            let duration = e.duration + 10.0 * slowest;
-            let n = ((duration * c.sampling_rate) as usize + 1).clamp(1000, 2_000_000);
-            engagement_history(duration, n, |t| depth * e.depth_factor(t), &force_at)
-        }
+    let settle = 10.0 * c.time_constant();
+    // The engagement and the history's length: the set's own engagement and the chain's
+    // settling after it; without one, the full depth held for the settling and the reduction's
+    // window (a steady engagement over the whole history).
+    let (engagement, duration) = match &set.manifest.engagement {
+        Some(e) => (*e, e.duration + settle),
         None => {
-            if matches!(c.reduction, Reduction::Peak) {
-                return Err(format!(
-                    "{}: the set reduces each cut to its peak, which depends on how the cut \
-                     engages (the depth along the grain's path in and out): describe it in the \
-                     manifest, e.g. [engagement] shape = \"half-sine\", duration = 0.004 (s) \
-                     (docs/recordings.md)",
-                    set.path.display()
-                ));
-            }
             let window_end = match c.reduction {
-                Reduction::SteadyMean { after } => after + 10.0 * slowest,
+                Reduction::SteadyMean { after } => after + settle,
                 Reduction::Mean { end, .. } => end,
-                Reduction::Peak => 0.0,
+                Reduction::Peak => {
+                    return Err(format!(
+                        "{}: the set reduces each cut to its peak, which depends on how the cut \
+                         engages (the depth along the grain's path in and out): describe it in \
+                         the manifest, e.g. [engagement] shape = \"half-sine\", duration = 0.004 \
+                         (s) (docs/recordings.md)",
+                        set.path.display()
+                    ))
+                }
             };
-            let duration = (10.0 * slowest)
-                .max(1000.0 / c.sampling_rate)
-                .max(window_end);
-            let n = ((duration * c.sampling_rate) as usize + 1).clamp(1000, 2_000_000);
-            let steady = force_at(depth);
-            engagement_history(duration, n, |_| 1.0, |_| steady)
+            let d = settle.max(1000.0 / c.sampling_rate).max(window_end);
+            (
+                Engagement {
+                    shape: EngagementShape::Steady,
+                    duration: d,
+                },
+                d,
+            )
         }
     };
+    let n = ((duration * c.sampling_rate) as usize + 1).clamp(1000, 2_000_000);
+    let (t, f) = engagement_history(
+        duration,
+        n,
+        |t| depth * engagement.depth_factor(t),
+        steady_force_curve(curve),
+    );
     let (tr, fr) = c.record(&t, &f)?;
     c.reduce(&tr, &fr)
 }

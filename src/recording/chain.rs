@@ -219,6 +219,11 @@ impl MeasurementChain {
         Ok((ts, ys))
     }
 
+    /// The chain's slowest time constant (s): one over its lowest corner frequency.
+    pub fn time_constant(&self) -> f64 {
+        1.0 / self.slowest_corner()
+    }
+
     fn slowest_corner(&self) -> f64 {
         let a = self.amplifier.map_or(f64::INFINITY, |a| a.cutoff);
         let d = self
@@ -362,6 +367,23 @@ mod tests {
         }
     }
 
+    /// Seed 001's chain: Kistler 9256C (6 kHz, damping 0.05 assumed), 1 kHz Butterworth of
+    /// order 2 (assumed), 211.64 kS/s, peak values.
+    fn seed001_chain() -> MeasurementChain {
+        chain(
+            Some(Dynamometer {
+                eigenfrequency: 6000.0,
+                damping: 0.05,
+            }),
+            Some(LowPass {
+                kind: FilterKind::Butterworth,
+                order: 2,
+                cutoff: 1000.0,
+            }),
+            211_640.0,
+        )
+    }
+
     /// A unit step through the dynamometer alone follows the analytic response of an
     /// underdamped second-order system, 1 - e^(-zeta w t) (cos w_d t + zeta / sqrt(1 - zeta^2)
     /// sin w_d t), with its overshoot exp(-pi zeta / sqrt(1 - zeta^2)).
@@ -447,19 +469,7 @@ mod tests {
     /// (a raw simulated trace) and almost all of a 4 ms engagement.
     #[test]
     fn a_1_khz_filter_passes_a_millisecond_engagement_not_a_microsecond_trace() {
-        let c = MeasurementChain {
-            dynamometer: Some(Dynamometer {
-                eigenfrequency: 6000.0,
-                damping: 0.05,
-            }),
-            amplifier: Some(LowPass {
-                kind: FilterKind::Butterworth,
-                order: 2,
-                cutoff: 1000.0,
-            }),
-            sampling_rate: 211_640.0,
-            reduction: Reduction::Peak,
-        };
+        let c = seed001_chain();
         let pulse = ([0.0, 1e-6, 4e-6, 5e-6, 2e-3], [0.0, 1.0, 1.0, 0.0, 0.0]);
         let (t, y) = c.record(&pulse.0, &pulse.1).unwrap();
         let p = c.reduce(&t, &y).unwrap();
@@ -522,19 +532,7 @@ mod tests {
     /// engagement's depth factor is zero outside its duration.
     #[test]
     fn an_engagement_at_the_experiments_time_scale_keeps_its_peak_through_the_chain() {
-        let c = MeasurementChain {
-            dynamometer: Some(Dynamometer {
-                eigenfrequency: 6000.0,
-                damping: 0.05,
-            }),
-            amplifier: Some(LowPass {
-                kind: FilterKind::Butterworth,
-                order: 2,
-                cutoff: 1000.0,
-            }),
-            sampling_rate: 211_640.0,
-            reduction: Reduction::Peak,
-        };
+        let c = seed001_chain();
         let curve = [(0.5e-6, 0.4), (1.0e-6, 0.7), (1.5e-6, 1.0)];
         let peak = |duration: f64| {
             let e = Engagement {

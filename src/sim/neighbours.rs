@@ -150,11 +150,6 @@ impl Neighbours {
         Ok(CellGrid::new(x, k.support(), k.dim == 3)?.sorted)
     }
 
-    /// Forget the candidate list (particles were re-ordered or moved by hand).
-    pub fn invalidate(&mut self) {
-        self.x_built.clear();
-    }
-
     /// Pairs within the support at positions `x`, with W and (dW/dr)/r. `dim` 2 ignores z.
     pub fn build(&mut self, x: &[DVec3], k: &Kernel) -> Result<(), NeighbourError> {
         let n = x.len();

@@ -37,15 +37,16 @@ fn negative_definite(a: &DMat3) -> bool {
     m1 > 0.0 && m2 > 0.0 && m3 > 0.0
 }
 
-/// V_j = m_j / rho_j, once per pass instead of once per pair.
-fn volumes(p: &crate::sim::Particles) -> Vec<f64> {
-    p.m.par_iter()
-        .zip(p.rho.par_iter())
-        .map(|(m, r)| m / r)
-        .collect()
-}
-
 impl CpuSolver {
+    /// V_j = m_j / rho_j, once per step (the density changes only in the update) instead of
+    /// once per pair; the correction, force and velocity-gradient passes read it.
+    pub(super) fn volumes(&mut self) {
+        let p = &self.particles;
+        self.vol.clear();
+        self.vol
+            .par_extend(p.m.par_iter().zip(p.rho.par_iter()).map(|(m, r)| m / r));
+    }
+
     /// Randles & Libersky (1996) correction: M_i = sum_j V_j (x_j - x_i) ⊗ grad_i W_ij, stored inverted.
     pub(super) fn correction_matrices(&mut self) {
         let n = self.particles.len();
@@ -65,7 +66,7 @@ impl CpuSolver {
         let p = &self.particles;
         let nb = &self.nb;
         let xs: Vec<S::V> = p.x.par_iter().map(|x| S::v(*x)).collect();
-        let vol = volumes(p);
+        let vol = &self.vol;
         self.minv.par_iter_mut().enumerate().for_each(|(i, out)| {
             let mut m = S::ZERO_M;
             let xi = xs[i];
@@ -156,7 +157,7 @@ impl CpuSolver {
         let n_exp = sv.artificial_stress_exponent;
         let n_int = (n_exp.fract() == 0.0).then_some(n_exp as i32);
         let use_art = sv.artificial_stress > 0.0;
-        let vol = volumes(p);
+        let vol = &self.vol;
         let has_art: Vec<bool> = art.par_iter().map(|a| *a != DMat3::ZERO).collect();
         let art: Vec<S::M> = art.par_iter().map(S::m).collect();
         let xs: Vec<S::V> = p.x.par_iter().map(|x| S::v(*x)).collect();
@@ -271,7 +272,7 @@ impl CpuSolver {
         let eps = self.model.scenario.solver.xsph;
         let vs: Vec<S::V> = p.v.par_iter().map(|v| S::v(*v)).collect();
         let xs: Vec<S::V> = p.x.par_iter().map(|x| S::v(*x)).collect();
-        let vol = volumes(p);
+        let vol = &self.vol;
         self.grad_v
             .par_iter_mut()
             .zip(self.grad_v_energy.par_iter_mut())

@@ -42,6 +42,8 @@ pub struct CpuSolver {
     /// Uncorrected velocity gradient with m_j / rho_i weights, for the energy equation.
     grad_v_energy: Vec<DMat3>,
     xsph: Vec<DVec3>,
+    /// m / rho per particle for this step's pair passes.
+    vol: Vec<f64>,
     time: f64,
     step: u64,
     dt: f64,
@@ -85,6 +87,7 @@ impl CpuSolver {
             grad_v: vec![DMat3::ZERO; n],
             grad_v_energy: vec![DMat3::ZERO; n],
             xsph: vec![DVec3::ZERO; n],
+            vol: Vec::with_capacity(n),
             time: 0.0,
             step: 0,
             dt: 0.0,
@@ -156,6 +159,7 @@ impl CpuSolver {
         }
         self.times.mark(Pass::Resort);
         self.build_neighbours()?;
+        self.volumes();
         self.times.mark(Pass::Neighbours);
         if mech {
             self.correction_matrices();
