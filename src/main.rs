@@ -182,6 +182,49 @@ enum Command {
         #[arg(long)]
         json: Option<PathBuf>,
     },
+    /// Diagnose a recording set: locate the mismatch, rank the candidate mechanisms from
+    /// simulation batches, refit the winner and check it on held-out conditions
+    /// (docs/diagnosis.md). Writes report.md, report.html and verdict.json.
+    Diagnose {
+        /// The base scenario (built-in name or file).
+        #[arg(long)]
+        scenario: String,
+        /// The measured set's manifest.
+        #[arg(long)]
+        recording: PathBuf,
+        /// Overrides for every run (e.g. a coarser spacing).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+        /// Most simulation runs to make.
+        #[arg(long, default_value_t = 200)]
+        budget: usize,
+        /// Report folder; default out/diagnose-SETNAME.
+        #[arg(long)]
+        report: Option<PathBuf>,
+        /// Folder of the batches (shared between diagnoses, reused); default REPORT/runs.
+        #[arg(long)]
+        cache: Option<PathBuf>,
+        /// Calibrated parameters a recalibration may move (scenario keys, repeatable);
+        /// default: the flow law's yield stress.
+        #[arg(long = "calibrated", value_name = "KEY")]
+        calibrated: Vec<String>,
+        /// local (default) or slurm (see swarf sweep).
+        #[arg(long, default_value = "local")]
+        backend: String,
+        /// Local back end: runs at a time.
+        #[arg(long)]
+        jobs: Option<usize>,
+        /// Conditions the set does not know: run over these values (KEY=V1,V2,...) and
+        /// compare --along a measured observable (as swarf compare).
+        #[arg(long = "vary", value_name = "KEY=VALUES")]
+        vary: Vec<String>,
+        #[arg(long)]
+        along: Option<String>,
+        /// Leave out the run at 0.8 of the spacing whose difference from the base counts as
+        /// noise (only for data made with the diagnosis's own numerics, e.g. a synthetic set).
+        #[arg(long)]
+        no_resolution_check: bool,
+    },
     /// Run a validation case and print measured against expected (see docs/validation.md).
     Validate {
         /// Case name, or "all" (every verification case): wave, plate, momentum, rings,
@@ -528,6 +571,32 @@ fn main() -> ExitCode {
             fdr,
             json.as_deref(),
         )),
+        Some(Command::Diagnose {
+            scenario,
+            recording,
+            set,
+            budget,
+            report,
+            cache,
+            calibrated,
+            backend,
+            jobs,
+            vary,
+            along,
+            no_resolution_check,
+        }) => finish(diagnose(
+            scenario,
+            &recording,
+            set,
+            budget,
+            report,
+            cache,
+            calibrated,
+            &backend,
+            jobs,
+            (vary, along),
+            !no_resolution_check,
+        )),
         Some(Command::Recording {
             action: RecordingCommand::Check { manifest },
         }) => finish(
@@ -835,6 +904,104 @@ fn compare(
         swarf::io::RunDir::write_atomic(j, text.as_bytes())
             .map_err(|e| format!("{}: cannot write: {e}", j.display()))?;
     }
+    Ok(())
+}
+
+#[allow(clippy::too_many_arguments)]
+fn diagnose(
+    scenario: String,
+    recording: &std::path::Path,
+    sets: Vec<String>,
+    budget: usize,
+    report: Option<PathBuf>,
+    cache: Option<PathBuf>,
+    calibrated: Vec<String>,
+    backend: &str,
+    jobs: Option<usize>,
+    (vary, along): (Vec<String>, Option<String>),
+    resolution_check: bool,
+) -> Result<(), String> {
+    use swarf::diagnose::diagnosis;
+    let m = swarf::recording::set::RecordingSet::read(recording)?;
+    let vary = vary
+        .iter()
+        .map(|v| swarf::batch::Vary::parse(v))
+        .collect::<Result<Vec<_>, _>>()?;
+    if !vary.is_empty() && along.is_none() {
+        return Err("with --vary give --along AXIS (e.g. residual_depth)".into());
+    }
+    let out = report
+        .unwrap_or_else(|| PathBuf::from("out").join(format!("diagnose-{}", m.manifest.name)));
+    let backend = swarf::batch::cli::backend(backend, jobs, None, &Default::default())
+        .map_err(|e| e.to_string())?;
+    if let Err(e) = swarf::run::install_interrupt_handler() {
+        eprintln!("warning: {e}");
+    }
+    let o = diagnosis::Options {
+        scenario,
+        sets,
+        vary,
+        along: along.clone(),
+        calibrated,
+        budget,
+        resolution_check,
+        cache: cache.unwrap_or_else(|| out.join("runs")),
+        out: out.clone(),
+        backend,
+        exe: std::env::current_exe().map_err(|e| e.to_string())?,
+        quiet: false,
+    };
+    let d = diagnosis::diagnose(&m, &o)?;
+    for n in &d.notes {
+        println!("note: {n}");
+    }
+    println!("located: {}", d.located);
+    println!("| rank | candidate | score | p (Bonferroni) | share of misfit |");
+    println!("|---|---|---|---|---|");
+    for (i, s) in d.ranked.iter().enumerate() {
+        println!(
+            "| {} | {} | {:.2} | {:.2e} | {:.0} % |",
+            i + 1,
+            s.candidate.id,
+            s.score,
+            s.p_adjusted,
+            100.0 * s.explained
+        );
+    }
+    println!("verdict: {}", d.sentence);
+    let show = |e: Option<swarf::diagnose::diagnosis::Errors>| {
+        e.map_or("-".to_string(), |e| {
+            format!(
+                "{:.2} sigma RMS, {:.1} % mean |rel.|",
+                e.rms_sigma,
+                100.0 * e.mean_abs_relative
+            )
+        })
+    };
+    println!(
+        "training error: base {} -> refitted {}",
+        show(Some(d.training_before)),
+        show(d.training_after)
+    );
+    println!(
+        "held-out error: base {} -> recalibrated alone {} -> refitted {}",
+        show(d.held_out_before),
+        show(d.held_out_recalibrated),
+        show(d.held_out_after)
+    );
+    let axis = along.as_deref().unwrap_or("depth_of_cut");
+    let (scale, unit) = if axis.contains("depth") {
+        (1e6, "µm")
+    } else {
+        (1.0, "")
+    };
+    swarf::diagnose::verdict_report::write_diagnosis(&out, &d, axis, scale, unit)?;
+    println!(
+        "{} runs, {:.0} s; report: {}",
+        d.runs_made,
+        d.seconds,
+        out.join("report.html").display()
+    );
     Ok(())
 }
 

@@ -1,6 +1,12 @@
 //! The diagnosis: where simulation and recording disagree (compare), and later what physics was
 //! left out. Headless; the workbench only shows it.
 
+pub mod catalogue;
 pub mod compare;
+pub mod diagnosis;
+pub mod rank;
+pub mod refit;
 pub mod report;
 pub mod simulate;
+pub mod synth;
+pub mod verdict_report;

@@ -16,7 +16,7 @@ pub struct Axis<'a> {
 }
 
 /// A value of an observable in the unit a person reads it in: (factor, unit).
-fn display_unit(observable: &str) -> (f64, &'static str) {
+pub(super) fn display_unit(observable: &str) -> (f64, &'static str) {
     let s = with_unit(observable, 1.0);
     if s.ends_with(" N") {
         (1e3, "mN")
@@ -30,7 +30,7 @@ fn display_unit(observable: &str) -> (f64, &'static str) {
 }
 
 /// The value in the unit a person reads it in, four significant digits.
-fn shown(observable: &str, v: f64) -> String {
+pub(super) fn shown(observable: &str, v: f64) -> String {
     let (f, u) = display_unit(observable);
     if u == "-" {
         format!("{:.4}", v)
@@ -39,12 +39,12 @@ fn shown(observable: &str, v: f64) -> String {
     }
 }
 
-fn write(path: &Path, text: &str) -> Result<(), String> {
+pub(super) fn write(path: &Path, text: &str) -> Result<(), String> {
     RunDir::write_atomic(path, text.as_bytes())
         .map_err(|e| format!("{}: cannot write: {e}", path.display()))
 }
 
-fn html_escape(s: &str) -> String {
+pub(super) fn html_escape(s: &str) -> String {
     s.replace('&', "&amp;")
         .replace('<', "&lt;")
         .replace('>', "&gt;")

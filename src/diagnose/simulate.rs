@@ -238,7 +238,8 @@ pub fn run(
     }
     let mut all_sets = sets.to_vec();
     all_sets.extend(common);
-    let design = format!("the cuts of recording set {}", set.manifest.name);
+    // Not named after the set: batches at the same conditions are the same batch (reused).
+    let design = "the conditions of a recording set's cuts".to_string();
     let sweep = Sweep::open(out, scenario, &all_sets, &design, &keys, points, &[])
         .map_err(|e| e.to_string())?;
     batch::run(&sweep, backend, exe, false, quiet).map_err(|e| e.to_string())?;

@@ -396,6 +396,15 @@ pub struct Tool {
     /// a cut is edge_radius + edge_radius_wear · kinematics.cut_length_before. 0: no wear.
     #[serde(default)]
     pub edge_radius_wear: f64,
+    /// Compliance of the tool mount in the depth direction (m/N): the tool is held by a spring
+    /// of stiffness 1/compliance (and a damper, `mount_time_constant`) in series, so that the
+    /// normal force lifts it and the real depth of cut falls under load. 0: a rigid mount.
+    #[serde(default)]
+    pub compliance: f64,
+    /// Time constant c/k of the mount's spring and damper (s); 0: two per cent of the cut's
+    /// duration (travel / cutting speed).
+    #[serde(default)]
+    pub mount_time_constant: f64,
     /// Tool width across the cut (m); plane strain: defaults to the workpiece width.
     #[serde(default)]
     pub width: Option<f64>,

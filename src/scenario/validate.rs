@@ -575,6 +575,15 @@ fn check_tool(c: &Checker, t: &Tool, s: &Scenario) -> Result<(), ScenarioError> 
             "wear grows the wedge's edge radius (tool.kind = \"wedge\"); a grain's or a mesh's shape comes from its dimensions or its file",
         ));
     }
+    c.range(
+        "tool.compliance",
+        t.compliance,
+        0.0,
+        1.0,
+        "m/N",
+        (true, true),
+    )?;
+    c.non_negative("tool.mount_time_constant", t.mount_time_constant, "s")?;
     match t.kind {
         ToolKind::Wedge | ToolKind::Grain => {
             c.range(

@@ -8,12 +8,42 @@ use crate::tool::{box_mesh, grain_mesh, load_stl, wedge_mesh, TriMesh};
 use glam::DVec3;
 use std::path::Path;
 
-/// A rigid tool: a mesh in its own frame, placed at `position`, moving at `velocity`.
+/// A rigid tool: a mesh in its own frame, placed at `position`, moving at `velocity`; on a
+/// compliant mount it is also lifted by the normal force (`deflection`, along +y).
 #[derive(Debug, Clone)]
 pub struct ToolState {
     pub mesh: TriMesh,
     pub position: DVec3,
     pub velocity: DVec3,
+    /// Mount compliance in the depth direction (m/N); 0: rigid.
+    pub compliance: f64,
+    /// Time constant of the mount's spring and damper (s).
+    pub mount_time: f64,
+    /// Current lift of the tool off its nominal path (m).
+    pub deflection: f64,
+}
+
+impl ToolState {
+    /// Move the tool over a step of `dt` (s) under the force the workpiece puts on it
+    /// (`force`, N; the whole tool's, after any plane-strain width scaling). A rigid mount
+    /// follows its path exactly; a compliant one (a spring k = 1/compliance and a damper
+    /// c = k · mount_time in series with the tool, massless: c u' + k u = F_y) relaxes the lift
+    /// u towards compliance · F_y, integrated exactly over the step (docs/physics.md, mount
+    /// compliance).
+    /// Returns the lift's change over the step (m; 0 on a rigid mount), for the work the
+    /// tool does through it.
+    pub fn advance(&mut self, dt: f64, force: DVec3) -> f64 {
+        self.position += self.velocity * dt;
+        if self.compliance == 0.0 {
+            return 0.0;
+        }
+        let target = self.compliance * force.y;
+        let next = target + (self.deflection - target) * (-dt / self.mount_time).exp();
+        let lift = next - self.deflection;
+        self.position.y += lift;
+        self.deflection = next;
+        lift
+    }
 }
 
 /// Everything about a run that does not change from step to step.
@@ -150,10 +180,22 @@ pub fn build_with_grain(
                 };
                 DVec3::new(hi.x + 0.5 * dx + gap - mlo.x, surface_y - doc - mlo.y, z)
             };
+            let duration = match (s.kinematics.end_time, s.kinematics.travel) {
+                (Some(t), _) => t,
+                (None, Some(travel)) => travel / speed,
+                (None, None) => unreachable!("validated: end_time or travel"),
+            };
             Some(ToolState {
                 mesh,
                 position,
                 velocity: DVec3::new(-speed, 0.0, 0.0),
+                compliance: t.compliance,
+                mount_time: if t.mount_time_constant > 0.0 {
+                    t.mount_time_constant
+                } else {
+                    0.02 * duration
+                },
+                deflection: 0.0,
             })
         }
     };
@@ -399,5 +441,44 @@ mod wear_tests {
             Err(e) => e.to_string(),
         };
         assert!(e.contains("wedge"), "{e}");
+    }
+}
+
+#[cfg(test)]
+mod mount_tests {
+    use super::ToolState;
+    use glam::DVec3;
+
+    /// A compliant mount relaxes the tool's lift to compliance × F_y with the mount's time
+    /// constant, exactly (an exponential over each step); a rigid one follows its path exactly.
+    #[test]
+    fn a_compliant_mount_lifts_the_tool_by_compliance_times_the_normal_force() {
+        let mut t = ToolState {
+            mesh: crate::tool::box_mesh(DVec3::ZERO, DVec3::ONE, 0.1),
+            position: DVec3::ZERO,
+            velocity: DVec3::new(-1.0, 0.0, 0.0),
+            compliance: 2e-3,
+            mount_time: 1e-6,
+            deflection: 0.0,
+        };
+        let f = DVec3::new(1e-3, 5e-4, 0.0);
+        let mut lifted = 0.0;
+        for _ in 0..1000 {
+            lifted += t.advance(1e-9, f);
+        }
+        // After one time constant: 1 - 1/e of the static lift 1e-6 m.
+        let expected = 2e-3 * 5e-4 * (1.0 - (-1.0f64).exp());
+        assert!(
+            (t.deflection / expected - 1.0).abs() < 1e-9,
+            "{}",
+            t.deflection
+        );
+        assert!((t.position.y - lifted).abs() < 1e-18);
+        assert!((t.position.x + 1e-6).abs() < 1e-15);
+        let mut rigid = t.clone();
+        rigid.compliance = 0.0;
+        let y = rigid.position.y;
+        assert_eq!(rigid.advance(1e-9, f), 0.0);
+        assert_eq!(rigid.position.y, y);
     }
 }

@@ -191,7 +191,8 @@ impl CpuSolver {
             .dot(self.model.tool.as_ref().map_or(DVec3::ZERO, |t| t.velocity));
         self.external_work += -(tool_power * scale) * dt + constraint_power * scale * dt;
         if let Some(t) = self.model.tool.as_mut() {
-            t.position += t.velocity * dt;
+            let lift = t.advance(dt, contact.force_on_tool * scale);
+            self.external_work -= contact.force_on_tool.y * scale * lift;
         }
         self.time += dt;
         self.step += 1;

@@ -765,7 +765,8 @@ impl GpuSolver {
         let tool_v = self.model.tool.as_ref().map_or(DVec3::ZERO, |t| t.velocity);
         self.external_work += -force.dot(tool_v) * scale * dt + power * scale * dt;
         if let Some(t) = self.model.tool.as_mut() {
-            t.position += t.velocity * dt;
+            let lift = t.advance(dt, force * scale);
+            self.external_work -= force.y * scale * lift;
         }
         let vt = self
             .model

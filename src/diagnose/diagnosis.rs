@@ -1,0 +1,906 @@
+//! `swarf diagnose`: run the base scenario at the set's conditions, a replicate of it (the
+//! simulation's own scatter) and one finite-difference batch per calibrated parameter and
+//! candidate mechanism; rank the candidates (`rank`), refit the winner with the calibrated
+//! parameters (`refit`), confirm the fit by simulation, and check it on conditions held out of
+//! the fit. Every run is a batch in `OUT/runs/<variant>` (resumable: a rerun reuses it).
+
+use super::catalogue::{self, Candidate, SetScales};
+use super::compare::{self, NoiseSource, Pair};
+use super::rank::{self, Problem, Ranking, Verdict};
+use super::refit::{self, Bounds, Fit};
+use super::simulate;
+use crate::batch::{Backend, PointState, Vary};
+use crate::recording::set::RecordingSet;
+use nalgebra::{DMatrix, DVector};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// What a diagnosis is asked to do.
+pub struct Options {
+    pub scenario: String,
+    pub sets: Vec<String>,
+    pub vary: Vec<Vary>,
+    pub along: Option<String>,
+    /// Scenario keys of the calibrated parameters; empty: the flow law's yield stress.
+    pub calibrated: Vec<String>,
+    /// Most simulation runs to make (the design's are counted before any is made).
+    pub budget: usize,
+    /// Run the base also at 0.8 of the spacing and count the difference as noise (on by
+    /// default; off only for data made with the diagnosis's own numerics).
+    pub resolution_check: bool,
+    pub out: PathBuf,
+    /// Where the batches live (shared between diagnoses: a batch is reused when its scenario,
+    /// overrides and conditions are the same); usually OUT/runs.
+    pub cache: PathBuf,
+    pub backend: Backend,
+    pub exe: PathBuf,
+    pub quiet: bool,
+}
+
+/// One compared value.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct Row {
+    pub cut: String,
+    pub observable: String,
+    pub condition: f64,
+    pub measured: f64,
+    /// The noise it is judged by: measurement and simulation scatter together.
+    pub sigma: f64,
+    pub base: f64,
+    /// After the refit, from the confirming run (None if it did not run).
+    pub fitted: Option<f64>,
+    /// The held-out prediction: the fit without this cut's condition, confirmed by a run where
+    /// the budget allowed, else the emulator's.
+    pub held_out: Option<f64>,
+    pub held_out_recalibrated: Option<f64>,
+    pub held_out_simulated: bool,
+}
+
+/// A batch of runs the diagnosis made.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct RunBatch {
+    pub variant: String,
+    pub overrides: Vec<String>,
+    pub dir: String,
+    pub runs: usize,
+    pub failed: Vec<String>,
+}
+
+/// A lever's result in the ranking.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct Scored {
+    pub candidate: Candidate,
+    pub score: f64,
+    pub p: f64,
+    pub p_adjusted: f64,
+    pub explained: f64,
+    pub theta_linear: f64,
+    pub signature: f64,
+}
+
+/// A fitted parameter.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct Fitted {
+    pub id: String,
+    pub parameter: String,
+    pub unit: String,
+    pub theta: f64,
+    pub half_width_95: f64,
+    pub overrides: Vec<String>,
+}
+
+/// Errors of a prediction against the measurements: RMS in noise levels and mean |relative|.
+#[derive(Debug, Clone, Copy, serde::Serialize)]
+pub struct Errors {
+    pub rms_sigma: f64,
+    pub mean_abs_relative: f64,
+    pub n: usize,
+}
+
+fn errors<'a>(rows: impl Iterator<Item = (&'a Row, f64)>) -> Errors {
+    let (mut s2, mut rel, mut n) = (0.0, 0.0, 0);
+    for (r, v) in rows {
+        s2 += ((v - r.measured) / r.sigma).powi(2);
+        rel += ((v - r.measured) / r.measured).abs();
+        n += 1;
+    }
+    let k = n.max(1) as f64;
+    Errors {
+        rms_sigma: (s2 / k).sqrt(),
+        mean_abs_relative: rel / k,
+        n,
+    }
+}
+
+/// Noise of one observable.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct Noise {
+    pub observable: String,
+    pub measurement: f64,
+    pub source: NoiseSource,
+    /// The runs' own scatter (base against the replicate).
+    pub simulation: f64,
+    /// RMS of the base against a run at 0.8 of the spacing.
+    pub discretisation: f64,
+}
+
+/// Everything the diagnosis found (verdict.json).
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct Diagnosis {
+    pub set: String,
+    pub scenario: String,
+    pub located: String,
+    pub noise: Vec<Noise>,
+    pub rows: Vec<Row>,
+    pub calibrated: Vec<Candidate>,
+    pub ranked: Vec<Scored>,
+    pub second: Vec<Scored>,
+    pub not_applicable: Vec<(String, String)>,
+    pub chi2_base: f64,
+    pub chi2_recalibrated: f64,
+    pub dof_recalibrated: usize,
+    pub p_recalibrated: f64,
+    /// Degrees of freedom of the noise level (the tests are F tests when finite).
+    pub noise_dof: f64,
+    pub verdict: Verdict,
+    /// The verdict named by candidate ids.
+    pub verdict_ids: Vec<String>,
+    pub sentence: String,
+    pub fitted: Vec<Fitted>,
+    pub fit_converged: bool,
+    pub training_before: Errors,
+    pub training_after: Option<Errors>,
+    pub training_after_emulated: Errors,
+    pub held_out_before: Option<Errors>,
+    pub held_out_recalibrated: Option<Errors>,
+    pub held_out_after: Option<Errors>,
+    /// Held-out predictions confirmed by a run (else by the emulator).
+    pub held_out_simulated: bool,
+    pub runs: Vec<RunBatch>,
+    pub runs_made: usize,
+    pub notes: Vec<String>,
+    pub seconds: f64,
+}
+
+struct Runner<'a> {
+    set: &'a RecordingSet,
+    o: &'a Options,
+    batches: Vec<RunBatch>,
+    notes: Vec<String>,
+    made: usize,
+}
+
+type Values = BTreeMap<(String, String), f64>;
+
+impl Runner<'_> {
+    /// Run (or reuse) a batch of the scenario with `extra` overrides, on `set` (the set's cuts
+    /// or a subset, its chain or another); returns the simulated value per (cut, observable).
+    fn batch(
+        &mut self,
+        variant: &str,
+        dir: &str,
+        extra: &[String],
+        set: &RecordingSet,
+    ) -> Result<(Values, Vec<Pair>), String> {
+        let mut sets = self.o.sets.clone();
+        sets.extend_from_slice(extra);
+        // The batch's folder is named by what decides its runs (scenario, overrides, the cuts'
+        // conditions, the design), so that any diagnosis sharing the cache reuses it.
+        let conditions: Vec<String> = set
+            .cuts
+            .iter()
+            .map(|c| format!("{:?}", c.conditions))
+            .collect();
+        let vary: Vec<String> = self
+            .o
+            .vary
+            .iter()
+            .map(|v| format!("{}={:?}", v.key, v.values))
+            .collect();
+        let what = format!("{}|{sets:?}|{conditions:?}|{vary:?}", self.o.scenario);
+        let out = self
+            .o
+            .cache
+            .join(format!("{dir}-{:016x}", fnv1a(what.as_bytes())));
+        if !self.o.quiet {
+            println!("diagnose: {variant} ({})", extra.join(" "));
+        }
+        let sim = simulate::run(
+            set,
+            &self.o.scenario,
+            &sets,
+            &self.o.vary,
+            self.o.along.as_deref(),
+            &out,
+            &self.o.backend,
+            &self.o.exe,
+            self.o.quiet,
+        )?;
+        let failed: Vec<String> = (0..sim.sweep.len())
+            .filter_map(|i| match sim.sweep.state(i) {
+                PointState::Failed(w) | PointState::Invalid(w) => Some(format!("point {i}: {w}")),
+                _ => None,
+            })
+            .collect();
+        if sim.pairs.is_empty() {
+            return Err(format!(
+                "batch `{variant}` ({}) gave no value to compare{}",
+                out.display(),
+                failed.first().map_or(String::new(), |f| format!(": {f}"))
+            ));
+        }
+        if !self
+            .batches
+            .iter()
+            .any(|b| b.dir == out.display().to_string())
+        {
+            self.made += sim.sweep.len();
+        }
+        for n in sim.notes {
+            let n = format!("{variant}: {n}");
+            if !self.notes.contains(&n) {
+                self.notes.push(n);
+            }
+        }
+        self.batches.push(RunBatch {
+            variant: variant.into(),
+            overrides: extra.to_vec(),
+            dir: out.display().to_string(),
+            runs: sim.sweep.len(),
+            failed,
+        });
+        let values = sim
+            .pairs
+            .iter()
+            .map(|p| ((p.cut.clone(), p.observable.clone()), p.simulated))
+            .collect();
+        Ok((values, sim.pairs))
+    }
+
+    /// A lever's batch at θ: its own overrides, or the base runs through its chain.
+    fn lever(&mut self, c: &Candidate, theta: f64, tag: &str) -> Result<Values, String> {
+        if c.on_chain() {
+            let mut set = self.set.clone();
+            set.manifest.chain = c.chain(&set.manifest.chain, theta);
+            return Ok(self.batch(&format!("{} {tag}", c.id), "base", &[], &set)?.0);
+        }
+        let set = self.set;
+        Ok(self
+            .batch(
+                &format!("{} {tag}", c.id),
+                &format!("{}-{tag}", c.id),
+                &c.overrides(theta),
+                set,
+            )?
+            .0)
+    }
+}
+
+/// FNV-1a, 64 bit (Fowler, Noll & Vo): a stable name for a batch's folder.
+fn fnv1a(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, b| {
+        (h ^ u64::from(*b)).wrapping_mul(0x0100_0000_01b3)
+    })
+}
+
+/// All overrides and the chain of a set of fitted levers at their θ.
+fn combined(
+    levers: &[&Candidate],
+    theta: &[f64],
+    set: &RecordingSet,
+) -> (Vec<String>, RecordingSet) {
+    let mut o = Vec::new();
+    let mut s = set.clone();
+    for (c, t) in levers.iter().zip(theta) {
+        if c.on_chain() {
+            s.manifest.chain = c.chain(&s.manifest.chain, *t);
+        } else {
+            o.extend(c.overrides(*t));
+        }
+    }
+    (o, s)
+}
+
+/// The set's scales for sizing the catalogue's steps.
+fn scales(set: &RecordingSet, vary: &[Vary], base_dir: &Path) -> SetScales {
+    let cond = |name: &str| -> Vec<f64> {
+        set.cuts
+            .iter()
+            .filter_map(|c| c.conditions.get(name).copied())
+            .collect()
+    };
+    let mut depths = cond("depth_of_cut");
+    for v in vary {
+        if v.key == "kinematics.depth_of_cut" {
+            match &v.values {
+                crate::batch::design::VaryValues::List(l) => {
+                    depths.extend(l.iter().filter_map(|x| x.parse::<f64>().ok()))
+                }
+                crate::batch::design::VaryValues::Range { lo, .. } => depths.push(*lo),
+            }
+        }
+    }
+    let lengths: Vec<f64> = cond("cut_length_before")
+        .into_iter()
+        .chain(cond("cumulative_cut_length"))
+        .collect();
+    // The base runs' largest steady normal force.
+    let mut fmax: Option<f64> = None;
+    if let Ok(rd) = std::fs::read_dir(base_dir.join("runs")) {
+        for e in rd.flatten() {
+            let Ok(text) = std::fs::read_to_string(e.path().join("summary.toml")) else {
+                continue;
+            };
+            let Ok(t) = text.parse::<toml::Table>() else {
+                continue;
+            };
+            if let Some(f) = t.get("normal_force").and_then(|v| v.as_float()) {
+                fmax = Some(fmax.map_or(f.abs(), |m: f64| m.max(f.abs())));
+            }
+        }
+    }
+    SetScales {
+        max_cut_length_before: lengths.into_iter().fold(0.0, f64::max),
+        min_depth: depths.into_iter().fold(f64::INFINITY, f64::min),
+        base_normal_force: fmax,
+        engagement_time: set.manifest.engagement.map(|e| e.duration),
+    }
+}
+
+/// The cuts held out together: those at the same known conditions.
+fn groups(set: &RecordingSet, vary_mode: bool) -> Vec<Vec<String>> {
+    let mut g: Vec<(String, Vec<String>)> = Vec::new();
+    for c in &set.cuts {
+        let key = if vary_mode {
+            c.id.clone()
+        } else {
+            format!("{:?}", c.conditions)
+        };
+        match g.iter_mut().find(|(k, _)| *k == key) {
+            Some((_, v)) => v.push(c.id.clone()),
+            None => g.push((key, vec![c.id.clone()])),
+        }
+    }
+    g.into_iter().map(|(_, v)| v).collect()
+}
+
+fn scored(cands: &[Candidate], s: &rank::Score) -> Scored {
+    Scored {
+        candidate: cands[s.index].clone(),
+        score: s.score,
+        p: s.p,
+        p_adjusted: s.p_adjusted,
+        explained: s.explained,
+        theta_linear: s.theta,
+        signature: s.signature,
+    }
+}
+
+/// Run the diagnosis.
+pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
+    let started = std::time::Instant::now();
+    for d in [&o.out, &o.cache] {
+        std::fs::create_dir_all(d).map_err(|e| format!("{}: cannot create: {e}", d.display()))?;
+    }
+    let scenario = crate::scenario::load(&o.scenario, &o.sets)
+        .map_err(|e| format!("{}: {e}", o.scenario))?
+        .scenario;
+    let mut run = Runner {
+        set,
+        o,
+        batches: Vec::new(),
+        notes: Vec::new(),
+        made: 0,
+    };
+    // The base runs, and the points they need.
+    let (base, base_pairs) = run.batch("base", "base", &[], set)?;
+    let points = run.made.max(1);
+    // The replicate: the same runs with the tool's start shifted by 1e-6 of a spacing, a change
+    // far below anything physical that shows the runs' own (rounding-level, chaotic) scatter.
+    let gap = scenario
+        .kinematics
+        .start_gap
+        .unwrap_or(scenario.workpiece.spacing);
+    let replicate_set = vec![format!("kinematics.start_gap={:?}", gap * (1.0 + 1e-6))];
+    let base_dir = PathBuf::from(&run.batches[0].dir);
+    let sc = scales(set, &o.vary, &base_dir);
+    let calibrated = catalogue::calibrated(&scenario, &o.calibrated)?;
+    let cat = catalogue::candidates(&scenario, &sc, &set.manifest.chain);
+    let levers_on_sim = calibrated
+        .iter()
+        .chain(&cat.candidates)
+        .filter(|c| !c.on_chain())
+        .count();
+    let needed = points * (2 + usize::from(o.resolution_check) + levers_on_sim);
+    if needed > o.budget {
+        return Err(format!(
+            "the diagnosis needs {needed} runs ({points} conditions × (base, replicate, a finer resolution and \
+             {levers_on_sim} finite-difference batches)) before the refit's, more than --budget {}: raise the budget, \
+             or coarsen the scenario (e.g. --set workpiece.spacing=...) so each run costs less",
+            o.budget
+        ));
+    }
+    let (replicate, _) = run.batch("replicate", "replicate", &replicate_set, set)?;
+    // The discretisation's error: the base at 0.8 of the spacing. The difference is part of
+    // the error budget (the model at this resolution cannot be trusted closer than that).
+    let finer = vec![format!(
+        "workpiece.spacing={:?}",
+        0.8 * scenario.workpiece.spacing
+    )];
+    let resolution = if o.resolution_check {
+        run.batch("resolution", "resolution", &finer, set)?.0
+    } else {
+        run.notes.push(
+            "no resolution check (--no-resolution-check): the discretisation's error is not \
+             in the noise; right only where the data were made with the same numerics"
+                .into(),
+        );
+        base.clone()
+    };
+    let mut columns: Vec<(Candidate, Values)> = Vec::new();
+    for c in calibrated.iter().chain(&cat.candidates) {
+        let v = run.lever(c, c.step, "step")?;
+        columns.push((c.clone(), v));
+    }
+    // The rows every batch has.
+    let keys: Vec<(String, String)> = base
+        .keys()
+        .filter(|k| {
+            replicate.contains_key(*k)
+                && resolution.contains_key(*k)
+                && columns.iter().all(|(_, v)| v.contains_key(*k))
+        })
+        .cloned()
+        .collect();
+    let left = base.len() - keys.len();
+    if left > 0 {
+        run.notes.push(format!(
+            "{left} compared value(s) left out: some batch lacks them (a failed run, or an observable a run did not give)"
+        ));
+    }
+    if keys.is_empty() {
+        return Err("no value is compared in every batch (see the notes)".into());
+    }
+    let pair_of = |k: &(String, String)| {
+        base_pairs
+            .iter()
+            .find(|p| p.cut == k.0 && p.observable == k.1)
+            .expect("base pair")
+    };
+    // Noise: the measurement's (stated, replicates, trend scatter) and the simulation's.
+    let pairs: Vec<Pair> = keys.iter().map(|k| pair_of(k).clone()).collect();
+    let located = compare::locate(&pairs, 0.05, "condition", "");
+    let mut noise = Vec::new();
+    for s in &located.observables {
+        let d: Vec<f64> = keys
+            .iter()
+            .filter(|k| k.1 == s.observable)
+            .map(|k| base[k] - replicate[k])
+            .collect();
+        let sim = (d.iter().map(|x| x * x).sum::<f64>() / (2.0 * d.len().max(1) as f64)).sqrt();
+        let e: Vec<f64> = keys
+            .iter()
+            .filter(|k| k.1 == s.observable)
+            .map(|k| base[k] - resolution[k])
+            .collect();
+        let disc = (e.iter().map(|x| x * x).sum::<f64>() / e.len().max(1) as f64).sqrt();
+        noise.push(Noise {
+            observable: s.observable.clone(),
+            measurement: s.noise,
+            source: s.noise_source,
+            simulation: sim,
+            discretisation: disc,
+        });
+    }
+    let mut rows = Vec::new();
+    for k in &keys {
+        let p = pair_of(k);
+        let n = noise.iter().find(|n| n.observable == k.1).expect("noise");
+        let meas = match (n.source, p.stated_sigma) {
+            (NoiseSource::Stated, Some(s)) => s,
+            (NoiseSource::Unknown, _) => 0.0,
+            _ => n.measurement,
+        };
+        let mut sigma =
+            (meas * meas + n.simulation * n.simulation + n.discretisation * n.discretisation)
+                .sqrt();
+        if sigma.is_nan() || sigma <= 0.0 {
+            sigma = 0.01 * p.measured.abs().max(1e-300);
+        }
+        rows.push(Row {
+            cut: k.0.clone(),
+            observable: k.1.clone(),
+            condition: p.condition,
+            measured: p.measured,
+            sigma,
+            base: p.simulated,
+            fitted: None,
+            held_out: None,
+            held_out_recalibrated: None,
+            held_out_simulated: false,
+        });
+    }
+    for n in &noise {
+        if n.source == NoiseSource::Unknown {
+            run.notes.push(format!(
+                "{}: the set gives no measurement noise (no stated uncertainty, no replicates, \
+                 too few cuts for a trend scatter); it is judged against the simulation's own \
+                 scatter ({:.3e}) only, so its significance says little about the measurement",
+                n.observable, n.simulation
+            ));
+        }
+    }
+    // The linear problem: residuals and standardised columns per unit θ. A simulation lever's
+    // column starts from the replicate (so that its scatter is not shared with the residual,
+    // which starts from the base run); a chain lever's from the base (the same runs).
+    let nrow = rows.len();
+    let r = DVector::from_fn(nrow, |i, _| {
+        (rows[i].measured - rows[i].base) / rows[i].sigma
+    });
+    let column = |c: &Candidate, v: &Values| -> DVector<f64> {
+        DVector::from_fn(nrow, |i, _| {
+            let k = &keys[i];
+            let origin = if c.on_chain() { base[k] } else { replicate[k] };
+            (v[k] - origin) / (c.step * rows[i].sigma)
+        })
+    };
+    let ncal = calibrated.len();
+    let cal_m = DMatrix::from_columns(
+        &columns[..ncal]
+            .iter()
+            .map(|(c, v)| column(c, v))
+            .collect::<Vec<_>>(),
+    );
+    let cand_cols: Vec<DVector<f64>> = columns[ncal..].iter().map(|(c, v)| column(c, v)).collect();
+    let cand_m = if cand_cols.is_empty() {
+        DMatrix::zeros(nrow, 0)
+    } else {
+        DMatrix::from_columns(&cand_cols)
+    };
+    let cal_m = if ncal == 0 {
+        DMatrix::zeros(nrow, 0)
+    } else {
+        cal_m
+    };
+    // The noise level's degrees of freedom (Welch-Satterthwaite over its parts: a stated
+    // uncertainty is known, the trend or replicate scatter has the dof locate gave it, and
+    // the runs' scatter and the discretisation error have one per compared value); the
+    // smallest over the observables.
+    let noise_dof = noise
+        .iter()
+        .map(|n| {
+            let m = keys.iter().filter(|k| k.1 == n.observable).count().max(1) as f64;
+            let meas_dof = match n.source {
+                NoiseSource::Stated => f64::INFINITY,
+                NoiseSource::Unknown => f64::INFINITY,
+                NoiseSource::Replicates | NoiseSource::TrendScatter => (m - 2.0).max(1.0),
+            };
+            let meas = if n.source == NoiseSource::Unknown {
+                0.0
+            } else {
+                n.measurement
+            };
+            let parts = [(meas, meas_dof), (n.simulation, m), (n.discretisation, m)];
+            let total: f64 = parts.iter().map(|(s, _)| s * s).sum();
+            let denom: f64 = parts
+                .iter()
+                .filter(|(_, d)| d.is_finite())
+                .map(|(s, d)| s.powi(4) / d)
+                .sum();
+            if denom > 0.0 {
+                total * total / denom
+            } else {
+                f64::INFINITY
+            }
+        })
+        .fold(f64::INFINITY, f64::min);
+    let problem = Problem {
+        r: r.clone(),
+        calibrated: cal_m.clone(),
+        candidates: cand_m.clone(),
+        non_negative: cat.candidates.iter().map(|c| c.bounds.0 >= 0.0).collect(),
+        noise_dof,
+    };
+    let ranking: Ranking = rank::rank(&problem);
+    for s in &ranking.scores {
+        if s.signature < 0.5 {
+            run.notes.push(format!(
+                "{}: hardly any signature on these conditions (|s| = {:.2} noise levels per \
+                 step after recalibration): the set cannot show it",
+                cat.candidates[s.index].id,
+                s.signature * cat.candidates[s.index].step.abs()
+            ));
+        }
+    }
+    // The levers to refit: the calibrated ones and the verdict's mechanisms. The fit is
+    // confirmed by a run; with one mechanism, what that run leaves is tested for a second.
+    let mut verdict = ranking.verdict.clone();
+    let mut winners: Vec<usize> = match &verdict {
+        Verdict::Explained { candidates } => candidates.clone(),
+        Verdict::Ambiguous { a, .. } => vec![*a],
+        _ => Vec::new(),
+    };
+    let origin: Vec<(f64, f64)> = rows.iter().map(|r| (r.base, r.sigma)).collect();
+    let emulated = |rows_idx: &[usize], theta: &[f64], jm: &DMatrix<f64>| -> Vec<f64> {
+        let t = DVector::from_column_slice(theta);
+        let d = jm * t;
+        rows_idx
+            .iter()
+            .map(|&i| origin[i].0 + d[i] * origin[i].1)
+            .collect()
+    };
+    let all: Vec<usize> = (0..nrow).collect();
+    let mut second_stage = true;
+    let (full, fit_levers, j, bounds, steps, train_emulated, training_after) = loop {
+        let fit_levers: Vec<&Candidate> = calibrated
+            .iter()
+            .chain(winners.iter().map(|&i| &cat.candidates[i]))
+            .collect();
+        let j = rank::with_columns(&cal_m, &cand_m, &winners);
+        let bounds: Vec<Bounds> = fit_levers
+            .iter()
+            .map(|c| Bounds {
+                lo: c.bounds.0,
+                hi: c.bounds.1,
+            })
+            .collect();
+        let steps: Vec<f64> = fit_levers.iter().map(|c| c.step.abs()).collect();
+        let full: Fit = refit::fit(&j, &r, &bounds, &steps);
+        let train_emulated = emulated(&all, &full.theta, &j);
+        // Confirm the fit by simulation.
+        let (overrides, fit_set) = combined(&fit_levers, &full.theta, set);
+        let mut training_after = None;
+        if run.made + points <= o.budget && !fit_levers.is_empty() {
+            let tag = format!("fit-{}", winners.len());
+            let (v, _) = run.batch(&tag, &tag, &overrides, &fit_set)?;
+            for (row, k) in rows.iter_mut().zip(&keys) {
+                row.fitted = v.get(k).copied();
+            }
+            training_after = Some(errors(rows.iter().filter_map(|r| r.fitted.map(|f| (r, f)))));
+        } else if !fit_levers.is_empty() {
+            run.notes.push(
+                "the budget left no runs to confirm the fit: the training errors after are the \
+                 emulator's"
+                    .into(),
+            );
+        }
+        // A second mechanism, or a remainder the catalogue does not take.
+        if second_stage && winners.len() == 1 && training_after.is_some() {
+            second_stage = false;
+            let a = winners[0];
+            let r2 = DVector::from_fn(nrow, |i, _| {
+                (rows[i].measured - rows[i].fitted.unwrap_or(rows[i].base)) / rows[i].sigma
+            });
+            let left = r2.norm_squared();
+            let dof = nrow.saturating_sub(fit_levers.len());
+            if rank::chi2_p(left, dof, noise_dof) < rank::ALPHA {
+                let p2 = Problem {
+                    r: r2,
+                    ..problem.clone()
+                };
+                if let Some(b) = rank::second_mechanism(&p2, a) {
+                    if matches!(verdict, Verdict::Explained { .. }) {
+                        winners.push(b.index);
+                        verdict = Verdict::Explained {
+                            candidates: winners.clone(),
+                        };
+                        continue;
+                    }
+                }
+                let share = 1.0 - left / ranking.chi2_recalibrated.max(1e-300);
+                if share < rank::EXPLAINS && matches!(verdict, Verdict::Explained { .. }) {
+                    verdict = Verdict::NotInCatalogue {
+                        best: Some(a),
+                        explained: share.max(0.0),
+                    };
+                } else {
+                    run.notes.push(format!(
+                        "after the refit a misfit more than the noise is left (χ² = {left:.1} on \
+                         {dof} degrees of freedom) that no second candidate takes"
+                    ));
+                }
+            }
+        }
+        break (
+            full,
+            fit_levers,
+            j,
+            bounds,
+            steps,
+            train_emulated,
+            training_after,
+        );
+    };
+    // Held out: each condition's cuts in turn, the fit made without them.
+    let vary_mode = !o.vary.is_empty();
+    let gs = groups(set, vary_mode);
+    let mut held_any = false;
+    let mut held_sim = true;
+    if gs.len() >= 3 {
+        for g in &gs {
+            let train: Vec<usize> = (0..nrow).filter(|&i| !g.contains(&rows[i].cut)).collect();
+            let test: Vec<usize> = (0..nrow).filter(|&i| g.contains(&rows[i].cut)).collect();
+            if test.is_empty() || train.len() <= bounds.len() {
+                continue;
+            }
+            let sub = |m: &DMatrix<f64>| {
+                DMatrix::from_fn(train.len(), m.ncols(), |a, b| m[(train[a], b)])
+            };
+            let rt = DVector::from_fn(train.len(), |a, _| r[train[a]]);
+            let f = refit::fit(&sub(&j), &rt, &bounds, &steps);
+            let pred = emulated(&test, &f.theta, &j);
+            // Recalibration alone, for comparison.
+            let cal_bounds = &bounds[..ncal];
+            let fc = refit::fit(&sub(&cal_m), &rt, cal_bounds, &steps[..ncal]);
+            let pred_cal = emulated(&test, &fc.theta, &cal_m);
+            for (a, &i) in test.iter().enumerate() {
+                rows[i].held_out = Some(pred[a]);
+                rows[i].held_out_recalibrated = Some(pred_cal[a]);
+            }
+            held_any = true;
+            // Confirm by a run at the held-out condition where the budget allows.
+            let group_points = 1;
+            if !vary_mode && run.made + group_points <= o.budget && !fit_levers.is_empty() {
+                let mut subset = set.clone();
+                subset.cuts.retain(|c| g.contains(&c.id));
+                let (ov, subset) = combined(&fit_levers, &f.theta, &subset);
+                let tag = format!("heldout-{}", g[0]);
+                let (v, _) = run.batch(&tag, &tag, &ov, &subset)?;
+                for &i in &test {
+                    if let Some(x) = v.get(&keys[i]) {
+                        rows[i].held_out = Some(*x);
+                        rows[i].held_out_simulated = true;
+                    } else {
+                        held_sim = false;
+                    }
+                }
+            } else {
+                held_sim = false;
+            }
+        }
+    } else {
+        run.notes.push(format!(
+            "{} condition(s): too few to hold one out and fit the rest (three or more needed)",
+            gs.len()
+        ));
+    }
+    let training_before = errors(rows.iter().map(|r| (r, r.base)));
+    let training_after_emulated = errors(rows.iter().zip(&train_emulated).map(|(r, v)| (r, *v)));
+    let held = |f: &dyn Fn(&Row) -> Option<f64>| {
+        held_any.then(|| errors(rows.iter().filter_map(|r| f(r).map(|v| (r, v)))))
+    };
+    let held_out_before = held(&|r: &Row| r.held_out.map(|_| r.base));
+    let held_out_after = held(&|r: &Row| r.held_out);
+    let held_out_recalibrated = held(&|r: &Row| r.held_out_recalibrated);
+    let fitted: Vec<Fitted> = fit_levers
+        .iter()
+        .zip(full.theta.iter().zip(&full.half_width))
+        .map(|(c, (t, h))| Fitted {
+            id: c.id.clone(),
+            parameter: c.parameter.clone(),
+            unit: c.unit.clone(),
+            theta: *t,
+            half_width_95: *h,
+            overrides: if c.on_chain() {
+                vec![format!("chain: dynamometer 1/f_n + {t:e} s")]
+            } else {
+                c.overrides(*t)
+            },
+        })
+        .collect();
+    let name = |i: usize| cat.candidates[i].id.clone();
+    let verdict_ids: Vec<String> = match &verdict {
+        Verdict::Explained { candidates } => candidates.iter().map(|&i| name(i)).collect(),
+        Verdict::Ambiguous { a, b, .. } => vec![name(*a), name(*b)],
+        Verdict::NotInCatalogue { .. } => vec!["not-in-catalogue".into()],
+        Verdict::NothingMissing => vec!["nothing-missing".into()],
+    };
+    let sentence = sentence(&ranking, &verdict, &cat.candidates, &fitted);
+    Ok(Diagnosis {
+        set: set.manifest.name.clone(),
+        scenario: o.scenario.clone(),
+        located: located.sentence.clone(),
+        noise,
+        rows,
+        calibrated,
+        ranked: ranking
+            .scores
+            .iter()
+            .map(|s| scored(&cat.candidates, s))
+            .collect(),
+        second: ranking
+            .second
+            .iter()
+            .map(|s| scored(&cat.candidates, s))
+            .collect(),
+        not_applicable: cat.not_applicable.clone(),
+        chi2_base: ranking.chi2_base,
+        chi2_recalibrated: ranking.chi2_recalibrated,
+        dof_recalibrated: ranking.dof_recalibrated,
+        p_recalibrated: ranking.p_recalibrated,
+        noise_dof,
+        verdict: verdict.clone(),
+        verdict_ids,
+        sentence,
+        fitted,
+        fit_converged: full.converged,
+        training_before,
+        training_after,
+        training_after_emulated,
+        held_out_before,
+        held_out_recalibrated,
+        held_out_after,
+        held_out_simulated: held_any && held_sim,
+        runs: run.batches,
+        runs_made: run.made,
+        notes: run.notes,
+        seconds: started.elapsed().as_secs_f64(),
+    })
+}
+
+fn sentence(k: &Ranking, verdict: &Verdict, c: &[Candidate], fitted: &[Fitted]) -> String {
+    let of = |i: usize| {
+        let s = k.scores.iter().find(|s| s.index == i);
+        s.map_or(String::new(), |s| {
+            format!(
+                "score {:.1}, p = {:.2e} after Bonferroni, {:.0} % of the misfit left after recalibration",
+                s.score,
+                s.p_adjusted,
+                100.0 * s.explained
+            )
+        })
+    };
+    let fit = |id: &str| {
+        fitted
+            .iter()
+            .find(|f| f.id == id)
+            .map_or(String::new(), |f| {
+                format!(
+                    "; fitted {} = {:.4e} ± {:.2e} {} (95 %)",
+                    f.id, f.theta, f.half_width_95, f.unit
+                )
+            })
+    };
+    match verdict {
+        Verdict::Explained { candidates } if candidates.len() == 1 => {
+            let a = candidates[0];
+            format!(
+                "{} explains the mismatch ({}){}.",
+                c[a].name,
+                of(a),
+                fit(&c[a].id)
+            )
+        }
+        Verdict::Explained { candidates } => format!(
+            "two mechanisms are needed: {} ({}) and {}{}{}.",
+            c[candidates[0]].name,
+            of(candidates[0]),
+            c[candidates[1]].name,
+            fit(&c[candidates[0]].id),
+            fit(&c[candidates[1]].id)
+        ),
+        Verdict::Ambiguous { a, b, parallel } => format!(
+            "ambiguous between {} ({}) and {} ({}): on these conditions their signatures are \
+             parallel to |cos| = {:.3}; a cut where they differ would decide",
+            c[*a].name,
+            of(*a),
+            c[*b].name,
+            of(*b),
+            parallel
+        ),
+        Verdict::NothingMissing => format!(
+            "nothing missing: after recalibration the misfit is χ² = {:.1} on {} degrees of \
+             freedom (p = {:.2}), and no candidate is significant.",
+            k.chi2_recalibrated, k.dof_recalibrated, k.p_recalibrated
+        ),
+        Verdict::NotInCatalogue { best, explained } => format!(
+            "not in the catalogue: after recalibration the misfit is χ² = {:.1} on {} degrees of \
+             freedom (p = {:.2e}), and the best candidate{} takes only {:.0} % of it.",
+            k.chi2_recalibrated,
+            k.dof_recalibrated,
+            k.p_recalibrated,
+            best.map_or(String::new(), |b| format!(" ({})", c[b].name)),
+            100.0 * explained
+        ),
+    }
+}

@@ -1,0 +1,389 @@
+//! Rank the candidates from simulations: each candidate's standardised signature (the change of
+//! every observable per unit of its parameter, from finite differences of simulation batches,
+//! over the noise), with what the calibrated parameters could absorb projected out, tested
+//! against the standardised residual by a score (Lagrange-multiplier) test: S = (s⊥·r⊥)² / |s⊥|²,
+//! χ²₁ under "nothing missing" (Rao 1948; Silvey 1959), one-sided where the physics fixes the sign
+//! (then a ½χ²₀ + ½χ²₁ mixture, Self & Liang 1987). The verdict follows from the scores, the
+//! misfit left after recalibration (χ² with n − p degrees of freedom) and the angle between the
+//! leading signatures.
+
+use nalgebra::{DMatrix, DVector};
+use statrs::distribution::{ChiSquared, ContinuousCDF, FisherSnedecor};
+
+/// Significance level of the verdict's tests (family-wise over the catalogue, Bonferroni).
+pub const ALPHA: f64 = 0.05;
+/// Signatures more parallel than this (|cos| of the projected ones) cannot be told apart.
+pub const PARALLEL: f64 = 0.95;
+/// Score differences below this (2 ln of a likelihood ratio; "not worth more than a bare
+/// mention", Kass & Raftery 1995) leave two candidates ambiguous.
+pub const DECISIVE: f64 = 2.0;
+/// A mechanism "explains" the mismatch when it takes at least this share of the χ² left after
+/// recalibration.
+pub const EXPLAINS: f64 = 0.5;
+
+/// The linearised problem: standardised residuals r = (measured − simulated) / σ and the
+/// standardised sensitivity columns of the calibrated parameters and of the candidates.
+#[derive(Debug, Clone)]
+pub struct Problem {
+    pub r: DVector<f64>,
+    pub calibrated: DMatrix<f64>,
+    pub candidates: DMatrix<f64>,
+    /// Per candidate, whether θ must be ≥ 0.
+    pub non_negative: Vec<bool>,
+    /// Degrees of freedom of the noise level the residuals are standardised by (infinite when
+    /// it is known, e.g. stated; finite when part of it is estimated from runs or scatter).
+    /// The tests are then F tests: χ²/k against F(k, noise_dof).
+    pub noise_dof: f64,
+}
+
+/// One candidate's score.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct Score {
+    pub index: usize,
+    /// The score statistic (0 when the best step has the forbidden sign).
+    pub score: f64,
+    pub p: f64,
+    /// Bonferroni-adjusted over the candidates scored.
+    pub p_adjusted: f64,
+    /// Share of the χ² left after recalibration that it takes.
+    pub explained: f64,
+    /// The parameter of the one-step linear fit (θ units).
+    pub theta: f64,
+    /// |s⊥| (how strongly the conditions show the mechanism at unit θ, in σ).
+    pub signature: f64,
+}
+
+/// v with the span of the columns of `n` taken out (least squares through the SVD, so that
+/// collinear calibrated columns do no harm).
+pub fn project_out(n: &DMatrix<f64>, v: &DVector<f64>) -> DVector<f64> {
+    if n.ncols() == 0 {
+        return v.clone();
+    }
+    let svd = n.clone().svd(true, true);
+    match svd.solve(v, 1e-10) {
+        Ok(c) => v - n * c,
+        Err(_) => v.clone(),
+    }
+}
+
+/// The columns of `a` then those of `b` picked by `pick`.
+pub fn with_columns(a: &DMatrix<f64>, b: &DMatrix<f64>, pick: &[usize]) -> DMatrix<f64> {
+    let mut m = DMatrix::zeros(a.nrows(), a.ncols() + pick.len());
+    for j in 0..a.ncols() {
+        m.set_column(j, &a.column(j));
+    }
+    for (k, &j) in pick.iter().enumerate() {
+        m.set_column(a.ncols() + k, &b.column(j));
+    }
+    m
+}
+
+/// χ² of the residual left after fitting the calibrated columns and the candidates in
+/// `included` (unconstrained, linear), and its degrees of freedom.
+pub fn remaining(p: &Problem, included: &[usize]) -> (f64, usize) {
+    let n = with_columns(&p.calibrated, &p.candidates, included);
+    let r = project_out(&n, &p.r);
+    let rank = if n.ncols() == 0 {
+        0
+    } else {
+        n.clone().svd(false, false).rank(1e-10)
+    };
+    (r.norm_squared(), p.r.len().saturating_sub(rank))
+}
+
+/// p of a χ² with `dof` degrees of freedom being at least `x`, when the noise it is measured
+/// in has `noise_dof` degrees of freedom itself: χ²/dof against F(dof, noise_dof), which is
+/// the χ² test when the noise is known (noise_dof infinite).
+pub fn chi2_p(x: f64, dof: usize, noise_dof: f64) -> f64 {
+    if dof == 0 {
+        return 1.0;
+    }
+    let x = x.max(0.0);
+    if noise_dof.is_finite() && noise_dof < 1e6 {
+        return FisherSnedecor::new(dof as f64, noise_dof.max(1.0))
+            .map_or(1.0, |d| d.sf(x / dof as f64));
+    }
+    ChiSquared::new(dof as f64).map_or(1.0, |d| d.sf(x))
+}
+
+/// Score every candidate not in `included`, with the calibrated columns and the included
+/// candidates projected out.
+pub fn scores(p: &Problem, included: &[usize]) -> Vec<Score> {
+    let n = with_columns(&p.calibrated, &p.candidates, included);
+    let r = project_out(&n, &p.r);
+    let left = r.norm_squared();
+    let others: Vec<usize> = (0..p.candidates.ncols())
+        .filter(|j| !included.contains(j))
+        .collect();
+    let m = others.len().max(1) as f64;
+    others
+        .iter()
+        .map(|&j| {
+            let s = project_out(&n, &p.candidates.column(j).into_owned());
+            let ss = s.norm_squared();
+            let sr = s.dot(&r);
+            let theta = if ss > 0.0 { sr / ss } else { 0.0 };
+            let forbidden = p.non_negative[j] && theta < 0.0;
+            let score = if ss > 0.0 && !forbidden {
+                sr * sr / ss
+            } else {
+                0.0
+            };
+            let p1 = chi2_p(score, 1, p.noise_dof);
+            let pv = if p.non_negative[j] {
+                if score > 0.0 {
+                    0.5 * p1
+                } else {
+                    1.0
+                }
+            } else {
+                p1
+            };
+            Score {
+                index: j,
+                score,
+                p: pv,
+                p_adjusted: (pv * m).min(1.0),
+                explained: if left > 0.0 { score / left } else { 0.0 },
+                theta: if forbidden { 0.0 } else { theta },
+                signature: ss.sqrt(),
+            }
+        })
+        .collect()
+}
+
+/// |cos| of the angle between two candidates' signatures after projecting out the calibrated
+/// columns (1: the conditions cannot tell them apart).
+pub fn parallelism(p: &Problem, a: usize, b: usize) -> f64 {
+    let sa = project_out(&p.calibrated, &p.candidates.column(a).into_owned());
+    let sb = project_out(&p.calibrated, &p.candidates.column(b).into_owned());
+    let d = sa.norm() * sb.norm();
+    if d > 0.0 {
+        (sa.dot(&sb) / d).abs()
+    } else {
+        0.0
+    }
+}
+
+/// What the ranking concludes.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[serde(tag = "kind", rename_all = "kebab-case")]
+pub enum Verdict {
+    /// One or more mechanisms (more than one: all are needed) explain the mismatch.
+    Explained { candidates: Vec<usize> },
+    /// The two cannot be told apart on these conditions.
+    Ambiguous { a: usize, b: usize, parallel: f64 },
+    /// The misfit left after recalibration is within the noise and no candidate is significant.
+    NothingMissing,
+    /// Something is missing but no candidate (or pair) takes most of it.
+    NotInCatalogue { best: Option<usize>, explained: f64 },
+}
+
+/// The ranking and the verdict.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct Ranking {
+    /// χ² of the residual before anything is fitted, and its n.
+    pub chi2_base: f64,
+    /// After recalibrating the calibrated parameters: χ², degrees of freedom, p.
+    pub chi2_recalibrated: f64,
+    pub dof_recalibrated: usize,
+    pub p_recalibrated: f64,
+    /// Scores with only the calibrated parameters projected out, best first.
+    pub scores: Vec<Score>,
+    /// Scores of the rest after the first mechanism is included (for a second one).
+    pub second: Vec<Score>,
+    pub verdict: Verdict,
+}
+
+/// A second mechanism on top of `first`: the best of the others scored against `p.r` (the
+/// residual left after the first was fitted and confirmed by a run) with the calibrated
+/// columns and the first's projected out, if that remainder is significant and it is too.
+pub fn second_mechanism(p: &Problem, first: usize) -> Option<Score> {
+    let (left, dof) = remaining(p, &[first]);
+    if chi2_p(left, dof, p.noise_dof) >= ALPHA {
+        return None;
+    }
+    let mut sc = scores(p, &[first]);
+    sc.sort_by(|a, b| b.score.total_cmp(&a.score));
+    sc.into_iter()
+        .next()
+        .filter(|s| s.p_adjusted < ALPHA && s.score > 0.0)
+}
+
+/// Rank and decide on the first mechanism (a second one is looked for after the first is
+/// refitted: `second_mechanism`).
+pub fn rank(p: &Problem) -> Ranking {
+    let chi2_base = p.r.norm_squared();
+    let (chi2, dof) = remaining(p, &[]);
+    let p_rec = chi2_p(chi2, dof, p.noise_dof);
+    let mut sc = scores(p, &[]);
+    sc.sort_by(|a, b| b.score.total_cmp(&a.score));
+    let significant = |s: &Score| s.p_adjusted < ALPHA && s.score > 0.0;
+    let mut second = Vec::new();
+    let verdict = match sc.first() {
+        None => {
+            if p_rec < ALPHA {
+                Verdict::NotInCatalogue {
+                    best: None,
+                    explained: 0.0,
+                }
+            } else {
+                Verdict::NothingMissing
+            }
+        }
+        Some(best) if !significant(best) => {
+            if p_rec < ALPHA {
+                Verdict::NotInCatalogue {
+                    best: Some(best.index),
+                    explained: best.explained,
+                }
+            } else {
+                Verdict::NothingMissing
+            }
+        }
+        Some(best) => {
+            let a = best.index;
+            // A rival whose signature the conditions cannot separate from the best's.
+            let rival = sc.iter().skip(1).find(|s| {
+                significant(s)
+                    && (best.score - s.score < DECISIVE || parallelism(p, a, s.index) > PARALLEL)
+            });
+            second = scores(p, &[a]);
+            second.sort_by(|x, y| y.score.total_cmp(&x.score));
+            match rival {
+                Some(r) => Verdict::Ambiguous {
+                    a,
+                    b: r.index,
+                    parallel: parallelism(p, a, r.index),
+                },
+                None => Verdict::Explained {
+                    candidates: vec![a],
+                },
+            }
+        }
+    };
+    Ranking {
+        chi2_base,
+        chi2_recalibrated: chi2,
+        dof_recalibrated: dof,
+        p_recalibrated: p_rec,
+        scores: sc,
+        second,
+        verdict,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn problem(r: Vec<f64>, cal: Vec<Vec<f64>>, cand: Vec<Vec<f64>>, nonneg: Vec<bool>) -> Problem {
+        let n = r.len();
+        let col = |cols: &[Vec<f64>]| DMatrix::from_fn(n, cols.len(), |i, j| cols[j][i]);
+        Problem {
+            r: DVector::from_vec(r),
+            calibrated: col(&cal),
+            candidates: col(&cand),
+            non_negative: nonneg,
+            noise_dof: f64::INFINITY,
+        }
+    }
+
+    /// A pattern along the conditions that a level shift cannot absorb is named; the same
+    /// pattern with the forbidden sign is not; a level shift alone is nothing missing.
+    #[test]
+    fn a_projected_pattern_is_named_and_a_level_shift_is_absorbed() {
+        let level = vec![1.0; 8];
+        let slope: Vec<f64> = (0..8).map(|i| i as f64 - 3.5).collect();
+        let bump: Vec<f64> = (0..8)
+            .map(|i| if i % 2 == 0 { 1.0 } else { -1.0 })
+            .collect();
+        let noise = [0.3, -0.5, 0.2, 0.9, -0.4, 0.1, -0.8, 0.6];
+        let r: Vec<f64> = (0..8).map(|i| 3.0 + 2.0 * slope[i] + noise[i]).collect();
+        let p = problem(
+            r.clone(),
+            vec![level.clone()],
+            vec![slope.clone(), bump.clone()],
+            vec![true, false],
+        );
+        let k = rank(&p);
+        assert_eq!(
+            k.verdict,
+            Verdict::Explained {
+                candidates: vec![0]
+            }
+        );
+        // The same residual pattern reversed: the one-sided candidate cannot take it.
+        let rn: Vec<f64> = r.iter().zip(&slope).map(|(x, s)| x - 4.0 * s).collect();
+        let k = rank(&problem(
+            rn,
+            vec![level.clone()],
+            vec![slope.clone(), bump.clone()],
+            vec![true, false],
+        ));
+        assert!(
+            !matches!(k.verdict, Verdict::Explained { .. }),
+            "{:?}",
+            k.verdict
+        );
+        // A level shift plus noise: the calibrated level absorbs it.
+        let rl: Vec<f64> = (0..8).map(|i| 5.0 + noise[i]).collect();
+        let k = rank(&problem(
+            rl,
+            vec![level],
+            vec![slope, bump],
+            vec![true, false],
+        ));
+        assert_eq!(k.verdict, Verdict::NothingMissing);
+    }
+
+    /// Two parallel signatures are ambiguous; two distinct ones both present come out as both.
+    #[test]
+    fn parallel_signatures_are_ambiguous_and_two_mechanisms_are_both() {
+        let level = vec![1.0; 10];
+        let a: Vec<f64> = (0..10).map(|i| i as f64).collect();
+        let a2: Vec<f64> = a.iter().map(|x| 2.0 * x + 0.01 * (x * 7.0).sin()).collect();
+        let b: Vec<f64> = (0..10).map(|i| ((i as f64) * 1.3).cos() * 3.0).collect();
+        let noise: Vec<f64> = (0..10).map(|i| 0.3 * ((i as f64) * 2.1).sin()).collect();
+        let r: Vec<f64> = (0..10).map(|i| a[i] * 1.5 + noise[i]).collect();
+        let k = rank(&problem(
+            r,
+            vec![level.clone()],
+            vec![a.clone(), a2, b.clone()],
+            vec![false; 3],
+        ));
+        assert!(
+            matches!(k.verdict, Verdict::Ambiguous { .. }),
+            "{:?}",
+            k.verdict
+        );
+        let r: Vec<f64> = (0..10).map(|i| a[i] + 2.0 * b[i] + noise[i]).collect();
+        let p = problem(r, vec![level], vec![a, b], vec![false; 2]);
+        let k = rank(&p);
+        let Verdict::Explained { candidates } = k.verdict else {
+            panic!("{:?}", k.verdict)
+        };
+        let second = second_mechanism(&p, candidates[0]).expect("a second mechanism");
+        assert_ne!(second.index, candidates[0]);
+    }
+
+    /// A misfit no candidate has the shape of leaves no candidate significant, or (the first
+    /// taken) a significant remainder that no second one takes.
+    #[test]
+    fn a_shape_outside_the_catalogue_is_said_so() {
+        let level = vec![1.0; 8];
+        let slope: Vec<f64> = (0..8).map(|i| i as f64 - 3.5).collect();
+        let quad: Vec<f64> = slope.iter().map(|x| x * x - 5.25).collect();
+        let r: Vec<f64> = quad.iter().map(|q| 2.0 * q).collect();
+        let p = problem(r, vec![level], vec![slope], vec![false]);
+        let k = rank(&p);
+        assert!(
+            matches!(k.verdict, Verdict::NotInCatalogue { .. }),
+            "{:?}",
+            k.verdict
+        );
+        let (left, dof) = remaining(&p, &[0]);
+        assert!(chi2_p(left, dof, p.noise_dof) < ALPHA);
+        assert!(second_mechanism(&p, 0).is_none());
+    }
+}

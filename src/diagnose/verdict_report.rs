@@ -1,0 +1,406 @@
+//! The diagnosis's report: `verdict.json` (everything), `report.md` and `report.html` (the
+//! located mismatch, the ranked mechanisms, the verdict, the fitted parameters with intervals,
+//! errors before and after on training and held-out conditions, every batch of runs), and
+//! `plots/` (per observable: measured, base, fitted and held-out predictions along the axis).
+
+use super::diagnosis::{Diagnosis, Errors};
+use super::report::{display_unit, html_escape, shown, write};
+use crate::io::plot::{write_plot, Plot, Series, Style};
+use std::path::Path;
+
+fn err_cell(e: &Option<Errors>) -> String {
+    e.map_or("—".into(), |e| {
+        format!(
+            "{:.2} σ RMS, {:.1} % mean |rel.| ({} values)",
+            e.rms_sigma,
+            100.0 * e.mean_abs_relative,
+            e.n
+        )
+    })
+}
+
+/// Markdown table rows to HTML.
+fn table_html(head: &[&str], rows: &[Vec<String>]) -> String {
+    let mut t = String::from("<table><tr>");
+    for h in head {
+        t += &format!("<th>{}</th>", html_escape(h));
+    }
+    t += "</tr>";
+    for r in rows {
+        t += "<tr>";
+        for c in r {
+            t += &format!("<td>{}</td>", html_escape(c));
+        }
+        t += "</tr>";
+    }
+    t + "</table>"
+}
+
+fn table_md(head: &[&str], rows: &[Vec<String>]) -> String {
+    let mut t = format!("| {} |\n|{}\n", head.join(" | "), "---|".repeat(head.len()));
+    for r in rows {
+        t += &format!("| {} |\n", r.join(" | "));
+    }
+    t
+}
+
+/// Write verdict.json, report.md, report.html and the plots into `dir`.
+pub fn write_diagnosis(
+    dir: &Path,
+    d: &Diagnosis,
+    axis: &str,
+    axis_scale: f64,
+    axis_unit: &str,
+) -> Result<(), String> {
+    std::fs::create_dir_all(dir.join("plots")).map_err(|e| format!("{}: {e}", dir.display()))?;
+    let json = serde_json::to_string_pretty(d).map_err(|e| e.to_string())?;
+    write(&dir.join("verdict.json"), &json)?;
+    // Plots.
+    let mut figures = Vec::new();
+    let observables: std::collections::BTreeSet<&str> =
+        d.rows.iter().map(|r| r.observable.as_str()).collect();
+    for obs in observables {
+        let (f, u) = display_unit(obs);
+        let rows: Vec<_> = d.rows.iter().filter(|r| r.observable == obs).collect();
+        let pts = |get: &dyn Fn(&super::diagnosis::Row) -> Option<f64>| {
+            let mut v: Vec<(f64, f64)> = rows
+                .iter()
+                .filter_map(|r| get(r).map(|y| (r.condition * axis_scale, y * f)))
+                .collect();
+            v.sort_by(|a, b| a.0.total_cmp(&b.0));
+            v
+        };
+        let mut series = vec![
+            Series::new("measured", pts(&|r| Some(r.measured)), Style::Points),
+            Series::new("base scenario", pts(&|r| Some(r.base)), Style::LinePoints),
+        ];
+        if rows.iter().any(|r| r.fitted.is_some()) {
+            series.push(Series::new(
+                "refitted (run)",
+                pts(&|r| r.fitted),
+                Style::LinePoints,
+            ));
+        }
+        if rows.iter().any(|r| r.held_out.is_some()) {
+            series.push(Series::new(
+                "held out: fit without this condition",
+                pts(&|r| r.held_out),
+                Style::Points,
+            ));
+        }
+        let x_label = if axis_unit.is_empty() {
+            axis.to_string()
+        } else {
+            format!("{axis} ({axis_unit})")
+        };
+        let plot = Plot {
+            title: format!("{obs}: measured, base and refitted"),
+            x_label,
+            y_label: format!("{obs} ({u})"),
+            log_x: false,
+            series,
+        };
+        let name = format!("plots/{obs}-fit.png");
+        write_plot(&plot, &dir.join(&name), (800, 500))?;
+        figures.push((
+            name,
+            format!("{obs}: measured, base scenario, refit and held-out predictions"),
+        ));
+    }
+    if !d.ranked.is_empty() {
+        let plot = Plot {
+            title: "candidate scores (score test, calibrated parameters projected out)".into(),
+            x_label: "rank".into(),
+            y_label: "score (χ²₁)".into(),
+            log_x: false,
+            series: vec![Series::new(
+                "score",
+                d.ranked
+                    .iter()
+                    .enumerate()
+                    .map(|(i, s)| ((i + 1) as f64, s.score))
+                    .collect(),
+                Style::LinePoints,
+            )],
+        };
+        write_plot(&plot, &dir.join("plots/scores.png"), (800, 400))?;
+        figures.push((
+            "plots/scores.png".into(),
+            "scores by rank (names in the table)".into(),
+        ));
+    }
+    // Tables.
+    let ranked: Vec<Vec<String>> = d
+        .ranked
+        .iter()
+        .enumerate()
+        .map(|(i, s)| {
+            vec![
+                format!("{}", i + 1),
+                s.candidate.id.clone(),
+                s.candidate.name.clone(),
+                format!("{:.2}", s.score),
+                format!("{:.2e}", s.p_adjusted),
+                format!("{:.0} %", 100.0 * s.explained),
+                format!("{:.3e} {}", s.theta_linear, s.candidate.unit),
+                format!("{:.2}", s.signature * s.candidate.step.abs()),
+            ]
+        })
+        .collect();
+    let rank_head = [
+        "rank",
+        "id",
+        "mechanism",
+        "score",
+        "p (Bonferroni)",
+        "share of misfit",
+        "linear θ",
+        "|signature| per step (σ)",
+    ];
+    let fitted: Vec<Vec<String>> = d
+        .fitted
+        .iter()
+        .map(|f| {
+            vec![
+                f.id.clone(),
+                f.parameter.clone(),
+                format!("{:.4e} {}", f.theta, f.unit),
+                if f.half_width_95.is_finite() {
+                    format!("± {:.2e} {}", f.half_width_95, f.unit)
+                } else {
+                    "on a bound or undetermined".into()
+                },
+                f.overrides.join(" "),
+            ]
+        })
+        .collect();
+    let fit_head = [
+        "id",
+        "parameter",
+        "fitted",
+        "95 % interval",
+        "as scenario options",
+    ];
+    let errs = vec![
+        vec![
+            "training, base scenario".into(),
+            err_cell(&Some(d.training_before)),
+        ],
+        vec![
+            "training, refitted (emulator)".into(),
+            err_cell(&Some(d.training_after_emulated)),
+        ],
+        vec![
+            "training, refitted (confirming run)".into(),
+            err_cell(&d.training_after),
+        ],
+        vec![
+            "held out, base scenario".into(),
+            err_cell(&d.held_out_before),
+        ],
+        vec![
+            "held out, recalibration alone (emulator)".into(),
+            err_cell(&d.held_out_recalibrated),
+        ],
+        vec![
+            format!(
+                "held out, refitted with the verdict's mechanism ({})",
+                if d.held_out_simulated {
+                    "runs"
+                } else {
+                    "emulator"
+                }
+            ),
+            err_cell(&d.held_out_after),
+        ],
+    ];
+    let err_head = ["prediction", "error against the measurements"];
+    let rows: Vec<Vec<String>> = d
+        .rows
+        .iter()
+        .map(|r| {
+            let o = &r.observable;
+            vec![
+                r.cut.clone(),
+                o.clone(),
+                format!("{:.4} {axis_unit}", r.condition * axis_scale),
+                shown(o, r.measured),
+                shown(o, r.sigma),
+                shown(o, r.base),
+                r.fitted.map_or("—".into(), |v| shown(o, v)),
+                r.held_out.map_or("—".into(), |v| shown(o, v)),
+            ]
+        })
+        .collect();
+    let rows_head = [
+        "cut",
+        "observable",
+        axis,
+        "measured",
+        "noise σ",
+        "base",
+        "refitted",
+        "held out",
+    ];
+    let noise: Vec<Vec<String>> = d
+        .noise
+        .iter()
+        .map(|n| {
+            vec![
+                n.observable.clone(),
+                shown(&n.observable, n.measurement),
+                format!("{:?}", n.source),
+                shown(&n.observable, n.simulation),
+                shown(&n.observable, n.discretisation),
+            ]
+        })
+        .collect();
+    let noise_head = [
+        "observable",
+        "measurement noise",
+        "from",
+        "simulation scatter (replicate)",
+        "discretisation (0.8 × spacing)",
+    ];
+    let runs: Vec<Vec<String>> = d
+        .runs
+        .iter()
+        .map(|b| {
+            vec![
+                b.variant.clone(),
+                b.overrides.join(" "),
+                format!("{}", b.runs),
+                if b.failed.is_empty() {
+                    "none".into()
+                } else {
+                    b.failed.join("; ")
+                },
+                b.dir.clone(),
+            ]
+        })
+        .collect();
+    let runs_head = ["batch", "overrides", "runs", "failed", "folder"];
+    let na: Vec<Vec<String>> = d
+        .not_applicable
+        .iter()
+        .map(|(a, b)| vec![a.clone(), b.clone()])
+        .collect();
+    let method =
+        "Sensitivities: forward finite differences at one step per parameter (the step is \
+        listed in verdict.json), one batch of runs per parameter at every condition; the \
+        calibrated parameters' signatures are projected out and each candidate is scored by the \
+        score (Lagrange-multiplier) test, one-sided where the physics fixes the sign, Bonferroni \
+        over the catalogue. The refit is Levenberg-Marquardt on the linear emulator of those \
+        batches, within bounds, confirmed by a run at the fitted parameters; held out: each \
+        condition's cuts in turn, fitted without them. Every figure below against the \
+        measurements after the refit is fitted, not predicted, except the held-out rows.";
+    let mut md = format!(
+        "# Diagnosis of `{}` with `{}`\n\n**Verdict:** {}\n\n**Located mismatch:** {}\n\n\
+         χ² before anything is fitted: {:.1} on {} values; after recalibration: {:.1} on {} \
+         degrees of freedom (p = {:.2e}).\n\n{method}\n\n",
+        d.set,
+        d.scenario,
+        d.sentence,
+        d.located,
+        d.chi2_base,
+        d.rows.len(),
+        d.chi2_recalibrated,
+        d.dof_recalibrated,
+        d.p_recalibrated
+    );
+    md += &format!(
+        "## Ranked mechanisms\n\n{}\n",
+        table_md(&rank_head, &ranked)
+    );
+    md += &format!(
+        "## Fitted parameters (fitted, not predicted)\n\n{}\n",
+        table_md(&fit_head, &fitted)
+    );
+    md += &format!(
+        "## Errors before and after\n\n{}\n",
+        table_md(&err_head, &errs)
+    );
+    md += &format!("## Noise\n\n{}\n", table_md(&noise_head, &noise));
+    md += &format!("## Values\n\n{}\n", table_md(&rows_head, &rows));
+    md += &format!(
+        "## Not in this diagnosis's catalogue\n\n{}\n",
+        table_md(&["candidate", "why"], &na)
+    );
+    md += &format!(
+        "## Runs ({} made, {:.0} s)\n\n{}\n",
+        d.runs_made,
+        d.seconds,
+        table_md(&runs_head, &runs)
+    );
+    if !d.notes.is_empty() {
+        md += "## Notes\n\n";
+        for n in &d.notes {
+            md += &format!("- {n}\n");
+        }
+        md += "\n";
+    }
+    md += "## Plots\n\n";
+    for (f, cap) in &figures {
+        md += &format!("![{cap}]({f})\n\n");
+    }
+    write(&dir.join("report.md"), &md)?;
+    let mut html = format!(
+        "<!doctype html><html><head><meta charset=\"utf-8\"><title>swarf diagnosis: {}</title>\
+         <style>body{{font-family:sans-serif;max-width:1100px;margin:2em auto}}table{{border-collapse:collapse;margin:1em 0}}\
+         td,th{{border:1px solid #bbb;padding:3px 8px;font-size:13px}}th{{background:#eee}}\
+         .verdict{{font-size:1.2em;background:#eef6ee;padding:0.6em;border-left:4px solid #393}}</style></head><body>\
+         <h1>Diagnosis of {} with {}</h1><p class=\"verdict\"><b>Verdict:</b> {}</p>\
+         <p><b>Located mismatch:</b> {}</p><p>χ² before anything is fitted: {:.1} on {} values; \
+         after recalibration: {:.1} on {} degrees of freedom (p = {:.2e}).</p><p>{}</p>",
+        html_escape(&d.set),
+        html_escape(&d.set),
+        html_escape(&d.scenario),
+        html_escape(&d.sentence),
+        html_escape(&d.located),
+        d.chi2_base,
+        d.rows.len(),
+        d.chi2_recalibrated,
+        d.dof_recalibrated,
+        d.p_recalibrated,
+        html_escape(method)
+    );
+    html += &format!(
+        "<h2>Ranked mechanisms</h2>{}",
+        table_html(&rank_head, &ranked)
+    );
+    html += &format!(
+        "<h2>Fitted parameters (fitted, not predicted)</h2>{}",
+        table_html(&fit_head, &fitted)
+    );
+    html += &format!(
+        "<h2>Errors before and after</h2>{}",
+        table_html(&err_head, &errs)
+    );
+    for (f, cap) in &figures {
+        html += &format!(
+            "<figure><img src=\"{f}\" width=\"800\"><figcaption>{}</figcaption></figure>",
+            html_escape(cap)
+        );
+    }
+    html += &format!("<h2>Noise</h2>{}", table_html(&noise_head, &noise));
+    html += &format!("<h2>Values</h2>{}", table_html(&rows_head, &rows));
+    html += &format!(
+        "<h2>Not in this diagnosis's catalogue</h2>{}",
+        table_html(&["candidate", "why"], &na)
+    );
+    html += &format!(
+        "<h2>Runs ({} made, {:.0} s)</h2>{}",
+        d.runs_made,
+        d.seconds,
+        table_html(&runs_head, &runs)
+    );
+    if !d.notes.is_empty() {
+        html += "<h2>Notes</h2><ul>";
+        for n in &d.notes {
+            html += &format!("<li>{}</li>", html_escape(n));
+        }
+        html += "</ul>";
+    }
+    html += "</body></html>\n";
+    write(&dir.join("report.html"), &html)
+}
