@@ -1092,3 +1092,60 @@ fn compare_along_an_observable_where_the_depth_is_unknown() {
     );
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+/// `swarf diagnose` refuses what it cannot do before running anything: a budget below the
+/// least a diagnosis needs (naming the allowed budget), a missing manifest, --vary without
+/// --along; nothing is left looking like a report.
+#[test]
+fn diagnose_refuses_a_short_budget_a_missing_set_and_an_axisless_design() {
+    let dir = scratch("diagnose-refuse");
+    let set =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/recordings/seed000-silk/recording.toml");
+    let set = set.to_str().unwrap();
+    let o = swarf(
+        &[
+            "diagnose",
+            "--scenario",
+            "silk-orthogonal",
+            "--recording",
+            set,
+            "--budget",
+            "5",
+            "--report",
+            "r",
+        ],
+        &dir,
+    );
+    assert_clean_failure(&o, &["--budget 5", "needs at least", "allowed"]);
+    assert!(
+        !dir.join("r/verdict.json").exists()
+            && !dir
+                .join("r/runs")
+                .read_dir()
+                .is_ok_and(|mut d| d.next().is_some())
+    );
+    let o = swarf(
+        &[
+            "diagnose",
+            "--scenario",
+            "silk-orthogonal",
+            "--recording",
+            "no/such/recording.toml",
+        ],
+        &dir,
+    );
+    assert_clean_failure(&o, &["no/such/recording.toml"]);
+    let o = swarf(
+        &[
+            "diagnose",
+            "--scenario",
+            "silk-orthogonal",
+            "--recording",
+            set,
+            "--vary",
+            "kinematics.depth_of_cut=1e-6,2e-6",
+        ],
+        &dir,
+    );
+    assert_clean_failure(&o, &["--along"]);
+}

@@ -392,9 +392,30 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
         notes: Vec::new(),
         made: 0,
     };
-    // The base runs, and the points they need.
+    // The points each batch needs: the distinct conditions of the cuts, or the design's grid.
+    let points = if o.vary.is_empty() {
+        groups(set, false).len()
+    } else {
+        crate::batch::design::points(&crate::batch::DesignKind::Grid, &o.vary)?.len()
+    }
+    .max(1);
+    let cal_count = if o.calibrated.is_empty() {
+        1
+    } else {
+        o.calibrated.len()
+    };
+    // The least a diagnosis needs: base, replicate, resolution, the calibrated parameters' and
+    // at least one candidate's batch, and a confirming run.
+    let least = points * (3 + cal_count + 1) + points;
+    if least > o.budget {
+        return Err(format!(
+            "--budget {}: a diagnosis of these {points} condition(s) needs at least {least} runs \
+             (base, replicate, a finer resolution, {cal_count} calibrated parameter(s), one \
+             candidate and a confirming run, {points} run(s) each); allowed: {least} or more",
+            o.budget
+        ));
+    }
     let (base, base_pairs) = run.batch("base", "base", &[], set)?;
-    let points = run.made.max(1);
     // The replicate: the same runs with the tool's start shifted by 1e-6 of a spacing, a change
     // far below anything physical that shows the runs' own (rounding-level, chaotic) scatter.
     let gap = scenario
@@ -405,7 +426,7 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
     let base_dir = PathBuf::from(&run.batches[0].dir);
     let sc = scales(set, &o.vary, &base_dir);
     let calibrated = catalogue::calibrated(&scenario, &o.calibrated)?;
-    let cat = catalogue::candidates(&scenario, &sc, &set.manifest.chain);
+    let mut cat = catalogue::candidates(&scenario, &sc, &set.manifest.chain);
     let levers_on_sim = calibrated
         .iter()
         .chain(&cat.candidates)
@@ -442,6 +463,39 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
         let v = run.lever(c, c.step, "step")?;
         columns.push((c.clone(), v));
     }
+    // A candidate whose batch lacks a whole cut (a run that failed) is left out of the
+    // catalogue rather than the cut out of the comparison.
+    let ncal = calibrated.len();
+    let cuts_of = |v: &Values| -> std::collections::BTreeSet<String> {
+        v.keys().map(|k| k.0.clone()).collect()
+    };
+    let base_cuts = cuts_of(&base);
+    let mut dropped = Vec::new();
+    let mut k = ncal;
+    while k < columns.len() {
+        let missing: Vec<String> = base_cuts
+            .difference(&cuts_of(&columns[k].1))
+            .cloned()
+            .collect();
+        if missing.is_empty() {
+            k += 1;
+            continue;
+        }
+        let (c, _) = columns.remove(k);
+        cat.candidates.remove(k - ncal);
+        let why = format!(
+            "its finite-difference batch failed at cut(s) {} (see {})",
+            missing.join(", "),
+            run.batches
+                .iter()
+                .rev()
+                .find(|b| b.variant.starts_with(&c.id))
+                .map_or(String::new(), |b| b.dir.clone())
+        );
+        run.notes.push(format!("{} left out: {why}", c.id));
+        dropped.push((c.id.clone(), why));
+    }
+    cat.not_applicable.extend(dropped);
     // The rows every batch has.
     let keys: Vec<(String, String)> = base
         .keys()
@@ -544,7 +598,6 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
             (v[k] - origin) / (c.step * rows[i].sigma)
         })
     };
-    let ncal = calibrated.len();
     let cal_m = DMatrix::from_columns(
         &columns[..ncal]
             .iter()
@@ -636,7 +689,7 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
             .iter()
             .chain(winners.iter().map(|&i| &cat.candidates[i]))
             .collect();
-        let j = rank::with_columns(&cal_m, &cand_m, &winners);
+        let mut j = rank::with_columns(&cal_m, &cand_m, &winners);
         let bounds: Vec<Bounds> = fit_levers
             .iter()
             .map(|c| Bounds {
@@ -645,8 +698,8 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
             })
             .collect();
         let steps: Vec<f64> = fit_levers.iter().map(|c| c.step.abs()).collect();
-        let full: Fit = refit::fit(&j, &r, &bounds, &steps);
-        let train_emulated = emulated(&all, &full.theta, &j);
+        let mut full: Fit = refit::fit(&j, &r, &bounds, &steps);
+        let mut train_emulated = emulated(&all, &full.theta, &j);
         // Confirm the fit by simulation.
         let (overrides, fit_set) = combined(&fit_levers, &full.theta, set);
         let mut training_after = None;
@@ -657,12 +710,81 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
                 row.fitted = v.get(k).copied();
             }
             training_after = Some(errors(rows.iter().filter_map(|r| r.fitted.map(|f| (r, f)))));
+            // One secant (Broyden 1965, Math. Comp. 19, 577) update of the emulator with what
+            // the confirming run showed, a refit and its own confirming run, kept if better:
+            // the finite-difference step and the fitted strength differ, and the mechanisms
+            // are not linear.
+            let confirmed: Option<Vec<f64>> = rows.iter().map(|r| r.fitted).collect();
+            if let (Some(y1), true) = (confirmed, run.made + points <= o.budget) {
+                let chi = |y: &[f64]| -> f64 {
+                    rows.iter()
+                        .zip(y)
+                        .map(|(r, v)| ((r.measured - v) / r.sigma).powi(2))
+                        .sum()
+                };
+                let dth = DVector::from_iterator(
+                    steps.len(),
+                    full.theta.iter().zip(&steps).map(|(t, s)| t / s),
+                );
+                let nn = dth.norm_squared();
+                if nn > 0.0 {
+                    let mut js = j.clone();
+                    for (k, st) in steps.iter().enumerate() {
+                        js.column_mut(k).scale_mut(*st);
+                    }
+                    let dy = DVector::from_fn(nrow, |i, _| (y1[i] - rows[i].base) / rows[i].sigma);
+                    let js2 = &js + (&dy - &js * &dth) * dth.transpose() / nn;
+                    let mut j2 = js2.clone();
+                    for (k, st) in steps.iter().enumerate() {
+                        j2.column_mut(k).scale_mut(1.0 / st);
+                    }
+                    let f2 = refit::fit(&j2, &r, &bounds, &steps);
+                    let (ov2, set2) = combined(&fit_levers, &f2.theta, set);
+                    let tag = format!("fit-{}-secant", winners.len());
+                    let (v2, _) = run.batch(&tag, &tag, &ov2, &set2)?;
+                    let y2: Option<Vec<f64>> = keys.iter().map(|k| v2.get(k).copied()).collect();
+                    if let Some(y2) = y2.filter(|y2| chi(y2) < chi(&y1)) {
+                        for (row, v) in rows.iter_mut().zip(&y2) {
+                            row.fitted = Some(*v);
+                        }
+                        training_after =
+                            Some(errors(rows.iter().filter_map(|r| r.fitted.map(|f| (r, f)))));
+                        train_emulated = emulated(&all, &f2.theta, &j2);
+                        full = f2;
+                        j = j2;
+                    } else {
+                        run.notes.push(format!(
+                            "the secant refit ({}) did not fit better than the first; the first is kept",
+                            ov2.join(" ")
+                        ));
+                    }
+                }
+            }
         } else if !fit_levers.is_empty() {
             run.notes.push(
                 "the budget left no runs to confirm the fit: the training errors after are the \
                  emulator's"
                     .into(),
             );
+        }
+        // A second mechanism must be borne out by its refit: its parameter distinct from
+        // "absent" (0) by its 95 % interval (a Wald test on the refit); if not, it is dropped
+        // and the one-mechanism fit (its batches are cached) stands.
+        if winners.len() == 2 && !second_stage {
+            let k = fit_levers.len() - 1;
+            let (t, h) = (full.theta[k], full.half_width[k]);
+            if !(h.is_finite() && t.abs() > h) {
+                let b = winners.pop().expect("two winners");
+                run.notes.push(format!(
+                    "a second mechanism, {}, scored on what the first's refit left, but its own \
+                     refit does not bear it out ({} = {t:.3e} ± {h:.2e}): dropped",
+                    cat.candidates[b].id, cat.candidates[b].id
+                ));
+                verdict = Verdict::Explained {
+                    candidates: winners.clone(),
+                };
+                continue;
+            }
         }
         // A second mechanism, or a remainder the catalogue does not take.
         if second_stage && winners.len() == 1 && training_after.is_some() {
@@ -794,6 +916,7 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
         Verdict::Ambiguous { a, b, .. } => vec![name(*a), name(*b)],
         Verdict::NotInCatalogue { .. } => vec!["not-in-catalogue".into()],
         Verdict::NothingMissing => vec!["nothing-missing".into()],
+        Verdict::Undetermined => vec!["undetermined".into()],
     };
     let sentence = sentence(&ranking, &verdict, &cat.candidates, &fitted);
     Ok(Diagnosis {
@@ -893,14 +1016,30 @@ fn sentence(k: &Ranking, verdict: &Verdict, c: &[Candidate], fitted: &[Fitted]) 
              freedom (p = {:.2}), and no candidate is significant.",
             k.chi2_recalibrated, k.dof_recalibrated, k.p_recalibrated
         ),
-        Verdict::NotInCatalogue { best, explained } => format!(
-            "not in the catalogue: after recalibration the misfit is χ² = {:.1} on {} degrees of \
-             freedom (p = {:.2e}), and the best candidate{} takes only {:.0} % of it.",
-            k.chi2_recalibrated,
-            k.dof_recalibrated,
-            k.p_recalibrated,
-            best.map_or(String::new(), |b| format!(" ({})", c[b].name)),
-            100.0 * explained
+        Verdict::Undetermined => format!(
+            "undetermined: the compared values leave no degree of freedom after recalibrating \
+             {} parameter(s); more cuts (conditions) are needed before anything can be said.",
+            fitted.len()
         ),
+        Verdict::NotInCatalogue { best, explained } => {
+            let best_score = best.and_then(|b| k.scores.iter().find(|s| s.index == b));
+            let tail = match (best, best_score) {
+                (Some(b), Some(s)) if s.p_adjusted >= rank::ALPHA => format!(
+                    "no candidate is significant (the best, {}, has p = {:.2e} after Bonferroni)",
+                    c[*b].name, s.p_adjusted
+                ),
+                (Some(b), _) => format!(
+                    "the best candidate ({}) takes only {:.0} % of it",
+                    c[*b].name,
+                    100.0 * explained
+                ),
+                (None, _) => "no candidate applies".to_string(),
+            };
+            format!(
+                "not in the catalogue: after recalibration the misfit is χ² = {:.1} on {} degrees \
+                 of freedom (p = {:.2e}), and {tail}.",
+                k.chi2_recalibrated, k.dof_recalibrated, k.p_recalibrated
+            )
+        }
     }
 }

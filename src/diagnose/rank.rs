@@ -177,6 +177,9 @@ pub enum Verdict {
     NothingMissing,
     /// Something is missing but no candidate (or pair) takes most of it.
     NotInCatalogue { best: Option<usize>, explained: f64 },
+    /// The compared values leave no degree of freedom after recalibration: nothing can be
+    /// decided (more cuts, or fewer calibrated parameters, are needed).
+    Undetermined,
 }
 
 /// The ranking and the verdict.
@@ -217,10 +220,16 @@ pub fn rank(p: &Problem) -> Ranking {
     let (chi2, dof) = remaining(p, &[]);
     let p_rec = chi2_p(chi2, dof, p.noise_dof);
     let mut sc = scores(p, &[]);
-    sc.sort_by(|a, b| b.score.total_cmp(&a.score));
+    // Best first: by the (adjusted) p-value, then by score (a one-sided test halves p).
+    sc.sort_by(|a, b| {
+        a.p_adjusted
+            .total_cmp(&b.p_adjusted)
+            .then(b.score.total_cmp(&a.score))
+    });
     let significant = |s: &Score| s.p_adjusted < ALPHA && s.score > 0.0;
     let mut second = Vec::new();
     let verdict = match sc.first() {
+        _ if dof == 0 => Verdict::Undetermined,
         None => {
             if p_rec < ALPHA {
                 Verdict::NotInCatalogue {
