@@ -109,6 +109,13 @@ enum Command {
         /// its preview).
         #[arg(long, value_name = "FILE")]
         import_tool: Option<PathBuf>,
+        /// Load this recording set (manifest) into the diagnosis window.
+        #[arg(long, value_name = "MANIFEST")]
+        recording_set: Option<PathBuf>,
+        /// Show this earlier diagnosis (its verdict.json) in the diagnosis window and on the
+        /// force plot.
+        #[arg(long, value_name = "VERDICT_JSON")]
+        diagnosis: Option<PathBuf>,
     },
     /// Open the interactive workbench (the default when no subcommand is given).
     Workbench {
@@ -184,14 +191,18 @@ enum Command {
     },
     /// Diagnose a recording set: locate the mismatch, rank the candidate mechanisms from
     /// simulation batches, refit the winner and check it on held-out conditions
-    /// (docs/diagnosis.md). Writes report.md, report.html and verdict.json.
+    /// (docs/diagnosis.md). Writes report.md, report.html and verdict.json. `swarf diagnose
+    /// bench` runs the blinded benchmark instead.
+    #[command(args_conflicts_with_subcommands = true)]
     Diagnose {
+        #[command(subcommand)]
+        action: Option<DiagnoseCommand>,
         /// The base scenario (built-in name or file).
         #[arg(long)]
-        scenario: String,
+        scenario: Option<String>,
         /// The measured set's manifest.
         #[arg(long)]
-        recording: PathBuf,
+        recording: Option<PathBuf>,
         /// Overrides for every run (e.g. a coarser spacing).
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
@@ -531,6 +542,8 @@ fn main() -> ExitCode {
             scrub,
             probes,
             import_tool,
+            recording_set,
+            diagnosis,
         }) => match screenshot(
             &spec,
             steps,
@@ -539,6 +552,7 @@ fn main() -> ExitCode {
             &field,
             &set,
             (panel, scrub, probes, import_tool),
+            (recording_set, diagnosis),
         ) {
             Ok(()) => {
                 println!("wrote {}", out.display());
@@ -572,6 +586,18 @@ fn main() -> ExitCode {
             json.as_deref(),
         )),
         Some(Command::Diagnose {
+            action:
+                Some(DiagnoseCommand::Bench {
+                    cases,
+                    out,
+                    cache,
+                    budget,
+                    jobs,
+                }),
+            ..
+        }) => finish(diagnose_bench(cases, out, cache, budget, jobs)),
+        Some(Command::Diagnose {
+            action: None,
             scenario,
             recording,
             set,
@@ -584,7 +610,8 @@ fn main() -> ExitCode {
             vary,
             along,
             no_resolution_check,
-        }) => finish(diagnose(
+        }) => finish(match (scenario, recording) {
+            (Some(scenario), Some(recording)) => diagnose(
             scenario,
             &recording,
             set,
@@ -596,7 +623,9 @@ fn main() -> ExitCode {
             jobs,
             (vary, along),
             !no_resolution_check,
-        )),
+            ),
+            _ => Err("swarf diagnose needs --scenario S and --recording MANIFEST (or the subcommand bench)".into()),
+        }),
         Some(Command::Recording {
             action: RecordingCommand::Check { manifest },
         }) => finish(
@@ -666,6 +695,7 @@ fn parse_size(size: &str) -> Result<(u32, u32), String> {
 
 /// `swarf screenshot`: the workbench headless, N steps on the GPU, then a PNG.
 #[cfg(feature = "workbench")]
+#[allow(clippy::too_many_arguments)]
 fn screenshot(
     spec: &str,
     steps: u64,
@@ -674,6 +704,7 @@ fn screenshot(
     field: &str,
     set: &[String],
     (panel, scrub, probes, import_tool): (bool, Option<f64>, Vec<u32>, Option<PathBuf>),
+    (recording_set, diagnosis): (Option<PathBuf>, Option<PathBuf>),
 ) -> Result<(), String> {
     use swarf::app::Action;
     let field =
@@ -692,6 +723,16 @@ fn screenshot(
     }
     if let Some(p) = import_tool {
         actions.push(Action::ImportTool(p));
+    }
+    // Read here first, so that a bad file is an error of the command, not a notice in the
+    // picture.
+    if let Some(p) = recording_set {
+        swarf::recording::set::RecordingSet::read(&p)?;
+        actions.push(Action::OpenRecordingSet(p));
+    }
+    if let Some(p) = diagnosis {
+        swarf::diagnose::diagnosis::Diagnosis::read(&p)?;
+        actions.push(Action::OpenDiagnosis(p));
     }
     let (t, step) = swarf::app::screenshot::render_png(options, steps, w, h, out, actions)?;
     println!("shown: t = {t:e} s, step {step}");
@@ -739,6 +780,7 @@ fn bench_ui(spec: &str, frames: u32, size: &str) -> Result<(), String> {
 const NO_WORKBENCH: &str = "this swarf was built without the workbench; build it with: cargo build --release --features workbench";
 
 #[cfg(not(feature = "workbench"))]
+#[allow(clippy::too_many_arguments)]
 fn screenshot(
     _: &str,
     _: u64,
@@ -747,6 +789,7 @@ fn screenshot(
     _: &str,
     _: &[String],
     _: (bool, Option<f64>, Vec<u32>, Option<PathBuf>),
+    _: (Option<PathBuf>, Option<PathBuf>),
 ) -> Result<(), String> {
     Err(NO_WORKBENCH.into())
 }
@@ -907,6 +950,70 @@ fn compare(
     Ok(())
 }
 
+#[derive(Subcommand)]
+enum DiagnoseCommand {
+    /// The blinded benchmark: synthetic sets with nothing, one, two or an unlisted mechanism
+    /// planted (truth at another resolution, a chain other than the stated one, confounders),
+    /// each diagnosed without its answer key, then scored (OUT/bench.md, OUT/bench.json).
+    Bench {
+        /// How many of the cases to run, in their order (the first four hold a null, two
+        /// planted mechanisms and the out-of-catalogue case).
+        #[arg(long, default_value_t = 12)]
+        cases: usize,
+        #[arg(long, default_value = "out/diagnose-bench")]
+        out: PathBuf,
+        /// Folder of the diagnoses' batches (shared by the cases); default OUT/cache.
+        #[arg(long)]
+        cache: Option<PathBuf>,
+        /// Most simulation runs per case's diagnosis.
+        #[arg(long, default_value_t = 200)]
+        budget: usize,
+        /// Runs at a time.
+        #[arg(long)]
+        jobs: Option<usize>,
+    },
+}
+
+fn diagnose_bench(
+    cases: usize,
+    out: PathBuf,
+    cache: Option<PathBuf>,
+    budget: usize,
+    jobs: Option<usize>,
+) -> Result<(), String> {
+    use swarf::diagnose::bench;
+    let backend = swarf::batch::cli::backend("local", jobs, None, &Default::default())
+        .map_err(|e| e.to_string())?;
+    if let Err(e) = swarf::run::install_interrupt_handler() {
+        eprintln!("warning: {e}");
+    }
+    let o = bench::BenchOptions {
+        cases,
+        cache: cache.unwrap_or_else(|| out.join("cache")),
+        out: out.clone(),
+        budget,
+        backend,
+        exe: std::env::current_exe().map_err(|e| e.to_string())?,
+        quiet: false,
+    };
+    let scored = bench::run(&o)?;
+    let s = bench::summary(&scored);
+    println!(
+        "{} cases, {:.0} s: detected {}/{} planted, false alarms {}/{} nulls, top-1 {}, right {}/{}; table: {}",
+        s.cases,
+        s.seconds,
+        s.detected,
+        s.planted,
+        s.false_alarms,
+        s.nulls,
+        s.top1,
+        s.right,
+        s.cases,
+        out.join("bench.md").display()
+    );
+    Ok(())
+}
+
 #[allow(clippy::too_many_arguments)]
 fn diagnose(
     scenario: String,
@@ -950,6 +1057,7 @@ fn diagnose(
         backend,
         exe: std::env::current_exe().map_err(|e| e.to_string())?,
         quiet: false,
+        progress: None,
     };
     let d = diagnosis::diagnose(&m, &o)?;
     for n in &d.notes {
@@ -989,13 +1097,7 @@ fn diagnose(
         show(d.held_out_recalibrated),
         show(d.held_out_after)
     );
-    let axis = along.as_deref().unwrap_or("depth_of_cut");
-    let (scale, unit) = if axis.contains("depth") {
-        (1e6, "µm")
-    } else {
-        (1.0, "")
-    };
-    swarf::diagnose::verdict_report::write_diagnosis(&out, &d, axis, scale, unit)?;
+    swarf::diagnose::verdict_report::write_along(&out, &d, along.as_deref())?;
     println!(
         "{} runs, {:.0} s; report: {}",
         d.runs_made,

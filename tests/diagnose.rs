@@ -59,6 +59,18 @@ fn conditions() -> Vec<BTreeMap<String, f64>> {
 }
 
 fn case(root: &Path, name: &str, planted: &[(&str, &[&str])], seed: u64) -> Diagnosis {
+    let observables = ["mean_cutting_force", "mean_normal_force"];
+    case_on(root, name, planted, seed, conditions(), &observables)
+}
+
+fn case_on(
+    root: &Path,
+    name: &str,
+    planted: &[(&str, &[&str])],
+    seed: u64,
+    conditions: Vec<BTreeMap<String, f64>>,
+    observables: &[&str],
+) -> Diagnosis {
     let mut truth: Vec<String> = TRUTH.iter().map(|s| s.to_string()).collect();
     for (_, o) in planted {
         truth.extend(o.iter().map(|s| s.to_string()));
@@ -71,13 +83,15 @@ fn case(root: &Path, name: &str, planted: &[(&str, &[&str])], seed: u64) -> Diag
             .iter()
             .map(|(id, o)| (id.to_string(), o.iter().map(|s| s.to_string()).collect()))
             .collect(),
-        conditions: conditions(),
-        observables: vec!["mean_cutting_force".into(), "mean_normal_force".into()],
+        conditions,
+        observables: observables.iter().map(|o| o.to_string()).collect(),
         noise: 0.02,
         stated: 0.02,
         gain: 1.03,
         offset: 0.005,
         drift: 0.002,
+        crosstalk: 0.0,
+        stated_conditions: None,
         seed,
     };
     let backend = Backend::Local { jobs: 2 };
@@ -107,10 +121,17 @@ fn case(root: &Path, name: &str, planted: &[(&str, &[&str])], seed: u64) -> Diag
         backend,
         exe: exe(),
         quiet: true,
+        progress: None,
     };
     let d = diagnosis::diagnose(&set, &o).unwrap();
     swarf::diagnose::verdict_report::write_diagnosis(&o.out, &d, "depth_of_cut", 1e6, "µm")
         .unwrap();
+    // verdict.json reads back (the workbench shows an earlier diagnosis from it).
+    let back = diagnosis::Diagnosis::read(&o.out.join("verdict.json")).unwrap();
+    assert_eq!(back.sentence, d.sentence);
+    assert_eq!(back.verdict, d.verdict);
+    assert_eq!(back.rows.len(), d.rows.len());
+    assert_eq!(back.noise_dof, d.noise_dof);
     eprintln!("{name}: {} | {:?}", d.sentence, d.verdict_ids);
     for s in &d.ranked {
         eprintln!(
@@ -147,7 +168,7 @@ const CASES: [(&str, &[&str]); 8] = [
 
 /// A null (only the chain's gain, offset, drift and noise) comes out as nothing missing; a
 /// planted edge radius (ploughing) is ranked first and named, and its refit, confirmed by a
-/// run, lowers the training error.
+/// run, lowers the training error. Then the benchmark at its smallest, on the same cache.
 #[test]
 fn planted_cases_and_a_null_at_a_small_size() {
     let root = root();
@@ -211,5 +232,142 @@ fn planted_cases_and_a_null_at_a_small_size() {
         }
         let json = serde_json::to_string(d).unwrap();
         assert!(!json.contains(key_dir.to_str().unwrap()));
+    }
+    the_benchmark_runs_and_scores_a_null_and_a_planted_case(&root);
+}
+
+/// Two cuts and one observable leave one degree of freedom after recalibration, where every
+/// candidate's signature is the same: a planted rate hardening (two speeds) must come out as
+/// ambiguous (never as one name), with an extra cut found by simulation that would tell the
+/// first two apart.
+#[test]
+fn two_cuts_are_ambiguous_and_an_extra_cut_that_decides_is_found() {
+    let root = root();
+    let conditions = [3.0, 9.0]
+        .iter()
+        .map(|v| {
+            BTreeMap::from([
+                ("cutting_speed".to_string(), *v),
+                ("depth_of_cut".to_string(), 3.0e-6),
+            ])
+        })
+        .collect();
+    let d = case_on(
+        &root,
+        "two-cuts",
+        &[("rate-hardening", &["material.cs.d=60.0"])],
+        41,
+        conditions,
+        &["mean_cutting_force"],
+    );
+    let swarf::diagnose::rank::Verdict::Ambiguous { parallel, .. } = d.verdict else {
+        panic!("expected ambiguous: {}", d.sentence)
+    };
+    assert!(parallel > 0.99, "{}", d.sentence);
+    // Extra cuts were simulated (beyond the set: half, 1.5 times and between its speeds, 4.5 µm
+    // deep) and the best is named in the verdict.
+    assert!(d.deciding_cuts.len() >= 3, "{:?}", d.deciding_cuts);
+    let best = &d.deciding_cuts[0];
+    assert!(best.divergence.is_finite() && best.divergence > 0.0);
+    assert!(d
+        .deciding_cuts
+        .windows(2)
+        .all(|w| w[0].divergence >= w[1].divergence));
+    assert!(
+        d.sentence.contains(&best.condition),
+        "the verdict names the cut: {}",
+        d.sentence
+    );
+    assert!(d.runs.iter().any(|b| b.variant == "extra cuts"));
+    let md = std::fs::read_to_string(root.join("two-cuts/diagnosis/report.md")).unwrap();
+    assert!(md.contains("Extra cuts that would decide"));
+}
+
+/// The answer keys stay apart: no module of the diagnosis (everything in src/diagnose but the
+/// generator and the benchmark's scorer) refers to the generator, the benchmark or a key's
+/// folder, and `diagnosis::Options` has no field that could carry one.
+#[test]
+fn the_diagnosis_code_never_opens_an_answer_key() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("src/diagnose");
+    let mut checked = 0;
+    for e in std::fs::read_dir(&dir).unwrap() {
+        let path = e.unwrap().path();
+        let name = path.file_name().unwrap().to_string_lossy().into_owned();
+        if ["synth.rs", "bench.rs", "mod.rs"].contains(&name.as_str()) {
+            continue;
+        }
+        let text = std::fs::read_to_string(&path).unwrap();
+        for bad in [
+            "synth::",
+            "bench::",
+            "\"keys\"",
+            "keys/",
+            "key_path",
+            "answer key",
+        ] {
+            assert!(
+                !text.contains(bad),
+                "{name} refers to `{bad}`: the diagnosis must not see the answer keys"
+            );
+        }
+        checked += 1;
+    }
+    assert!(
+        checked >= 8,
+        "only {checked} diagnosis modules found in {}",
+        dir.display()
+    );
+    let src = std::fs::read_to_string(dir.join("diagnosis.rs")).unwrap();
+    let start = src.find("pub struct Options {").unwrap();
+    let options = &src[start..start + src[start..].find("\n}").unwrap()];
+    for field in options
+        .lines()
+        .filter(|l| l.trim_start().starts_with("pub "))
+    {
+        assert!(!field.to_lowercase().contains("key"), "{field}");
+    }
+}
+
+/// `swarf diagnose bench` at its smallest: a null and a strong edge radius, generated apart
+/// (truth at 0.9 µm), diagnosed without their keys and scored; the null is no false alarm, the
+/// scores add up. Run after the planted cases, whose base and finite-difference batches it
+/// reuses (`--cache`).
+fn the_benchmark_runs_and_scores_a_null_and_a_planted_case(root: &Path) {
+    let out = root.join("bench");
+    let o = std::process::Command::new(exe())
+        .args(["diagnose", "bench", "--cases", "2", "--out"])
+        .arg(&out)
+        .arg("--cache")
+        .arg(root.join("cache"))
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        o.status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("bench.json")).unwrap()).unwrap();
+    let cases = json["cases"].as_array().unwrap();
+    assert_eq!(cases.len(), 2);
+    assert_eq!(cases[0]["kind"], "null");
+    assert_eq!(cases[0]["verdict_kind"], "nothing-missing", "{}", cases[0]);
+    assert_eq!(cases[0]["right"], true);
+    assert_eq!(cases[1]["planted"][0], "edge-radius");
+    assert!(cases[1]["error"].is_null(), "{}", cases[1]);
+    let s = &json["summary"];
+    assert_eq!(s["nulls"], 1);
+    assert_eq!(s["false_alarms"], 0);
+    assert_eq!(s["planted"], 1);
+    let md = std::fs::read_to_string(out.join("bench.md")).unwrap();
+    assert!(md.contains("null-1") && md.contains("edge-radius-strong"));
+    // The keys were written apart, and no verdict names their folder.
+    let keys = out.join("keys");
+    assert!(keys.join("null-1.json").is_file());
+    for c in ["null-1", "edge-radius-strong"] {
+        let v = std::fs::read_to_string(out.join("cases").join(c).join("diagnosis/verdict.json"))
+            .unwrap();
+        assert!(!v.contains(keys.to_str().unwrap()), "{c}");
     }
 }

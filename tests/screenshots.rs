@@ -254,3 +254,24 @@ fn grain_import_preview() {
         extra: &["--import-tool", grain],
     });
 }
+
+/// The diagnosis window showing an earlier diagnosis (a synthetic two-cut set with a planted
+/// edge radius: ambiguous, with the extra cuts that would decide), and its measured, base and
+/// refitted cutting force on the force plot.
+#[test]
+fn diagnosis_window() {
+    check(Shot {
+        name: "diagnosis-window",
+        scenario: "silk-orthogonal",
+        steps: 300,
+        sets: SILK,
+        size: "1280x800",
+        panel: true,
+        extra: &[
+            "--recording-set",
+            "screenshots/diagnosis-two-cuts/set/recording.toml",
+            "--diagnosis",
+            "screenshots/diagnosis-two-cuts/verdict.json",
+        ],
+    });
+}

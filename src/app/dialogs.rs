@@ -10,6 +10,8 @@ pub enum Purpose {
     SaveScenario,
     ImportTool,
     ImportRecording,
+    OpenRecordingSet,
+    OpenDiagnosis,
     ExportScreenshot,
     ExportVtk,
 }
@@ -21,6 +23,8 @@ impl Purpose {
             Purpose::SaveScenario => "Save the scenario",
             Purpose::ImportTool => "Import a tool mesh or grain",
             Purpose::ImportRecording => "Import a force recording",
+            Purpose::OpenRecordingSet => "Open a recording set (manifest)",
+            Purpose::OpenDiagnosis => "Open a diagnosis (verdict.json)",
             Purpose::ExportScreenshot => "Export a screenshot",
             Purpose::ExportVtk => "Export the frame as VTK",
         }
@@ -34,6 +38,8 @@ impl Purpose {
                 &["stl", "al3d", "xyz", "txt", "csv", "ply"],
             ),
             Purpose::ImportRecording => ("recording", &["csv"]),
+            Purpose::OpenRecordingSet => ("recording set manifest", &["toml"]),
+            Purpose::OpenDiagnosis => ("diagnosis verdict", &["json"]),
             Purpose::ExportScreenshot => ("PNG image", &["png"]),
             Purpose::ExportVtk => ("VTK unstructured grid", &["vtu"]),
         }

@@ -6,6 +6,7 @@
 //! probe. The SPH step runs on a worker thread on Bevy's own render device; a system asks it
 //! for the frame's sub-steps, so the UI never waits for the GPU.
 
+pub mod diagnose_panel;
 mod dialogs;
 mod draft;
 pub mod grain_preview;
@@ -52,6 +53,7 @@ pub struct WorkbenchParams<'w, 's> {
     pending: ResMut<'w, Pending>,
     grain: ResMut<'w, GrainImport>,
     recording_load: ResMut<'w, RecordingLoad>,
+    diagnose: ResMut<'w, diagnose_panel::DiagnoseState>,
     sets: Query<'w, 's, &'static ParticleSet>,
     probes: Query<'w, 's, (Entity, &'static ProbeMarker, &'static Transform)>,
     commands: Commands<'w, 's>,
@@ -96,6 +98,7 @@ pub fn add_workbench(app: &mut App, options: Options) {
         .init_resource::<Pending>()
         .init_resource::<GrainImport>()
         .init_resource::<RecordingLoad>()
+        .init_resource::<diagnose_panel::DiagnoseState>()
         .add_plugins((sim::SimPlugin, viewport::ViewportPlugin))
         .add_systems(EguiPrimaryContextPass, ui_system)
         .add_systems(Update, (finish_dialogs, measure_fps, capture_window));
@@ -145,6 +148,20 @@ fn ui_system(mut contexts: EguiContexts, mut w: WorkbenchParams) -> Result {
             Some(grain_preview::Choice::Cancel) => w.grain.0 = None,
             None => {}
         }
+    }
+    if let Some(r) = w.diagnose.poll() {
+        match r {
+            Ok(m) => w.session.notify(m, false),
+            Err(e) => w.session.notify(e, true),
+        }
+    }
+    let busy = w.dialogs.busy();
+    for ask in diagnose_panel::window(&ctx, &mut w.diagnose, busy) {
+        actions.push(match ask {
+            diagnose_panel::Ask::OpenSet => Action::Dialog(Purpose::OpenRecordingSet),
+            diagnose_panel::Ask::OpenVerdict => Action::Dialog(Purpose::OpenDiagnosis),
+            diagnose_panel::Ask::Diagnose => Action::Diagnose,
+        });
     }
     for a in actions {
         act(&mut w, a);
@@ -296,6 +313,27 @@ fn act(w: &mut WorkbenchParams, a: Action) {
         Action::RemoveProbe(e) => {
             w.commands.entity(e).despawn();
         }
+        Action::ShowDiagnosis => w.diagnose.open = true,
+        Action::OpenRecordingSet(path) => {
+            let r = w.diagnose.load_set(&path);
+            notify_result(w, r);
+        }
+        Action::OpenDiagnosis(path) => {
+            let r = w.diagnose.load_verdict(&path);
+            notify_result(w, r);
+        }
+        Action::Diagnose => {
+            let loaded = w.session.loaded.clone();
+            let r = w.diagnose.start(&loaded);
+            notify_result(w, r);
+        }
+    }
+}
+
+fn notify_result(w: &mut WorkbenchParams, r: Result<String, String>) {
+    match r {
+        Ok(m) => w.session.notify(m, false),
+        Err(e) => w.session.notify(e, true),
     }
 }
 
@@ -351,6 +389,8 @@ fn finish_dialogs(mut w: WorkbenchParams) {
             }
         }
         Purpose::ImportTool => import_tool(&mut w, &path),
+        Purpose::OpenRecordingSet => act(&mut w, Action::OpenRecordingSet(path)),
+        Purpose::OpenDiagnosis => act(&mut w, Action::OpenDiagnosis(path)),
         Purpose::ImportRecording => {
             w.recording_load.start(path);
             w.session

@@ -29,6 +29,14 @@ pub enum Action {
     ScrubTime(f64),
     /// Import a tool mesh or grain measurement (a dialog's answer, or a headless request).
     ImportTool(std::path::PathBuf),
+    /// Show the diagnosis window.
+    ShowDiagnosis,
+    /// Load a recording set's manifest for the diagnosis.
+    OpenRecordingSet(std::path::PathBuf),
+    /// Show an earlier diagnosis from its verdict.json.
+    OpenDiagnosis(std::path::PathBuf),
+    /// Run the diagnosis of the loaded set against the scenario as it is.
+    Diagnose,
 }
 
 fn number(ui: &mut egui::Ui, d: &mut draft::Draft, spec: &NumberSpec) {
@@ -311,6 +319,7 @@ fn files_section(ui: &mut egui::Ui, w: &mut WorkbenchParams, actions: &mut Vec<A
                 ("Save scenario...", Purpose::SaveScenario),
                 ("Import tool mesh...", Purpose::ImportTool),
                 ("Import recording...", Purpose::ImportRecording),
+                ("Open recording set...", Purpose::OpenRecordingSet),
                 ("Export screenshot...", Purpose::ExportScreenshot),
                 ("Export VTK...", Purpose::ExportVtk),
             ] {
@@ -328,6 +337,13 @@ fn files_section(ui: &mut egui::Ui, w: &mut WorkbenchParams, actions: &mut Vec<A
             }
         }
     });
+    if ui
+        .button("Diagnosis...")
+        .on_hover_text("What physics the scenario lacks against a recording set: swarf diagnose")
+        .clicked()
+    {
+        actions.push(Action::ShowDiagnosis);
+    }
     if let Some(r) = &w.history.recording {
         ui.label(format!(
             "recording: {} ({} points plotted)",

@@ -1,10 +1,11 @@
-//! Live plots under the viewport: tool forces against time with a loaded recording overlaid,
+//! Live plots under the viewport: tool forces against time with a loaded recording and the
+//! diagnosis's measured, base and refitted forces (the cut nearest the depth of cut) overlaid,
 //! von Mises stress and plastic strain at every probe, and a histogram of the coloured field;
 //! each with units and a cursor at the time shown.
 
 use super::WorkbenchParams;
 use bevy_egui::egui;
-use egui_plot::{Bar, BarChart, Legend, Line, LineStyle, Plot, PlotPoints, VLine};
+use egui_plot::{Bar, BarChart, HLine, Legend, Line, LineStyle, Plot, PlotPoints, VLine};
 
 pub fn plots_ui(root: &mut egui::Ui, w: &mut WorkbenchParams) {
     egui::Panel::bottom("swarf-plots")
@@ -53,6 +54,22 @@ pub fn plots_ui(root: &mut egui::Ui, w: &mut WorkbenchParams) {
                                     Line::new(format!("{} Fn", r.name), pts(&r.normal))
                                         .style(LineStyle::dashed_loose()),
                                 );
+                            }
+                            // The diagnosis's cut nearest this depth: measured, base and
+                            // refitted steady forces.
+                            let depth = w.session.loaded.scenario.kinematics.depth_of_cut;
+                            for (obs, measured, base, fitted) in w.diagnose.forces_near(depth) {
+                                p.hline(
+                                    HLine::new(format!("measured {obs}"), measured)
+                                        .style(LineStyle::dashed_dense()),
+                                );
+                                p.hline(
+                                    HLine::new(format!("before {obs}"), base)
+                                        .style(LineStyle::dotted_loose()),
+                                );
+                                if let Some(f) = fitted {
+                                    p.hline(HLine::new(format!("after {obs}"), f));
+                                }
                             }
                             p.vline(VLine::new("now", now_us));
                         });

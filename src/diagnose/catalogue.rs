@@ -9,7 +9,7 @@ use crate::recording::chain::{Dynamometer, MeasurementChain};
 use crate::scenario::{Damage, Law, Scenario, ToolKind};
 
 /// How θ becomes scenario options or a chain.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(tag = "kind", rename_all = "kebab-case")]
 pub enum Lever {
     /// `key = base + θ`.
@@ -28,7 +28,7 @@ pub enum Lever {
 }
 
 /// One parameter the diagnosis can move.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Candidate {
     /// Short name, used in file names and verdict.json.
     pub id: String,

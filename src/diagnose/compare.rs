@@ -8,7 +8,7 @@ use statrs::distribution::{ContinuousCDF, Normal, StudentsT};
 use std::collections::BTreeMap;
 
 /// Where an observable's noise level came from.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum NoiseSource {
     /// The recording set's stated standard uncertainty.
@@ -24,7 +24,7 @@ pub enum NoiseSource {
 
 /// One cut's observable: simulated beside measured, at a condition value (the axis along which
 /// the set is compared: a depth of cut, or a measured observable when the condition is unknown).
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Pair {
     pub cut: String,
     pub observable: String,
@@ -36,7 +36,7 @@ pub struct Pair {
 }
 
 /// One test in the family: an observable's offset or trend, or one cut's residual.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Test {
     pub observable: String,
     /// "offset", "trend" or "cut NAME".
@@ -49,7 +49,7 @@ pub struct Test {
 }
 
 /// An observable's residuals.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ObservableSummary {
     pub observable: String,
     pub noise: f64,
@@ -67,7 +67,7 @@ pub struct ObservableSummary {
 }
 
 /// The answer: tests, per-observable summaries and a sentence.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Located {
     pub false_discovery_rate: f64,
     pub tests: Vec<Test>,

@@ -35,10 +35,35 @@ pub struct Options {
     pub backend: Backend,
     pub exe: PathBuf,
     pub quiet: bool,
+    /// Where progress goes (the workbench's worker thread), besides the console.
+    pub progress: Option<std::sync::mpsc::Sender<Progress>>,
+}
+
+/// A batch started: its name and the runs made before it, against the budget.
+#[derive(Debug, Clone)]
+pub struct Progress {
+    pub batch: String,
+    pub runs_made: usize,
+    pub budget: usize,
+}
+
+impl Diagnosis {
+    /// A diagnosis read back from its verdict.json.
+    pub fn read(path: &Path) -> Result<Diagnosis, String> {
+        let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+        serde_json::from_str(&text).map_err(|e| {
+            format!(
+                "{}: not a swarf verdict.json (line {}, column {}: {e})",
+                path.display(),
+                e.line(),
+                e.column()
+            )
+        })
+    }
 }
 
 /// One compared value.
-#[derive(Debug, Clone, serde::Serialize)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct Row {
     pub cut: String,
     pub observable: String,
@@ -57,7 +82,7 @@ pub struct Row {
 }
 
 /// A batch of runs the diagnosis made.
-#[derive(Debug, Clone, serde::Serialize)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct RunBatch {
     pub variant: String,
     pub overrides: Vec<String>,
@@ -67,7 +92,7 @@ pub struct RunBatch {
 }
 
 /// A lever's result in the ranking.
-#[derive(Debug, Clone, serde::Serialize)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct Scored {
     pub candidate: Candidate,
     pub score: f64,
@@ -79,18 +104,26 @@ pub struct Scored {
 }
 
 /// A fitted parameter.
-#[derive(Debug, Clone, serde::Serialize)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct Fitted {
     pub id: String,
     pub parameter: String,
     pub unit: String,
     pub theta: f64,
+    #[serde(deserialize_with = "null_is_infinite")]
     pub half_width_95: f64,
     pub overrides: Vec<String>,
 }
 
+/// JSON has no infinity: serde_json writes a non-finite number as null, read back here as
+/// infinite (an interval or a noise level's degrees of freedom that is unbounded).
+fn null_is_infinite<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    let v: Option<f64> = serde::Deserialize::deserialize(d)?;
+    Ok(v.unwrap_or(f64::INFINITY))
+}
+
 /// Errors of a prediction against the measurements: RMS in noise levels and mean |relative|.
-#[derive(Debug, Clone, Copy, serde::Serialize)]
+#[derive(Debug, Clone, Copy, serde::Serialize, serde::Deserialize)]
 pub struct Errors {
     pub rms_sigma: f64,
     pub mean_abs_relative: f64,
@@ -113,7 +146,7 @@ fn errors<'a>(rows: impl Iterator<Item = (&'a Row, f64)>) -> Errors {
 }
 
 /// Noise of one observable.
-#[derive(Debug, Clone, serde::Serialize)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct Noise {
     pub observable: String,
     pub measurement: f64,
@@ -125,7 +158,7 @@ pub struct Noise {
 }
 
 /// Everything the diagnosis found (verdict.json).
-#[derive(Debug, Clone, serde::Serialize)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct Diagnosis {
     pub set: String,
     pub scenario: String,
@@ -141,6 +174,7 @@ pub struct Diagnosis {
     pub dof_recalibrated: usize,
     pub p_recalibrated: f64,
     /// Degrees of freedom of the noise level (the tests are F tests when finite).
+    #[serde(deserialize_with = "null_is_infinite")]
     pub noise_dof: f64,
     pub verdict: Verdict,
     /// The verdict named by candidate ids.
@@ -156,26 +190,28 @@ pub struct Diagnosis {
     pub held_out_after: Option<Errors>,
     /// Held-out predictions confirmed by a run (else by the emulator).
     pub held_out_simulated: bool,
+    /// With an ambiguous verdict: the extra cuts tried, the one that would decide first.
+    pub deciding_cuts: Vec<super::deciding_cut::Proposal>,
     pub runs: Vec<RunBatch>,
     pub runs_made: usize,
     pub notes: Vec<String>,
     pub seconds: f64,
 }
 
-struct Runner<'a> {
-    set: &'a RecordingSet,
-    o: &'a Options,
+pub(super) struct Runner<'a> {
+    pub(super) set: &'a RecordingSet,
+    pub(super) o: &'a Options,
     batches: Vec<RunBatch>,
-    notes: Vec<String>,
-    made: usize,
+    pub(super) notes: Vec<String>,
+    pub(super) made: usize,
 }
 
-type Values = BTreeMap<(String, String), f64>;
+pub(super) type Values = BTreeMap<(String, String), f64>;
 
 impl Runner<'_> {
     /// Run (or reuse) a batch of the scenario with `extra` overrides, on `set` (the set's cuts
     /// or a subset, its chain or another); returns the simulated value per (cut, observable).
-    fn batch(
+    pub(super) fn batch(
         &mut self,
         variant: &str,
         dir: &str,
@@ -204,6 +240,14 @@ impl Runner<'_> {
             .join(format!("{dir}-{:016x}", fnv1a(what.as_bytes())));
         if !self.o.quiet {
             println!("diagnose: {variant} ({})", extra.join(" "));
+        }
+        if let Some(p) = &self.o.progress {
+            // The receiver gone (the window closed) is no reason to stop the diagnosis.
+            let _ = p.send(Progress {
+                batch: variant.to_string(),
+                runs_made: self.made,
+                budget: self.o.budget,
+            });
         }
         let sim = simulate::run(
             set,
@@ -257,14 +301,31 @@ impl Runner<'_> {
         Ok((values, sim.pairs))
     }
 
-    /// A lever's batch at θ: its own overrides, or the base runs through its chain.
+    /// A lever's batch at θ on the set's cuts.
     fn lever(&mut self, c: &Candidate, theta: f64, tag: &str) -> Result<Values, String> {
-        if c.on_chain() {
-            let mut set = self.set.clone();
-            set.manifest.chain = c.chain(&set.manifest.chain, theta);
-            return Ok(self.batch(&format!("{} {tag}", c.id), "base", &[], &set)?.0);
-        }
         let set = self.set;
+        self.lever_on(c, theta, tag, set)
+    }
+
+    /// A lever's batch at θ on `set`'s cuts: its own overrides, or the base runs through its
+    /// chain.
+    pub(super) fn lever_on(
+        &mut self,
+        c: &Candidate,
+        theta: f64,
+        tag: &str,
+        set: &RecordingSet,
+    ) -> Result<Values, String> {
+        if c.on_chain() {
+            let mut set = set.clone();
+            set.manifest.chain = c.chain(&set.manifest.chain, theta);
+            let base = if tag == "step" {
+                "base".to_string()
+            } else {
+                format!("{tag}-base")
+            };
+            return Ok(self.batch(&format!("{} {tag}", c.id), &base, &[], &set)?.0);
+        }
         Ok(self
             .batch(
                 &format!("{} {tag}", c.id),
@@ -523,7 +584,25 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
     };
     // Noise: the measurement's (stated, replicates, trend scatter) and the simulation's.
     let pairs: Vec<Pair> = keys.iter().map(|k| pair_of(k).clone()).collect();
-    let located = compare::locate(&pairs, 0.05, "condition", "");
+    // Located along the depth of cut (µm) where every cut states one, else the raw condition.
+    let by_depth = o.vary.is_empty()
+        && set
+            .cuts
+            .iter()
+            .all(|c| c.conditions.contains_key("depth_of_cut"));
+    let located = if by_depth {
+        let um: Vec<Pair> = pairs
+            .iter()
+            .cloned()
+            .map(|mut p| {
+                p.condition *= 1e6;
+                p
+            })
+            .collect();
+        compare::locate(&um, 0.05, "depth of cut", "µm")
+    } else {
+        compare::locate(&pairs, 0.05, "condition", "")
+    };
     let mut noise = Vec::new();
     for s in &located.observables {
         let d: Vec<f64> = keys
@@ -886,6 +965,19 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
             gs.len()
         ));
     }
+    // Ambiguous: the extra cut that would tell the two apart, found by simulating it.
+    let deciding_cuts = match &verdict {
+        Verdict::Ambiguous { a, b, .. } => super::deciding_cut::search(
+            &mut run,
+            &problem,
+            (*a, *b),
+            &calibrated,
+            &cat.candidates,
+            &rows,
+            2.0 * scenario.workpiece.spacing,
+        )?,
+        _ => Vec::new(),
+    };
     let training_before = errors(rows.iter().map(|r| (r, r.base)));
     let training_after_emulated = errors(rows.iter().zip(&train_emulated).map(|(r, v)| (r, *v)));
     let held = |f: &dyn Fn(&Row) -> Option<f64>| {
@@ -918,7 +1010,10 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
         Verdict::NothingMissing => vec!["nothing-missing".into()],
         Verdict::Undetermined => vec!["undetermined".into()],
     };
-    let sentence = sentence(&ranking, &verdict, &cat.candidates, &fitted);
+    let mut sentence = sentence(&ranking, &verdict, &cat.candidates, &fitted);
+    if matches!(verdict, Verdict::Ambiguous { .. }) {
+        sentence += &deciding_sentence(&deciding_cuts);
+    }
     Ok(Diagnosis {
         set: set.manifest.name.clone(),
         scenario: o.scenario.clone(),
@@ -954,11 +1049,39 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
         held_out_recalibrated,
         held_out_after,
         held_out_simulated: held_any && held_sim,
+        deciding_cuts,
         runs: run.batches,
         runs_made: run.made,
         notes: run.notes,
         seconds: started.elapsed().as_secs_f64(),
     })
+}
+
+/// What the extra cuts tried say: the one to measure, or that none would decide.
+fn deciding_sentence(tried: &[super::deciding_cut::Proposal]) -> String {
+    match tried.first() {
+        None => "; no extra cut could be tried to decide (see the notes).".into(),
+        // Two noise levels between the rivals' predictions (divergence 4) is the least that
+        // decides.
+        Some(p) if p.divergence >= 4.0 => format!(
+            "; a cut at {} = {:.3e} {} would decide: there the two, each fitted to these cuts, \
+             predict values {:.1} noise levels apart (their |cos| with it: {:.3}).",
+            p.condition,
+            p.value,
+            p.unit,
+            p.divergence.sqrt(),
+            p.parallel_after
+        ),
+        Some(p) => format!(
+            "; none of the {} extra cuts tried decides: the best, {} = {:.3e} {}, separates \
+             their predictions by only {:.1} noise levels (2 needed).",
+            tried.len(),
+            p.condition,
+            p.value,
+            p.unit,
+            p.divergence.sqrt()
+        ),
+    }
 }
 
 fn sentence(k: &Ranking, verdict: &Verdict, c: &[Candidate], fitted: &[Fitted]) -> String {
@@ -978,10 +1101,17 @@ fn sentence(k: &Ranking, verdict: &Verdict, c: &[Candidate], fitted: &[Fitted]) 
             .iter()
             .find(|f| f.id == id)
             .map_or(String::new(), |f| {
-                format!(
-                    "; fitted {} = {:.4e} ± {:.2e} {} (95 %)",
-                    f.id, f.theta, f.half_width_95, f.unit
-                )
+                if f.half_width_95.is_finite() {
+                    format!(
+                        "; fitted {} = {:.4e} ± {:.2e} {} (95 %)",
+                        f.id, f.theta, f.half_width_95, f.unit
+                    )
+                } else {
+                    format!(
+                        "; fitted {} = {:.4e} {} (on a bound: no interval)",
+                        f.id, f.theta, f.unit
+                    )
+                }
             })
     };
     match verdict {
@@ -1004,7 +1134,7 @@ fn sentence(k: &Ranking, verdict: &Verdict, c: &[Candidate], fitted: &[Fitted]) 
         ),
         Verdict::Ambiguous { a, b, parallel } => format!(
             "ambiguous between {} ({}) and {} ({}): on these conditions their signatures are \
-             parallel to |cos| = {:.3}; a cut where they differ would decide",
+             parallel to |cos| = {:.3}",
             c[*a].name,
             of(*a),
             c[*b].name,

@@ -1,8 +1,10 @@
 //! The diagnosis: where simulation and recording disagree (compare), and later what physics was
 //! left out. Headless; the workbench only shows it.
 
+pub mod bench;
 pub mod catalogue;
 pub mod compare;
+pub mod deciding_cut;
 pub mod diagnosis;
 pub mod rank;
 pub mod refit;

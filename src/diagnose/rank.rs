@@ -37,7 +37,7 @@ pub struct Problem {
 }
 
 /// One candidate's score.
-#[derive(Debug, Clone, serde::Serialize)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct Score {
     pub index: usize,
     /// The score statistic (0 when the best step has the forbidden sign).
@@ -165,8 +165,84 @@ pub fn parallelism(p: &Problem, a: usize, b: usize) -> f64 {
     }
 }
 
+/// An extra cut's rows: the standardised columns there (per unit θ, in the noise expected
+/// there) of the calibrated parameters and of two rival candidates.
+#[derive(Debug, Clone)]
+pub struct ProbeRows {
+    pub calibrated: DMatrix<f64>,
+    pub a: DVector<f64>,
+    pub b: DVector<f64>,
+}
+
+/// How well an extra cut would tell two rivals apart.
+#[derive(Debug, Clone, Copy, serde::Serialize, serde::Deserialize)]
+pub struct Discrimination {
+    /// Σ over the cut's values of (ŷ_A − ŷ_B)² / (2 + var ŷ_A + var ŷ_B), in noise levels²:
+    /// each rival fitted (with the calibrated parameters) to the present data predicts the
+    /// extra cut; the difference over the variance of a difference of two measurements' worth
+    /// of noise and both predictions' uncertainty (Box & Hill 1967, Technometrics 9, 57;
+    /// Hunter & Reiner 1965, Technometrics 7, 307).
+    pub divergence: f64,
+    /// |cos| of the rivals' projected signatures with the extra cut added to the present ones.
+    pub parallel_after: f64,
+}
+
+/// The discrimination an extra cut offers between candidates `a` and `b` of `p`.
+pub fn discrimination(p: &Problem, a: usize, b: usize, probe: &ProbeRows) -> Discrimination {
+    let predict = |h: usize, x_h: &DVector<f64>| -> (DVector<f64>, DVector<f64>) {
+        let j = with_columns(&p.calibrated, &p.candidates, &[h]);
+        let m = probe.calibrated.nrows();
+        let mut x = DMatrix::zeros(m, j.ncols());
+        for c in 0..probe.calibrated.ncols() {
+            x.set_column(c, &probe.calibrated.column(c));
+        }
+        x.set_column(j.ncols() - 1, x_h);
+        let cov = (j.transpose() * &j)
+            .pseudo_inverse(1e-12)
+            .unwrap_or_else(|_| DMatrix::zeros(j.ncols(), j.ncols()));
+        let theta = &cov * j.transpose() * &p.r;
+        let y = &x * theta;
+        let var = DVector::from_fn(m, |i, _| {
+            let xi = x.row(i).transpose();
+            (xi.transpose() * &cov * &xi)[(0, 0)].max(0.0)
+        });
+        (y, var)
+    };
+    let (ya, va) = predict(a, &probe.a);
+    let (yb, vb) = predict(b, &probe.b);
+    let divergence = (0..ya.len())
+        .map(|i| (ya[i] - yb[i]).powi(2) / (2.0 + va[i] + vb[i]))
+        .sum();
+    let stack = |top: &DMatrix<f64>, bottom: &DMatrix<f64>| {
+        let mut m = DMatrix::zeros(top.nrows() + bottom.nrows(), top.ncols());
+        m.view_mut((0, 0), top.shape()).copy_from(top);
+        m.view_mut((top.nrows(), 0), bottom.shape())
+            .copy_from(bottom);
+        m
+    };
+    let column = |j: usize, extra: &DVector<f64>| {
+        let top = p.candidates.column(j).into_owned();
+        DVector::from_iterator(
+            top.len() + extra.len(),
+            top.iter().chain(extra.iter()).copied(),
+        )
+    };
+    let cal = stack(&p.calibrated, &probe.calibrated);
+    let sa = project_out(&cal, &column(a, &probe.a));
+    let sb = project_out(&cal, &column(b, &probe.b));
+    let d = sa.norm() * sb.norm();
+    Discrimination {
+        divergence,
+        parallel_after: if d > 0.0 {
+            (sa.dot(&sb) / d).abs()
+        } else {
+            0.0
+        },
+    }
+}
+
 /// What the ranking concludes.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(tag = "kind", rename_all = "kebab-case")]
 pub enum Verdict {
     /// One or more mechanisms (more than one: all are needed) explain the mismatch.
@@ -183,7 +259,7 @@ pub enum Verdict {
 }
 
 /// The ranking and the verdict.
-#[derive(Debug, Clone, serde::Serialize)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct Ranking {
     /// χ² of the residual before anything is fitted, and its n.
     pub chi2_base: f64,
@@ -374,6 +450,35 @@ mod tests {
         };
         let second = second_mechanism(&p, candidates[0]).expect("a second mechanism");
         assert_ne!(second.index, candidates[0]);
+    }
+
+    /// Two rivals parallel on the present conditions but apart beyond them: an extra cut
+    /// where they part is found to discriminate, one where they agree is not.
+    #[test]
+    fn an_extra_cut_where_rivals_part_discriminates() {
+        let level = vec![1.0; 6];
+        // Signatures of ten noise levels per step; b follows a on the present cuts (to a few
+        // per cent) but bends away beyond them.
+        let bend = |x: f64| 1.02 * x + 0.001 * x * x;
+        let a: Vec<f64> = (0..6).map(|i| 10.0 * i as f64).collect();
+        let b: Vec<f64> = a.iter().map(|x| bend(*x)).collect();
+        let noise = [0.2, -0.3, 0.1, 0.25, -0.15, 0.05];
+        let r: Vec<f64> = (0..6).map(|i| 1.2 * a[i] + noise[i]).collect();
+        let p = problem(r, vec![level], vec![a, b], vec![false; 2]);
+        assert!(parallelism(&p, 0, 1) > PARALLEL);
+        let probe = |x: f64, bx: f64| ProbeRows {
+            calibrated: DMatrix::from_element(1, 1, 1.0),
+            a: DVector::from_element(1, x),
+            b: DVector::from_element(1, bx),
+        };
+        // Far beyond the present cuts a's fit and b's predict values some 30 noise levels
+        // apart; between two present cuts they agree.
+        let far = discrimination(&p, 0, 1, &probe(200.0, bend(200.0)));
+        let near = discrimination(&p, 0, 1, &probe(25.0, bend(25.0)));
+        assert!(far.divergence > 4.0, "{far:?}");
+        assert!(near.divergence < 1.0, "{near:?}");
+        assert!(far.parallel_after < parallelism(&p, 0, 1), "{far:?}");
+        assert!(far.divergence > 10.0 * near.divergence);
     }
 
     /// A misfit no candidate has the shape of leaves no candidate significant, or (the first

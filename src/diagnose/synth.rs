@@ -34,6 +34,12 @@ pub struct Plan {
     pub offset: f64,
     /// Drift per cut in the order recorded, relative to the mean.
     pub drift: f64,
+    /// Cross-talk of the dynamometer: this share of the cutting force appears in the normal
+    /// channel (an effect of the chain that no candidate models).
+    pub crosstalk: f64,
+    /// The conditions the manifest states, when they differ from those the truth ran at (an
+    /// error of the stated cutting speed); None: the truth's.
+    pub stated_conditions: Option<Vec<BTreeMap<String, f64>>>,
     pub seed: u64,
 }
 
@@ -146,14 +152,34 @@ pub fn generate(
         csv += &format!(",{o}_N");
     }
     csv += "\n";
-    for (i, (v, c)) in values.iter().zip(&plan.conditions).enumerate() {
+    let stated = plan.stated_conditions.as_ref().unwrap_or(&plan.conditions);
+    if stated.len() != plan.conditions.len() {
+        return Err(format!(
+            "synthetic set {}: {} stated conditions for {} cuts",
+            plan.name,
+            stated.len(),
+            plan.conditions.len()
+        ));
+    }
+    let cutting = plan
+        .observables
+        .iter()
+        .position(|o| o.contains("cutting_force") && !o.contains("specific"));
+    for (i, (v, c)) in values.iter().zip(stated).enumerate() {
         csv += &format!("cut-{i:02}");
         for name in &names {
-            csv += &format!(",{:e}", c[name]);
+            let x = c
+                .get(name)
+                .ok_or_else(|| format!("synthetic set {}: cut {i} states no {name}", plan.name))?;
+            csv += &format!(",{x:e}");
         }
         for (k, x) in v.iter().enumerate() {
             let m = means[k];
-            let recorded = plan.gain * x
+            let talk = match cutting {
+                Some(j) if plan.observables[k].contains("normal_force") => plan.crosstalk * v[j],
+                _ => 0.0,
+            };
+            let recorded = plan.gain * (x + talk)
                 + plan.offset * m
                 + plan.drift * m * i as f64
                 + plan.noise * x.abs() * normal(&mut rng);

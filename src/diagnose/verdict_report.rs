@@ -44,6 +44,18 @@ fn table_md(head: &[&str], rows: &[Vec<String>]) -> String {
     t
 }
 
+/// Write the report with its plots along `along` (a measured observable, or the depth of cut
+/// when None).
+pub fn write_along(dir: &Path, d: &Diagnosis, along: Option<&str>) -> Result<(), String> {
+    let axis = along.unwrap_or("depth_of_cut");
+    let (scale, unit) = if axis.contains("depth") {
+        (1e6, "µm")
+    } else {
+        (1.0, "")
+    };
+    write_diagnosis(dir, d, axis, scale, unit)
+}
+
 /// Write verdict.json, report.md, report.html and the plots into `dir`.
 pub fn write_diagnosis(
     dir: &Path,
@@ -308,30 +320,59 @@ pub fn write_diagnosis(
         d.dof_recalibrated,
         d.p_recalibrated
     );
-    md += &format!(
-        "## Ranked mechanisms\n\n{}\n",
-        table_md(&rank_head, &ranked)
-    );
-    md += &format!(
-        "## Fitted parameters (fitted, not predicted)\n\n{}\n",
-        table_md(&fit_head, &fitted)
-    );
-    md += &format!(
-        "## Errors before and after\n\n{}\n",
-        table_md(&err_head, &errs)
-    );
-    md += &format!("## Noise\n\n{}\n", table_md(&noise_head, &noise));
-    md += &format!("## Values\n\n{}\n", table_md(&rows_head, &rows));
-    md += &format!(
-        "## Not in this diagnosis's catalogue\n\n{}\n",
-        table_md(&["candidate", "why"], &na)
-    );
-    md += &format!(
-        "## Runs ({} made, {:.0} s)\n\n{}\n",
-        d.runs_made,
-        d.seconds,
-        table_md(&runs_head, &runs)
-    );
+    let deciding_head = [
+        "extra cut",
+        "conditions",
+        "rivals apart (noise levels)",
+        "|cos| with it",
+    ];
+    let deciding: Vec<Vec<String>> = d
+        .deciding_cuts
+        .iter()
+        .map(|p| {
+            vec![
+                format!("{} = {:.3e} {}", p.condition, p.value, p.unit),
+                p.conditions
+                    .iter()
+                    .map(|(k, v)| format!("{k} = {v:.3e}"))
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                format!("{:.2}", p.divergence.sqrt()),
+                format!("{:.3}", p.parallel_after),
+            ]
+        })
+        .collect();
+    let runs_title = format!("Runs ({} made, {:.0} s)", d.runs_made, d.seconds);
+    // The tables, in order, for both documents (the plots go after the errors).
+    let mut sections: Vec<(&str, &[&str], &[Vec<String>])> = vec![
+        ("Ranked mechanisms", &rank_head, &ranked),
+        (
+            "Fitted parameters (fitted, not predicted)",
+            &fit_head,
+            &fitted,
+        ),
+        ("Errors before and after", &err_head, &errs),
+    ];
+    if !deciding.is_empty() {
+        sections.push((
+            "Extra cuts that would decide (simulated; best first)",
+            &deciding_head,
+            &deciding,
+        ));
+    }
+    sections.extend([
+        ("Noise", &noise_head[..], &noise[..]),
+        ("Values", &rows_head, &rows),
+        (
+            "Not in this diagnosis's catalogue",
+            &["candidate", "why"],
+            &na,
+        ),
+        (runs_title.as_str(), &runs_head, &runs),
+    ]);
+    for (title, head, body) in &sections {
+        md += &format!("## {title}\n\n{}\n", table_md(head, body));
+    }
     if !d.notes.is_empty() {
         md += "## Notes\n\n";
         for n in &d.notes {
@@ -364,36 +405,17 @@ pub fn write_diagnosis(
         d.p_recalibrated,
         html_escape(method)
     );
-    html += &format!(
-        "<h2>Ranked mechanisms</h2>{}",
-        table_html(&rank_head, &ranked)
-    );
-    html += &format!(
-        "<h2>Fitted parameters (fitted, not predicted)</h2>{}",
-        table_html(&fit_head, &fitted)
-    );
-    html += &format!(
-        "<h2>Errors before and after</h2>{}",
-        table_html(&err_head, &errs)
-    );
-    for (f, cap) in &figures {
-        html += &format!(
-            "<figure><img src=\"{f}\" width=\"800\"><figcaption>{}</figcaption></figure>",
-            html_escape(cap)
-        );
+    for (i, (title, head, body)) in sections.iter().enumerate() {
+        html += &format!("<h2>{}</h2>{}", html_escape(title), table_html(head, body));
+        if i == 2 {
+            for (f, cap) in &figures {
+                html += &format!(
+                    "<figure><img src=\"{f}\" width=\"800\"><figcaption>{}</figcaption></figure>",
+                    html_escape(cap)
+                );
+            }
+        }
     }
-    html += &format!("<h2>Noise</h2>{}", table_html(&noise_head, &noise));
-    html += &format!("<h2>Values</h2>{}", table_html(&rows_head, &rows));
-    html += &format!(
-        "<h2>Not in this diagnosis's catalogue</h2>{}",
-        table_html(&["candidate", "why"], &na)
-    );
-    html += &format!(
-        "<h2>Runs ({} made, {:.0} s)</h2>{}",
-        d.runs_made,
-        d.seconds,
-        table_html(&runs_head, &runs)
-    );
     if !d.notes.is_empty() {
         html += "<h2>Notes</h2><ul>";
         for n in &d.notes {

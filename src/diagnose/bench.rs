@@ -1,0 +1,591 @@
+//! `swarf diagnose bench`: the blinded benchmark of the diagnosis. Each case is a synthetic
+//! recording set made by the generator (`synth`, apart from the diagnosis) from a truth at
+//! another resolution than the diagnosis's, with nothing, one mechanism at one of two strengths,
+//! two mechanisms, or an effect no candidate has planted, recorded through a chain other than
+//! the nominal one (gain, offset, drift, noise) and, in some cases, a confounder (a larger
+//! amplifier drift, an error of the stated cutting speed). The answer keys go to `OUT/keys`, a
+//! folder the diagnosis is never given: it sees the set's manifest and the base scenario only.
+//! After every case is diagnosed, the scorer reads the keys and the verdicts and writes
+//! `OUT/bench.md` and `OUT/bench.json`.
+
+use super::catalogue::Lever;
+use super::diagnosis::{self, Diagnosis};
+use super::synth::{self, Plan};
+use crate::batch::Backend;
+use crate::recording::set::RecordingSet;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// What a case plants.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Kind {
+    Null,
+    Planted,
+    TwoMechanisms,
+    OutOfCatalogue,
+}
+
+/// One case of the benchmark.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct Case {
+    pub name: String,
+    pub kind: Kind,
+    /// (candidate id, scenario options) per planted mechanism.
+    pub planted: Vec<(String, Vec<String>)>,
+    /// Options of the truth that are not a catalogue mechanism (the out-of-catalogue effect).
+    pub unlisted: Vec<String>,
+    pub strength: String,
+    pub gain: f64,
+    pub offset: f64,
+    pub drift: f64,
+    pub noise: f64,
+    /// Relative error of the cutting speed the manifest states against the truth's.
+    pub speed_error: f64,
+    /// The dynamometer's cross-talk (share of F_c in the F_n channel).
+    pub crosstalk: f64,
+    pub confounder: String,
+}
+
+/// The diagnosis's base numerics (coarse) and the truth's (another resolution).
+pub const DIAGNOSIS_SETS: [&str; 3] = [
+    "workpiece.spacing=1e-6",
+    "kinematics.travel=8e-6",
+    "contact.friction_decay_speed=4.0",
+];
+pub const TRUTH_SETS: [&str; 3] = [
+    "workpiece.spacing=0.9e-6",
+    "kinematics.travel=8e-6",
+    "contact.friction_decay_speed=4.0",
+];
+pub const SCENARIO: &str = "silk-orthogonal";
+
+#[allow(clippy::too_many_arguments)]
+fn case(
+    name: &str,
+    kind: Kind,
+    planted: &[(&str, &[&str])],
+    unlisted: &[&str],
+    strength: &str,
+    (gain, offset, drift, noise): (f64, f64, f64, f64),
+    (speed_error, crosstalk): (f64, f64),
+    confounder: &str,
+) -> Case {
+    Case {
+        name: name.into(),
+        kind,
+        planted: planted
+            .iter()
+            .map(|(id, o)| (id.to_string(), o.iter().map(|s| s.to_string()).collect()))
+            .collect(),
+        unlisted: unlisted.iter().map(|s| s.to_string()).collect(),
+        strength: strength.into(),
+        gain,
+        offset,
+        drift,
+        noise,
+        speed_error,
+        crosstalk,
+        confounder: confounder.into(),
+    }
+}
+
+/// The cases, in the order `--cases N` takes them (the first four hold a null, a strong and a
+/// weak planted mechanism and the out-of-catalogue case). A quarter are nulls.
+pub fn cases() -> Vec<Case> {
+    use Kind::*;
+    let chain = (1.03, 0.005, 0.002, 0.02);
+    vec![
+        case("null-1", Null, &[], &[], "-", chain, (0.0, 0.0), ""),
+        case(
+            "edge-radius-strong",
+            Planted,
+            &[("edge-radius", &["tool.edge_radius=0.5e-6"])],
+            &[],
+            "strong",
+            chain,
+            (0.0, 0.0),
+            "",
+        ),
+        // The dynamometer's cross-talk: 15 % of the cutting force in the normal channel, an
+        // effect of the chain no candidate models.
+        case(
+            "out-of-catalogue-crosstalk",
+            OutOfCatalogue,
+            &[],
+            &[],
+            "-",
+            chain,
+            (0.0, 0.15),
+            "",
+        ),
+        case(
+            "strain-hardening-weak",
+            Planted,
+            &[(
+                "strain-hardening",
+                &["material.bilinear.tangent_modulus=0.3e9"],
+            )],
+            &[],
+            "weak (misfit near the noise)",
+            chain,
+            (0.0, 0.0),
+            "",
+        ),
+        case(
+            "null-2-drift",
+            Null,
+            &[],
+            &[],
+            "-",
+            (0.97, 0.01, 0.006, 0.02),
+            (0.0, 0.0),
+            "amplifier drift 0.6 % per cut",
+        ),
+        case(
+            "edge-radius-weak",
+            Planted,
+            &[("edge-radius", &["tool.edge_radius=0.25e-6"])],
+            &[],
+            "weak (misfit near the noise)",
+            chain,
+            (0.0, 0.0),
+            "",
+        ),
+        case(
+            "strain-hardening-strong",
+            Planted,
+            &[(
+                "strain-hardening",
+                &["material.bilinear.tangent_modulus=0.8e9"],
+            )],
+            &[],
+            "strong",
+            chain,
+            (0.0, 0.0),
+            "",
+        ),
+        case(
+            "rate-hardening-speed-error",
+            Planted,
+            &[("rate-hardening", &["material.cs.d=60.0"])],
+            &[],
+            "strong",
+            chain,
+            (0.05, 0.0),
+            "the stated cutting speed 5 % below the truth's",
+        ),
+        case(
+            "null-3-noisy",
+            Null,
+            &[],
+            &[],
+            "-",
+            (1.0, 0.0, 0.0, 0.03),
+            (0.0, 0.0),
+            "3 % noise, 2 % stated",
+        ),
+        case(
+            "two-mechanisms",
+            TwoMechanisms,
+            &[
+                ("edge-radius", &["tool.edge_radius=0.5e-6"]),
+                ("friction", &["contact.friction=0.35"]),
+            ],
+            &[],
+            "strong",
+            chain,
+            (0.0, 0.0),
+            "",
+        ),
+        case(
+            "friction-strong",
+            Planted,
+            &[("friction", &["contact.friction=0.4"])],
+            &[],
+            "strong",
+            chain,
+            (0.0, 0.0),
+            "",
+        ),
+        case(
+            "null-4-speed-error",
+            Null,
+            &[],
+            &[],
+            "-",
+            chain,
+            (0.05, 0.0),
+            "the stated cutting speed 5 % below the truth's",
+        ),
+    ]
+}
+
+/// What `swarf diagnose bench` is asked to do.
+pub struct BenchOptions {
+    pub cases: usize,
+    pub out: PathBuf,
+    /// Where the diagnoses' batches live (shared between the cases: the base and
+    /// finite-difference batches are the same for all); usually OUT/cache.
+    pub cache: PathBuf,
+    pub budget: usize,
+    pub backend: Backend,
+    pub exe: PathBuf,
+    pub quiet: bool,
+}
+
+/// One case's score.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct Scored {
+    pub case: String,
+    pub kind: Kind,
+    pub planted: Vec<String>,
+    pub strength: String,
+    pub confounder: String,
+    pub verdict: Vec<String>,
+    pub verdict_kind: String,
+    pub detected: bool,
+    /// Right as the issue counts it: a null nothing missing, a planted mechanism named first
+    /// (or ambiguous with it), two mechanisms both or ambiguous, the unlisted effect "not in the
+    /// catalogue".
+    pub right: bool,
+    pub top1: bool,
+    /// (fitted θ, its 95 % half-width, planted θ) of the planted mechanism, when fitted.
+    pub recovery: Option<(f64, f64, f64)>,
+    pub held_out_before: Option<f64>,
+    pub held_out_after: Option<f64>,
+    pub runs: usize,
+    pub seconds: f64,
+    pub error: Option<String>,
+}
+
+/// The planted θ in the lever's terms, from the planted scenario options.
+fn planted_theta(lever: &Lever, options: &[String]) -> Option<f64> {
+    let value = |key: &str| -> Option<f64> {
+        options.iter().find_map(|o| {
+            let (k, v) = o.split_once('=')?;
+            (k == key).then(|| v.parse().ok()).flatten()
+        })
+    };
+    match lever {
+        Lever::Offset { key, base } => Some(value(key)? - base),
+        Lever::LogScale { key, base } => Some((value(key)? / base).ln()),
+        Lever::Value { key } => value(key),
+        Lever::FailureStrain => Some(1.0 / value("material.damage.failure_strain")?),
+        _ => None,
+    }
+}
+
+fn kind_word(d: &Diagnosis) -> String {
+    use super::rank::Verdict::*;
+    match d.verdict {
+        Explained { .. } => "explained",
+        Ambiguous { .. } => "ambiguous",
+        NothingMissing => "nothing-missing",
+        NotInCatalogue { .. } => "not-in-catalogue",
+        Undetermined => "undetermined",
+    }
+    .into()
+}
+
+/// Score one verdict against its key.
+pub fn score(case: &Case, d: &Diagnosis) -> Scored {
+    use super::rank::Verdict::*;
+    let ids: Vec<&str> = case.planted.iter().map(|(i, _)| i.as_str()).collect();
+    let detected = !matches!(d.verdict, NothingMissing | Undetermined);
+    let named: Vec<&str> = d.verdict_ids.iter().map(String::as_str).collect();
+    let top1 = matches!(d.verdict, Explained { .. }) && named.first() == ids.first();
+    let right = match case.kind {
+        Kind::Null => !detected,
+        Kind::Planted => top1 || (matches!(d.verdict, Ambiguous { .. }) && named.contains(&ids[0])),
+        Kind::TwoMechanisms => {
+            matches!(d.verdict, Ambiguous { .. })
+                || (matches!(d.verdict, Explained { .. })
+                    && ids.iter().all(|i| named.contains(i))
+                    && named.len() == ids.len())
+        }
+        Kind::OutOfCatalogue => matches!(d.verdict, NotInCatalogue { .. }),
+    };
+    let recovery = case.planted.first().and_then(|(id, options)| {
+        let f = d.fitted.iter().find(|f| &f.id == id)?;
+        let lever = &d
+            .ranked
+            .iter()
+            .find(|s| &s.candidate.id == id)?
+            .candidate
+            .lever;
+        Some((f.theta, f.half_width_95, planted_theta(lever, options)?))
+    });
+    Scored {
+        case: case.name.clone(),
+        kind: case.kind,
+        planted: ids.iter().map(|s| s.to_string()).collect(),
+        strength: case.strength.clone(),
+        confounder: case.confounder.clone(),
+        verdict: d.verdict_ids.clone(),
+        verdict_kind: kind_word(d),
+        detected,
+        right,
+        top1,
+        recovery,
+        held_out_before: d.held_out_before.map(|e| e.rms_sigma),
+        held_out_after: d.held_out_after.map(|e| e.rms_sigma),
+        runs: d.runs_made,
+        seconds: d.seconds,
+        error: None,
+    }
+}
+
+/// The six depth/speed conditions of every case (two speeds × three depths).
+fn conditions() -> Vec<BTreeMap<String, f64>> {
+    let mut c = Vec::new();
+    for speed in [3.0, 9.0] {
+        for depth in [2.0e-6, 3.0e-6, 4.0e-6] {
+            c.push(BTreeMap::from([
+                ("cutting_speed".to_string(), speed),
+                ("depth_of_cut".to_string(), depth),
+            ]));
+        }
+    }
+    c
+}
+
+/// The set of a case: generated apart from the diagnosis, key in `keys`.
+fn generate(case: &Case, k: usize, o: &BenchOptions) -> Result<PathBuf, String> {
+    let mut truth: Vec<String> = TRUTH_SETS.iter().map(|s| s.to_string()).collect();
+    for (_, opts) in &case.planted {
+        truth.extend(opts.iter().cloned());
+    }
+    truth.extend(case.unlisted.iter().cloned());
+    let stated = conditions();
+    // The truth runs at the real speed; the manifest states the nominal one.
+    let real: Vec<BTreeMap<String, f64>> = stated
+        .iter()
+        .map(|c| {
+            let mut c = c.clone();
+            if let Some(v) = c.get_mut("cutting_speed") {
+                *v *= 1.0 + case.speed_error;
+            }
+            c
+        })
+        .collect();
+    let plan = Plan {
+        name: case.name.clone(),
+        scenario: SCENARIO.into(),
+        truth_sets: truth,
+        planted: case.planted.clone(),
+        conditions: real,
+        observables: vec!["mean_cutting_force".into(), "mean_normal_force".into()],
+        noise: case.noise,
+        stated: 0.02,
+        gain: case.gain,
+        offset: case.offset,
+        drift: case.drift,
+        crosstalk: case.crosstalk,
+        stated_conditions: Some(stated),
+        seed: 1000 + k as u64,
+    };
+    let set_dir = o.out.join("cases").join(&case.name).join("set");
+    let key = o.out.join("keys").join(format!("{}.json", case.name));
+    let manifest = synth::generate(
+        &plan,
+        &set_dir,
+        &key,
+        &o.out.join("truth").join(&case.name),
+        &o.backend,
+        &o.exe,
+        o.quiet,
+    )?;
+    Ok(manifest)
+}
+
+/// Generate, diagnose and score the first `o.cases` cases.
+pub fn run(o: &BenchOptions) -> Result<Vec<Scored>, String> {
+    let all = cases();
+    if o.cases == 0 || o.cases > all.len() {
+        return Err(format!(
+            "--cases {}: allowed 1 to {} (the benchmark has {} cases)",
+            o.cases,
+            all.len(),
+            all.len()
+        ));
+    }
+    let mut scored = Vec::new();
+    for (k, case) in all.iter().take(o.cases).enumerate() {
+        if !o.quiet {
+            println!("bench: case {} of {}: {}", k + 1, o.cases, case.name);
+        }
+        let started = std::time::Instant::now();
+        // The diagnosis sees the manifest and the base scenario, nothing of the case.
+        let result = generate(case, k, o).and_then(|manifest| {
+            let set = RecordingSet::read(&manifest)?;
+            let dir = o.out.join("cases").join(&case.name).join("diagnosis");
+            let opts = diagnosis::Options {
+                scenario: SCENARIO.into(),
+                sets: DIAGNOSIS_SETS.iter().map(|s| s.to_string()).collect(),
+                vary: Vec::new(),
+                along: None,
+                calibrated: Vec::new(),
+                budget: o.budget,
+                resolution_check: true,
+                out: dir.clone(),
+                cache: o.cache.clone(),
+                backend: o.backend.clone(),
+                exe: o.exe.clone(),
+                quiet: o.quiet,
+                progress: None,
+            };
+            let d = diagnosis::diagnose(&set, &opts)?;
+            super::verdict_report::write_along(&dir, &d, None)?;
+            Ok(d)
+        });
+        scored.push(match result {
+            Ok(d) => score(case, &d),
+            Err(e) => Scored {
+                case: case.name.clone(),
+                kind: case.kind,
+                planted: case.planted.iter().map(|(i, _)| i.clone()).collect(),
+                strength: case.strength.clone(),
+                confounder: case.confounder.clone(),
+                verdict: vec!["failed".into()],
+                verdict_kind: "failed".into(),
+                detected: false,
+                right: false,
+                top1: false,
+                recovery: None,
+                held_out_before: None,
+                held_out_after: None,
+                runs: 0,
+                seconds: started.elapsed().as_secs_f64(),
+                error: Some(e),
+            },
+        });
+    }
+    write(&o.out, &scored)?;
+    Ok(scored)
+}
+
+/// The overall scores.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct Summary {
+    pub cases: usize,
+    pub nulls: usize,
+    pub false_alarms: usize,
+    pub planted: usize,
+    pub detected: usize,
+    pub top1: usize,
+    pub right: usize,
+    /// Median over the cases with both of held-out error after / before.
+    pub median_held_out_ratio: Option<f64>,
+    pub seconds: f64,
+}
+
+pub fn summary(s: &[Scored]) -> Summary {
+    let nulls: Vec<&Scored> = s.iter().filter(|c| c.kind == Kind::Null).collect();
+    let planted: Vec<&Scored> = s
+        .iter()
+        .filter(|c| matches!(c.kind, Kind::Planted | Kind::TwoMechanisms))
+        .collect();
+    let mut ratios: Vec<f64> = planted
+        .iter()
+        .filter_map(|c| Some(c.held_out_after? / c.held_out_before?))
+        .collect();
+    ratios.sort_by(f64::total_cmp);
+    let median = (!ratios.is_empty()).then(|| {
+        let n = ratios.len();
+        if n % 2 == 1 {
+            ratios[n / 2]
+        } else {
+            0.5 * (ratios[n / 2 - 1] + ratios[n / 2])
+        }
+    });
+    Summary {
+        cases: s.len(),
+        nulls: nulls.len(),
+        false_alarms: nulls.iter().filter(|c| c.detected).count(),
+        planted: planted.len(),
+        detected: planted.iter().filter(|c| c.detected).count(),
+        top1: planted
+            .iter()
+            .filter(|c| c.kind == Kind::Planted && c.top1)
+            .count(),
+        right: s.iter().filter(|c| c.right).count(),
+        median_held_out_ratio: median,
+        seconds: s.iter().map(|c| c.seconds).sum(),
+    }
+}
+
+fn write(out: &Path, s: &[Scored]) -> Result<(), String> {
+    let sum = summary(s);
+    let json = serde_json::to_string_pretty(&serde_json::json!({ "summary": sum, "cases": s }))
+        .map_err(|e| e.to_string())?;
+    crate::io::RunDir::write_atomic(&out.join("bench.json"), json.as_bytes())
+        .map_err(|e| format!("{}: {e}", out.display()))?;
+    let pct = |a: usize, b: usize| {
+        if b == 0 {
+            "-".to_string()
+        } else {
+            format!("{a}/{b} ({:.0} %)", 100.0 * a as f64 / b as f64)
+        }
+    };
+    let single = s.iter().filter(|c| c.kind == Kind::Planted).count();
+    let mut md = format!(
+        "# swarf diagnose bench\n\nTruth: `{SCENARIO}` with {}; diagnosis: {}; chain: gain, \
+         offset, drift, noise per case (bench.json).\n\n\
+         | score | value | goal |\n|---|---|---|\n\
+         | detection (planted cases) | {} | - |\n\
+         | false alarms (nulls) | {} | ≤ 5 % |\n\
+         | top-1 (single planted mechanism) | {} | ≥ 90 % |\n\
+         | right as the issue counts it (all cases) | {} | - |\n\
+         | median held-out error after / before (planted) | {} | ≤ 0.5 |\n\
+         | time | {:.0} s | - |\n\n",
+        TRUTH_SETS.join(" "),
+        DIAGNOSIS_SETS.join(" "),
+        pct(sum.detected, sum.planted),
+        pct(sum.false_alarms, sum.nulls),
+        pct(sum.top1, single),
+        pct(sum.right, sum.cases),
+        sum.median_held_out_ratio
+            .map_or("-".into(), |r| format!("{r:.2}")),
+        sum.seconds
+    );
+    md += "| case | planted | strength | confounder | verdict | right | fitted θ ± 95 % (planted) | held out before → after (σ RMS) | runs | s |\n|---|---|---|---|---|---|---|---|---|---|\n";
+    for c in s {
+        md += &format!(
+            "| {} | {} | {} | {} | {} {} | {} | {} | {} | {} | {:.0} |\n",
+            c.case,
+            if c.planted.is_empty() {
+                "-".into()
+            } else {
+                c.planted.join(" + ")
+            },
+            c.strength,
+            if c.confounder.is_empty() {
+                "-"
+            } else {
+                &c.confounder
+            },
+            c.verdict_kind,
+            if c.verdict == [c.verdict_kind.clone()] {
+                String::new()
+            } else {
+                format!("({})", c.verdict.join(", "))
+            },
+            if c.right { "yes" } else { "no" },
+            c.recovery.map_or("-".into(), |(t, h, p)| format!(
+                "{t:.3e} ± {h:.1e} ({p:.3e})"
+            )),
+            match (c.held_out_before, c.held_out_after) {
+                (Some(b), Some(a)) => format!("{b:.2} → {a:.2}"),
+                _ => "-".into(),
+            },
+            c.runs,
+            c.seconds
+        );
+        if let Some(e) = &c.error {
+            md += &format!("|  | failed: {e} |||||||||\n");
+        }
+    }
+    crate::io::RunDir::write_atomic(&out.join("bench.md"), md.as_bytes())
+        .map_err(|e| format!("{}: {e}", out.display()))
+}
