@@ -44,6 +44,9 @@ fn table_md(head: &[&str], rows: &[Vec<String>]) -> String {
     t
 }
 
+/// A table of the report: its title, column heads and rows.
+type Section<'a> = (&'a str, &'a [&'a str], &'a [Vec<String>]);
+
 /// Write the report with its plots along `along` (a measured observable, or the depth of cut
 /// when None).
 pub fn write_along(dir: &Path, d: &Diagnosis, along: Option<&str>) -> Result<(), String> {
@@ -344,7 +347,7 @@ pub fn write_diagnosis(
         .collect();
     let runs_title = format!("Runs ({} made, {:.0} s)", d.runs_made, d.seconds);
     // The tables, in order, for both documents (the plots go after the errors).
-    let mut sections: Vec<(&str, &[&str], &[Vec<String>])> = vec![
+    let mut sections: Vec<Section> = vec![
         ("Ranked mechanisms", &rank_head, &ranked),
         (
             "Fitted parameters (fitted, not predicted)",
