@@ -957,9 +957,9 @@ enum DiagnoseCommand {
     /// each diagnosed without its answer key, then scored (OUT/bench.md, OUT/bench.json).
     Bench {
         /// How many of the cases to run, in their order (the first four hold a null, two
-        /// planted mechanisms and the out-of-catalogue case).
-        #[arg(long, default_value_t = 12)]
-        cases: usize,
+        /// planted mechanisms and the out-of-catalogue case); default all.
+        #[arg(long)]
+        cases: Option<usize>,
         #[arg(long, default_value = "out/diagnose-bench")]
         out: PathBuf,
         /// Folder of the diagnoses' batches (shared by the cases); default OUT/cache.
@@ -975,7 +975,7 @@ enum DiagnoseCommand {
 }
 
 fn diagnose_bench(
-    cases: usize,
+    cases: Option<usize>,
     out: PathBuf,
     cache: Option<PathBuf>,
     budget: usize,
@@ -988,7 +988,7 @@ fn diagnose_bench(
         eprintln!("warning: {e}");
     }
     let o = bench::BenchOptions {
-        cases,
+        cases: cases.unwrap_or(bench::cases().len()),
         cache: cache.unwrap_or_else(|| out.join("cache")),
         out: out.clone(),
         budget,

@@ -45,22 +45,16 @@ fn root() -> PathBuf {
     d
 }
 
-fn conditions() -> Vec<BTreeMap<String, f64>> {
-    let mut c = Vec::new();
-    for speed in [3.0, 9.0] {
-        for depth in [2.0e-6, 3.0e-6, 4.0e-6] {
-            c.push(BTreeMap::from([
-                ("cutting_speed".to_string(), speed),
-                ("depth_of_cut".to_string(), depth),
-            ]));
-        }
-    }
-    c
-}
-
 fn case(root: &Path, name: &str, planted: &[(&str, &[&str])], seed: u64) -> Diagnosis {
     let observables = ["mean_cutting_force", "mean_normal_force"];
-    case_on(root, name, planted, seed, conditions(), &observables)
+    case_on(
+        root,
+        name,
+        planted,
+        seed,
+        swarf::diagnose::bench::conditions(),
+        &observables,
+    )
 }
 
 fn case_on(

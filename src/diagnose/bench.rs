@@ -44,6 +44,9 @@ pub struct Case {
     pub speed_error: f64,
     /// The dynamometer's cross-talk (share of F_c in the F_n channel).
     pub crosstalk: f64,
+    /// Cut length before each cut (m), in the order recorded, stated as the condition
+    /// cut_length_before (a sequence of cuts with one tool); empty: none stated.
+    pub cut_lengths: Vec<f64>,
     pub confounder: String,
 }
 
@@ -86,6 +89,7 @@ fn case(
         noise,
         speed_error,
         crosstalk,
+        cut_lengths: Vec::new(),
         confounder: confounder.into(),
     }
 }
@@ -208,6 +212,41 @@ pub fn cases() -> Vec<Case> {
             (0.0, 0.0),
             "",
         ),
+        case(
+            "friction-weak",
+            Planted,
+            &[("friction", &["contact.friction=0.25"])],
+            &[],
+            "weak (misfit near the noise)",
+            chain,
+            (0.0, 0.0),
+            "",
+        ),
+        case(
+            "rate-hardening-weak",
+            Planted,
+            &[("rate-hardening", &["material.cs.d=300.0"])],
+            &[],
+            "weak (misfit near the noise)",
+            chain,
+            (0.0, 0.0),
+            "",
+        ),
+        // Six cuts in sequence with one tool, 0.2 mm of cut each: the edge radius grows by
+        // 1 µm over them while the amplifier drifts 0.6 % a cut, both with the cut index.
+        Case {
+            cut_lengths: (0..6).map(|i| 2e-4 * i as f64).collect(),
+            ..case(
+                "tool-wear-drift",
+                Planted,
+                &[("tool-wear", &["tool.edge_radius_wear=1e-3"])],
+                &[],
+                "strong",
+                (1.03, 0.005, 0.006, 0.02),
+                (0.0, 0.0),
+                "amplifier drift 0.6 % per cut alongside the wear",
+            )
+        },
         case(
             "null-4-speed-error",
             Null,
@@ -336,8 +375,9 @@ pub fn score(case: &Case, d: &Diagnosis) -> Scored {
     }
 }
 
-/// The six depth/speed conditions of every case (two speeds × three depths).
-fn conditions() -> Vec<BTreeMap<String, f64>> {
+/// The six depth/speed conditions of every case (two speeds × three depths; the planted
+/// cases of `tests/diagnose.rs` use them too, and so share the benchmark's batches).
+pub fn conditions() -> Vec<BTreeMap<String, f64>> {
     let mut c = Vec::new();
     for speed in [3.0, 9.0] {
         for depth in [2.0e-6, 3.0e-6, 4.0e-6] {
@@ -357,7 +397,10 @@ fn generate(case: &Case, k: usize, o: &BenchOptions) -> Result<PathBuf, String> 
         truth.extend(opts.iter().cloned());
     }
     truth.extend(case.unlisted.iter().cloned());
-    let stated = conditions();
+    let mut stated = conditions();
+    for (c, l) in stated.iter_mut().zip(&case.cut_lengths) {
+        c.insert("cut_length_before".into(), *l);
+    }
     // The truth runs at the real speed; the manifest states the nominal one.
     let real: Vec<BTreeMap<String, f64>> = stated
         .iter()
