@@ -144,15 +144,19 @@ pub(super) fn search(
         columns.push(run.lever_on(c, c.step, "extra", &extra)?);
     }
     // The noise expected at an extra cut: each observable's median relative noise here.
-    let relative = |obs: &str| -> f64 {
+    let mut relative: BTreeMap<&str, f64> = BTreeMap::new();
+    for obs in rows.iter().map(|r| r.observable.as_str()) {
+        if relative.contains_key(obs) {
+            continue;
+        }
         let mut v: Vec<f64> = rows
             .iter()
             .filter(|r| r.observable == obs && r.measured != 0.0)
             .map(|r| r.sigma / r.measured.abs())
             .collect();
         v.sort_by(f64::total_cmp);
-        v.get(v.len() / 2).copied().unwrap_or(0.05)
-    };
+        relative.insert(obs, v.get(v.len() / 2).copied().unwrap_or(0.05));
+    }
     let ncal = calibrated.len();
     let mut out = Vec::new();
     for (name, value, cut) in &tries {
@@ -167,11 +171,17 @@ pub(super) fn search(
             ));
             continue;
         }
+        let sigma: Vec<f64> = keys
+            .iter()
+            .map(|k| {
+                let rel = relative.get(k.1.as_str()).copied().unwrap_or(0.05);
+                (rel * base[k].abs()).max(1e-300)
+            })
+            .collect();
         let col = |l: usize| {
             DVector::from_fn(keys.len(), |i, _| {
                 let k = &keys[i];
-                let sigma = (relative(&k.1) * base[k].abs()).max(1e-300);
-                (columns[l][k] - base[k]) / (levers[l].step * sigma)
+                (columns[l][k] - base[k]) / (levers[l].step * sigma[i])
             })
         };
         let cal = if ncal == 0 {
