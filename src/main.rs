@@ -69,8 +69,9 @@ enum Command {
         /// Scenario overrides for the CPU cases (e.g. solver.artificial_stress=0).
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
-        /// Benchmark the workbench UI instead: frames per second of the whole window, headless,
-        /// while the default scenario plays.
+        /// Benchmark the workbench UI instead: frames per second and the longest frame of the
+        /// whole window, headless, while a scenario plays (the solver's back end as the
+        /// workbench picks it: the CPU on a software adapter; --gpu for the GPU solver).
         #[arg(long)]
         ui: bool,
         /// Frames for --ui.
@@ -79,6 +80,15 @@ enum Command {
         /// Image size for --ui.
         #[arg(long, default_value = "1600x960")]
         size: String,
+        /// --ui: the scenario to play (default: the built-in default).
+        #[arg(long)]
+        scenario: Option<String>,
+        /// --ui: play to the end of the cut and time it from launch (instead of --frames).
+        #[arg(long)]
+        to_end: bool,
+        /// --ui: the workbench's one-click preview (twice the particle spacing).
+        #[arg(long)]
+        preview: bool,
     },
     /// Render the workbench after N GPU steps to a PNG, headless: no window or X server needed.
     Screenshot {
@@ -116,6 +126,9 @@ enum Command {
         /// force plot.
         #[arg(long, value_name = "VERDICT_JSON")]
         diagnosis: Option<PathBuf>,
+        /// The solver's back end: auto (the CPU on a software adapter), cpu or gpu.
+        #[arg(long, default_value = "auto")]
+        backend: String,
     },
     /// Open the interactive workbench (the default when no subcommand is given).
     Workbench {
@@ -134,6 +147,10 @@ enum Command {
         /// Open paused (press Play to start the cut).
         #[arg(long)]
         paused: bool,
+        /// The solver's back end: auto (the CPU on a software adapter such as Mesa's lavapipe,
+        /// the GPU otherwise), cpu or gpu.
+        #[arg(long, default_value = "auto")]
+        backend: String,
     },
     /// Real grains: import a measured grain (Alicona .al3d, point cloud) as a tool mesh.
     Grain {
@@ -168,12 +185,9 @@ enum Command {
         /// With --scenario: overrides for every run.
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
-        /// With --scenario: local (default) or slurm (see swarf sweep).
-        #[arg(long, default_value = "local")]
-        backend: String,
-        /// With --scenario, local back end: runs at a time.
-        #[arg(long)]
-        jobs: Option<usize>,
+        /// With --scenario: where the runs go.
+        #[command(flatten)]
+        runs: swarf::batch::cli::BackendArgs,
         /// With --scenario: run over these values of a condition the set does not know
         /// (KEY=V1,V2,..., repeatable) and compare --along a measured observable.
         #[arg(long = "vary", value_name = "KEY=VALUES")]
@@ -219,12 +233,8 @@ enum Command {
         /// default: the flow law's yield stress.
         #[arg(long = "calibrated", value_name = "KEY")]
         calibrated: Vec<String>,
-        /// local (default) or slurm (see swarf sweep).
-        #[arg(long, default_value = "local")]
-        backend: String,
-        /// Local back end: runs at a time.
-        #[arg(long)]
-        jobs: Option<usize>,
+        #[command(flatten)]
+        runs: swarf::batch::cli::BackendArgs,
         /// Conditions the set does not know: run over these values (KEY=V1,V2,...) and
         /// compare --along a measured observable (as swarf compare).
         #[arg(long = "vary", value_name = "KEY=VALUES")]
@@ -384,7 +394,7 @@ fn main() -> ExitCode {
             &[],
             "von-mises",
             None,
-            false,
+            (false, "auto"),
         )),
         Some(Command::Workbench {
             scenario: spec,
@@ -393,12 +403,13 @@ fn main() -> ExitCode {
             capture,
             frames,
             paused,
+            backend,
         }) => finish(workbench(
             &spec,
             &set,
             &field,
             capture.map(|c| (c, frames)),
-            paused,
+            (paused, &backend),
         )),
         Some(Command::Run {
             scenario: spec,
@@ -518,8 +529,16 @@ fn main() -> ExitCode {
             ui,
             frames,
             size,
+            scenario: ui_scenario,
+            to_end,
+            preview,
         }) => match if ui {
-            bench_ui(scenario::DEFAULT_SCENARIO, frames, &size)
+            bench_ui(
+                ui_scenario.as_deref().unwrap_or(scenario::DEFAULT_SCENARIO),
+                &set,
+                (frames, to_end, preview, gpu),
+                &size,
+            )
         } else if gpu {
             swarf::bench::run_gpu(&sizes, steps)
         } else {
@@ -544,6 +563,7 @@ fn main() -> ExitCode {
             import_tool,
             recording_set,
             diagnosis,
+            backend,
         }) => match screenshot(
             &spec,
             steps,
@@ -552,7 +572,7 @@ fn main() -> ExitCode {
             &field,
             &set,
             (panel, scrub, probes, import_tool),
-            (recording_set, diagnosis),
+            (recording_set, diagnosis, &backend),
         ) {
             Ok(()) => {
                 println!("wrote {}", out.display());
@@ -570,8 +590,7 @@ fn main() -> ExitCode {
             scenario,
             report,
             set,
-            backend,
-            jobs,
+            runs,
             vary,
             along,
             fdr,
@@ -579,7 +598,7 @@ fn main() -> ExitCode {
         }) => finish(compare(
             &recording,
             simulated.as_deref(),
-            scenario.map(|s| (s, set, backend, jobs, vary)),
+            scenario.map(|s| (s, set, runs, vary)),
             report,
             along.as_deref(),
             fdr,
@@ -592,10 +611,10 @@ fn main() -> ExitCode {
                     out,
                     cache,
                     budget,
-                    jobs,
+                    runs,
                 }),
             ..
-        }) => finish(diagnose_bench(cases, out, cache, budget, jobs)),
+        }) => finish(diagnose_bench(cases, out, cache, budget, &runs)),
         Some(Command::Diagnose {
             action: None,
             scenario,
@@ -605,8 +624,7 @@ fn main() -> ExitCode {
             report,
             cache,
             calibrated,
-            backend,
-            jobs,
+            runs,
             vary,
             along,
             no_resolution_check,
@@ -619,8 +637,7 @@ fn main() -> ExitCode {
             report,
             cache,
             calibrated,
-            &backend,
-            jobs,
+            &runs,
             (vary, along),
             !no_resolution_check,
             ),
@@ -693,7 +710,7 @@ fn parse_size(size: &str) -> Result<(u32, u32), String> {
         })
 }
 
-/// `swarf screenshot`: the workbench headless, N steps on the GPU, then a PNG.
+/// `swarf screenshot`: the workbench headless, N steps, then a PNG.
 #[cfg(feature = "workbench")]
 #[allow(clippy::too_many_arguments)]
 fn screenshot(
@@ -704,16 +721,18 @@ fn screenshot(
     field: &str,
     set: &[String],
     (panel, scrub, probes, import_tool): (bool, Option<f64>, Vec<u32>, Option<PathBuf>),
-    (recording_set, diagnosis): (Option<PathBuf>, Option<PathBuf>),
+    (recording_set, diagnosis, backend): (Option<PathBuf>, Option<PathBuf>, &str),
 ) -> Result<(), String> {
     use swarf::app::Action;
     let field =
         swarf::workbench::fields::Field::parse(field).map_err(|e| format!("--field: {e}"))?;
+    let engine = swarf::workbench::worker::EngineChoice::parse(backend)?;
     let (w, h) = parse_size(size)?;
     let loaded = scenario::load(spec, set).map_err(|e| e.to_string())?;
     let mut options = swarf::app::options(loaded);
     options.field = field;
     options.panel = panel;
+    options.engine = engine;
     let mut actions: Vec<Action> = probes.into_iter().map(Action::PlaceProbe).collect();
     if let Some(t) = scrub {
         if !(t.is_finite() && t >= 0.0) {
@@ -745,33 +764,62 @@ fn workbench(
     set: &[String],
     field: &str,
     capture: Option<(PathBuf, u32)>,
-    paused: bool,
+    (paused, backend): (bool, &str),
 ) -> Result<(), String> {
     let field =
         swarf::workbench::fields::Field::parse(field).map_err(|e| format!("--field: {e}"))?;
+    let engine = swarf::workbench::worker::EngineChoice::parse(backend)?;
     let loaded = scenario::load(spec, set).map_err(|e| e.to_string())?;
     let mut options = swarf::app::options(loaded);
     options.field = field;
     options.capture = capture;
     options.autoplay = !paused;
+    options.engine = engine;
     swarf::app::open(options)
 }
 
 #[cfg(feature = "workbench")]
-fn bench_ui(spec: &str, frames: u32, size: &str) -> Result<(), String> {
+fn bench_ui(
+    spec: &str,
+    set: &[String],
+    (frames, to_end, preview, gpu): (u32, bool, bool, bool),
+    size: &str,
+) -> Result<(), String> {
+    use swarf::units::{duration, sig3};
     let (w, h) = parse_size(size)?;
-    let loaded = scenario::load(spec, &[]).map_err(|e| e.to_string())?;
-    let options = swarf::app::options(loaded);
-    let r = swarf::app::screenshot::bench_ui(options, frames, w, h)?;
+    let loaded = scenario::load(spec, set).map_err(|e| e.to_string())?;
+    let mut options = swarf::app::options(loaded);
+    if gpu {
+        options.engine = swarf::workbench::worker::EngineChoice::Gpu;
+    }
+    let mode = if to_end {
+        swarf::app::screenshot::UiBenchMode::ToEnd
+    } else {
+        swarf::app::screenshot::UiBenchMode::Frames(frames)
+    };
+    let r = swarf::app::screenshot::bench_ui(options, mode, preview, w, h)?;
     println!(
-        "workbench UI, headless {w}x{h}, scenario {spec}: {} frames in {:.2} s = {:.1} frames/s; \
-         simulation {} steps = {:.0} steps/s, {:.4} us simulated per wall second",
+        "workbench UI, headless {w}x{h}, scenario {spec}{}, back end {}: {} frames in {:.2} s = {:.1} frames/s, \
+         longest frame {} ms (99th percentile {} ms); simulation {} steps = {:.0} steps/s, {} µs simulated per wall second",
+        if preview { " (preview)" } else { "" },
+        r.backend,
         r.frames,
         r.wall_s,
         r.frames as f64 / r.wall_s,
+        sig3(r.longest_frame_s * 1e3),
+        sig3(r.p99_frame_s * 1e3),
         r.steps,
         r.steps as f64 / r.wall_s,
-        r.simulated_s / r.wall_s * 1e6
+        sig3(r.simulated_s / r.wall_s * 1e6)
+    );
+    println!(
+        "from launch: solver ready after {}, {}",
+        duration(r.ready_s),
+        if r.finished {
+            format!("the cut complete after {}", duration(r.launch_to_end_s))
+        } else {
+            "the cut not finished in the frames measured".into()
+        }
     );
     Ok(())
 }
@@ -789,7 +837,7 @@ fn screenshot(
     _: &str,
     _: &[String],
     _: (bool, Option<f64>, Vec<u32>, Option<PathBuf>),
-    _: (Option<PathBuf>, Option<PathBuf>),
+    _: (Option<PathBuf>, Option<PathBuf>, &str),
 ) -> Result<(), String> {
     Err(NO_WORKBENCH.into())
 }
@@ -800,18 +848,23 @@ fn workbench(
     _: &[String],
     _: &str,
     _: Option<(PathBuf, u32)>,
-    _: bool,
+    _: (bool, &str),
 ) -> Result<(), String> {
     Err(NO_WORKBENCH.into())
 }
 
 #[cfg(not(feature = "workbench"))]
-fn bench_ui(_: &str, _: u32, _: &str) -> Result<(), String> {
+fn bench_ui(_: &str, _: &[String], _: (u32, bool, bool, bool), _: &str) -> Result<(), String> {
     Err(NO_WORKBENCH.into())
 }
 
 /// `compare --scenario`: the scenario, overrides, back end, jobs, the design of unknown conditions.
-type ScenarioCompare = (String, Vec<String>, String, Option<usize>, Vec<String>);
+type ScenarioCompare = (
+    String,
+    Vec<String>,
+    swarf::batch::cli::BackendArgs,
+    Vec<String>,
+);
 
 fn compare(
     recording: &std::path::Path,
@@ -835,7 +888,7 @@ fn compare(
             let s = RecordingSet::read(simulated)?;
             compare::pairs_between(&m, &s, along)?
         }
-        (None, Some((spec, set, backend, jobs, vary))) => {
+        (None, Some((spec, set, runs, vary))) => {
             let vary = vary
                 .iter()
                 .map(|v| swarf::batch::Vary::parse(v))
@@ -843,8 +896,7 @@ fn compare(
             let dir = report.unwrap_or_else(|| {
                 PathBuf::from("out").join(format!("compare-{}", m.manifest.name))
             });
-            let backend = swarf::batch::cli::backend(&backend, jobs, None, &Default::default())
-                .map_err(|e| e.to_string())?;
+            let backend = runs.backend().map_err(|e| e.to_string())?;
             let exe = std::env::current_exe().map_err(|e| e.to_string())?;
             if let Err(e) = swarf::run::install_interrupt_handler() {
                 eprintln!("warning: {e}");
@@ -968,9 +1020,9 @@ enum DiagnoseCommand {
         /// Most simulation runs per case's diagnosis.
         #[arg(long, default_value_t = 200)]
         budget: usize,
-        /// Runs at a time.
-        #[arg(long)]
-        jobs: Option<usize>,
+        /// Where the runs go (the truth runs and every diagnosis's batches).
+        #[command(flatten)]
+        runs: swarf::batch::cli::BackendArgs,
     },
 }
 
@@ -979,11 +1031,10 @@ fn diagnose_bench(
     out: PathBuf,
     cache: Option<PathBuf>,
     budget: usize,
-    jobs: Option<usize>,
+    runs: &swarf::batch::cli::BackendArgs,
 ) -> Result<(), String> {
     use swarf::diagnose::bench;
-    let backend = swarf::batch::cli::backend("local", jobs, None, &Default::default())
-        .map_err(|e| e.to_string())?;
+    let backend = runs.backend().map_err(|e| e.to_string())?;
     if let Err(e) = swarf::run::install_interrupt_handler() {
         eprintln!("warning: {e}");
     }
@@ -1023,8 +1074,7 @@ fn diagnose(
     report: Option<PathBuf>,
     cache: Option<PathBuf>,
     calibrated: Vec<String>,
-    backend: &str,
-    jobs: Option<usize>,
+    runs: &swarf::batch::cli::BackendArgs,
     (vary, along): (Vec<String>, Option<String>),
     resolution_check: bool,
 ) -> Result<(), String> {
@@ -1039,8 +1089,7 @@ fn diagnose(
     }
     let out = report
         .unwrap_or_else(|| PathBuf::from("out").join(format!("diagnose-{}", m.manifest.name)));
-    let backend = swarf::batch::cli::backend(backend, jobs, None, &Default::default())
-        .map_err(|e| e.to_string())?;
+    let backend = runs.backend().map_err(|e| e.to_string())?;
     if let Err(e) = swarf::run::install_interrupt_handler() {
         eprintln!("warning: {e}");
     }

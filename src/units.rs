@@ -15,9 +15,83 @@ pub fn number_with_unit(s: &str, units: &[(&str, f64)]) -> Option<f64> {
         .map(|v| v * scale)
 }
 
+/// `v` to three significant digits, as a person reads it: plain between 0.001 and 99 950
+/// (`167`, `0.0123`, `2.50`), with an exponent outside (`1.23e7`); 0 as `0`.
+pub fn sig3(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() {
+        return format!("{v}");
+    }
+    let mag = v.abs().log10().floor() as i32;
+    // Rounding can carry into the next decade (99.96 -> 100).
+    let rounded = {
+        let f = 10f64.powi(2 - mag);
+        (v * f).round() / f
+    };
+    let mag = if rounded.abs() >= 10f64.powi(mag + 1) {
+        mag + 1
+    } else {
+        mag
+    };
+    if !(-3..5).contains(&mag) {
+        return format!("{v:.2e}");
+    }
+    let decimals = (2 - mag).max(0) as usize;
+    format!("{rounded:.decimals$}")
+}
+
+/// A length in metres with the unit a person would use for it: nm below 1 µm, µm below 1 mm,
+/// mm above (three significant digits).
+pub fn length(m: f64) -> String {
+    let a = m.abs();
+    if a == 0.0 {
+        "0 m".into()
+    } else if a < 1e-6 {
+        format!("{} nm", sig3(m * 1e9))
+    } else if a < 1e-3 {
+        format!("{} µm", sig3(m * 1e6))
+    } else {
+        format!("{} mm", sig3(m * 1e3))
+    }
+}
+
+/// A duration for a person: `45 s`, `3 min 20 s`, `1 h 05 min`.
+pub fn duration(s: f64) -> String {
+    if !s.is_finite() || s < 0.0 {
+        return "unknown".into();
+    }
+    let t = s.round() as u64;
+    if t < 60 {
+        format!("{t} s")
+    } else if t < 3600 {
+        format!("{} min {:02} s", t / 60, t % 60)
+    } else {
+        format!("{} h {:02} min", t / 3600, (t % 3600) / 60)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn three_significant_digits_and_lengths_and_durations() {
+        assert_eq!(sig3(167.1349), "167");
+        assert_eq!(sig3(0.0123456), "0.0123");
+        assert_eq!(sig3(2.5), "2.50");
+        assert_eq!(sig3(99.96), "100");
+        assert_eq!(sig3(-1234.5), "-1230");
+        assert_eq!(sig3(12_345_678.0), "1.23e7");
+        assert_eq!(sig3(0.000_123_4), "1.23e-4");
+        assert_eq!(sig3(0.0), "0");
+        assert_eq!(length(4e-7), "400 nm");
+        assert_eq!(length(9.6e-6), "9.60 µm");
+        assert_eq!(length(0.000_019_999_999_999_999_998), "20.0 µm");
+        assert_eq!(length(2.5e-3), "2.50 mm");
+        assert_eq!(duration(45.2), "45 s");
+        assert_eq!(duration(200.0), "3 min 20 s");
+        assert_eq!(duration(3900.0), "1 h 05 min");
+        assert_eq!(duration(f64::INFINITY), "unknown");
+    }
 
     #[test]
     fn suffixes_scale_and_junk_is_refused() {

@@ -54,6 +54,7 @@ fn case(root: &Path, name: &str, planted: &[(&str, &[&str])], seed: u64) -> Diag
         seed,
         swarf::diagnose::bench::conditions(),
         &observables,
+        Backend::Local { jobs: 2 },
     )
 }
 
@@ -64,6 +65,7 @@ fn case_on(
     seed: u64,
     conditions: Vec<BTreeMap<String, f64>>,
     observables: &[&str],
+    backend: Backend,
 ) -> Diagnosis {
     let mut truth: Vec<String> = TRUTH.iter().map(|s| s.to_string()).collect();
     for (_, o) in planted {
@@ -88,7 +90,6 @@ fn case_on(
         stated_conditions: None,
         seed,
     };
-    let backend = Backend::Local { jobs: 2 };
     let set_dir = root.join(name).join("set");
     let key = root.join("keys").join(format!("{name}.json"));
     let manifest = synth::generate(
@@ -233,9 +234,11 @@ fn planted_cases_and_a_null_at_a_small_size() {
 /// Two cuts and one observable leave one degree of freedom after recalibration, where every
 /// candidate's signature is the same: a planted rate hardening (two speeds) must come out as
 /// ambiguous (never as one name), with an extra cut found by simulation that would tell the
-/// first two apart.
+/// first two apart. The truth runs and every batch of this diagnosis go through the Slurm back
+/// end (a real single-node Slurm, as `swarf diagnose --backend slurm`).
 #[test]
 fn two_cuts_are_ambiguous_and_an_extra_cut_that_decides_is_found() {
+    slurm_is_up();
     let root = root();
     let conditions = [3.0, 9.0]
         .iter()
@@ -253,6 +256,30 @@ fn two_cuts_are_ambiguous_and_an_extra_cut_that_decides_is_found() {
         41,
         conditions,
         &["mean_cutting_force"],
+        Backend::Slurm(swarf::batch::SlurmOptions::default()),
+    );
+    // Submitted as job arrays: the truth's batch and the diagnosis's (base, finite differences,
+    // refits, extra cuts) each hold the ids of the jobs that ran them.
+    let submitted = |dir: &Path| {
+        let jobs = std::fs::read_to_string(dir.join("slurm/jobs")).unwrap_or_default();
+        !jobs.trim().is_empty()
+    };
+    let truth = root.join("two-cuts/truth");
+    assert!(
+        submitted(&truth),
+        "the truth runs did not go through sbatch ({})",
+        truth.display()
+    );
+    let through_slurm: Vec<&str> = d
+        .runs
+        .iter()
+        .filter(|b| submitted(Path::new(&b.dir)))
+        .map(|b| b.variant.as_str())
+        .collect();
+    assert!(
+        through_slurm.len() >= 3 && through_slurm.len() == d.runs.len(),
+        "batches submitted to Slurm: {through_slurm:?} of {:?}",
+        d.runs
     );
     let swarf::diagnose::rank::Verdict::Ambiguous { parallel, .. } = d.verdict else {
         panic!("expected ambiguous: {}", d.sentence)
@@ -275,6 +302,21 @@ fn two_cuts_are_ambiguous_and_an_extra_cut_that_decides_is_found() {
     assert!(d.runs.iter().any(|b| b.variant == "extra cuts"));
     let md = std::fs::read_to_string(root.join("two-cuts/diagnosis/report.md")).unwrap();
     assert!(md.contains("Extra cuts that would decide"));
+}
+
+fn slurm_is_up() {
+    let o = std::process::Command::new("sinfo")
+        .args(["-h", "-N", "-o", "%T"])
+        .output();
+    let up = o.as_ref().is_ok_and(|o| {
+        let s = String::from_utf8_lossy(&o.stdout);
+        o.status.success() && ["idle", "mix", "alloc"].iter().any(|w| s.contains(w))
+    });
+    assert!(
+        up,
+        "this test runs its diagnosis through a real Slurm with an idle node: start the \
+         single-node cluster with `bash scripts/slurm-local.sh start` (.ci/run does this)"
+    );
 }
 
 /// The answer keys stay apart: no module of the diagnosis (everything in src/diagnose but the

@@ -7,10 +7,10 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-/// Allowed RMS difference per channel (0-255). The references are lavapipe renders of the GPU
-/// back end, which is bit-reproducible on one adapter (cells are sorted after the atomic
-/// scatter), so on the reference machine the difference is zero but for the panel's measured
-/// rates (steps/s, frames/s). The tolerance leaves room for another Mesa/LLVM version's
+/// Allowed RMS difference per channel (0-255). The references are lavapipe renders of the CPU
+/// back end on one thread, or of the GPU back end where a shot says so (bit-reproducible on one
+/// adapter: cells are sorted after the atomic scatter), so on the reference machine the
+/// difference is zero but for the panel's measured rates (steps/s, frames/s). The tolerance leaves room for another Mesa/LLVM version's
 /// rounding and text rasterisation.
 const TOLERANCE: f64 = 6.0;
 
@@ -54,6 +54,13 @@ fn render(shot: &Shot, out: &Path, extra: &[&str]) -> String {
     if panel {
         cmd.arg("--panel");
     }
+    // The CPU back end (the workbench's choice on a software adapter) on one thread, which is
+    // bit-reproducible; a shot of the GPU back end (bit-reproducible on one adapter) says so in
+    // its extra arguments.
+    if !shot.extra.contains(&"--backend") && !extra.contains(&"--backend") {
+        cmd.args(["--backend", "cpu"]);
+    }
+    cmd.args(["--set", "solver.threads=1"]);
     cmd.args(extra);
     cmd.args(shot.extra);
     let o = cmd.output().expect("run swarf screenshot");
@@ -123,8 +130,28 @@ fn check(shot: Shot) {
             diff_path.display()
         );
     }
-    println!("{name}: RMS difference {d:.2} (allowed {TOLERANCE})");
+    // The colour bar and its labels on their own: over the whole image a wrong label (a
+    // uniform error in the field, a wrong unit) is a few hundred pixels and could pass.
+    let strip = |im: &image::RgbaImage| {
+        let w = im.width().min(COLOUR_BAR_STRIP);
+        image::imageops::crop_imm(im, im.width() - w, 0, w, im.height()).to_image()
+    };
+    let (ds, strip_diff) = rms(&strip(&a), &strip(&b));
+    if ds > TOLERANCE {
+        let diff_path = out_dir.join(format!("{name}-colour-bar-diff.png"));
+        strip_diff.save(&diff_path).unwrap();
+        panic!(
+            "{name}: the colour bar (the right {COLOUR_BAR_STRIP} pixels) differs by RMS {ds:.2} > {TOLERANCE} from {}\nnew image: {}\ndifference: {}",
+            reference.display(),
+            new.display(),
+            diff_path.display()
+        );
+    }
+    println!("{name}: RMS difference {d:.2}, colour bar {ds:.2} (allowed {TOLERANCE})");
 }
+
+/// Width of the strip at the right edge that holds the colour bar and its labels.
+const COLOUR_BAR_STRIP: u32 = 150;
 
 const SILK: &[&str] = &["workpiece.spacing=0.4e-6", "kinematics.cutting_speed=50"];
 
@@ -137,7 +164,7 @@ fn silk_orthogonal_von_mises() {
         sets: SILK,
         size: "512x288",
         panel: false,
-        extra: &[],
+        extra: &["--backend", "gpu"],
     });
 }
 
@@ -170,7 +197,7 @@ fn silicon_scratch_von_mises() {
         ],
         size: "512x288",
         panel: false,
-        extra: &[],
+        extra: &["--backend", "gpu"],
     });
 }
 

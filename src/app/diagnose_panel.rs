@@ -106,7 +106,8 @@ impl DiagnoseState {
             .ok_or("load a recording set first (Open recording set...)")?;
         let out = PathBuf::from("out").join(format!("diagnose-{}", set.manifest.name));
         let scenario = scenario_spec(loaded, &out)?;
-        let backend = crate::batch::cli::backend("local", None, None, &Default::default())
+        let backend = crate::batch::cli::BackendArgs::default()
+            .backend()
             .map_err(|e| e.to_string())?;
         let (tx, progress_rx) = channel();
         let (done_tx, done_rx) = channel();

@@ -53,7 +53,7 @@ impl Draft {
                 value,
                 allowed,
                 ..
-            }) => Some((field, format!("{value}: {allowed}"))),
+            }) => Some((field.clone(), for_person(&field, &value, &allowed))),
             Err(e) => Some((String::new(), e.to_string())),
         };
     }
@@ -658,5 +658,98 @@ mod tests {
         assert!(d.valid(), "{:?}", d.invalid);
         d.enter(&DAMAGE[1], "0.1");
         assert_eq!(damage_get(&d.scenario, 1), 0.1);
+    }
+}
+
+/// A range message of the scenario checker as the panel shows it: the field's own label and unit
+/// for the value, labels for the keys the message names, and lengths in nm / µm / mm without
+/// float noise ("depth of cut 20.0 µm: must be less than the workpiece height (9.60 µm)").
+pub fn for_person(field: &str, value: &str, allowed: &str) -> String {
+    let specs = || {
+        [ELASTIC, BILINEAR, COWPER_SYMONDS, JOHNSON_COOK, DAMAGE, CUT]
+            .into_iter()
+            .flatten()
+    };
+    let spec = specs().find(|s| s.key == field);
+    let shown_value = match (
+        spec,
+        value.strip_suffix(" m").unwrap_or(value).parse::<f64>(),
+    ) {
+        (Some(s), Ok(v)) => {
+            let v = crate::units::sig3(v / s.factor);
+            format!("{} {v} {}", s.label, s.unit)
+        }
+        (Some(s), Err(_)) => format!("{} {value}", s.label),
+        (None, _) => format!("{field} = {value}"),
+    };
+    // Keys the message names, by their labels (longest first, so that a key that is a prefix
+    // of another is not replaced inside it).
+    let mut allowed = allowed.to_string();
+    let mut named: Vec<_> = specs().collect();
+    named.sort_by_key(|s| std::cmp::Reverse(s.key.len()));
+    for s in named {
+        allowed = allowed.replace(s.key, s.label);
+    }
+    for (key, label) in [
+        ("workpiece.size[1]", ""),
+        ("workpiece.size[0]", ""),
+        ("workpiece.spacing", "the particle spacing"),
+    ] {
+        allowed = allowed.replace(
+            &format!(" {key}"),
+            &format!(" {label}").trim_end().to_string(),
+        );
+        allowed = allowed.replace(key, label);
+    }
+    // Lengths: "NUMBER m" as a length a person reads.
+    let words: Vec<&str> = allowed.split(' ').collect();
+    let mut out: Vec<String> = Vec::with_capacity(words.len());
+    let mut k = 0;
+    while k < words.len() {
+        let w = words[k];
+        let (open, core) = match w.strip_prefix('(') {
+            Some(c) => ("(", c),
+            None => ("", w),
+        };
+        let next = words.get(k + 1).copied().unwrap_or("");
+        let unit_m = next
+            .strip_prefix('m')
+            .is_some_and(|rest| rest.chars().all(|c| ",.;:)".contains(c)));
+        match core.parse::<f64>() {
+            Ok(v) if unit_m && v.is_finite() => {
+                out.push(format!("{open}{}{}", crate::units::length(v), &next[1..]));
+                k += 2;
+            }
+            _ => {
+                out.push(w.to_string());
+                k += 1;
+            }
+        }
+    }
+    format!("{shown_value}: {}", out.join(" ").replace("  ", " "))
+}
+
+#[cfg(test)]
+mod message_tests {
+    use super::*;
+
+    #[test]
+    fn range_messages_speak_labels_and_lengths() {
+        let m = for_person(
+            "kinematics.depth_of_cut",
+            "0.000019999999999999998 m",
+            "must be less than the workpiece height workpiece.size[1] (0.0000096 m)",
+        );
+        assert_eq!(
+            m,
+            "depth of cut 20.0 um: must be less than the workpiece height (9.60 µm)"
+        );
+        let m = for_person(
+            "workpiece.spacing",
+            "1e-6 m",
+            "too coarse for the depth of cut 1.5e-6 m: spacing must be <= 7.5e-7 m (2 spacings across the uncut chip)",
+        );
+        assert!(m.contains("1.50 µm") && m.contains("750 nm"), "{m}");
+        assert!(!m.contains("e-"), "{m}");
     }
 }

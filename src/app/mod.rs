@@ -21,6 +21,7 @@ use crate::scenario::LoadedScenario;
 use crate::workbench::fields::Field;
 use crate::workbench::probes::Probe;
 use crate::workbench::timeline::Timeline;
+use crate::workbench::worker::Engine;
 use bevy::ecs::system::SystemParam;
 use bevy::prelude::*;
 use bevy::render::renderer::RenderQueue;
@@ -73,6 +74,8 @@ pub fn add_workbench(app: &mut App, options: Options) {
             probes_placed: 0,
             generation: 0,
             display_version: 0,
+            engine: options.engine,
+            full_resolution: None,
         })
         .insert_resource(Playback::new(options.substeps, options.autoplay))
         .insert_resource(History {
@@ -155,7 +158,10 @@ fn ui_system(mut contexts: EguiContexts, mut w: WorkbenchParams) -> Result {
             Err(e) => w.session.notify(e, true),
         }
     }
-    let busy = w.dialogs.busy();
+    if let Some((purpose, path)) = dialogs::typed_path_window(&ctx, &mut w.dialogs) {
+        chosen(&mut w, purpose, path);
+    }
+    let busy = w.dialogs.busy() || w.dialogs.typed.is_some();
     for ask in diagnose_panel::window(&ctx, &mut w.diagnose, busy) {
         actions.push(match ask {
             diagnose_panel::Ask::OpenSet => Action::Dialog(Purpose::OpenRecordingSet),
@@ -248,7 +254,11 @@ fn go_live(w: &mut WorkbenchParams) {
 
 fn restart(w: &mut WorkbenchParams, loaded: LoadedScenario, why: String) {
     // A cut this machine cannot hold is refused before anything is allocated.
-    if let Err(e) = crate::run::check_memory(&loaded, crate::run::Backend::Gpu) {
+    let backend = match w.session.info.as_ref().map(|i| i.engine) {
+        Some(Engine::Cpu) => crate::run::Backend::Cpu,
+        _ => crate::run::Backend::Gpu,
+    };
+    if let Err(e) = crate::run::check_memory(&loaded, backend) {
         w.session
             .notify(format!("{e} (the current cut keeps running)"), true);
         return;
@@ -283,11 +293,43 @@ fn act(w: &mut WorkbenchParams, a: Action) {
                 "Applied: the cut restarted with the new settings.".into(),
             );
         }
+        Action::Engine(e) => {
+            w.session.engine = e;
+            let l = w.session.loaded.clone();
+            restart(w, l, format!("Back end {}: the cut restarts.", e.label()));
+        }
+        Action::Preview(on) => {
+            if on {
+                let full = w.session.loaded.clone();
+                match preview_of(&full) {
+                    Ok(p) => {
+                        let h = full.scenario.workpiece.spacing;
+                        restart(
+                            w,
+                            p,
+                            format!(
+                                "Preview: particle spacing {} instead of {} (about 8x faster in plane strain, 16x in 3-D); the cut restarts.",
+                                crate::units::length(2.0 * h),
+                                crate::units::length(h)
+                            ),
+                        );
+                        w.session.full_resolution = Some(full);
+                    }
+                    Err(e) => w.session.notify(e, true),
+                }
+            } else if let Some(full) = w.session.full_resolution.take() {
+                restart(w, full, "Full resolution: the cut restarts.".into());
+            }
+        }
         Action::Revert => {
             *w.draft = draft::Draft::new(w.session.loaded.scenario.clone());
         }
         Action::Field(f) => {
             w.view.field = f;
+            // A batch being stepped ends with the new field in the display buffer.
+            if let Some(worker) = &w.session.worker {
+                worker.set_field(f);
+            }
             if let Some(fr) = w.history.scrubbed.clone() {
                 show_frame(w, &fr);
                 sim::set_range(&mut w.view, &fr);
@@ -367,18 +409,31 @@ fn finish_dialogs(mut w: WorkbenchParams) {
         }
     }
     let Some((purpose, path)) = w.dialogs.poll() else {
+        if w.dialogs.typed.as_ref().is_some_and(|t| t.why.is_some())
+            && w.session
+                .notice
+                .as_ref()
+                .is_none_or(|n| !n.text.starts_with("No file dialog"))
+        {
+            w.session.notify(
+                "No file dialog could be shown (no XDG desktop portal, zenity or kdialog): type the path in the window.",
+                true,
+            );
+        }
         return;
     };
     let Some(path) = path else {
-        w.session.notify(
-            "No file chosen (cancelled, or no file-dialog service: the XDG desktop portal is needed on Linux).",
-            false,
-        );
+        w.session.notify("No file chosen.", false);
         return;
     };
+    chosen(&mut w, purpose, path);
+}
+
+/// A file the user chose (in a dialog or typed) for `purpose`.
+fn chosen(w: &mut WorkbenchParams, purpose: Purpose, path: std::path::PathBuf) {
     let shown = path.display().to_string();
     match purpose {
-        Purpose::OpenScenario => open_scenario(&mut w, &shown),
+        Purpose::OpenScenario => open_scenario(w, &shown),
         Purpose::SaveScenario => {
             let text = w.draft.scenario.to_toml();
             match crate::io::RunDir::write_atomic(&path, text.as_bytes()) {
@@ -388,9 +443,9 @@ fn finish_dialogs(mut w: WorkbenchParams) {
                 Err(e) => w.session.notify(format!("{shown}: cannot save: {e}"), true),
             }
         }
-        Purpose::ImportTool => import_tool(&mut w, &path),
-        Purpose::OpenRecordingSet => act(&mut w, Action::OpenRecordingSet(path)),
-        Purpose::OpenDiagnosis => act(&mut w, Action::OpenDiagnosis(path)),
+        Purpose::ImportTool => import_tool(w, &path),
+        Purpose::OpenRecordingSet => act(w, Action::OpenRecordingSet(path)),
+        Purpose::OpenDiagnosis => act(w, Action::OpenDiagnosis(path)),
         Purpose::ImportRecording => {
             w.recording_load.start(path);
             w.session
@@ -553,5 +608,17 @@ pub fn options(loaded: LoadedScenario) -> Options {
         panel: true,
         autoplay: true,
         capture: None,
+        engine: Default::default(),
     }
+}
+
+/// The one-click preview of a cut: the particle spacing doubled (a quarter of the particles in
+/// plane strain, an eighth in 3-D, and twice the time step), checked like any scenario.
+pub(crate) fn preview_of(full: &LoadedScenario) -> Result<LoadedScenario, String> {
+    let mut p = full.clone();
+    p.scenario.workpiece.spacing *= 2.0;
+    p.source = format!("{} (preview: 2x spacing)", full.source);
+    crate::scenario::validate(&p.scenario, &p.source)
+        .map_err(|e| format!("no preview at twice the spacing: {e}"))?;
+    Ok(p)
 }

@@ -4,9 +4,11 @@
 
 use super::dialogs::Purpose;
 use super::draft::{self, damage_kind, damage_specs, NumberSpec, DAMAGE_NAMES};
+use super::state::Playback;
 use super::WorkbenchParams;
 use crate::scenario::{Law, BUILTIN};
 use crate::workbench::fields::{Field, ALL};
+use crate::workbench::worker::EngineChoice;
 use bevy::prelude::*;
 use bevy_egui::egui;
 
@@ -37,6 +39,10 @@ pub enum Action {
     OpenDiagnosis(std::path::PathBuf),
     /// Run the diagnosis of the loaded set against the scenario as it is.
     Diagnose,
+    /// Step this back end (restarts the cut).
+    Engine(EngineChoice),
+    /// Preview at twice the particle spacing (true), or back to full resolution (false).
+    Preview(bool),
 }
 
 fn number(ui: &mut egui::Ui, d: &mut draft::Draft, spec: &NumberSpec) {
@@ -124,17 +130,56 @@ fn run_section(ui: &mut egui::Ui, w: &mut WorkbenchParams, actions: &mut Vec<Act
     });
     let end = w.session.info.as_ref().map_or(0.0, |i| i.end_time);
     ui.label(format!(
-        "t = {:.4} of {:.4} us, step {}",
-        pb.time * 1e6,
-        end * 1e6,
+        "t = {} of {} µs, step {}",
+        crate::units::sig3(pb.time * 1e6),
+        crate::units::sig3(end * 1e6),
         pb.step
     ));
     ui.label(format!(
-        "{:.0} steps/s, {:.4} us simulated per wall second, UI {:.0} frames/s",
+        "{:.0} steps/s, {} µs simulated per wall second, UI {:.0} frames/s",
         pb.steps_per_s,
-        pb.sim_per_wall * 1e6,
+        crate::units::sig3(pb.sim_per_wall * 1e6),
         pb.fps
     ));
+    if let Some(eta) = time_to_end(pb, end) {
+        ui.label(format!(
+            "end of the cut in about {}",
+            crate::units::duration(eta)
+        ));
+    }
+    ui.horizontal(|ui| {
+        let mut e = w.session.engine;
+        egui::ComboBox::from_label("back end")
+            .selected_text(e.label())
+            .show_ui(ui, |ui| {
+                for c in [EngineChoice::Auto, EngineChoice::Cpu, EngineChoice::Gpu] {
+                    ui.selectable_value(&mut e, c, c.label());
+                }
+            })
+            .response
+            .on_hover_text(
+                "auto: the CPU solver on a software adapter (no GPU), the GPU solver otherwise",
+            );
+        if e != w.session.engine {
+            actions.push(Action::Engine(e));
+        }
+        if let Some(i) = &w.session.info {
+            ui.label(&i.backend);
+        }
+    });
+    let previewing = w.session.full_resolution.is_some();
+    let mut preview = previewing;
+    ui.checkbox(&mut preview, "Preview (twice the spacing)")
+        .on_hover_text("A coarse cut in a fraction of the time; untick for full resolution.");
+    if preview != previewing {
+        actions.push(Action::Preview(preview));
+    }
+}
+
+/// Wall seconds to the end of the cut at the rate measured while playing.
+fn time_to_end(pb: &Playback, end: f64) -> Option<f64> {
+    (pb.playing && !pb.finished && pb.sim_per_wall > 0.0 && end > pb.time)
+        .then(|| (end - pb.time) / pb.sim_per_wall)
 }
 
 fn view_section(ui: &mut egui::Ui, w: &mut WorkbenchParams, actions: &mut Vec<Action>) {
@@ -329,6 +374,10 @@ fn files_section(ui: &mut egui::Ui, w: &mut WorkbenchParams, actions: &mut Vec<A
             }
         });
     });
+    ui.checkbox(
+        &mut w.dialogs.prefer_typed,
+        "Type paths instead of file dialogs",
+    );
     ui.horizontal(|ui| {
         ui.label("built-in:");
         for (name, _) in BUILTIN {

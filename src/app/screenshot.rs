@@ -135,7 +135,7 @@ pub fn render_png(
 ) -> Result<(f64, u64), String> {
     options.autoplay = false;
     let mut h = Headless::new(options, width, height)?;
-    h.until("the GPU solver to start", Duration::from_secs(300), |w| {
+    h.until("the solver to start", Duration::from_secs(300), |w| {
         w.resource::<Session>().info.is_some()
     })?;
     {
@@ -149,7 +149,7 @@ pub fn render_png(
             .latest
             .as_ref()
             .is_some_and(|f| f.step >= steps)
-            && !w.resource::<Playback>().in_flight
+            && w.resource::<Playback>().in_flight == 0
     })?;
     h.apps
         .main
@@ -204,22 +204,45 @@ pub struct UiBench {
     pub wall_s: f64,
     pub steps: u64,
     pub simulated_s: f64,
+    /// The longest frame and the 99th percentile while the cut played (s).
+    pub longest_frame_s: f64,
+    pub p99_frame_s: f64,
+    /// From launch to the solver's first report (s).
+    pub ready_s: f64,
+    /// From launch to the end of the cut (s), where it was reached.
+    pub launch_to_end_s: f64,
+    pub finished: bool,
+    pub backend: String,
 }
 
-/// Run the full workbench (panel, plots, viewport) headless with the simulation playing for
-/// `frames` frames and time them.
+/// How long `swarf bench --ui` plays.
+#[derive(Clone, Copy, Debug)]
+pub enum UiBenchMode {
+    Frames(u32),
+    /// Until the cut is complete (at most three hours).
+    ToEnd,
+}
+
+/// Run the full workbench (panel, plots, viewport) headless with the simulation playing and
+/// time its frames; `preview` starts at the one-click preview resolution.
 pub fn bench_ui(
     mut options: Options,
-    frames: u32,
+    mode: UiBenchMode,
+    preview: bool,
     width: u32,
     height: u32,
 ) -> Result<UiBench, String> {
+    let launch = Instant::now();
     options.autoplay = true;
     options.panel = true;
+    if preview {
+        options.loaded = super::preview_of(&options.loaded)?;
+    }
     let mut h = Headless::new(options, width, height)?;
-    h.until("the GPU solver to start", Duration::from_secs(300), |w| {
+    h.until("the solver to start", Duration::from_secs(600), |w| {
         w.resource::<Session>().info.is_some()
     })?;
+    let ready_s = launch.elapsed().as_secs_f64();
     for _ in 0..10 {
         h.pump()?;
     }
@@ -228,15 +251,53 @@ pub fn bench_ui(
         (pb.step, pb.time)
     };
     let start = Instant::now();
-    for _ in 0..frames {
+    let mut times = Vec::new();
+    let limit = Duration::from_secs(3 * 3600);
+    loop {
+        let done = match mode {
+            UiBenchMode::Frames(n) => times.len() as u32 >= n,
+            UiBenchMode::ToEnd => h.world().resource::<Playback>().finished,
+        };
+        if done {
+            break;
+        }
+        if start.elapsed() > limit {
+            return Err(format!("the cut did not end within {limit:?}"));
+        }
+        let f = Instant::now();
         h.pump()?;
+        times.push(f.elapsed().as_secs_f64());
+        let s = h.world().resource::<Session>();
+        if s.halted {
+            let why = s.notice.as_ref().map_or("", |n| n.text.as_str());
+            return Err(format!("the simulation failed: {why}"));
+        }
     }
     let wall_s = start.elapsed().as_secs_f64();
     let pb = h.world().resource::<Playback>();
+    let finished = pb.finished;
+    let mut sorted = times.clone();
+    sorted.sort_by(f64::total_cmp);
+    let p99 = sorted
+        .get(((sorted.len() as f64 * 0.99) as usize).min(sorted.len().saturating_sub(1)))
+        .copied()
+        .unwrap_or(0.0);
+    let backend = h
+        .world()
+        .resource::<Session>()
+        .info
+        .as_ref()
+        .map_or(String::new(), |i| i.backend.clone());
     Ok(UiBench {
-        frames,
+        frames: times.len() as u32,
         wall_s,
         steps: pb.step - s0,
         simulated_s: pb.time - t0,
+        longest_frame_s: sorted.last().copied().unwrap_or(0.0),
+        p99_frame_s: p99,
+        ready_s,
+        launch_to_end_s: launch.elapsed().as_secs_f64(),
+        finished,
+        backend,
     })
 }

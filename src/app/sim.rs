@@ -59,6 +59,9 @@ fn start_worker(
     for e in &sets {
         commands.entity(e).despawn();
     }
+    let engine = session
+        .engine
+        .resolve(adapter.as_ref().map(|a| a.device_type));
     let gpu = worker::Device {
         device: device.wgpu_device().clone(),
         queue: (**queue.0).clone(),
@@ -66,6 +69,7 @@ fn start_worker(
     };
     session.worker = Some(Worker::spawn(
         gpu,
+        engine,
         session.loaded.clone(),
         view.field,
         FRAMES_PER_CUT,
@@ -128,6 +132,7 @@ fn collect_reports(
                     spacing: ready.spacing,
                     end_time: ready.end_time,
                     backend: ready.backend.clone(),
+                    engine: ready.engine,
                 });
                 let frame = ready.initial;
                 history.time.push(0.0);
@@ -151,7 +156,7 @@ fn collect_reports(
                 wall_s,
                 finished,
             } => {
-                playback.in_flight = false;
+                playback.in_flight = playback.in_flight.saturating_sub(1);
                 session.display_version += 1;
                 let Some(info) = &session.info else { continue };
                 let origin = info.origin;
@@ -207,7 +212,7 @@ fn collect_reports(
             }
             Report::Displayed(_) => session.display_version += 1,
             Report::Failed(msg) => {
-                playback.in_flight = false;
+                playback.in_flight = 0;
                 playback.playing = false;
                 session.worker = None;
                 session.halted = true;
@@ -251,10 +256,21 @@ fn dispatch_steps(
     }
     if view.redisplay && playback.scrub.is_none() {
         view.redisplay = false;
+        w.set_field(view.field);
         w.send(Request::Display(view.field));
     }
-    if playback.in_flight || playback.scrub.is_some() || playback.finished {
+    if playback.scrub.is_some() || playback.finished {
         playback.step_once = false;
+        return;
+    }
+    // While playing freely, a second request waits behind the one being stepped, so the worker
+    // goes on at once instead of waiting for the next frame to ask; otherwise one at a time.
+    let ahead = if playback.playing && playback.stop_at.is_none() {
+        2
+    } else {
+        1
+    };
+    if playback.in_flight >= ahead {
         return;
     }
     let mut n = if playback.step_once {
@@ -276,7 +292,7 @@ fn dispatch_steps(
     }
     playback.step_once = false;
     if w.send(Request::Steps(n)) {
-        playback.in_flight = true;
+        playback.in_flight += 1;
     }
 }
 

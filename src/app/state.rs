@@ -8,7 +8,7 @@ use crate::workbench::camera::OrbitCamera;
 use crate::workbench::fields::Field;
 use crate::workbench::probes::Probe;
 use crate::workbench::timeline::Timeline;
-use crate::workbench::worker::Worker;
+use crate::workbench::worker::{Engine, EngineChoice, Worker};
 use bevy::prelude::*;
 use glam::DVec3;
 use std::time::Instant;
@@ -29,6 +29,8 @@ pub struct Options {
     /// Capture the window to this PNG after this many frames, report the frame rate and
     /// quit (a look at the real window, e.g. under Xvfb).
     pub capture: Option<(std::path::PathBuf, u32)>,
+    /// The solver's back end: auto (the CPU on a software adapter), CPU or GPU.
+    pub engine: EngineChoice,
 }
 
 /// A message shown in the panel: information or an error.
@@ -56,6 +58,10 @@ pub struct Session {
     pub generation: u64,
     /// Counts writes to the display buffer, so the viewport is redrawn only when it changed.
     pub display_version: u64,
+    /// The back end asked for (the panel can change it; a change restarts the cut).
+    pub engine: EngineChoice,
+    /// While a preview runs: the scenario at full resolution, to go back to.
+    pub full_resolution: Option<LoadedScenario>,
 }
 
 #[derive(Clone, Debug)]
@@ -66,6 +72,7 @@ pub struct RunInfo {
     pub spacing: f64,
     pub end_time: f64,
     pub backend: String,
+    pub engine: Engine,
 }
 
 impl Session {
@@ -82,8 +89,8 @@ impl Session {
 pub struct Playback {
     pub playing: bool,
     pub substeps: u32,
-    /// A request is with the worker.
-    pub in_flight: bool,
+    /// Requests with the worker (up to two while playing, so that it never waits for a frame).
+    pub in_flight: u32,
     pub step_once: bool,
     pub finished: bool,
     /// Stop at this step and keep a frame of it (headless screenshots).
@@ -105,7 +112,7 @@ impl Playback {
         Playback {
             playing,
             substeps,
-            in_flight: false,
+            in_flight: 0,
             step_once: false,
             finished: false,
             stop_at: None,

@@ -4,7 +4,7 @@
 
 use super::state::*;
 use crate::workbench::camera::{pick, OrbitCamera};
-use crate::workbench::fields::colour;
+use crate::workbench::fields::{colour, Field};
 use crate::workbench::render::{srgb_to_linear, DrawInput, ViewportRenderer};
 use bevy::asset::RenderAssetUsages;
 use bevy::prelude::*;
@@ -184,15 +184,6 @@ fn viewport_image(size: [u32; 2]) -> Image {
     image
 }
 
-/// Colour-bar labels: four significant digits, scientific outside 0.01..10000.
-pub fn number(v: f64) -> String {
-    if v != 0.0 && !(1e-2..1e4).contains(&v.abs()) {
-        format!("{v:.3e}")
-    } else {
-        format!("{v:.4}")
-    }
-}
-
 /// What the viewport needs from the world, gathered by the UI system.
 pub struct ViewportCtx<'a, 'b, 'c> {
     pub view: &'a mut ViewState,
@@ -304,7 +295,15 @@ pub fn viewport_ui(root: &mut egui::Ui, vc: ViewportCtx) -> Option<u32> {
                 }
             }
             let painter = ui.painter_at(rect);
-            overlay(&painter, rect, view, vc.playback, vc.history, info);
+            let thermal = vc.session.loaded.scenario.thermal.enabled;
+            overlay(
+                &painter,
+                rect,
+                view,
+                vc.playback,
+                vc.history,
+                (info, thermal),
+            );
             if let Some(cam) = &view.camera {
                 for (label, p) in &vc.probes {
                     let ndc = cam.project(*p, aspect);
@@ -365,7 +364,7 @@ fn overlay(
     view: &ViewState,
     playback: &Playback,
     history: &History,
-    info: &RunInfo,
+    (info, thermal): (&RunInfo, bool),
 ) {
     let white = egui::Color32::from_rgb(235, 237, 242);
     let font = egui::FontId::proportional(13.0);
@@ -401,18 +400,26 @@ fn overlay(
             egui::Color32::from_rgb(c[0], c[1], c[2]),
         );
     }
-    let k = view.field.display_scale();
+    // A field the run does not compute says so instead of showing a range it never had.
+    let (top, bottom) = if view.field == Field::Temperature && !thermal {
+        ("thermal".to_string(), "off".to_string())
+    } else {
+        (
+            view.field.format(view.range.1),
+            view.field.format(view.range.0),
+        )
+    };
     painter.text(
         egui::pos2(x1 + 4.0, y1),
         egui::Align2::LEFT_CENTER,
-        number(view.range.1 * k),
+        top,
         font.clone(),
         white,
     );
     painter.text(
         egui::pos2(x1 + 4.0, y0),
         egui::Align2::LEFT_CENTER,
-        number(view.range.0 * k),
+        bottom,
         font.clone(),
         white,
     );
@@ -433,7 +440,7 @@ fn overlay(
     painter.text(
         rect.min + egui::vec2(12.0, 16.0),
         egui::Align2::LEFT_CENTER,
-        format!("t = {:.4} us   {what}", time * 1e6),
+        format!("t = {} µs   {what}", crate::units::sig3(time * 1e6)),
         font.clone(),
         white,
     );

@@ -38,18 +38,12 @@ pub struct SweepRequest {
     /// Seed of the Latin hypercube.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// local (default) or slurm.
-    #[arg(long, default_value = "local")]
-    pub backend: String,
     /// The sweep's directory (its state: rerun the command to resume).
     #[arg(long)]
     pub out: PathBuf,
     /// Overrides common to every point.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
-    /// Local back end: runs at a time (default: 2 on 2 or more cores, else 1).
-    #[arg(long)]
-    pub jobs: Option<usize>,
     /// Run every point again, also those already complete.
     #[arg(long)]
     pub rerun: bool,
@@ -59,6 +53,21 @@ pub struct SweepRequest {
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
+    #[command(flatten)]
+    pub runs: BackendArgs,
+}
+
+/// Where a batch's runs go, as every command that makes batches takes it (`swarf sweep`,
+/// `compare --scenario`, `diagnose`, `diagnose bench`): `--backend local|slurm`, `--jobs`, the
+/// Slurm config file and the Slurm flags.
+#[derive(Debug, Clone, clap::Args)]
+pub struct BackendArgs {
+    /// local (a pool of runs on this machine) or slurm (job arrays; docs/batch.md).
+    #[arg(long, default_value = "local")]
+    pub backend: String,
+    /// Local back end: runs at a time (default: 2 on 2 or more cores, else 1).
+    #[arg(long)]
+    pub jobs: Option<usize>,
     /// Slurm: a TOML file with a [slurm] table (partition, time, cpus_per_task, ...).
     #[arg(long)]
     pub slurm_config: Option<PathBuf>,
@@ -66,8 +75,31 @@ pub struct SweepRequest {
     pub slurm: SlurmFlags,
 }
 
+impl Default for BackendArgs {
+    fn default() -> Self {
+        Self {
+            backend: "local".into(),
+            jobs: None,
+            slurm_config: None,
+            slurm: SlurmFlags::default(),
+        }
+    }
+}
+
+impl BackendArgs {
+    /// The back end these flags name, checked (a bad value names its flag and range).
+    pub fn backend(&self) -> Result<Backend, SweepError> {
+        backend(
+            &self.backend,
+            self.jobs,
+            self.slurm_config.as_deref(),
+            &self.slurm,
+        )
+    }
+}
+
 /// The back end named on a command line (`--backend local|slurm`, `--jobs`, the Slurm config
-/// file and flags), for `swarf sweep` and `swarf compare --scenario`.
+/// file and flags).
 pub fn backend(
     name: &str,
     jobs: Option<usize>,
@@ -129,12 +161,7 @@ pub fn sweep(req: SweepRequest) -> Result<u8, SweepError> {
     let kind = DesignKind::parse(&req.design, req.seed).map_err(SweepError::Setup)?;
     let keys = super::design::keys(&kind, &varies).map_err(SweepError::Setup)?;
     let points = super::design::points(&kind, &varies).map_err(SweepError::Setup)?;
-    let backend = backend(
-        &req.backend,
-        req.jobs,
-        req.slurm_config.as_deref(),
-        &req.slurm,
-    )?;
+    let backend = req.runs.backend()?;
     let flags: Vec<String> = if req.gpu {
         vec!["--gpu".into()]
     } else {

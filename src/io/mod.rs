@@ -9,5 +9,5 @@ mod vtk;
 
 pub use csv_out::StepCsv;
 pub use rundir::{io_message, is_run_output, RunDir, RunDirError, RunStatus, LOCK_FILE};
-pub use snapshot::{Frame, SnapshotReader, SnapshotWriter, FIELDS};
+pub use snapshot::{field_value, Frame, SnapshotReader, SnapshotWriter, FIELDS};
 pub use vtk::{write_frame_vtu, write_pvd, write_vtu};

@@ -94,6 +94,19 @@ pub struct SnapshotReader {
     pub frames: usize,
 }
 
+/// Field `field` (an index into [`FIELDS`]) of particle `i` (storage index), in SI units.
+pub fn field_value(p: &Particles, i: usize, field: usize) -> f64 {
+    match field {
+        0 => p.von_mises(i),
+        1 => p.eps_p[i],
+        2 => p.eps_p_rate[i],
+        3 => p.temp[i],
+        4 => p.p[i],
+        5 => p.damage[i],
+        _ => p.v[i].length(),
+    }
+}
+
 impl Frame {
     /// The compact frame of a particle state: f32 positions and fields, in id order.
     pub fn from_particles(p: &Particles, time: f64, step: u64) -> Frame {
@@ -109,18 +122,7 @@ impl Frame {
             .map(|f| {
                 order
                     .iter()
-                    .map(|&i| {
-                        let i = i as usize;
-                        (match f {
-                            0 => p.von_mises(i),
-                            1 => p.eps_p[i],
-                            2 => p.eps_p_rate[i],
-                            3 => p.temp[i],
-                            4 => p.p[i],
-                            5 => p.damage[i],
-                            _ => p.v[i].length(),
-                        }) as f32
-                    })
+                    .map(|&i| field_value(p, i as usize, f) as f32)
                     .collect()
             })
             .collect();

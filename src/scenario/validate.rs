@@ -660,7 +660,10 @@ fn check_tool(c: &Checker, t: &Tool, s: &Scenario) -> Result<(), ScenarioError> 
                 return Err(c.fail(
                     "kinematics.depth_of_cut",
                     format!("{doc} m"),
-                    "must be less than the workpiece height workpiece.size[1]",
+                    &format!(
+                        "must be less than the workpiece height workpiece.size[1] ({} m)",
+                        s.workpiece.size[1]
+                    ),
                 ));
             }
             if let Some(w) = t.width {

@@ -59,6 +59,27 @@ impl Field {
         }
     }
 
+    /// The display unit (what [`Field::display_scale`] converts to).
+    pub fn unit(self) -> &'static str {
+        match self {
+            Field::VonMises | Field::Pressure => "MPa",
+            Field::PlasticStrain | Field::Damage => "",
+            Field::PlasticStrainRate => "1/s",
+            Field::Temperature => "K",
+            Field::Speed => "m/s",
+        }
+    }
+
+    /// A value of this field (SI) as a colour-bar label: three significant digits in the
+    /// display unit, with the unit.
+    pub fn format(self, si: f64) -> String {
+        let v = crate::units::sig3(si * self.display_scale());
+        match self.unit() {
+            "" => v,
+            u => format!("{v} {u}"),
+        }
+    }
+
     /// SI value to display unit.
     pub fn display_scale(self) -> f64 {
         match self {

@@ -1,15 +1,21 @@
-//! The simulation worker: a thread that owns the GPU solver and steps it on request, so that
-//! the workbench's frame never waits for the GPU. It runs on the device it is given (the
-//! workbench passes Bevy's render device, so the renderer draws from the worker's display
-//! buffer directly) and reports step statistics, kept frames and failures over a channel.
+//! The simulation worker: a thread that owns the solver and steps it on request, so that the
+//! workbench's frame never waits for the simulation. It steps either back end ([`Engine`]):
+//! the GPU solver on the device it is given (the workbench passes Bevy's render device, so the
+//! renderer draws from the solver's display buffer directly), or the CPU solver, which writes
+//! the same display buffer from the host after each batch of steps — the faster choice on a
+//! software adapter, where GPU compute shares the CPU with rendering and blocks the queue the
+//! window presents on. It reports step statistics, kept frames and failures over a channel.
 
 use crate::io::Frame;
 use crate::scenario::LoadedScenario;
+use crate::sim::cpu::CpuSolver;
 use crate::sim::gpu::GpuSolver;
-use crate::sim::{build, Solver, StepStats};
+use crate::sim::{build, Particles, SimError, Solver, StepStats};
 use crate::workbench::fields::Field;
 use glam::{DVec3, Vec3};
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::mpsc::{channel, Receiver, Sender};
+use std::sync::Arc;
 use std::thread::JoinHandle;
 use std::time::Instant;
 
@@ -43,6 +49,7 @@ pub struct Ready {
     pub tool_position: DVec3,
     pub end_time: f64,
     pub backend: String,
+    pub engine: Engine,
     /// The initial state, the timeline's first frame.
     pub initial: Frame,
 }
@@ -65,6 +72,9 @@ pub enum Report {
 
 pub struct Worker {
     tx: Sender<Request>,
+    /// The field the display buffer shows (a snapshot store index), read by the worker at every
+    /// display update, so a batch in progress ends with the field chosen meanwhile.
+    field: Arc<AtomicUsize>,
     /// In a mutex so that the worker can sit in a shared resource.
     rx: std::sync::Mutex<Receiver<Report>>,
     handle: Option<JoinHandle<()>>,
@@ -78,25 +88,212 @@ pub struct Device {
     pub adapter: String,
 }
 
+/// Which back end a worker steps.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Engine {
+    /// The CPU solver (threads: `solver.threads` of the scenario; 0 = all cores).
+    Cpu,
+    /// The WGSL solver on the worker's device.
+    Gpu,
+}
+
+/// The workbench's choice of back end: the CPU where the adapter is a software one (Mesa's
+/// lavapipe, any `DeviceType::Cpu` adapter), the GPU otherwise, or one named.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum EngineChoice {
+    #[default]
+    Auto,
+    Cpu,
+    Gpu,
+}
+
+impl EngineChoice {
+    pub fn parse(s: &str) -> Result<Self, String> {
+        match s {
+            "auto" => Ok(Self::Auto),
+            "cpu" => Ok(Self::Cpu),
+            "gpu" => Ok(Self::Gpu),
+            other => Err(format!(
+                "--backend {other}: allowed are auto (the CPU on a software adapter, else the GPU), cpu and gpu"
+            )),
+        }
+    }
+
+    /// The engine for an adapter of this kind.
+    pub fn resolve(self, adapter: Option<wgpu::DeviceType>) -> Engine {
+        match self {
+            Self::Cpu => Engine::Cpu,
+            Self::Gpu => Engine::Gpu,
+            Self::Auto => match adapter {
+                Some(wgpu::DeviceType::Cpu) => Engine::Cpu,
+                _ => Engine::Gpu,
+            },
+        }
+    }
+
+    pub fn label(self) -> &'static str {
+        match self {
+            Self::Auto => "auto",
+            Self::Cpu => "CPU",
+            Self::Gpu => "GPU",
+        }
+    }
+}
+
+/// The solver a worker steps, with what drawing needs of it.
+enum Stepper {
+    Gpu(Box<GpuSolver>),
+    Cpu {
+        solver: Box<CpuSolver>,
+        /// One `vec4` per particle (position relative to `origin`, field value), as the GPU's
+        /// display pass writes it, in particle id order.
+        display: wgpu::Buffer,
+        queue: wgpu::Queue,
+        origin: DVec3,
+        scratch: Vec<[f32; 4]>,
+    },
+}
+
+impl Stepper {
+    fn new(
+        engine: Engine,
+        gpu: Device,
+        model: crate::sim::Model,
+        particles: Particles,
+    ) -> Result<Self, String> {
+        match engine {
+            Engine::Gpu => {
+                let s = GpuSolver::new(gpu.device, gpu.queue, gpu.adapter, model, particles)
+                    .map_err(|e| e.to_string())?;
+                Ok(Self::Gpu(Box::new(s)))
+            }
+            Engine::Cpu => {
+                let origin = model.domain.0;
+                let n = particles.len().max(1) as u64;
+                let display = gpu.device.create_buffer(&wgpu::BufferDescriptor {
+                    label: Some("display (CPU back end)"),
+                    size: crate::sim::gpu::DISPLAY_STRIDE * n,
+                    usage: wgpu::BufferUsages::STORAGE
+                        | wgpu::BufferUsages::COPY_DST
+                        | wgpu::BufferUsages::COPY_SRC,
+                    mapped_at_creation: false,
+                });
+                Ok(Self::Cpu {
+                    solver: Box::new(CpuSolver::new(model, particles)),
+                    display,
+                    queue: gpu.queue,
+                    origin,
+                    scratch: Vec::new(),
+                })
+            }
+        }
+    }
+
+    fn solver(&mut self) -> &mut dyn Solver {
+        match self {
+            Self::Gpu(s) => s.as_mut(),
+            Self::Cpu { solver, .. } => solver.as_mut(),
+        }
+    }
+
+    fn step(&mut self) -> Result<StepStats, SimError> {
+        self.solver().step()
+    }
+
+    fn time(&mut self) -> f64 {
+        self.solver().time()
+    }
+
+    fn particles(&mut self) -> &Particles {
+        match self {
+            Self::Gpu(s) => s.particles(),
+            Self::Cpu { solver, .. } => solver.particles(),
+        }
+    }
+
+    fn frame(&mut self) -> Frame {
+        let (t, step) = {
+            let s = self.solver();
+            (s.time(), s.steps_done())
+        };
+        Frame::from_particles(self.particles(), t, step)
+    }
+
+    fn origin(&self) -> DVec3 {
+        match self {
+            Self::Gpu(s) => s.origin(),
+            Self::Cpu { origin, .. } => *origin,
+        }
+    }
+
+    fn display_buffer(&mut self) -> wgpu::Buffer {
+        match self {
+            Self::Gpu(s) => s.display_buffer(),
+            Self::Cpu { display, .. } => display.clone(),
+        }
+    }
+
+    /// Write field `field` (the snapshot store's index) of the live state into the display
+    /// buffer.
+    fn update_display(&mut self, field: usize) {
+        match self {
+            Self::Gpu(s) => s.update_display(field as u32),
+            Self::Cpu {
+                solver,
+                display,
+                queue,
+                origin,
+                scratch,
+            } => {
+                let p = solver.particles();
+                scratch.clear();
+                scratch.extend(p.index_of_ids().iter().map(|&i| {
+                    let i = i as usize;
+                    let x = p.x[i] - *origin;
+                    let v = crate::io::field_value(p, i, field);
+                    [x.x as f32, x.y as f32, x.z as f32, v as f32]
+                }));
+                queue.write_buffer(display, 0, bytemuck::cast_slice(scratch));
+                queue.submit([]);
+            }
+        }
+    }
+}
+
 impl Worker {
     /// Start a worker on `loaded`; `frames` frames are kept over the cut (evenly in
     /// simulated time). Setup happens on the thread: a failure arrives as [`Report::Failed`].
-    pub fn spawn(gpu: Device, loaded: LoadedScenario, field: Field, frames: f64) -> Self {
+    pub fn spawn(
+        gpu: Device,
+        engine: Engine,
+        loaded: LoadedScenario,
+        field: Field,
+        frames: f64,
+    ) -> Self {
         let (tx, req_rx) = channel::<Request>();
         let (rep_tx, rx) = channel::<Report>();
+        let shown = Arc::new(AtomicUsize::new(field.store_index()));
+        let field = shown.clone();
         let handle = std::thread::Builder::new()
             .name("swarf-sim".into())
             .spawn(move || {
-                if let Err(msg) = work(gpu, &loaded, field, frames, &req_rx, &rep_tx) {
+                if let Err(msg) = work(gpu, engine, &loaded, &field, frames, &req_rx, &rep_tx) {
                     let _ = rep_tx.send(Report::Failed(msg));
                 }
             })
             .expect("spawn the simulation thread");
         Worker {
             tx,
+            field: shown,
             rx: std::sync::Mutex::new(rx),
             handle: Some(handle),
         }
+    }
+
+    /// Show another field from the next display update on (ask [`Request::Display`] to rewrite
+    /// the buffer now).
+    pub fn set_field(&self, f: Field) {
+        self.field.store(f.store_index(), Ordering::Relaxed);
     }
 
     /// Send a request; false when the worker has ended.
@@ -126,8 +323,9 @@ impl Drop for Worker {
 
 fn work(
     gpu: Device,
+    engine: Engine,
     loaded: &LoadedScenario,
-    mut field: Field,
+    field: &AtomicUsize,
     frames: f64,
     rx: &Receiver<Request>,
     tx: &Sender<Report>,
@@ -145,11 +343,11 @@ fn work(
     let tool_position = model.tool.as_ref().map_or(DVec3::ZERO, |t| t.position);
     let (dim, spacing, end_time) = (model.dim, model.spacing, model.end_time);
     let frame_interval = end_time / frames.max(1.0);
-    let mut solver = GpuSolver::new(gpu.device, gpu.queue, gpu.adapter, model, particles)
+    let mut solver = Stepper::new(engine, gpu, model, particles)
         .map_err(|e| format!("{}: {e}", loaded.source))?;
     let display = solver.display_buffer();
-    solver.update_display(field.store_index() as u32);
-    let initial = Frame::from_particles(solver.particles(), 0.0, 0);
+    solver.update_display(field.load(Ordering::Relaxed));
+    let initial = solver.frame();
     let ready = Ready {
         display,
         particles: initial.positions.len(),
@@ -159,7 +357,8 @@ fn work(
         tool,
         tool_position,
         end_time,
-        backend: solver.backend_name(),
+        backend: solver.solver().backend_name(),
+        engine,
         initial,
     };
     if tx.send(Report::Ready(Box::new(ready))).is_err() {
@@ -170,13 +369,11 @@ fn work(
         match req {
             Request::Stop => return Ok(()),
             Request::Keep => {
-                let (t, step) = (solver.time(), solver.steps_done());
-                let frame = Frame::from_particles(solver.particles(), t, step);
-                let _ = tx.send(Report::Frame(Box::new(frame)));
+                let _ = tx.send(Report::Frame(Box::new(solver.frame())));
             }
             Request::Display(f) => {
-                field = f;
-                solver.update_display(field.store_index() as u32);
+                field.store(f.store_index(), Ordering::Relaxed);
+                solver.update_display(f.store_index());
                 let _ = tx.send(Report::Displayed(f));
             }
             Request::Steps(n) => {
@@ -193,12 +390,11 @@ fn work(
                     if s.time >= next_frame {
                         next_frame =
                             (s.time / frame_interval).floor() * frame_interval + frame_interval;
-                        let frame = Frame::from_particles(solver.particles(), s.time, s.step);
-                        let _ = tx.send(Report::Frame(Box::new(frame)));
+                        let _ = tx.send(Report::Frame(Box::new(solver.frame())));
                     }
                 }
                 finished |= solver.time() >= end_time;
-                solver.update_display(field.store_index() as u32);
+                solver.update_display(field.load(Ordering::Relaxed));
                 let wall_s = start.elapsed().as_secs_f64();
                 if tx
                     .send(Report::Stepped {
@@ -221,8 +417,9 @@ mod tests {
     use super::*;
     use crate::sim::gpu::GpuContext;
 
-    #[test]
-    fn the_worker_steps_keeps_frames_and_fills_the_display_buffer() {
+    /// Both engines: the worker starts, steps, keeps frames and fills the display buffer with
+    /// positions relative to its origin and the chosen field.
+    fn steps_keeps_frames_and_fills_the_display_buffer(engine: Engine) {
         let ctx = GpuContext::new().unwrap_or_else(|e| {
             panic!("{e}\n(install a Vulkan driver: apt-get install mesa-vulkan-drivers libvulkan1)")
         });
@@ -240,19 +437,25 @@ mod tests {
             ],
         )
         .unwrap();
-        let w = Worker::spawn(gpu, loaded, Field::PlasticStrain, 2000.0);
+        let w = Worker::spawn(gpu, engine, loaded, Field::PlasticStrain, 2000.0);
         let Some(Report::Ready(ready)) = w.recv() else {
             panic!("the worker did not start")
         };
         assert_eq!(ready.particles, ready.initial.positions.len());
         assert!(ready.tool.as_ref().is_some_and(|t| t.vertices.len() >= 3));
+        assert_eq!(
+            ready.backend.starts_with("cpu"),
+            engine == Engine::Cpu,
+            "{}",
+            ready.backend
+        );
         assert!(w.send(Request::Steps(40)));
-        let mut frames = 0;
+        let mut last = None;
         let steps = loop {
             match w.recv().expect("a report") {
                 Report::Frame(f) => {
-                    frames += 1;
                     assert_eq!(f.positions.len(), ready.particles);
+                    last = Some(f);
                 }
                 Report::Stepped { stats, .. } => break stats.len(),
                 Report::Failed(m) => panic!("{m}"),
@@ -260,7 +463,7 @@ mod tests {
             }
         };
         assert_eq!(steps, 40);
-        assert!(frames >= 1, "frames are kept as the run goes");
+        let last = last.expect("frames are kept as the run goes");
         // The display buffer holds positions relative to the origin and the chosen field.
         let (device, queue) = (&ctx.device, &ctx.queue);
         let size = ready.display.size();
@@ -278,12 +481,59 @@ mod tests {
         let data: Vec<[f32; 4]> =
             bytemuck::cast_slice(&staging.slice(..).get_mapped_range()).to_vec();
         assert_eq!(data.len(), ready.particles);
-        let first = ready.initial.positions[0];
-        let rel = [
-            first[0] - ready.origin.x as f32,
-            first[1] - ready.origin.y as f32,
-        ];
-        assert!((data[0][0] - rel[0]).abs() < 1e-8 && (data[0][1] - rel[1]).abs() < 1e-8);
         assert!(data.iter().all(|d| d[3].is_finite() && d[3] >= 0.0));
+        if engine == Engine::Cpu {
+            // In id order, the state after the last step.
+            assert!(w.send(Request::Keep));
+            let now = loop {
+                if let Some(Report::Frame(f)) = w.recv() {
+                    break f;
+                }
+            };
+            assert_eq!(now.step, 40);
+            assert!(now.step >= last.step);
+            for i in [0, 7, ready.particles - 1] {
+                let x = now.positions[i];
+                assert!((data[i][0] - (x[0] - ready.origin.x as f32)).abs() < 1e-9);
+                assert!((data[i][1] - (x[1] - ready.origin.y as f32)).abs() < 1e-9);
+                assert_eq!(
+                    data[i][3],
+                    now.values[Field::PlasticStrain.store_index()][i]
+                );
+            }
+        } else {
+            let first = ready.initial.positions[0];
+            let rel = [
+                first[0] - ready.origin.x as f32,
+                first[1] - ready.origin.y as f32,
+            ];
+            assert!((data[0][0] - rel[0]).abs() < 1e-8 && (data[0][1] - rel[1]).abs() < 1e-8);
+        }
+    }
+
+    #[test]
+    fn the_gpu_worker_steps_keeps_frames_and_fills_the_display_buffer() {
+        steps_keeps_frames_and_fills_the_display_buffer(Engine::Gpu);
+    }
+
+    #[test]
+    fn the_cpu_worker_steps_keeps_frames_and_fills_the_display_buffer() {
+        steps_keeps_frames_and_fills_the_display_buffer(Engine::Cpu);
+    }
+
+    #[test]
+    fn auto_takes_the_cpu_on_a_software_adapter() {
+        let auto = EngineChoice::Auto;
+        assert_eq!(auto.resolve(Some(wgpu::DeviceType::Cpu)), Engine::Cpu);
+        assert_eq!(
+            auto.resolve(Some(wgpu::DeviceType::DiscreteGpu)),
+            Engine::Gpu
+        );
+        assert_eq!(
+            EngineChoice::Gpu.resolve(Some(wgpu::DeviceType::Cpu)),
+            Engine::Gpu
+        );
+        assert_eq!(EngineChoice::parse("cpu"), Ok(EngineChoice::Cpu));
+        assert!(EngineChoice::parse("fast").unwrap_err().contains("auto"));
     }
 }
