@@ -90,16 +90,21 @@ enum Command {
         #[arg(long)]
         preview: bool,
     },
-    /// Render the workbench after N GPU steps to a PNG, headless: no window or X server needed.
+    /// Render the workbench at a moment of the cut to a PNG, headless: no window or X server
+    /// needed. Default: halfway through the cut.
     Screenshot {
         scenario: String,
-        #[arg(long, default_value_t = 0)]
-        steps: u64,
+        /// After exactly this many solver steps.
+        #[arg(long, conflicts_with = "at")]
+        steps: Option<u64>,
+        /// At this fraction of the cut's time, 0 to 1 (default 0.5 when --steps is not given).
+        #[arg(long)]
+        at: Option<f64>,
         #[arg(long)]
         out: PathBuf,
-        /// Image size, WIDTHxHEIGHT in pixels.
-        #[arg(long, default_value = "1024x576")]
-        size: String,
+        /// Image size, WIDTHxHEIGHT in pixels (default 1024x576, with --panel 1600x960).
+        #[arg(long)]
+        size: Option<String>,
         /// Field to colour by: von-mises, plastic-strain, plastic-strain-rate, temperature, pressure, damage, speed.
         #[arg(long, default_value = "von-mises")]
         field: String,
@@ -553,6 +558,7 @@ fn main() -> ExitCode {
         Some(Command::Screenshot {
             scenario: spec,
             steps,
+            at,
             out,
             size,
             field,
@@ -566,9 +572,9 @@ fn main() -> ExitCode {
             backend,
         }) => match screenshot(
             &spec,
-            steps,
+            (steps, at),
             &out,
-            &size,
+            size.as_deref(),
             &field,
             &set,
             (panel, scrub, probes, import_tool),
@@ -710,14 +716,14 @@ fn parse_size(size: &str) -> Result<(u32, u32), String> {
         })
 }
 
-/// `swarf screenshot`: the workbench headless, N steps, then a PNG.
+/// `swarf screenshot`: the workbench headless at a moment of the cut, then a PNG.
 #[cfg(feature = "workbench")]
 #[allow(clippy::too_many_arguments)]
 fn screenshot(
     spec: &str,
-    steps: u64,
+    (steps, at): (Option<u64>, Option<f64>),
     out: &std::path::Path,
-    size: &str,
+    size: Option<&str>,
     field: &str,
     set: &[String],
     (panel, scrub, probes, import_tool): (bool, Option<f64>, Vec<u32>, Option<PathBuf>),
@@ -727,6 +733,18 @@ fn screenshot(
     let field =
         swarf::workbench::fields::Field::parse(field).map_err(|e| format!("--field: {e}"))?;
     let engine = swarf::workbench::worker::EngineChoice::parse(backend)?;
+    use swarf::app::screenshot::Moment;
+    let moment = match (steps, at) {
+        (Some(n), _) => Moment::Steps(n),
+        (None, Some(f)) if (0.0..1.0).contains(&f) => Moment::Fraction(f),
+        (None, Some(f)) => {
+            return Err(format!(
+                "--at {f}: allowed 0 to 1 (a fraction of the cut's time), 1 excluded"
+            ))
+        }
+        (None, None) => Moment::Fraction(0.5),
+    };
+    let size = size.unwrap_or(if panel { "1600x960" } else { "1024x576" });
     let (w, h) = parse_size(size)?;
     let loaded = scenario::load(spec, set).map_err(|e| e.to_string())?;
     let mut options = swarf::app::options(loaded);
@@ -753,7 +771,7 @@ fn screenshot(
         swarf::diagnose::diagnosis::Diagnosis::read(&p)?;
         actions.push(Action::OpenDiagnosis(p));
     }
-    let (t, step) = swarf::app::screenshot::render_png(options, steps, w, h, out, actions)?;
+    let (t, step) = swarf::app::screenshot::render_png(options, moment, w, h, out, actions)?;
     println!("shown: t = {t:e} s, step {step}");
     Ok(())
 }
@@ -831,9 +849,9 @@ const NO_WORKBENCH: &str = "this swarf was built without the workbench; build it
 #[allow(clippy::too_many_arguments)]
 fn screenshot(
     _: &str,
-    _: u64,
+    _: (Option<u64>, Option<f64>),
     _: &std::path::Path,
-    _: &str,
+    _: Option<&str>,
     _: &str,
     _: &[String],
     _: (bool, Option<f64>, Vec<u32>, Option<PathBuf>),

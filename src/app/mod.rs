@@ -94,6 +94,7 @@ pub fn add_workbench(app: &mut App, options: Options) {
             range: (0.0, 1.0),
             histogram: Vec::new(),
             redisplay: false,
+            probe_mode: false,
         })
         .insert_resource(draft::Draft::new(loaded.scenario.clone()))
         .insert_resource(options)
@@ -104,7 +105,39 @@ pub fn add_workbench(app: &mut App, options: Options) {
         .init_resource::<diagnose_panel::DiagnoseState>()
         .add_plugins((sim::SimPlugin, viewport::ViewportPlugin))
         .add_systems(EguiPrimaryContextPass, ui_system)
-        .add_systems(Update, (finish_dialogs, measure_fps, capture_window));
+        .add_systems(
+            Update,
+            (finish_dialogs, measure_fps, capture_window, pace_window),
+        );
+}
+
+/// The pause between frames while the CPU back end plays (none otherwise). On a machine
+/// without a GPU the window is drawn in software on the same cores the solver steps on, so it
+/// redraws five times a second while the cut plays (the solver reports ten times a second) and
+/// at once on any input: a pointer move, a click or a key wakes it.
+pub fn frame_pause(session: &Session, playback: &Playback) -> Option<std::time::Duration> {
+    let cpu = session
+        .info
+        .as_ref()
+        .is_some_and(|i| i.engine == Engine::Cpu);
+    (cpu && playback.playing && !playback.finished).then(|| std::time::Duration::from_millis(200))
+}
+
+/// The window's update mode follows [`frame_pause`] (headless there is no window to pace).
+fn pace_window(
+    session: Res<Session>,
+    playback: Res<Playback>,
+    settings: Option<ResMut<bevy::winit::WinitSettings>>,
+) {
+    let Some(mut settings) = settings else { return };
+    let mode = match frame_pause(&session, &playback) {
+        Some(wait) => bevy::winit::UpdateMode::reactive(wait),
+        None => bevy::winit::UpdateMode::Continuous,
+    };
+    if settings.focused_mode != mode {
+        settings.focused_mode = mode;
+        settings.unfocused_mode = mode;
+    }
 }
 
 fn ui_system(mut contexts: EguiContexts, mut w: WorkbenchParams) -> Result {
@@ -117,6 +150,7 @@ fn ui_system(mut contexts: EguiContexts, mut w: WorkbenchParams) -> Result {
             .max_rect(ctx.viewport_rect()),
     );
     let mut actions = std::mem::take(&mut w.pending.0);
+    actions.extend(shortcuts(&ctx, &mut w));
     if w.options.panel {
         actions.extend(panel::panel_ui(&mut root, &mut w));
         plots::plots_ui(&mut root, &mut w);
@@ -173,6 +207,44 @@ fn ui_system(mut contexts: EguiContexts, mut w: WorkbenchParams) -> Result {
         act(&mut w, a);
     }
     Ok(())
+}
+
+/// Keyboard shortcuts, unless a text field has the keyboard: space play / pause, right arrow
+/// one step (paused) or the next kept frame (scrubbing), left arrow the previous kept frame, F
+/// fit the view, P probe mode.
+fn shortcuts(ctx: &egui::Context, w: &mut WorkbenchParams) -> Vec<Action> {
+    let mut actions = Vec::new();
+    if ctx.egui_wants_keyboard_input() {
+        return actions;
+    }
+    let pressed = |k: egui::Key| ctx.input(|i| i.key_pressed(k));
+    let pb = &mut w.playback;
+    if pressed(egui::Key::Space) && !pb.finished {
+        if pb.scrub.is_some() {
+            actions.push(Action::Live);
+        }
+        pb.playing = !pb.playing;
+    }
+    let n = w.history.timeline.len();
+    if pressed(egui::Key::ArrowRight) {
+        match pb.scrub {
+            Some(k) if k + 1 < n => actions.push(Action::Scrub(k + 1)),
+            Some(_) => actions.push(Action::Live),
+            None if !pb.playing && !pb.finished => pb.step_once = true,
+            None => {}
+        }
+    }
+    if pressed(egui::Key::ArrowLeft) && n > 0 {
+        let k = pb.scrub.unwrap_or(n - 1);
+        actions.push(Action::Scrub(k.saturating_sub(1)));
+    }
+    if pressed(egui::Key::F) {
+        w.view.camera = None;
+    }
+    if pressed(egui::Key::P) {
+        w.view.probe_mode = !w.view.probe_mode;
+    }
+    actions
 }
 
 fn place_probe(w: &mut WorkbenchParams, id: u32) {
@@ -603,7 +675,7 @@ pub fn options(loaded: LoadedScenario) -> Options {
     Options {
         loaded,
         field: Field::VonMises,
-        substeps: 20,
+        substeps: 100_000,
         frame_budget: 512 * 1048576,
         panel: true,
         autoplay: true,

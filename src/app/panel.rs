@@ -125,8 +125,9 @@ fn run_section(ui: &mut egui::Ui, w: &mut WorkbenchParams, actions: &mut Vec<Act
         }
     });
     ui.horizontal(|ui| {
-        ui.label("sub-steps per frame");
-        ui.add(egui::DragValue::new(&mut pb.substeps).range(1..=1000));
+        ui.label("most steps per update");
+        ui.add(egui::DragValue::new(&mut pb.substeps).range(1..=1_000_000))
+            .on_hover_text("The solver reports to the window every 0.1 s of stepping, or after this many steps if sooner.");
     });
     let end = w.session.info.as_ref().map_or(0.0, |i| i.end_time);
     ui.label(format!(
@@ -194,8 +195,12 @@ fn view_section(ui: &mut egui::Ui, w: &mut WorkbenchParams, actions: &mut Vec<Ac
     if field != w.view.field {
         actions.push(Action::Field(field));
     }
+    ui.checkbox(
+        &mut w.view.probe_mode,
+        "Probe mode: a click places a probe (P)",
+    );
     ui.label(
-        "Drag: orbit (3-D) or pan (plane strain); right drag: pan; wheel: zoom; double click: fit.",
+        "Drag: orbit (3-D) or pan (plane strain); right drag: pan; wheel: zoom toward the cursor; double click or F: fit. Space: play / pause; arrows: step and scrub.",
     );
 }
 
@@ -208,10 +213,11 @@ fn timeline_section(ui: &mut egui::Ui, w: &mut WorkbenchParams, actions: &mut Ve
         tl.spilled()
     ));
     if n > 0 {
-        let mut k = w.playback.scrub.unwrap_or(n - 1);
-        let r = ui.add(egui::Slider::new(&mut k, 0..=n - 1).text("frame"));
+        // Numbered from 1, as the viewport's "frame k/N".
+        let mut k = w.playback.scrub.unwrap_or(n - 1) + 1;
+        let r = ui.add(egui::Slider::new(&mut k, 1..=n).text(format!("frame of {n}")));
         if r.changed() {
-            actions.push(Action::Scrub(k));
+            actions.push(Action::Scrub(k - 1));
         }
     }
     ui.horizontal(|ui| {

@@ -104,8 +104,27 @@ impl Headless {
         done: impl Fn(&World) -> bool,
     ) -> Result<(), String> {
         let start = Instant::now();
+        let mut said = Instant::now();
         loop {
             self.pump()?;
+            // A long render says how far it is (every 10 s).
+            if said.elapsed() > Duration::from_secs(10) {
+                said = Instant::now();
+                let pb = self.world().resource::<Playback>();
+                let end = self
+                    .world()
+                    .resource::<Session>()
+                    .info
+                    .as_ref()
+                    .map_or(0.0, |i| i.end_time);
+                eprintln!(
+                    "screenshot: waiting for {what}: step {}, t = {} of {} µs, {:.0} s so far",
+                    pb.step,
+                    crate::units::sig3(pb.time * 1e6),
+                    crate::units::sig3(end * 1e6),
+                    start.elapsed().as_secs_f64()
+                );
+            }
             let s = self.world().resource::<Session>();
             if s.halted {
                 let why = s.notice.as_ref().map_or("", |n| n.text.as_str());
@@ -122,12 +141,22 @@ impl Headless {
     }
 }
 
-/// Render the workbench after `steps` solver steps to a `width` x `height` PNG at `out`;
+/// The moment of the cut a screenshot shows.
+#[derive(Clone, Copy, Debug)]
+pub enum Moment {
+    /// After this many steps (exactly).
+    Steps(u64),
+    /// At this fraction of the cut's time (0..1; the first step at or after it, give or take
+    /// the steps of one report).
+    Fraction(f64),
+}
+
+/// Render the workbench at `moment` of the cut to a `width` x `height` PNG at `out`;
 /// returns the time (s) and step of the state shown.
 /// `actions` are carried out after the steps (a scrub back in time, probes).
 pub fn render_png(
     mut options: Options,
-    steps: u64,
+    moment: Moment,
     width: u32,
     height: u32,
     out: &Path,
@@ -138,6 +167,32 @@ pub fn render_png(
     h.until("the solver to start", Duration::from_secs(300), |w| {
         w.resource::<Session>().info.is_some()
     })?;
+    let steps = match moment {
+        Moment::Steps(n) => n,
+        Moment::Fraction(f) => {
+            let end = h
+                .world()
+                .resource::<Session>()
+                .info
+                .as_ref()
+                .map_or(0.0, |i| i.end_time);
+            let t = f.clamp(0.0, 1.0) * end;
+            h.apps.main.world_mut().resource_mut::<Playback>().playing = t > 0.0;
+            h.until(
+                &format!("t = {} µs", crate::units::sig3(t * 1e6)),
+                Duration::from_secs(3 * 3600),
+                |w| {
+                    let pb = w.resource::<Playback>();
+                    pb.time >= t || pb.finished
+                },
+            )?;
+            h.apps.main.world_mut().resource_mut::<Playback>().playing = false;
+            h.until("the last batch", Duration::from_secs(600), |w| {
+                w.resource::<Playback>().in_flight == 0
+            })?;
+            h.world().resource::<Playback>().step
+        }
+    };
     {
         let mut pb = h.apps.main.world_mut().resource_mut::<Playback>();
         pb.substeps = steps.clamp(1, 100_000) as u32;
@@ -267,6 +322,14 @@ pub fn bench_ui(
         let f = Instant::now();
         h.pump()?;
         times.push(f.elapsed().as_secs_f64());
+        // Paced as the window is (no input arrives here).
+        let pause = super::frame_pause(
+            h.world().resource::<Session>(),
+            h.world().resource::<Playback>(),
+        );
+        if let Some(left) = pause.and_then(|p| p.checked_sub(f.elapsed())) {
+            std::thread::sleep(left);
+        }
         let s = h.world().resource::<Session>();
         if s.halted {
             let why = s.notice.as_ref().map_or("", |n| n.text.as_str());

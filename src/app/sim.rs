@@ -24,6 +24,10 @@ impl Plugin for SimPlugin {
 /// The entities a run owns (replaced on restart).
 type RunEntities = Or<(With<ParticleSet>, With<ToolBody>)>;
 
+/// Wall time of stepping between two reports to the window (s): the plots and the viewport follow
+/// the run ten times a second whatever a step costs.
+const UPDATE_S: f64 = 0.1;
+
 /// Kept frames per cut: the timeline's resolution.
 const FRAMES_PER_CUT: f64 = 200.0;
 
@@ -51,6 +55,13 @@ fn start_worker(
     let (Some(device), Some(queue)) = (device, queue) else {
         return;
     };
+    // A restart (reset, applied change, another back end) keeps the play state; the first start
+    // plays when the workbench was opened to play.
+    let playing = if session.restart {
+        playback.playing
+    } else {
+        options.autoplay
+    };
     // Stop the old worker before the new one takes the device.
     session.worker = None;
     session.info = None;
@@ -75,7 +86,7 @@ fn start_worker(
         FRAMES_PER_CUT,
     ));
     let stop_at = playback.stop_at;
-    *playback = Playback::new(playback.substeps, playback.playing || options.autoplay);
+    *playback = Playback::new(playback.substeps, playing);
     playback.stop_at = stop_at;
     history.time.clear();
     history.force.clear();
@@ -270,28 +281,32 @@ fn dispatch_steps(
     } else {
         1
     };
-    if playback.in_flight >= ahead {
-        return;
-    }
-    let mut n = if playback.step_once {
-        1
-    } else if playback.playing {
-        playback.substeps.max(1)
-    } else {
-        return;
-    };
-    if let Some(stop) = playback.stop_at {
-        let left = stop.saturating_sub(playback.step);
-        if left == 0 {
-            playback.playing = false;
-            playback.stop_at = None;
-            w.send(Request::Keep);
+    // Each batch lasts at least as long as the pause between frames, so that the requests sent
+    // in one frame keep the worker busy until the next.
+    let wall_s =
+        super::frame_pause(&session, &playback).map_or(UPDATE_S, |p| p.as_secs_f64().max(UPDATE_S));
+    while playback.in_flight < ahead {
+        let mut n = if playback.step_once {
+            1
+        } else if playback.playing {
+            playback.substeps.max(1)
+        } else {
+            return;
+        };
+        if let Some(stop) = playback.stop_at {
+            let left = stop.saturating_sub(playback.step);
+            if left == 0 {
+                playback.playing = false;
+                playback.stop_at = None;
+                w.send(Request::Keep);
+                return;
+            }
+            n = n.min(left.min(u32::MAX as u64) as u32);
+        }
+        playback.step_once = false;
+        if !w.send(Request::Steps { max: n, wall_s }) {
             return;
         }
-        n = n.min(left.min(u32::MAX as u64) as u32);
-    }
-    playback.step_once = false;
-    if w.send(Request::Steps(n)) {
         playback.in_flight += 1;
     }
 }

@@ -168,6 +168,8 @@ pub struct ViewState {
     pub histogram: Vec<u32>,
     /// The display buffer needs the field rewritten (field changed).
     pub redisplay: bool,
+    /// A click in the viewport places a probe (otherwise clicks only navigate).
+    pub probe_mode: bool,
 }
 
 /// The particle set: drawn from its display buffer on the GPU.

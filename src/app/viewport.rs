@@ -232,7 +232,7 @@ pub fn viewport_ui(root: &mut egui::Ui, vc: ViewportCtx) -> Option<u32> {
             let Some(info) = &vc.session.info else {
                 ui.centered_and_justified(|ui| {
                     ui.label(
-                        egui::RichText::new("Starting the simulation on the GPU...")
+                        egui::RichText::new("Setting up the particles and the solver...")
                             .color(egui::Color32::LIGHT_GRAY),
                     );
                 });
@@ -262,14 +262,21 @@ pub fn viewport_ui(root: &mut egui::Ui, vc: ViewportCtx) -> Option<u32> {
                 if response.hovered() {
                     let scroll = ui.input(|i| i.smooth_scroll_delta.y);
                     if scroll != 0.0 {
-                        cam.zoom((scroll * 0.004).exp());
+                        // Toward the cursor.
+                        let ndc = response.hover_pos().map_or(Vec2::ZERO, |pos| {
+                            Vec2::new(
+                                (pos.x - rect.min.x) / rect.width() * 2.0 - 1.0,
+                                1.0 - (pos.y - rect.min.y) / rect.height() * 2.0,
+                            )
+                        });
+                        cam.zoom_at((scroll * 0.004).exp(), ndc, aspect);
                     }
                 }
                 if response.double_clicked() {
                     if let Some(f) = vc.history.shown() {
                         *cam = fit_camera(f, info, aspect);
                     }
-                } else if response.clicked() {
+                } else if response.clicked() && view.probe_mode {
                     if let (Some(pos), Some(f)) =
                         (response.interact_pointer_pos(), vc.history.shown())
                     {

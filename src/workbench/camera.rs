@@ -112,6 +112,20 @@ impl OrbitCamera {
         }
     }
 
+    /// Zoom by `factor` toward the point under the cursor at `ndc` (-1..1, y up) in the
+    /// target's plane: that point stays under the cursor.
+    pub fn zoom_at(&mut self, factor: f32, ndc: Vec2, aspect: f32) {
+        if !(factor.is_finite() && factor > 0.0) {
+            return;
+        }
+        let (right, up) = self.basis();
+        let h = self.half_height();
+        let offset = ndc.x * h * aspect * right + ndc.y * h * up;
+        self.zoom(factor);
+        let kept = self.half_height() / h;
+        self.target += offset * (1.0 - kept);
+    }
+
     /// The ray under normalised device coordinates `ndc` (-1..1, y up): origin and direction.
     pub fn ray(&self, ndc: Vec2, aspect: f32) -> (Vec3, Vec3) {
         let inv = self.view_projection(aspect).inverse();
@@ -166,6 +180,26 @@ mod tests {
             let ndc = cam.project(target, 16.0 / 9.0).truncate();
             let ray = cam.ray(ndc, 16.0 / 9.0);
             assert_eq!(pick(&points, ray, 0.2e-6), Some(17), "flat {flat}");
+        }
+    }
+
+    #[test]
+    fn zooming_at_the_cursor_keeps_the_point_under_it() {
+        for flat in [true, false] {
+            let mut c = OrbitCamera::fit(Vec3::ZERO, Vec3::new(4.0, 2.0, 1.0), flat, 1.6);
+            let ndc = Vec2::new(0.6, -0.4);
+            // The point of the target's plane under the cursor.
+            let (right, up) = c.basis();
+            let h = c.half_height();
+            let p = c.target + ndc.x * h * 1.6 * right + ndc.y * h * up;
+            assert!((c.project(p, 1.6).truncate() - ndc).length() < 1e-4);
+            c.zoom_at(2.5, ndc, 1.6);
+            let after = c.project(p, 1.6).truncate();
+            assert!((after - ndc).length() < 1e-4, "flat {flat}: {after:?}");
+            // A plain zoom moves it away from the cursor.
+            let mut d = OrbitCamera::fit(Vec3::ZERO, Vec3::new(4.0, 2.0, 1.0), flat, 1.6);
+            d.zoom(2.5);
+            assert!((d.project(p, 1.6).truncate() - ndc).length() > 0.1);
         }
     }
 

@@ -21,8 +21,10 @@ use std::time::Instant;
 
 /// What the worker is asked to do.
 pub enum Request {
-    /// Advance up to this many steps (fewer at the end of the cut), then report.
-    Steps(u32),
+    /// Advance up to `max` steps (fewer at the end of the cut), stopping after the step that
+    /// takes the batch past `wall_s` seconds, then report: the window is told about the run
+    /// every `wall_s` whatever a step costs, and the solver never waits for a frame.
+    Steps { max: u32, wall_s: f64 },
     /// Colour by another field: rewrite the display buffer from the live state.
     Display(Field),
     /// Send the current state as a frame (not kept on the timeline's schedule).
@@ -376,11 +378,14 @@ fn work(
                 solver.update_display(f.store_index());
                 let _ = tx.send(Report::Displayed(f));
             }
-            Request::Steps(n) => {
+            Request::Steps { max, wall_s } => {
                 let start = Instant::now();
-                let mut stats = Vec::with_capacity(n as usize);
+                let mut stats = Vec::new();
                 let mut finished = false;
-                for _ in 0..n {
+                for _ in 0..max {
+                    if !stats.is_empty() && start.elapsed().as_secs_f64() >= wall_s {
+                        break;
+                    }
                     if solver.time() >= end_time {
                         finished = true;
                         break;
@@ -449,7 +454,10 @@ mod tests {
             "{}",
             ready.backend
         );
-        assert!(w.send(Request::Steps(40)));
+        assert!(w.send(Request::Steps {
+            max: 40,
+            wall_s: 1e9
+        }));
         let mut last = None;
         let steps = loop {
             match w.recv().expect("a report") {
