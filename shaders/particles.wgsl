@@ -1,7 +1,7 @@
 // The workbench viewport: particles drawn as instanced camera-facing quads straight from the
 // display buffer (one vec4 per particle: position in display space, field value), and the
-// tool's triangles. Plane strain draws flat squares of the particle spacing; 3-D draws shaded
-// sphere impostors.
+// tool's triangles. Plane strain draws flat discs (splats) wider than the particle spacing, so
+// that a workpiece reads as a solid however it is sheared; 3-D draws shaded sphere impostors.
 
 struct View {
     view_proj: mat4x4<f32>,
@@ -68,12 +68,12 @@ fn colour_map(t: f32) -> vec3<f32> {
 @fragment
 fn particle_fs(i: ParticleOut) -> @location(0) vec4<f32> {
     let base = colour_map(i.t);
-    if (V.up.w < 0.5) {
-        return vec4<f32>(base, 1.0);
-    }
     let r2 = dot(i.corner, i.corner);
     if (r2 > 1.0) {
         discard;
+    }
+    if (V.up.w < 0.5) {
+        return vec4<f32>(base, 1.0);
     }
     // Sphere impostor lit from the upper left of the view.
     let n = vec3<f32>(i.corner, sqrt(1.0 - r2));

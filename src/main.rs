@@ -16,6 +16,8 @@ struct Cli {
     command: Option<Command>,
 }
 
+// Parsed once per process: the size of the largest variant (the diagnosis's flags) costs nothing.
+#[allow(clippy::large_enum_variant)]
 #[derive(Subcommand)]
 enum Command {
     /// Run a scenario headless (a file, or a built-in name: silk-orthogonal, silicon-scratch, grain-scratch, ...-as-printed).

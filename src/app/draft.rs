@@ -695,10 +695,7 @@ pub fn for_person(field: &str, value: &str, allowed: &str) -> String {
         ("workpiece.size[0]", ""),
         ("workpiece.spacing", "the particle spacing"),
     ] {
-        allowed = allowed.replace(
-            &format!(" {key}"),
-            &format!(" {label}").trim_end().to_string(),
-        );
+        allowed = allowed.replace(&format!(" {key}"), format!(" {label}").trim_end());
         allowed = allowed.replace(key, label);
     }
     // Lengths: "NUMBER m" as a length a person reads.

@@ -92,9 +92,9 @@ fn prepare_draw(
         view_proj: cam.view_projection(aspect),
         right,
         up,
-        // Plane strain: squares slightly over the spacing, so no hairline gaps show between
-        // neighbours; 3-D: spheres of the spacing.
-        half_size: if info.dim == 3 { 0.5 } else { 0.55 } * info.spacing as f32,
+        // Plane strain: discs of radius 0.8 spacings cover the lattice (its widest gap is at
+        // 0.71) and the shear of a chip without black gaps; 3-D: spheres of the spacing.
+        half_size: if info.dim == 3 { 0.5 } else { 0.8 } * info.spacing as f32,
         spheres: info.dim == 3,
         range: (view.range.0 as f32, view.range.1 as f32),
         tool: tools.iter().next().map(|(t, tr)| {

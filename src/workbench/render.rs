@@ -14,7 +14,7 @@ pub struct DrawInput<'a> {
     pub up: Vec3,
     /// Half the drawn size of a particle (m).
     pub half_size: f32,
-    /// Spheres (3-D) or flat squares (plane strain).
+    /// Spheres (3-D) or flat discs (plane strain).
     pub spheres: bool,
     /// Colour range of the field (SI).
     pub range: (f32, f32),
