@@ -39,6 +39,15 @@ pub fn sig3(v: f64) -> String {
     format!("{rounded:.decimals$}")
 }
 
+/// An axis tick: [`sig3`] without trailing zeros (`0.001`, `2.5`, `150`).
+pub fn tick(v: f64) -> String {
+    let s = sig3(v);
+    if s.contains('e') || !s.contains('.') {
+        return s;
+    }
+    s.trim_end_matches('0').trim_end_matches('.').to_string()
+}
+
 /// A length in metres with the unit a person would use for it: nm below 1 µm, µm below 1 mm,
 /// mm above (three significant digits).
 pub fn length(m: f64) -> String {
@@ -83,6 +92,10 @@ mod tests {
         assert_eq!(sig3(12_345_678.0), "1.23e7");
         assert_eq!(sig3(0.000_123_4), "1.23e-4");
         assert_eq!(sig3(0.0), "0");
+        assert_eq!(tick(0.001), "0.001");
+        assert_eq!(tick(2.5), "2.5");
+        assert_eq!(tick(150.0), "150");
+        assert_eq!(tick(0.0), "0");
         assert_eq!(length(4e-7), "400 nm");
         assert_eq!(length(9.6e-6), "9.60 µm");
         assert_eq!(length(0.000_019_999_999_999_999_998), "20.0 µm");

@@ -30,11 +30,14 @@ pub struct Draft {
     pub invalid: Option<(String, String)>,
     /// The draft differs from the running scenario.
     pub dirty: bool,
+    /// The running scenario, to mark the fields edited since.
+    running: Scenario,
 }
 
 impl Draft {
     pub fn new(scenario: Scenario) -> Self {
         let mut d = Draft {
+            running: scenario.clone(),
             scenario,
             texts: HashMap::new(),
             parse_errors: HashMap::new(),
@@ -104,6 +107,19 @@ impl Draft {
         } else {
             String::new()
         }
+    }
+
+    /// The field's value differs from the running cut's (or its text does not parse).
+    pub fn edited(&self, spec: &NumberSpec) -> bool {
+        let (a, b) = ((spec.get)(&self.scenario), (spec.get)(&self.running));
+        self.parse_errors.contains_key(spec.key) || !(a == b || (a.is_nan() && b.is_nan()))
+    }
+
+    /// Switch the thermal model (temperatures, friction and plastic heat).
+    pub fn set_thermal(&mut self, on: bool) {
+        self.scenario.thermal.enabled = on;
+        self.dirty = true;
+        self.revalidate();
     }
 
     pub fn set_law(&mut self, law: Law) {
@@ -367,6 +383,18 @@ pub const JOHNSON_COOK: &[NumberSpec] = &[
         |s, v| jc(s).reference_strain_rate = v
     ),
     spec!(
+        "material.jc.reference_temperature",
+        "reference temperature",
+        "K",
+        1.0,
+        |s| s
+            .material
+            .jc
+            .as_ref()
+            .map_or(NAN, |j| j.reference_temperature),
+        |s, v| jc(s).reference_temperature = v
+    ),
+    spec!(
         "material.jc.melting_temperature",
         "melting temperature",
         "K",
@@ -616,6 +644,13 @@ mod tests {
         assert!((d.scenario.kinematics.depth_of_cut - 1.5e-6).abs() < 1e-15);
         assert!(d.valid() && d.dirty);
         assert_eq!(d.text(&CUT[0]), "1.5");
+        // The edited field is marked, the others not.
+        assert!(d.edited(&CUT[0]));
+        assert!(!d.edited(&CUT[1]));
+        // The thermal switch reaches the draft.
+        let on = d.scenario.thermal.enabled;
+        d.set_thermal(!on);
+        assert_eq!(d.scenario.thermal.enabled, !on);
     }
 
     #[test]

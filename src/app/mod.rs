@@ -76,6 +76,7 @@ pub fn add_workbench(app: &mut App, options: Options) {
             display_version: 0,
             engine: options.engine,
             full_resolution: None,
+            discard_asked: None,
         })
         .insert_resource(Playback::new(options.substeps, options.autoplay))
         .insert_resource(History {
@@ -95,6 +96,8 @@ pub fn add_workbench(app: &mut App, options: Options) {
             histogram: Vec::new(),
             redisplay: false,
             probe_mode: false,
+            log_histogram: false,
+            camera_auto: true,
         })
         .insert_resource(draft::Draft::new(loaded.scenario.clone()))
         .insert_resource(options)
@@ -153,7 +156,16 @@ fn ui_system(mut contexts: EguiContexts, mut w: WorkbenchParams) -> Result {
     actions.extend(shortcuts(&ctx, &mut w));
     if w.options.panel {
         actions.extend(panel::panel_ui(&mut root, &mut w));
-        plots::plots_ui(&mut root, &mut w);
+        if let Some(e) = plots::plots_ui(&mut root, &mut w) {
+            match plots::write_csv(&e) {
+                Ok(p) => w
+                    .session
+                    .notify(format!("Wrote the plot's data to {}.", p.display()), false),
+                Err(e) => w
+                    .session
+                    .notify(format!("cannot write the plot: {e}"), true),
+            }
+        }
     }
     let probes: Vec<(usize, Vec3)> = w
         .probes
@@ -415,7 +427,20 @@ fn act(w: &mut WorkbenchParams, a: Action) {
         Action::Scrub(k) => scrub_to(w, k),
         Action::Live => go_live(w),
         Action::Dialog(p) => w.dialogs.ask(p),
-        Action::Builtin(name) => open_scenario(w, name),
+        Action::Builtin(name) => {
+            // Unapplied edits are not thrown away on one click: the first says so, a second
+            // click on the same built-in opens it.
+            if w.draft.dirty && w.session.discard_asked != Some(name) {
+                w.session.discard_asked = Some(name);
+                w.session.notify(
+                    format!("The panel has edits not applied: click {name} again to discard them and open it, or Apply / Revert first."),
+                    true,
+                );
+            } else {
+                w.session.discard_asked = None;
+                open_scenario(w, name);
+            }
+        }
         Action::PlaceProbe(id) => place_probe(w, id),
         Action::ImportTool(path) => import_tool(w, &path),
         Action::ScrubTime(t) => match w.history.timeline.index_at(t) {
@@ -581,7 +606,16 @@ fn use_tool(w: &mut WorkbenchParams, path: &str) {
             .notify(format!("{path}: {e} (the current tool stays)"), true);
         return;
     }
+    let plane = l.scenario.workpiece.dimension != crate::scenario::Dimension::ThreeD;
     restart(w, l, format!("Imported the tool {path}: the cut restarts."));
+    if plane {
+        // A mesh (a measured grain) is a 3-D body: in plane strain only its section through the
+        // cut's plane touches the workpiece.
+        w.session.notify(
+            format!("Imported {path} into a plane-strain cut: only the mesh's section through the plane cuts. Open a 3-D scenario (grain-scratch) to scratch with the whole grain."),
+            true,
+        );
+    }
 }
 
 fn measure_fps(time: Res<Time>, mut playback: ResMut<Playback>) {

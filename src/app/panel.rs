@@ -13,6 +13,7 @@ use bevy::prelude::*;
 use bevy_egui::egui;
 
 const RED: egui::Color32 = egui::Color32::from_rgb(255, 110, 100);
+const EDITED: egui::Color32 = egui::Color32::from_rgb(240, 190, 90);
 
 /// What the panel asks for; carried out after it is drawn.
 pub enum Action {
@@ -45,9 +46,22 @@ pub enum Action {
     Preview(bool),
 }
 
+/// The fields of the wedge alone (a grain or mesh tool has none of them).
+const WEDGE_ONLY: [&str; 3] = [
+    "tool.rake_angle_deg",
+    "tool.clearance_angle_deg",
+    "tool.edge_radius",
+];
+
 fn number(ui: &mut egui::Ui, d: &mut draft::Draft, spec: &NumberSpec) {
     ui.horizontal(|ui| {
-        ui.add_sized([150.0, 18.0], egui::Label::new(spec.label).truncate());
+        // An edited field (its value differs from the running cut's) is marked.
+        let label = if d.edited(spec) {
+            egui::RichText::new(format!("● {}", spec.label)).color(EDITED)
+        } else {
+            egui::RichText::new(spec.label)
+        };
+        ui.add_sized([150.0, 18.0], egui::Label::new(label).truncate());
         let mut text = d.text(spec);
         let bad = d.error_for(spec.key).is_some();
         let edit = egui::TextEdit::singleline(&mut text)
@@ -324,8 +338,23 @@ fn settings_section(ui: &mut egui::Ui, w: &mut WorkbenchParams, actions: &mut Ve
     egui::CollapsingHeader::new("Cut")
         .default_open(true)
         .show(ui, |ui| {
+            let wedge = d
+                .scenario
+                .tool
+                .as_ref()
+                .is_some_and(|t| t.kind == crate::scenario::ToolKind::Wedge);
             for spec in draft::CUT {
-                number(ui, d, spec);
+                if wedge || !WEDGE_ONLY.contains(&spec.key) {
+                    number(ui, d, spec);
+                }
+            }
+            let mut thermal = d.scenario.thermal.enabled;
+            ui.checkbox(
+                &mut thermal,
+                "heat (thermal model: friction and plastic work)",
+            );
+            if thermal != d.scenario.thermal.enabled {
+                d.set_thermal(thermal);
             }
         });
     if let Some((field, msg)) = &d.invalid {

@@ -144,6 +144,7 @@ fn collect_reports(
                     end_time: ready.end_time,
                     backend: ready.backend.clone(),
                     engine: ready.engine,
+                    start_bounds: super::viewport::bounds(&ready.initial, origin),
                 });
                 let frame = ready.initial;
                 history.time.push(0.0);

@@ -62,6 +62,8 @@ pub struct Session {
     pub engine: EngineChoice,
     /// While a preview runs: the scenario at full resolution, to go back to.
     pub full_resolution: Option<LoadedScenario>,
+    /// A built-in asked for once over unapplied edits (a second click opens it).
+    pub discard_asked: Option<&'static str>,
 }
 
 #[derive(Clone, Debug)]
@@ -73,6 +75,8 @@ pub struct RunInfo {
     pub end_time: f64,
     pub backend: String,
     pub engine: Engine,
+    /// The particles' box at the start (display space), which an automatic view fits.
+    pub start_bounds: (Vec3, Vec3),
 }
 
 impl Session {
@@ -170,6 +174,11 @@ pub struct ViewState {
     pub redisplay: bool,
     /// A click in the viewport places a probe (otherwise clicks only navigate).
     pub probe_mode: bool,
+    /// The histogram's counts on a log scale.
+    pub log_histogram: bool,
+    /// The camera is a fit the user has not moved since (refitted when the viewport's shape
+    /// changes).
+    pub camera_auto: bool,
 }
 
 /// The particle set: drawn from its display buffer on the GPU.

@@ -217,6 +217,10 @@ pub fn viewport_ui(root: &mut egui::Ui, vc: ViewportCtx) -> Option<u32> {
                 })
             };
             if view.image.as_ref().is_none_or(|(_, _, s)| stale(s)) {
+                // A fitted view the user has not moved is fitted again to the new shape.
+                if view.camera_auto {
+                    view.camera = None;
+                }
                 if let Some((old, _, _)) = view.image.take() {
                     vc.textures.remove_image(&old);
                     vc.images.remove(&old);
@@ -239,15 +243,19 @@ pub fn viewport_ui(root: &mut egui::Ui, vc: ViewportCtx) -> Option<u32> {
                 return;
             };
             if view.camera.is_none() {
-                if let Some(f) = vc.history.shown() {
-                    view.camera = Some(fit_camera(f, info, aspect));
-                }
+                // Fitted to the workpiece as it was at the start, whenever the fit happens.
+                let (lo, hi) = info.start_bounds;
+                view.camera = Some(fit_box(lo, hi, info, aspect));
+                view.camera_auto = true;
             }
             let response =
                 ui.add(egui::Image::new((tex, avail)).sense(egui::Sense::click_and_drag()));
             let rect = response.rect;
             if let Some(cam) = view.camera.as_mut() {
                 let d = response.drag_delta() * ppp;
+                if response.dragged() && d != egui::Vec2::ZERO {
+                    view.camera_auto = false;
+                }
                 if response.dragged_by(egui::PointerButton::Primary) {
                     if cam.flat {
                         cam.pan(d.x, d.y, size[1] as f32);
@@ -262,6 +270,7 @@ pub fn viewport_ui(root: &mut egui::Ui, vc: ViewportCtx) -> Option<u32> {
                 if response.hovered() {
                     let scroll = ui.input(|i| i.smooth_scroll_delta.y);
                     if scroll != 0.0 {
+                        view.camera_auto = false;
                         // Toward the cursor.
                         let ndc = response.hover_pos().map_or(Vec2::ZERO, |pos| {
                             Vec2::new(
@@ -338,8 +347,9 @@ pub fn viewport_ui(root: &mut egui::Ui, vc: ViewportCtx) -> Option<u32> {
     picked
 }
 
-fn fit_camera(f: &crate::io::Frame, info: &RunInfo, aspect: f32) -> OrbitCamera {
-    let o = info.origin;
+/// The box (display space) of a frame's particles.
+pub fn bounds(f: &crate::io::Frame, origin: glam::DVec3) -> (Vec3, Vec3) {
+    let o = origin;
     let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
     for x in &f.positions {
         let p = Vec3::new(
@@ -354,6 +364,15 @@ fn fit_camera(f: &crate::io::Frame, info: &RunInfo, aspect: f32) -> OrbitCamera 
         lo = Vec3::ZERO;
         hi = Vec3::ONE * 1e-6;
     }
+    (lo, hi)
+}
+
+fn fit_camera(f: &crate::io::Frame, info: &RunInfo, aspect: f32) -> OrbitCamera {
+    let (lo, hi) = bounds(f, info.origin);
+    fit_box(lo, hi, info, aspect)
+}
+
+fn fit_box(lo: Vec3, mut hi: Vec3, info: &RunInfo, aspect: f32) -> OrbitCamera {
     // Room for the chip above the surface and the colour bar at the right.
     let pad = 0.12 * (hi - lo).max_element();
     hi.y += 0.25 * (hi.y - lo.y);
