@@ -7,7 +7,7 @@ struct View {
     view_proj: mat4x4<f32>,
     right: vec4<f32>,  // camera right (display space), w: half size of a particle (m)
     up: vec4<f32>,     // camera up, w: 0 flat squares, 1 spheres
-    range: vec4<f32>,  // colour range lo, hi (SI), 0, 0
+    range: vec4<f32>,  // colour range lo, hi (SI), colour map index, 0
     tool: vec4<f32>,   // tool offset (display space), w: 1 when a tool is drawn
 }
 
@@ -50,19 +50,30 @@ fn srgb_to_linear(c: vec3<f32>) -> vec3<f32> {
     return select(hi, lo, c <= vec3<f32>(0.04045));
 }
 
-// The colour map of src/workbench/fields.rs (sRGB stops, blue to red).
+// The colour maps of src/workbench/fields.rs (COLOUR_MAPS: five sRGB stops each).
 fn colour_map(t: f32) -> vec3<f32> {
-    var stops = array<vec3<f32>, 5>(
+    var stops = array<vec3<f32>, 15>(
         vec3<f32>(0.19, 0.07, 0.23),
         vec3<f32>(0.12, 0.57, 0.85),
         vec3<f32>(0.28, 0.82, 0.42),
         vec3<f32>(0.96, 0.78, 0.15),
         vec3<f32>(0.80, 0.10, 0.07),
+        vec3<f32>(0.267, 0.005, 0.329),
+        vec3<f32>(0.231, 0.322, 0.545),
+        vec3<f32>(0.129, 0.569, 0.549),
+        vec3<f32>(0.369, 0.788, 0.384),
+        vec3<f32>(0.992, 0.906, 0.145),
+        vec3<f32>(0.10, 0.10, 0.10),
+        vec3<f32>(0.31, 0.31, 0.31),
+        vec3<f32>(0.52, 0.52, 0.52),
+        vec3<f32>(0.73, 0.73, 0.73),
+        vec3<f32>(0.95, 0.95, 0.95),
     );
+    let m = 5u * min(u32(V.range.z), 2u);
     let x = clamp(t, 0.0, 1.0) * 4.0;
     let k = min(u32(floor(x)), 3u);
     let f = x - f32(k);
-    return srgb_to_linear(mix(stops[k], stops[k + 1u], f));
+    return srgb_to_linear(mix(stops[m + k], stops[m + k + 1u], f));
 }
 
 @fragment

@@ -51,15 +51,24 @@ pub fn tick(v: f64) -> String {
 /// A length in metres with the unit a person would use for it: nm below 1 µm, µm below 1 mm,
 /// mm above (three significant digits).
 pub fn length(m: f64) -> String {
+    length_with(m, sig3)
+}
+
+/// A round length (a scale bar's) without trailing zeros: `5 µm`, `200 nm`.
+pub fn round_length(m: f64) -> String {
+    length_with(m, tick)
+}
+
+fn length_with(m: f64, digits: fn(f64) -> String) -> String {
     let a = m.abs();
     if a == 0.0 {
         "0 m".into()
     } else if a < 1e-6 {
-        format!("{} nm", sig3(m * 1e9))
+        format!("{} nm", digits(m * 1e9))
     } else if a < 1e-3 {
-        format!("{} µm", sig3(m * 1e6))
+        format!("{} µm", digits(m * 1e6))
     } else {
-        format!("{} mm", sig3(m * 1e3))
+        format!("{} mm", digits(m * 1e3))
     }
 }
 
@@ -100,6 +109,8 @@ mod tests {
         assert_eq!(length(9.6e-6), "9.60 µm");
         assert_eq!(length(0.000_019_999_999_999_999_998), "20.0 µm");
         assert_eq!(length(2.5e-3), "2.50 mm");
+        assert_eq!(round_length(5e-6), "5 µm");
+        assert_eq!(round_length(2e-7), "200 nm");
         assert_eq!(duration(45.2), "45 s");
         assert_eq!(duration(200.0), "3 min 20 s");
         assert_eq!(duration(3900.0), "1 h 05 min");

@@ -1,6 +1,7 @@
 //! `swarf sweep` end to end: the local back end in every run of the suite, and the Slurm back
 //! end against a real single-node Slurm (`scripts/slurm-local.sh start`, which `.ci/run` does).
 
+mod support;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::time::{Duration, Instant, SystemTime};
@@ -188,23 +189,6 @@ fn a_point_that_cannot_run_is_a_row_with_its_reason_and_the_rest_goes_on() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
-fn slurm_is_up() {
-    let o = Command::new("sinfo")
-        .args(["-h", "-N", "-o", "%T"])
-        .output();
-    let up = o.as_ref().is_ok_and(|o| {
-        let s = String::from_utf8_lossy(&o.stdout);
-        o.status.success() && ["idle", "mix", "alloc"].iter().any(|w| s.contains(w))
-    });
-    assert!(
-        up,
-        "these tests need a running Slurm with an idle node: start the single-node cluster with \
-         `bash scripts/slurm-local.sh start` (installs Debian's slurmctld, slurmd, slurm-client \
-         and munge; .ci/run does this). sinfo said: {:?}",
-        o.map(|o| text(&o))
-    );
-}
-
 fn jobs(dir: &Path) -> Vec<(String, String)> {
     std::fs::read_to_string(dir.join("slurm/jobs"))
         .unwrap_or_default()
@@ -218,7 +202,7 @@ fn jobs(dir: &Path) -> Vec<(String, String)> {
 
 #[test]
 fn slurm_runs_the_same_table_as_local_and_resumes_only_what_is_missing() {
-    slurm_is_up();
+    support::slurm_is_up();
     let local = scratch("ref-local");
     let o = sweep(&local, &[]);
     assert!(o.status.success(), "{}", text(&o));
@@ -248,7 +232,7 @@ fn slurm_runs_the_same_table_as_local_and_resumes_only_what_is_missing() {
 
 #[test]
 fn a_cancelled_slurm_task_is_resubmitted_and_the_sweep_completes() {
-    slurm_is_up();
+    support::slurm_is_up();
     let dir = scratch("cancel");
     // Runs of several seconds, so that one can be cancelled while it runs.
     let child = Command::new(env!("CARGO_BIN_EXE_swarf"))

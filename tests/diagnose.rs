@@ -4,6 +4,7 @@
 //! the diagnosis sees only the set and the base scenario. The diagnoses share one cache of
 //! batches, so the base and finite-difference runs are made once.
 
+mod support;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use swarf::batch::Backend;
@@ -238,7 +239,7 @@ fn planted_cases_and_a_null_at_a_small_size() {
 /// end (a real single-node Slurm, as `swarf diagnose --backend slurm`).
 #[test]
 fn two_cuts_are_ambiguous_and_an_extra_cut_that_decides_is_found() {
-    slurm_is_up();
+    support::slurm_is_up();
     let root = root();
     let conditions = [3.0, 9.0]
         .iter()
@@ -302,21 +303,6 @@ fn two_cuts_are_ambiguous_and_an_extra_cut_that_decides_is_found() {
     assert!(d.runs.iter().any(|b| b.variant == "extra cuts"));
     let md = std::fs::read_to_string(root.join("two-cuts/diagnosis/report.md")).unwrap();
     assert!(md.contains("Extra cuts that would decide"));
-}
-
-fn slurm_is_up() {
-    let o = std::process::Command::new("sinfo")
-        .args(["-h", "-N", "-o", "%T"])
-        .output();
-    let up = o.as_ref().is_ok_and(|o| {
-        let s = String::from_utf8_lossy(&o.stdout);
-        o.status.success() && ["idle", "mix", "alloc"].iter().any(|w| s.contains(w))
-    });
-    assert!(
-        up,
-        "this test runs its diagnosis through a real Slurm with an idle node: start the \
-         single-node cluster with `bash scripts/slurm-local.sh start` (.ci/run does this)"
-    );
 }
 
 /// The answer keys stay apart: no module of the diagnosis (everything in src/diagnose but the

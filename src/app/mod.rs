@@ -98,6 +98,8 @@ pub fn add_workbench(app: &mut App, options: Options) {
             probe_mode: false,
             log_histogram: false,
             camera_auto: true,
+            range_lock: None,
+            colour_map: 0,
         })
         .insert_resource(draft::Draft::new(loaded.scenario.clone()))
         .insert_resource(options)
@@ -409,6 +411,10 @@ fn act(w: &mut WorkbenchParams, a: Action) {
             *w.draft = draft::Draft::new(w.session.loaded.scenario.clone());
         }
         Action::Field(f) => {
+            // A fixed range belongs to its field.
+            if f != w.view.field {
+                w.view.range_lock = None;
+            }
             w.view.field = f;
             // A batch being stepped ends with the new field in the display buffer.
             if let Some(worker) = &w.session.worker {

@@ -209,6 +209,46 @@ fn view_section(ui: &mut egui::Ui, w: &mut WorkbenchParams, actions: &mut Vec<Ac
     if field != w.view.field {
         actions.push(Action::Field(field));
     }
+    let maps = crate::workbench::fields::COLOUR_MAPS;
+    egui::ComboBox::from_label("colour map")
+        .selected_text(maps[w.view.colour_map].0)
+        .show_ui(ui, |ui| {
+            for (k, (name, _)) in maps.iter().enumerate() {
+                ui.selectable_value(&mut w.view.colour_map, k, *name);
+            }
+        });
+    // A fixed colour range, typed in the field's display unit.
+    let field = w.view.field;
+    let k = field.display_scale();
+    let mut locked = w.view.range_lock.is_some();
+    ui.horizontal(|ui| {
+        ui.checkbox(&mut locked, "fixed range");
+        let (lo, hi) = w.view.range_lock.unwrap_or(w.view.range);
+        let (mut a, mut b) = (lo * k, hi * k);
+        let speed = 0.01 * (b - a).abs().max(1e-9);
+        let unit = format!(" {}", field.unit());
+        let mut changed = false;
+        ui.add_enabled_ui(locked, |ui| {
+            changed |= ui
+                .add(
+                    egui::DragValue::new(&mut a)
+                        .speed(speed)
+                        .suffix(unit.clone()),
+                )
+                .changed();
+            ui.label("to");
+            changed |= ui
+                .add(egui::DragValue::new(&mut b).speed(speed).suffix(unit))
+                .changed();
+        });
+        if locked && (w.view.range_lock.is_none() || changed) && b > a {
+            w.view.range_lock = Some((a / k, b / k));
+            actions.push(Action::Field(field));
+        } else if !locked && w.view.range_lock.is_some() {
+            w.view.range_lock = None;
+            actions.push(Action::Field(field));
+        }
+    });
     ui.checkbox(
         &mut w.view.probe_mode,
         "Probe mode: a click places a probe (P)",

@@ -167,9 +167,11 @@ fn collect_reports(
                 stats,
                 wall_s,
                 finished,
+                shown,
             } => {
                 playback.in_flight = playback.in_flight.saturating_sub(1);
                 session.display_version += 1;
+                live_range(&mut view, &playback, shown);
                 let Some(info) = &session.info else { continue };
                 let origin = info.origin;
                 for s in &stats {
@@ -222,7 +224,10 @@ fn collect_reports(
                 }
                 history.latest = Some(*frame);
             }
-            Report::Displayed(_) => session.display_version += 1,
+            Report::Displayed(_, shown) => {
+                session.display_version += 1;
+                live_range(&mut view, &playback, shown);
+            }
             Report::Failed(msg) => {
                 playback.in_flight = 0;
                 playback.playing = false;
@@ -239,21 +244,37 @@ fn collect_reports(
     }
 }
 
+/// The colour bar follows the live display buffer's range (the CPU worker reports it), unless
+/// the user fixed it or the timeline is shown.
+fn live_range(view: &mut ViewState, playback: &Playback, shown: Option<worker::Shown>) {
+    let Some(s) = shown else { return };
+    if view.range_lock.is_some() || playback.scrub.is_some() || s.field != view.field.store_index()
+    {
+        return;
+    }
+    view.range = flat_or(s.range, view.field);
+}
+
+/// A flat field (no stress yet) gets one display unit of range, not a round-off one.
+fn flat_or((lo, hi): (f64, f64), field: crate::workbench::fields::Field) -> (f64, f64) {
+    let unit = 1.0 / field.display_scale();
+    if hi - lo < 1e-9 * unit {
+        let mid = 0.5 * (lo + hi);
+        (mid, mid + unit)
+    } else {
+        (lo, hi)
+    }
+}
+
 /// Colour range and histogram of the view's field in `frame`.
 pub fn set_range(view: &mut ViewState, frame: &crate::io::Frame) {
     let v: Vec<f64> = frame.values[view.field.store_index()]
         .iter()
         .map(|&x| x as f64)
         .collect();
-    let (lo, hi) = range(&v);
-    // A flat field (no stress yet) gets one display unit of range, not a round-off one.
-    let unit = 1.0 / view.field.display_scale();
-    view.range = if hi - lo < 1e-9 * unit {
-        let mid = 0.5 * (lo + hi);
-        (mid, mid + unit)
-    } else {
-        (lo, hi)
-    };
+    view.range = view
+        .range_lock
+        .unwrap_or_else(|| flat_or(range(&v), view.field));
     view.histogram = histogram(&v, view.range, 40);
 }
 

@@ -176,6 +176,10 @@ pub struct ViewState {
     pub probe_mode: bool,
     /// The histogram's counts on a log scale.
     pub log_histogram: bool,
+    /// The colour map (an index into `fields::COLOUR_MAPS`).
+    pub colour_map: usize,
+    /// A colour range the user fixed (SI), kept whatever the frame shown.
+    pub range_lock: Option<(f64, f64)>,
     /// The camera is a fit the user has not moved since (refitted when the viewport's shape
     /// changes).
     pub camera_auto: bool,

@@ -4,7 +4,7 @@
 
 use super::state::*;
 use crate::workbench::camera::{pick, OrbitCamera};
-use crate::workbench::fields::{colour, Field};
+use crate::workbench::fields::{colour_in, Field};
 use crate::workbench::render::{srgb_to_linear, DrawInput, ViewportRenderer};
 use bevy::asset::RenderAssetUsages;
 use bevy::prelude::*;
@@ -45,6 +45,7 @@ pub struct ViewportDraw {
     half_size: f32,
     spheres: bool,
     range: (f32, f32),
+    colour_map: u32,
     tool: Option<(Arc<Vec<Vec3>>, u64, Vec3)>,
     /// The session's display-buffer version.
     version: u64,
@@ -57,6 +58,7 @@ struct Drawn {
     version: u64,
     view_proj: Mat4,
     range: (f32, f32),
+    colour_map: u32,
     tool: Option<(u64, Vec3)>,
     count: u32,
 }
@@ -97,6 +99,7 @@ fn prepare_draw(
         half_size: if info.dim == 3 { 0.5 } else { 0.8 } * info.spacing as f32,
         spheres: info.dim == 3,
         range: (view.range.0 as f32, view.range.1 as f32),
+        colour_map: view.colour_map as u32,
         tool: tools.iter().next().map(|(t, tr)| {
             // A scrubbed frame shows the tool where it was at the frame's time.
             let at = history
@@ -131,6 +134,7 @@ fn draw_viewport(
         version: draw.version,
         view_proj: draw.view_proj,
         range: draw.range,
+        colour_map: draw.colour_map,
         tool: draw.tool.as_ref().map(|t| (t.1, t.2)),
         count: draw.count,
     };
@@ -161,6 +165,7 @@ fn draw_viewport(
             half_size: draw.half_size,
             spheres: draw.spheres,
             range: draw.range,
+            colour_map: draw.colour_map,
             tool_offset: draw.tool.as_ref().map(|t| t.2),
             background: srgb_to_linear(BACKGROUND),
         },
@@ -411,12 +416,12 @@ fn overlay(
             egui::pos2(rect.max.x - 2.0, y0 + 12.0),
         ),
         4.0,
-        egui::Color32::from_rgba_unmultiplied(15, 18, 23, 215),
+        backing(),
     );
     let segments = 32;
     for k in 0..segments {
         let (a, b) = (k as f32 / segments as f32, (k + 1) as f32 / segments as f32);
-        let c = colour(((a + b) / 2.0) as f64);
+        let c = colour_in(view.colour_map, ((a + b) / 2.0) as f64);
         painter.rect_filled(
             egui::Rect::from_min_max(
                 egui::pos2(x0, y0 + b * (y1 - y0)),
@@ -463,18 +468,134 @@ fn overlay(
         ),
         _ => (playback.time, format!("step {} (live)", playback.step)),
     };
+    // The time and run lines on a dark backing, so that they read over the tool.
+    let line1 = format!("t = {} µs   {what}", crate::units::sig3(time * 1e6));
+    let line2 = format!("{} particles   {}", info.particles, info.backend);
+    let small = egui::FontId::proportional(11.0);
+    let w1 = painter
+        .layout_no_wrap(line1.clone(), font.clone(), white)
+        .size()
+        .x;
+    let w2 = painter
+        .layout_no_wrap(line2.clone(), small.clone(), white)
+        .size()
+        .x;
+    painter.rect_filled(
+        egui::Rect::from_min_size(
+            rect.min + egui::vec2(4.0, 4.0),
+            egui::vec2(w1.max(w2) + 16.0, 40.0),
+        ),
+        4.0,
+        backing(),
+    );
     painter.text(
         rect.min + egui::vec2(12.0, 16.0),
         egui::Align2::LEFT_CENTER,
-        format!("t = {} µs   {what}", crate::units::sig3(time * 1e6)),
+        line1,
         font.clone(),
         white,
     );
     painter.text(
         rect.min + egui::vec2(12.0, 34.0),
         egui::Align2::LEFT_CENTER,
-        format!("{} particles   {}", info.particles, info.backend),
-        egui::FontId::proportional(11.0),
+        line2,
+        small.clone(),
         egui::Color32::from_rgb(160, 165, 175),
     );
+    if let Some(cam) = &view.camera {
+        scale_bar(painter, rect, cam, &small);
+        if !cam.flat {
+            axis_triad(painter, rect, cam, &small);
+        }
+    }
+}
+
+fn backing() -> egui::Color32 {
+    egui::Color32::from_rgba_unmultiplied(15, 18, 23, 215)
+}
+
+/// A length in metres near `target` that reads as a scale: 1, 2 or 5 times a power of ten.
+pub fn nice_length(target: f64) -> f64 {
+    if !(target.is_finite() && target > 0.0) {
+        return 0.0;
+    }
+    let decade = 10f64.powf(target.log10().floor());
+    [1.0, 2.0, 5.0, 10.0]
+        .into_iter()
+        .map(|k| k * decade)
+        .rfind(|&l| l <= target)
+        .unwrap_or(decade)
+}
+
+/// A scale bar at the bottom left: a round length at the target's depth (in 3-D the
+/// perspective makes it exact there only).
+fn scale_bar(painter: &egui::Painter, rect: egui::Rect, cam: &OrbitCamera, font: &egui::FontId) {
+    let white = egui::Color32::from_rgb(235, 237, 242);
+    let per_px = cam.metres_per_pixel(rect.height()) as f64;
+    let len = nice_length(140.0 * per_px);
+    if len <= 0.0 {
+        return;
+    }
+    let px = (len / per_px) as f32;
+    let base = egui::pos2(rect.min.x + 16.0, rect.max.y - 16.0);
+    painter.rect_filled(
+        egui::Rect::from_min_max(
+            base + egui::vec2(-8.0, -26.0),
+            base + egui::vec2(px + 8.0, 8.0),
+        ),
+        4.0,
+        backing(),
+    );
+    let stroke = egui::Stroke::new(2.0, white);
+    painter.line_segment([base, base + egui::vec2(px, 0.0)], stroke);
+    for x in [0.0, px] {
+        painter.line_segment(
+            [base + egui::vec2(x, -5.0), base + egui::vec2(x, 0.0)],
+            stroke,
+        );
+    }
+    painter.text(
+        base + egui::vec2(px / 2.0, -14.0),
+        egui::Align2::CENTER_CENTER,
+        crate::units::round_length(len),
+        font.clone(),
+        white,
+    );
+}
+
+/// The x, y, z axes as the 3-D camera sees them, above the scale bar.
+fn axis_triad(painter: &egui::Painter, rect: egui::Rect, cam: &OrbitCamera, font: &egui::FontId) {
+    let (right, up) = cam.basis();
+    let centre = egui::pos2(rect.min.x + 44.0, rect.max.y - 84.0);
+    painter.circle_filled(centre, 34.0, backing());
+    for (axis, name, colour) in [
+        (Vec3::X, "x", egui::Color32::from_rgb(235, 90, 80)),
+        (Vec3::Y, "y", egui::Color32::from_rgb(110, 210, 110)),
+        (Vec3::Z, "z", egui::Color32::from_rgb(100, 150, 255)),
+    ] {
+        let d = egui::vec2(axis.dot(right), -axis.dot(up)) * 24.0;
+        painter.line_segment([centre, centre + d], egui::Stroke::new(2.0, colour));
+        painter.text(
+            centre + d * 1.25,
+            egui::Align2::CENTER_CENTER,
+            name,
+            font.clone(),
+            colour,
+        );
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::nice_length;
+
+    #[test]
+    fn scale_bars_take_round_lengths() {
+        let close = |a: f64, b: f64| (a / b - 1.0).abs() < 1e-12;
+        assert!(close(nice_length(3.7e-6), 2e-6));
+        assert!(close(nice_length(7.0e-6), 5e-6));
+        assert!(close(nice_length(1.2e-5), 1e-5));
+        assert!(close(nice_length(4.0e-7), 2e-7));
+        assert_eq!(nice_length(0.0), 0.0);
+    }
 }

@@ -69,6 +69,11 @@ impl OrbitCamera {
         Mat4::look_at_rh(self.eye(), self.target, up)
     }
 
+    /// Metres per pixel at the target's depth in a viewport `height` pixels high.
+    pub fn metres_per_pixel(&self, height: f32) -> f32 {
+        2.0 * self.half_height() / height.max(1.0)
+    }
+
     /// Half the visible height at the target (m).
     fn half_height(&self) -> f32 {
         self.distance * (0.5 * self.fov_y).tan()

@@ -135,26 +135,60 @@ pub fn range(values: &[f64]) -> (f64, f64) {
     (lo, hi)
 }
 
-/// A perceptually ordered colour map (blue → cyan → green → yellow → red) as sRGB bytes.
+/// The colour maps the viewport offers: five sRGB stops each, interpolated linearly (the same
+/// tables are in `shaders/particles.wgsl`).
+pub const COLOUR_MAPS: [(&str, [[f64; 3]; 5]); 3] = [
+    (
+        "turbo-like (blue to red)",
+        [
+            [0.19, 0.07, 0.23],
+            [0.12, 0.57, 0.85],
+            [0.28, 0.82, 0.42],
+            [0.96, 0.78, 0.15],
+            [0.80, 0.10, 0.07],
+        ],
+    ),
+    (
+        "viridis",
+        [
+            [0.267, 0.005, 0.329],
+            [0.231, 0.322, 0.545],
+            [0.129, 0.569, 0.549],
+            [0.369, 0.788, 0.384],
+            [0.992, 0.906, 0.145],
+        ],
+    ),
+    (
+        "grey",
+        [
+            [0.10, 0.10, 0.10],
+            [0.31, 0.31, 0.31],
+            [0.52, 0.52, 0.52],
+            [0.73, 0.73, 0.73],
+            [0.95, 0.95, 0.95],
+        ],
+    ),
+];
+
+/// The default colour map (blue → cyan → green → yellow → red) as sRGB bytes.
 pub fn colour(t: f64) -> [u8; 3] {
-    const STOPS: [[f64; 3]; 5] = [
-        [0.19, 0.07, 0.23],
-        [0.12, 0.57, 0.85],
-        [0.28, 0.82, 0.42],
-        [0.96, 0.78, 0.15],
-        [0.80, 0.10, 0.07],
-    ];
+    colour_in(0, t)
+}
+
+/// Colour map `map` (an index into [`COLOUR_MAPS`]) at `t` in 0..1, as sRGB bytes.
+pub fn colour_in(map: usize, t: f64) -> [u8; 3] {
+    let stops = &COLOUR_MAPS[map.min(COLOUR_MAPS.len() - 1)].1;
     let t = if t.is_finite() {
         t.clamp(0.0, 1.0)
     } else {
         0.0
     };
-    let x = t * (STOPS.len() - 1) as f64;
-    let k = (x.floor() as usize).min(STOPS.len() - 2);
+    let x = t * (stops.len() - 1) as f64;
+    let k = (x.floor() as usize).min(stops.len() - 2);
     let f = x - k as f64;
     let mut out = [0u8; 3];
     for c in 0..3 {
-        let v = STOPS[k][c] + f * (STOPS[k + 1][c] - STOPS[k][c]);
+        let v = stops[k][c] + f * (stops[k + 1][c] - stops[k][c]);
         out[c] = (v * 255.0).round() as u8;
     }
     out

@@ -18,6 +18,8 @@ pub struct DrawInput<'a> {
     pub spheres: bool,
     /// Colour range of the field (SI).
     pub range: (f32, f32),
+    /// The colour map (an index into `fields::COLOUR_MAPS`).
+    pub colour_map: u32,
     /// The tool's offset in display space, when a tool is drawn.
     pub tool_offset: Option<Vec3>,
     pub background: [f64; 3],
@@ -214,7 +216,7 @@ impl ViewportRenderer {
                 .up
                 .extend(if input.spheres { 1.0 } else { 0.0 })
                 .to_array(),
-            range: [input.range.0, input.range.1, 0.0, 0.0],
+            range: [input.range.0, input.range.1, input.colour_map as f32, 0.0],
             tool: tool
                 .extend(input.tool_offset.is_some() as u32 as f32)
                 .to_array(),
@@ -279,7 +281,6 @@ mod tests {
     use super::*;
     use crate::sim::gpu::GpuContext;
     use crate::workbench::camera::OrbitCamera;
-    use crate::workbench::fields::colour;
 
     /// Render two particles, one at each end of the colour range, and read the image back:
     /// each appears where the camera projects it, in its colour-map colour; a NaN particle
@@ -323,64 +324,68 @@ mod tests {
         let cam = OrbitCamera::fit(Vec3::ZERO, Vec3::new(4e-6, 2e-6, 0.0), true, aspect);
         let (right, up) = cam.basis();
         let mut r = ViewportRenderer::new(device, format);
-        r.draw(
-            device,
-            queue,
-            &view,
-            size,
-            &DrawInput {
-                display: &display,
-                particles: 3,
-                view_proj: cam.view_projection(aspect),
-                right,
-                up,
-                half_size: 0.25e-6,
-                spheres: false,
-                range: (0.0, 10.0),
-                tool_offset: None,
-                background: [0.0; 3],
-            },
-        );
-        let staging = device.create_buffer(&wgpu::BufferDescriptor {
-            label: None,
-            size: (w * h * 4) as u64,
-            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        let mut enc = device.create_command_encoder(&Default::default());
-        enc.copy_texture_to_buffer(
-            tex.as_image_copy(),
-            wgpu::TexelCopyBufferInfo {
-                buffer: &staging,
-                layout: wgpu::TexelCopyBufferLayout {
-                    offset: 0,
-                    bytes_per_row: Some(w * 4),
-                    rows_per_image: None,
+        // Every colour map, as the colour bar draws it.
+        for map in 0..crate::workbench::fields::COLOUR_MAPS.len() {
+            r.draw(
+                device,
+                queue,
+                &view,
+                size,
+                &DrawInput {
+                    display: &display,
+                    particles: 3,
+                    view_proj: cam.view_projection(aspect),
+                    right,
+                    up,
+                    half_size: 0.25e-6,
+                    spheres: false,
+                    range: (0.0, 10.0),
+                    colour_map: map as u32,
+                    tool_offset: None,
+                    background: [0.0; 3],
                 },
-            },
-            size,
-        );
-        queue.submit([enc.finish()]);
-        staging.slice(..).map_async(wgpu::MapMode::Read, |_| {});
-        device.poll(wgpu::PollType::wait_indefinitely()).unwrap();
-        let px = staging.slice(..).get_mapped_range().to_vec();
-        let at = |p: [f32; 4]| {
-            let ndc = cam.project(Vec3::new(p[0], p[1], p[2]), aspect);
-            let x = ((ndc.x + 1.0) * 0.5 * w as f32) as usize;
-            let y = ((1.0 - ndc.y) * 0.5 * h as f32) as usize;
-            let o = 4 * (y * w as usize + x);
-            [px[o], px[o + 1], px[o + 2]]
-        };
-        for (p, t) in [(pts[0], 0.0), (pts[1], 1.0)] {
-            let want = colour(t);
-            let got = at(p);
-            for c in 0..3 {
-                assert!(
-                    (got[c] as i32 - want[c] as i32).abs() <= 3,
-                    "particle at {p:?}: {got:?}, expected {want:?}"
-                );
+            );
+            let staging = device.create_buffer(&wgpu::BufferDescriptor {
+                label: None,
+                size: (w * h * 4) as u64,
+                usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            });
+            let mut enc = device.create_command_encoder(&Default::default());
+            enc.copy_texture_to_buffer(
+                tex.as_image_copy(),
+                wgpu::TexelCopyBufferInfo {
+                    buffer: &staging,
+                    layout: wgpu::TexelCopyBufferLayout {
+                        offset: 0,
+                        bytes_per_row: Some(w * 4),
+                        rows_per_image: None,
+                    },
+                },
+                size,
+            );
+            queue.submit([enc.finish()]);
+            staging.slice(..).map_async(wgpu::MapMode::Read, |_| {});
+            device.poll(wgpu::PollType::wait_indefinitely()).unwrap();
+            let px = staging.slice(..).get_mapped_range().to_vec();
+            let at = |p: [f32; 4]| {
+                let ndc = cam.project(Vec3::new(p[0], p[1], p[2]), aspect);
+                let x = ((ndc.x + 1.0) * 0.5 * w as f32) as usize;
+                let y = ((1.0 - ndc.y) * 0.5 * h as f32) as usize;
+                let o = 4 * (y * w as usize + x);
+                [px[o], px[o + 1], px[o + 2]]
+            };
+            for (p, t) in [(pts[0], 0.0), (pts[1], 1.0)] {
+                let want = crate::workbench::fields::colour_in(map, t);
+                let got = at(p);
+                for c in 0..3 {
+                    assert!(
+                        (got[c] as i32 - want[c] as i32).abs() <= 3,
+                        "map {map}, particle at {p:?}: {got:?}, expected {want:?}"
+                    );
+                }
             }
+            assert_eq!(at(pts[2]), [0, 0, 0], "a failed particle is not drawn");
         }
-        assert_eq!(at(pts[2]), [0, 0, 0], "a failed particle is not drawn");
     }
 }

@@ -58,14 +58,17 @@ pub struct Ready {
 
 pub enum Report {
     Ready(Box<Ready>),
-    /// Steps done since the last report, with the wall time they took.
+    /// Steps done since the last report, with the wall time they took, and the display
+    /// buffer's field and its range (SI; where the back end knows it without a read-back:
+    /// the CPU's), so the colour bar matches what is drawn.
     Stepped {
         stats: Vec<StepStats>,
         wall_s: f64,
         finished: bool,
+        shown: Option<Shown>,
     },
     /// The display buffer holds the requested field now.
-    Displayed(Field),
+    Displayed(Field, Option<Shown>),
     /// A frame kept for the timeline (every `frame_interval` of simulated time).
     Frame(Box<Frame>),
     /// Setup failed or the run went unstable; the worker has stopped.
@@ -140,6 +143,13 @@ impl EngineChoice {
             Self::Gpu => "GPU",
         }
     }
+}
+
+/// The field in the display buffer and the range of its finite values (SI).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Shown {
+    pub field: usize,
+    pub range: (f64, f64),
 }
 
 /// The solver a worker steps, with what drawing needs of it.
@@ -237,9 +247,12 @@ impl Stepper {
 
     /// Write field `field` (the snapshot store's index) of the live state into the display
     /// buffer.
-    fn update_display(&mut self, field: usize) {
+    fn update_display(&mut self, field: usize) -> Option<Shown> {
         match self {
-            Self::Gpu(s) => s.update_display(field as u32),
+            Self::Gpu(s) => {
+                s.update_display(field as u32);
+                None
+            }
             Self::Cpu {
                 solver,
                 display,
@@ -257,6 +270,17 @@ impl Stepper {
                 }));
                 queue.write_buffer(display, 0, bytemuck::cast_slice(scratch));
                 queue.submit([]);
+                let (lo, hi) = scratch
+                    .iter()
+                    .map(|d| d[3] as f64)
+                    .filter(|v| v.is_finite())
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+                        (a.min(v), b.max(v))
+                    });
+                (lo <= hi).then_some(Shown {
+                    field,
+                    range: (lo, hi),
+                })
             }
         }
     }
@@ -375,8 +399,8 @@ fn work(
             }
             Request::Display(f) => {
                 field.store(f.store_index(), Ordering::Relaxed);
-                solver.update_display(f.store_index());
-                let _ = tx.send(Report::Displayed(f));
+                let shown = solver.update_display(f.store_index());
+                let _ = tx.send(Report::Displayed(f, shown));
             }
             Request::Steps { max, wall_s } => {
                 let start = Instant::now();
@@ -399,13 +423,14 @@ fn work(
                     }
                 }
                 finished |= solver.time() >= end_time;
-                solver.update_display(field.load(Ordering::Relaxed));
+                let shown = solver.update_display(field.load(Ordering::Relaxed));
                 let wall_s = start.elapsed().as_secs_f64();
                 if tx
                     .send(Report::Stepped {
                         stats,
                         wall_s,
                         finished,
+                        shown,
                     })
                     .is_err()
                 {
@@ -473,21 +498,25 @@ mod tests {
         assert_eq!(steps, 40);
         let last = last.expect("frames are kept as the run goes");
         // The display buffer holds positions relative to the origin and the chosen field.
-        let (device, queue) = (&ctx.device, &ctx.queue);
-        let size = ready.display.size();
-        let staging = device.create_buffer(&wgpu::BufferDescriptor {
-            label: None,
-            size,
-            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        let mut enc = device.create_command_encoder(&Default::default());
-        enc.copy_buffer_to_buffer(&ready.display, 0, &staging, 0, size);
-        queue.submit([enc.finish()]);
-        staging.slice(..).map_async(wgpu::MapMode::Read, |_| {});
-        device.poll(wgpu::PollType::wait_indefinitely()).unwrap();
-        let data: Vec<[f32; 4]> =
-            bytemuck::cast_slice(&staging.slice(..).get_mapped_range()).to_vec();
+        let read_display = || {
+            let (device, queue) = (&ctx.device, &ctx.queue);
+            let size = ready.display.size();
+            let staging = device.create_buffer(&wgpu::BufferDescriptor {
+                label: None,
+                size,
+                usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            });
+            let mut enc = device.create_command_encoder(&Default::default());
+            enc.copy_buffer_to_buffer(&ready.display, 0, &staging, 0, size);
+            queue.submit([enc.finish()]);
+            staging.slice(..).map_async(wgpu::MapMode::Read, |_| {});
+            device.poll(wgpu::PollType::wait_indefinitely()).unwrap();
+            let data: Vec<[f32; 4]> =
+                bytemuck::cast_slice(&staging.slice(..).get_mapped_range()).to_vec();
+            data
+        };
+        let data = read_display();
         assert_eq!(data.len(), ready.particles);
         assert!(data.iter().all(|d| d[3].is_finite() && d[3] >= 0.0));
         if engine == Engine::Cpu {
@@ -509,6 +538,40 @@ mod tests {
                     now.values[Field::PlasticStrain.store_index()][i]
                 );
             }
+            // Another field chosen while the worker steps reaches the next batch's update
+            // without a Display request.
+            w.set_field(Field::Temperature);
+            assert!(w.send(Request::Steps {
+                max: 3,
+                wall_s: 1e9
+            }));
+            let shown = loop {
+                if let Some(Report::Stepped { shown, .. }) = w.recv() {
+                    break shown.expect("the CPU worker reports the range it drew");
+                }
+            };
+            assert!(w.send(Request::Keep));
+            let now = loop {
+                if let Some(Report::Frame(f)) = w.recv() {
+                    break f;
+                }
+            };
+            let data = read_display();
+            // Temperatures (about 293 K) are told apart from the plastic strains shown before
+            // (0 this early in the cut).
+            let temperature = &now.values[Field::Temperature.store_index()];
+            assert!(temperature.iter().all(|&v| v > 100.0));
+            for (i, d) in data.iter().enumerate() {
+                assert_eq!(d[3], temperature[i], "particle {i}");
+            }
+            // The reported range is the drawn field's.
+            assert_eq!(shown.field, Field::Temperature.store_index());
+            let lo = temperature.iter().copied().fold(f32::INFINITY, f32::min) as f64;
+            let hi = temperature
+                .iter()
+                .copied()
+                .fold(f32::NEG_INFINITY, f32::max) as f64;
+            assert_eq!(shown.range, (lo, hi));
         } else {
             let first = ready.initial.positions[0];
             let rel = [
