@@ -249,6 +249,19 @@ fn view_section(ui: &mut egui::Ui, w: &mut WorkbenchParams, actions: &mut Vec<Ac
             actions.push(Action::Field(field));
         }
     });
+    if w.session.info.as_ref().is_some_and(|i| i.dim == 3) {
+        ui.horizontal(|ui| {
+            ui.label("view:");
+            for name in ["front", "side", "top", "iso"] {
+                if ui.small_button(name).clicked() {
+                    if let Some(c) = w.view.camera.as_mut() {
+                        c.preset(name);
+                        w.view.camera_auto = false;
+                    }
+                }
+            }
+        });
+    }
     ui.checkbox(
         &mut w.view.probe_mode,
         "Probe mode: a click places a probe (P)",

@@ -117,6 +117,22 @@ impl OrbitCamera {
         }
     }
 
+    /// Look from a named direction (3-D; the flat view keeps looking down -z): "front" from +z
+    /// (the cut's plane), "side" from +x, "top" from +y, "iso" the fitted view's angle.
+    pub fn preset(&mut self, name: &str) {
+        if self.flat {
+            return;
+        }
+        let (yaw, pitch) = match name {
+            "front" => (0.0, 0.0),
+            "side" => (std::f32::consts::FRAC_PI_2, 0.0),
+            "top" => (0.0, 1.5),
+            _ => (-0.6, 0.45),
+        };
+        self.yaw = yaw;
+        self.pitch = pitch;
+    }
+
     /// Zoom by `factor` toward the point under the cursor at `ndc` (-1..1, y up) in the
     /// target's plane: that point stays under the cursor.
     pub fn zoom_at(&mut self, factor: f32, ndc: Vec2, aspect: f32) {
@@ -206,6 +222,22 @@ mod tests {
             d.zoom(2.5);
             assert!((d.project(p, 1.6).truncate() - ndc).length() > 0.1);
         }
+    }
+
+    #[test]
+    fn presets_look_along_the_axes() {
+        let mut c = OrbitCamera::fit(Vec3::ZERO, Vec3::ONE, false, 1.0);
+        for (name, back) in [("front", Vec3::Z), ("side", Vec3::X)] {
+            c.preset(name);
+            let eye = (c.eye() - c.target).normalize();
+            assert!((eye - back).length() < 1e-5, "{name}: {eye:?}");
+        }
+        c.preset("top");
+        assert!((c.eye() - c.target).normalize().y > 0.99);
+        let mut flat = OrbitCamera::fit(Vec3::ZERO, Vec3::ONE, true, 1.0);
+        let before = flat;
+        flat.preset("side");
+        assert_eq!(flat, before, "the plane-strain view does not turn");
     }
 
     #[test]
