@@ -21,7 +21,7 @@ use crate::scenario::LoadedScenario;
 use crate::workbench::fields::Field;
 use crate::workbench::probes::Probe;
 use crate::workbench::timeline::Timeline;
-use crate::workbench::worker::Engine;
+use crate::workbench::worker::{Engine, EngineChoice};
 use bevy::ecs::system::SystemParam;
 use bevy::prelude::*;
 use bevy::render::renderer::RenderQueue;
@@ -338,16 +338,23 @@ fn go_live(w: &mut WorkbenchParams) {
     }
 }
 
-fn restart(w: &mut WorkbenchParams, loaded: LoadedScenario, why: String) {
-    // A cut this machine cannot hold is refused before anything is allocated.
-    let backend = match w.session.info.as_ref().map(|i| i.engine) {
+/// Restart the cut with `loaded`; false when it was refused (the current cut keeps running).
+fn restart(w: &mut WorkbenchParams, loaded: LoadedScenario, why: String) -> bool {
+    // A cut this machine cannot hold is refused before anything is allocated, for the back end
+    // the restart will step (auto keeps the one the adapter gave).
+    let engine = match w.session.engine {
+        EngineChoice::Cpu => Some(Engine::Cpu),
+        EngineChoice::Gpu => Some(Engine::Gpu),
+        EngineChoice::Auto => w.session.info.as_ref().map(|i| i.engine),
+    };
+    let backend = match engine {
         Some(Engine::Cpu) => crate::run::Backend::Cpu,
         _ => crate::run::Backend::Gpu,
     };
     if let Err(e) = crate::run::check_memory(&loaded, backend) {
         w.session
             .notify(format!("{e} (the current cut keeps running)"), true);
-        return;
+        return false;
     }
     w.session.loaded = loaded;
     w.session.restart = true;
@@ -356,6 +363,7 @@ fn restart(w: &mut WorkbenchParams, loaded: LoadedScenario, why: String) {
     w.view.camera = None;
     *w.draft = draft::Draft::new(w.session.loaded.scenario.clone());
     w.session.notify(why, false);
+    true
 }
 
 fn act(w: &mut WorkbenchParams, a: Action) {
@@ -390,7 +398,8 @@ fn act(w: &mut WorkbenchParams, a: Action) {
                 match preview_of(&full) {
                     Ok(p) => {
                         let h = full.scenario.workpiece.spacing;
-                        restart(
+                        // Only a preview that started has a full resolution to go back to.
+                        if restart(
                             w,
                             p,
                             format!(
@@ -398,8 +407,9 @@ fn act(w: &mut WorkbenchParams, a: Action) {
                                 crate::units::length(2.0 * h),
                                 crate::units::length(h)
                             ),
-                        );
-                        w.session.full_resolution = Some(full);
+                        ) {
+                            w.session.full_resolution = Some(full);
+                        }
                     }
                     Err(e) => w.session.notify(e, true),
                 }

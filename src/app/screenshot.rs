@@ -96,6 +96,15 @@ impl Headless {
         self.apps.main.world()
     }
 
+    /// The cut's end time (s), once the solver has started (0 before).
+    fn end_time(&self) -> f64 {
+        self.world()
+            .resource::<Session>()
+            .info
+            .as_ref()
+            .map_or(0.0, |i| i.end_time)
+    }
+
     /// Update until `done` holds; fails on a halted simulation or after `limit`.
     fn until(
         &mut self,
@@ -111,12 +120,7 @@ impl Headless {
             if said.elapsed() > Duration::from_secs(10) {
                 said = Instant::now();
                 let pb = self.world().resource::<Playback>();
-                let end = self
-                    .world()
-                    .resource::<Session>()
-                    .info
-                    .as_ref()
-                    .map_or(0.0, |i| i.end_time);
+                let end = self.end_time();
                 eprintln!(
                     "screenshot: waiting for {what}: step {}, t = {} of {} µs, {:.0} s so far",
                     pb.step,
@@ -170,12 +174,7 @@ pub fn render_png(
     let steps = match moment {
         Moment::Steps(n) => n,
         Moment::Fraction(f) => {
-            let end = h
-                .world()
-                .resource::<Session>()
-                .info
-                .as_ref()
-                .map_or(0.0, |i| i.end_time);
+            let end = h.end_time();
             let t = f.clamp(0.0, 1.0) * end;
             h.apps.main.world_mut().resource_mut::<Playback>().playing = t > 0.0;
             h.until(
