@@ -1,7 +1,8 @@
-// The workbench viewport: particles drawn as instanced camera-facing quads straight from the
-// display buffer (one vec4 per particle: position in display space, field value), and the
-// tool's triangles. Plane strain draws flat discs (splats) wider than the particle spacing, so
-// that a workpiece reads as a solid however it is sheared; 3-D draws shaded sphere impostors.
+// The workbench viewport: particles drawn as instanced camera-facing triangles or quads (round
+// their disc) straight from the display buffer (one vec4 per particle: position in display space,
+// field value), and the tool's triangles. Plane strain draws flat discs (splats) wider than
+// the particle spacing, so that a workpiece reads as a solid however it is sheared; 3-D draws
+// shaded sphere impostors.
 
 struct View {
     view_proj: mat4x4<f32>,
@@ -17,7 +18,8 @@ struct View {
 struct ParticleOut {
     @builtin(position) clip: vec4<f32>,
     @location(0) corner: vec2<f32>,
-    @location(1) t: f32,
+    // The particle's colour (linear), found once per vertex rather than per pixel.
+    @location(1) @interpolate(flat) colour: vec3<f32>,
 }
 
 fn is_nan(x: f32) -> bool {
@@ -25,13 +27,27 @@ fn is_nan(x: f32) -> bool {
 }
 
 @vertex
-fn particle_vs(@builtin(vertex_index) vi: u32, @builtin(instance_index) ii: u32) -> ParticleOut {
-    var corners = array<vec2<f32>, 6>(
-        vec2<f32>(-1.0, -1.0), vec2<f32>(1.0, -1.0), vec2<f32>(1.0, 1.0),
-        vec2<f32>(-1.0, -1.0), vec2<f32>(1.0, 1.0), vec2<f32>(-1.0, 1.0),
-    );
+fn particle_vs(@builtin(vertex_index) v: u32) -> ParticleOut {
+    // One plain (not instanced) draw of 3 or 6 vertices per particle: a software rasteriser
+    // shades vertices in full SIMD batches only across a draw, not within an instance of 3.
+    let per = select(6u, 3u, V.up.w > 0.5);
+    let ii = v / per;
+    let vi = v % per;
+    // Spheres (3-D, a few pixels wide): one triangle round the unit circle, since a software
+    // rasteriser's cost is per triangle there. Discs (plane strain, wide and overlapping): a
+    // quad of two, which covers fewer pixels than the triangle (4 against 5.2 radius²).
     let p = particles[ii];
-    let c = corners[vi];
+    // Corners by arithmetic, not from a local array (a software rasteriser indexes a local
+    // array lane by lane). Triangle: at 90°, 210° and 330° on the circle of radius 2.
+    var c: vec2<f32>;
+    if (V.up.w > 0.5) {
+        c = vec2<f32>(select(select(1.7320508, -1.7320508, vi == 1u), 0.0, vi == 0u),
+                      select(-1.0, 2.0, vi == 0u));
+    } else {
+        // Quad: corners 0 1 2, 0 2 3 of (-1,-1) (1,-1) (1,1) (-1,1).
+        let q = select(select(vi - 2u, 0u, vi == 3u), vi, vi < 3u);
+        c = vec2<f32>(select(-1.0, 1.0, q == 1u || q == 2u), select(-1.0, 1.0, q >= 2u));
+    }
     let w = p.xyz + (V.right.xyz * c.x + V.up.xyz * c.y) * V.right.w;
     var o: ParticleOut;
     o.clip = V.view_proj * vec4<f32>(w, 1.0);
@@ -40,7 +56,7 @@ fn particle_vs(@builtin(vertex_index) vi: u32, @builtin(instance_index) ii: u32)
         o.clip = vec4<f32>(0.0, 0.0, 2.0, 1.0);
     }
     o.corner = c;
-    o.t = clamp((p.w - V.range.x) / max(V.range.y - V.range.x, 1e-30), 0.0, 1.0);
+    o.colour = colour_map(clamp((p.w - V.range.x) / max(V.range.y - V.range.x, 1e-30), 0.0, 1.0));
     return o;
 }
 
@@ -50,35 +66,40 @@ fn srgb_to_linear(c: vec3<f32>) -> vec3<f32> {
     return select(hi, lo, c <= vec3<f32>(0.04045));
 }
 
-// The colour maps of src/workbench/fields.rs (COLOUR_MAPS: five sRGB stops each).
-fn colour_map(t: f32) -> vec3<f32> {
-    var stops = array<vec3<f32>, 15>(
-        vec3<f32>(0.19, 0.07, 0.23),
-        vec3<f32>(0.12, 0.57, 0.85),
-        vec3<f32>(0.28, 0.82, 0.42),
-        vec3<f32>(0.96, 0.78, 0.15),
+// The colour maps of src/workbench/fields.rs (COLOUR_MAPS: five sRGB stops each), chosen by
+// selects rather than from a local array (indexed lane by lane by a software rasteriser).
+fn stop(m: u32, k: u32) -> vec3<f32> {
+    if (m == 1u) {
+        return select(select(select(select(
+            vec3<f32>(0.992, 0.906, 0.145),
+            vec3<f32>(0.369, 0.788, 0.384), k == 3u),
+            vec3<f32>(0.129, 0.569, 0.549), k == 2u),
+            vec3<f32>(0.231, 0.322, 0.545), k == 1u),
+            vec3<f32>(0.267, 0.005, 0.329), k == 0u);
+    }
+    if (m == 2u) {
+        return vec3<f32>(select(select(select(select(0.95, 0.73, k == 3u), 0.52, k == 2u),
+                                       0.31, k == 1u), 0.10, k == 0u));
+    }
+    return select(select(select(select(
         vec3<f32>(0.80, 0.10, 0.07),
-        vec3<f32>(0.267, 0.005, 0.329),
-        vec3<f32>(0.231, 0.322, 0.545),
-        vec3<f32>(0.129, 0.569, 0.549),
-        vec3<f32>(0.369, 0.788, 0.384),
-        vec3<f32>(0.992, 0.906, 0.145),
-        vec3<f32>(0.10, 0.10, 0.10),
-        vec3<f32>(0.31, 0.31, 0.31),
-        vec3<f32>(0.52, 0.52, 0.52),
-        vec3<f32>(0.73, 0.73, 0.73),
-        vec3<f32>(0.95, 0.95, 0.95),
-    );
-    let m = 5u * min(u32(V.range.z), 2u);
+        vec3<f32>(0.96, 0.78, 0.15), k == 3u),
+        vec3<f32>(0.28, 0.82, 0.42), k == 2u),
+        vec3<f32>(0.12, 0.57, 0.85), k == 1u),
+        vec3<f32>(0.19, 0.07, 0.23), k == 0u);
+}
+
+fn colour_map(t: f32) -> vec3<f32> {
+    let m = min(u32(V.range.z), 2u);
     let x = clamp(t, 0.0, 1.0) * 4.0;
     let k = min(u32(floor(x)), 3u);
     let f = x - f32(k);
-    return srgb_to_linear(mix(stops[m + k], stops[m + k + 1u], f));
+    return srgb_to_linear(mix(stop(m, k), stop(m, k + 1u), f));
 }
 
 @fragment
 fn particle_fs(i: ParticleOut) -> @location(0) vec4<f32> {
-    let base = colour_map(i.t);
+    let base = i.colour;
     let r2 = dot(i.corner, i.corner);
     if (r2 > 1.0) {
         discard;

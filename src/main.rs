@@ -136,6 +136,10 @@ enum Command {
         /// The solver's back end: auto (the CPU on a software adapter), cpu or gpu.
         #[arg(long, default_value = "auto")]
         backend: String,
+        /// Show this plot in a window of its own (repeatable; with --panel): forces,
+        /// probe-von-mises, probe-plastic-strain, histogram.
+        #[arg(long = "plot-window", value_name = "PLOT")]
+        plot_windows: Vec<String>,
     },
     /// Open the interactive workbench (the default when no subcommand is given).
     Workbench {
@@ -572,6 +576,7 @@ fn main() -> ExitCode {
             recording_set,
             diagnosis,
             backend,
+            plot_windows,
         }) => match screenshot(
             &spec,
             (steps, at),
@@ -580,7 +585,7 @@ fn main() -> ExitCode {
             &field,
             &set,
             (panel, scrub, probes, import_tool),
-            (recording_set, diagnosis, &backend),
+            (recording_set, diagnosis, &backend, &plot_windows),
         ) {
             Ok(()) => {
                 println!("wrote {}", out.display());
@@ -729,7 +734,12 @@ fn screenshot(
     field: &str,
     set: &[String],
     (panel, scrub, probes, import_tool): (bool, Option<f64>, Vec<u32>, Option<PathBuf>),
-    (recording_set, diagnosis, backend): (Option<PathBuf>, Option<PathBuf>, &str),
+    (recording_set, diagnosis, backend, plot_windows): (
+        Option<PathBuf>,
+        Option<PathBuf>,
+        &str,
+        &[String],
+    ),
 ) -> Result<(), String> {
     use swarf::app::Action;
     let field =
@@ -762,6 +772,11 @@ fn screenshot(
     }
     if let Some(p) = import_tool {
         actions.push(Action::ImportTool(p));
+    }
+    for name in plot_windows {
+        let kind =
+            swarf::app::plots::PlotKind::parse(name).map_err(|e| format!("--plot-window: {e}"))?;
+        actions.push(Action::PlotWindow(kind, true));
     }
     // Read here first, so that a bad file is an error of the command, not a notice in the
     // picture.
@@ -857,7 +872,7 @@ fn screenshot(
     _: &str,
     _: &[String],
     _: (bool, Option<f64>, Vec<u32>, Option<PathBuf>),
-    _: (Option<PathBuf>, Option<PathBuf>, &str),
+    _: (Option<PathBuf>, Option<PathBuf>, &str, &[String]),
 ) -> Result<(), String> {
     Err(NO_WORKBENCH.into())
 }

@@ -302,3 +302,33 @@ fn diagnosis_window() {
         ],
     });
 }
+
+/// Plots in windows of their own: the force plot and the histogram float over the viewport
+/// (resizable, with a "dock" button), the other two widen to share the strip.
+#[test]
+fn plots_in_windows() {
+    check(Shot {
+        name: "plots-in-windows",
+        scenario: "silk-orthogonal",
+        steps: 1500,
+        sets: SILK,
+        size: "1280x720",
+        panel: true,
+        extra: &["--plot-window", "forces", "--plot-window", "histogram"],
+    });
+}
+
+/// A full-size 3-D workpiece on the CPU back end: only its visible shell is drawn (70 816 of
+/// 259 200 spheres), and it looks as a solid block (the render test compares shell and whole).
+#[test]
+fn silicon_scratch_shell_on_the_cpu_back_end() {
+    check(Shot {
+        name: "silicon-scratch-shell",
+        scenario: "silicon-scratch",
+        steps: 1,
+        sets: &[],
+        size: "512x288",
+        panel: false,
+        extra: &[],
+    });
+}

@@ -11,7 +11,7 @@ mod dialogs;
 mod draft;
 pub mod grain_preview;
 mod panel;
-mod plots;
+pub mod plots;
 pub mod screenshot;
 mod sim;
 mod state;
@@ -55,7 +55,7 @@ pub struct WorkbenchParams<'w, 's> {
     grain: ResMut<'w, GrainImport>,
     recording_load: ResMut<'w, RecordingLoad>,
     diagnose: ResMut<'w, diagnose_panel::DiagnoseState>,
-    sets: Query<'w, 's, &'static ParticleSet>,
+    sets: Query<'w, 's, &'static mut ParticleSet>,
     probes: Query<'w, 's, (Entity, &'static ProbeMarker, &'static Transform)>,
     commands: Commands<'w, 's>,
 }
@@ -97,6 +97,7 @@ pub fn add_workbench(app: &mut App, options: Options) {
             redisplay: false,
             probe_mode: false,
             log_histogram: false,
+            plot_windows: Vec::new(),
             camera_auto: true,
             range_lock: None,
             colour_map: 0,
@@ -299,18 +300,19 @@ fn scrub_to(w: &mut WorkbenchParams, k: usize) {
 
 /// Write a kept frame into the particle set's display buffer (the worker is idle while the
 /// timeline is scrubbed).
-fn upload_frame(w: &WorkbenchParams, f: &crate::io::Frame) {
-    let (Some(queue), Some(set), Some(info)) = (&w.queue, w.sets.iter().next(), &w.session.info)
+fn upload_frame(w: &mut WorkbenchParams, f: &crate::io::Frame) {
+    let (Some(queue), Some(mut set), Some(info)) =
+        (&w.queue, w.sets.iter_mut().next(), &w.session.info)
     else {
         return;
     };
     let o = info.origin;
     let values = &f.values[w.view.field.store_index()];
-    let data: Vec<[f32; 4]> = f
+    let mut data: Vec<[f32; 4]> = f
         .positions
         .iter()
         .zip(values)
-        .take(set.count as usize)
+        .take(set.particles as usize)
         .map(|(x, v)| {
             [
                 (x[0] as f64 - o.x) as f32,
@@ -320,6 +322,11 @@ fn upload_frame(w: &WorkbenchParams, f: &crate::io::Frame) {
             ]
         })
         .collect();
+    set.drawn = if info.dim == 3 {
+        crate::workbench::shell::shell_first(&mut data, info.spacing as f32) as u32
+    } else {
+        data.len() as u32
+    };
     queue.write_buffer(&set.display, 0, bytemuck::cast_slice(&data));
 }
 
@@ -458,6 +465,7 @@ fn act(w: &mut WorkbenchParams, a: Action) {
             }
         }
         Action::PlaceProbe(id) => place_probe(w, id),
+        Action::PlotWindow(kind, window) => plots::set_window(&mut w.view, kind, window),
         Action::ImportTool(path) => import_tool(w, &path),
         Action::ScrubTime(t) => match w.history.timeline.index_at(t) {
             Some(k) => scrub_to(w, k),

@@ -44,6 +44,8 @@ pub enum Action {
     Engine(EngineChoice),
     /// Preview at twice the particle spacing (true), or back to full resolution (false).
     Preview(bool),
+    /// A plot into a window of its own (true) or back into the strip under the viewport.
+    PlotWindow(super::plots::PlotKind, bool),
 }
 
 /// The fields of the wedge alone (a grain or mesh tool has none of them).

@@ -105,6 +105,7 @@ fn collect_reports(
     mut view: ResMut<ViewState>,
     mut tools: Query<&mut Transform, With<ToolBody>>,
     mut probes: Query<&mut ProbeMarker>,
+    mut sets: Query<&mut ParticleSet>,
 ) {
     let mut reports = Vec::new();
     if let Some(w) = &session.worker {
@@ -122,7 +123,8 @@ fn collect_reports(
                 commands.spawn((
                     ParticleSet {
                         display: ready.display.clone(),
-                        count: ready.particles as u32,
+                        particles: ready.particles as u32,
+                        drawn: ready.drawn as u32,
                     },
                     Name::new("workpiece particles"),
                 ));
@@ -171,6 +173,7 @@ fn collect_reports(
             } => {
                 playback.in_flight = playback.in_flight.saturating_sub(1);
                 session.display_version += 1;
+                set_drawn(&mut sets, shown);
                 live_range(&mut view, &playback, shown);
                 let Some(info) = &session.info else { continue };
                 let origin = info.origin;
@@ -226,6 +229,7 @@ fn collect_reports(
             }
             Report::Displayed(_, shown) => {
                 session.display_version += 1;
+                set_drawn(&mut sets, shown);
                 live_range(&mut view, &playback, shown);
             }
             Report::Failed(msg) => {
@@ -240,6 +244,15 @@ fn collect_reports(
                     true,
                 );
             }
+        }
+    }
+}
+
+/// How much of the display buffer the worker just wrote is drawn.
+fn set_drawn(sets: &mut Query<&mut ParticleSet>, shown: Option<worker::Shown>) {
+    if let Some(s) = shown {
+        for mut set in sets.iter_mut() {
+            set.drawn = s.drawn as u32;
         }
     }
 }

@@ -176,6 +176,8 @@ pub struct ViewState {
     pub probe_mode: bool,
     /// The histogram's counts on a log scale.
     pub log_histogram: bool,
+    /// The plots in windows of their own (the others share the strip under the viewport).
+    pub plot_windows: Vec<super::plots::PlotKind>,
     /// The colour map (an index into `fields::COLOUR_MAPS`).
     pub colour_map: usize,
     /// A colour range the user fixed (SI), kept whatever the frame shown.
@@ -189,7 +191,10 @@ pub struct ViewState {
 #[derive(Component)]
 pub struct ParticleSet {
     pub display: wgpu::Buffer,
-    pub count: u32,
+    pub particles: u32,
+    /// The display buffer's first `drawn` entries are drawn: the visible shell of a large
+    /// 3-D set ([`crate::workbench::shell`]), all particles otherwise.
+    pub drawn: u32,
 }
 
 /// The tool: triangles relative to its reference point, moved by the entity's translation

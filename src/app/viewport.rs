@@ -90,7 +90,7 @@ fn prepare_draw(
     *draw = ViewportDraw {
         image: Some(image.id()),
         display: set.map(|s| s.display.clone()),
-        count: set.map_or(0, |s| s.count),
+        count: set.map_or(0, |s| s.drawn),
         view_proj: cam.view_projection(aspect),
         right,
         up,

@@ -7,5 +7,6 @@ pub mod camera;
 pub mod fields;
 pub mod probes;
 pub mod render;
+pub mod shell;
 pub mod timeline;
 pub mod worker;

@@ -1,6 +1,6 @@
 //! The viewport renderer: plain wgpu, so it runs inside Bevy's render world (on Bevy's device,
 //! into the viewport image) and in tests. Particles are one instanced draw of camera-facing
-//! quads read from the display buffer (`shaders/particles.wgsl`); the tool is a triangle list.
+//! triangles (spheres) or quads (discs) read from the display buffer (`shaders/particles.wgsl`); the tool is a triangle list.
 
 use crate::sim::gpu::buffer_entry;
 use glam::{Mat4, Vec3};
@@ -251,7 +251,9 @@ impl ViewportRenderer {
             pass.set_bind_group(0, &self.bind_group.as_ref().unwrap().1, &[]);
             if input.particles > 0 {
                 pass.set_pipeline(&self.particles);
-                pass.draw(0..6, 0..input.particles);
+                // Must match particle_vs: a triangle per sphere, a quad per disc.
+                let corners = if input.spheres { 3 } else { 6 };
+                pass.draw(0..corners * input.particles, 0..1);
             }
             if let (Some(_), Some((_, buf, count))) = (input.tool_offset, &self.tool_vertices) {
                 if *count > 0 {
@@ -282,69 +284,50 @@ mod tests {
     use crate::sim::gpu::GpuContext;
     use crate::workbench::camera::OrbitCamera;
 
-    /// Render two particles, one at each end of the colour range, and read the image back:
-    /// each appears where the camera projects it, in its colour-map colour; a NaN particle
-    /// (failed) is left out.
-    #[test]
-    fn particles_are_drawn_from_the_display_buffer_in_their_colours() {
-        let ctx = GpuContext::new().unwrap_or_else(|e| {
-            panic!("{e}\n(install a Vulkan driver: apt-get install mesa-vulkan-drivers libvulkan1)")
-        });
-        let (device, queue) = (&ctx.device, &ctx.queue);
-        use wgpu::util::DeviceExt;
-        let pts: [[f32; 4]; 3] = [
-            [1e-6, 1e-6, 0.0, 0.0],
-            [3e-6, 1e-6, 0.0, 10.0],
-            [2e-6, 1e-6, 0.0, f32::NAN],
-        ];
-        let display = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: None,
-            contents: bytemuck::cast_slice(&pts),
-            usage: wgpu::BufferUsages::STORAGE,
-        });
-        let (w, h) = (64u32, 32u32);
-        let size = wgpu::Extent3d {
-            width: w,
-            height: h,
-            depth_or_array_layers: 1,
-        };
-        let format = wgpu::TextureFormat::Rgba8UnormSrgb;
-        let tex = device.create_texture(&wgpu::TextureDescriptor {
-            label: None,
-            size,
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format,
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
-            view_formats: &[],
-        });
-        let view = tex.create_view(&Default::default());
-        let aspect = w as f32 / h as f32;
-        let cam = OrbitCamera::fit(Vec3::ZERO, Vec3::new(4e-6, 2e-6, 0.0), true, aspect);
-        let (right, up) = cam.basis();
-        let mut r = ViewportRenderer::new(device, format);
-        // Every colour map, as the colour bar draws it.
-        for map in 0..crate::workbench::fields::COLOUR_MAPS.len() {
-            r.draw(
-                device,
-                queue,
-                &view,
-                size,
-                &DrawInput {
-                    display: &display,
-                    particles: 3,
-                    view_proj: cam.view_projection(aspect),
-                    right,
-                    up,
-                    half_size: 0.25e-6,
-                    spheres: false,
-                    range: (0.0, 10.0),
-                    colour_map: map as u32,
-                    tool_offset: None,
-                    background: [0.0; 3],
+    /// A colour target of `w` x `h` pixels with a renderer, read back after each draw.
+    struct Target {
+        tex: wgpu::Texture,
+        renderer: ViewportRenderer,
+        w: u32,
+        h: u32,
+    }
+
+    impl Target {
+        fn new(device: &wgpu::Device, w: u32, h: u32) -> Self {
+            let format = wgpu::TextureFormat::Rgba8UnormSrgb;
+            let tex = device.create_texture(&wgpu::TextureDescriptor {
+                label: None,
+                size: wgpu::Extent3d {
+                    width: w,
+                    height: h,
+                    depth_or_array_layers: 1,
                 },
-            );
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format,
+                usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+                view_formats: &[],
+            });
+            Self {
+                tex,
+                renderer: ViewportRenderer::new(device, format),
+                w,
+                h,
+            }
+        }
+
+        /// Draw and return the image's RGBA bytes, row by row.
+        fn draw(
+            &mut self,
+            device: &wgpu::Device,
+            queue: &wgpu::Queue,
+            input: &DrawInput,
+        ) -> Vec<u8> {
+            let (w, h) = (self.w, self.h);
+            let size = self.tex.size();
+            let view = self.tex.create_view(&Default::default());
+            self.renderer.draw(device, queue, &view, size, input);
             let staging = device.create_buffer(&wgpu::BufferDescriptor {
                 label: None,
                 size: (w * h * 4) as u64,
@@ -353,7 +336,7 @@ mod tests {
             });
             let mut enc = device.create_command_encoder(&Default::default());
             enc.copy_texture_to_buffer(
-                tex.as_image_copy(),
+                self.tex.as_image_copy(),
                 wgpu::TexelCopyBufferInfo {
                     buffer: &staging,
                     layout: wgpu::TexelCopyBufferLayout {
@@ -368,6 +351,141 @@ mod tests {
             staging.slice(..).map_async(wgpu::MapMode::Read, |_| {});
             device.poll(wgpu::PollType::wait_indefinitely()).unwrap();
             let px = staging.slice(..).get_mapped_range().to_vec();
+            px
+        }
+    }
+
+    fn context() -> GpuContext {
+        GpuContext::new().unwrap_or_else(|e| {
+            panic!("{e}\n(install a Vulkan driver: apt-get install mesa-vulkan-drivers libvulkan1)")
+        })
+    }
+
+    /// A 3-D block drawn from its visible shell only looks as the whole block does, from an
+    /// oblique view where the second layer shows between the first's spheres.
+    #[test]
+    fn a_block_drawn_from_its_shell_looks_as_the_whole_block() {
+        let ctx = context();
+        let (device, queue) = (&ctx.device, &ctx.queue);
+        use wgpu::util::DeviceExt;
+        let dx = 0.5e-6_f32;
+        let n = [48usize, 24, 24];
+        let mut pts = Vec::new();
+        for k in 0..n[2] {
+            for j in 0..n[1] {
+                for i in 0..n[0] {
+                    let x = [i as f32 * dx, j as f32 * dx, k as f32 * dx];
+                    // A field that varies inside, so hidden colours would show if drawn wrong.
+                    pts.push([x[0], x[1], x[2], ((i * 7 + j * 3 + k) % 10) as f32]);
+                }
+            }
+        }
+        let all = pts.len() as u32;
+        let mut shell = pts.clone();
+        let drawn = crate::workbench::shell::shell_first(&mut shell, dx) as u32;
+        assert!(drawn < all / 2, "{drawn} of {all} drawn");
+        let (w, h) = (320u32, 200u32);
+        let aspect = w as f32 / h as f32;
+        let extent = Vec3::new(n[0] as f32, n[1] as f32, n[2] as f32) * dx;
+        // The default 3-D view (oblique: yaw and pitch off the axes).
+        let cam = OrbitCamera::fit(Vec3::ZERO, extent, false, aspect);
+        let (right, up) = cam.basis();
+        let mut target = Target::new(device, w, h);
+        let mut image = |data: &[[f32; 4]], particles: u32| {
+            let display = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: None,
+                contents: bytemuck::cast_slice(data),
+                usage: wgpu::BufferUsages::STORAGE,
+            });
+            target.draw(
+                device,
+                queue,
+                &DrawInput {
+                    display: &display,
+                    particles,
+                    view_proj: cam.view_projection(aspect),
+                    right,
+                    up,
+                    half_size: 0.5 * dx,
+                    spheres: true,
+                    range: (0.0, 10.0),
+                    colour_map: 0,
+                    tool_offset: None,
+                    background: [0.0; 3],
+                },
+            )
+        };
+        let whole = image(&pts, all);
+        let culled = image(&shell, drawn);
+        let lit = whole.chunks(4).filter(|p| p[..3] != [0, 0, 0]).count();
+        assert!(lit > (w * h / 10) as usize, "the block covers {lit} pixels");
+        let differ = whole
+            .chunks(4)
+            .zip(culled.chunks(4))
+            .filter(|(a, b)| (0..3).any(|c| (a[c] as i32 - b[c] as i32).abs() > 8))
+            .count();
+        assert!(
+            differ * 200 < lit,
+            "{differ} of {lit} pixels differ between the whole block and its shell"
+        );
+        // Drawing too few (one layer) would show: the check can fail.
+        let mut thin = pts.clone();
+        thin.sort_by_key(|p| std::cmp::Reverse((p[2] / dx).round() as i64));
+        let one_face = (n[0] * n[1]) as u32;
+        let partial = image(&thin, one_face);
+        let differ_thin = whole
+            .chunks(4)
+            .zip(partial.chunks(4))
+            .filter(|(a, b)| (0..3).any(|c| (a[c] as i32 - b[c] as i32).abs() > 8))
+            .count();
+        assert!(
+            differ_thin * 200 > lit,
+            "one face only differs in {differ_thin} pixels"
+        );
+    }
+
+    /// Render two particles, one at each end of the colour range, and read the image back:
+    /// each appears where the camera projects it, in its colour-map colour; a NaN particle
+    /// (failed) is left out.
+    #[test]
+    fn particles_are_drawn_from_the_display_buffer_in_their_colours() {
+        let ctx = context();
+        let (device, queue) = (&ctx.device, &ctx.queue);
+        use wgpu::util::DeviceExt;
+        let pts: [[f32; 4]; 3] = [
+            [1e-6, 1e-6, 0.0, 0.0],
+            [3e-6, 1e-6, 0.0, 10.0],
+            [2e-6, 1e-6, 0.0, f32::NAN],
+        ];
+        let display = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: None,
+            contents: bytemuck::cast_slice(&pts),
+            usage: wgpu::BufferUsages::STORAGE,
+        });
+        let (w, h) = (64u32, 32u32);
+        let aspect = w as f32 / h as f32;
+        let cam = OrbitCamera::fit(Vec3::ZERO, Vec3::new(4e-6, 2e-6, 0.0), true, aspect);
+        let (right, up) = cam.basis();
+        let mut r = Target::new(device, w, h);
+        // Every colour map, as the colour bar draws it.
+        for map in 0..crate::workbench::fields::COLOUR_MAPS.len() {
+            let px = r.draw(
+                device,
+                queue,
+                &DrawInput {
+                    display: &display,
+                    particles: 3,
+                    view_proj: cam.view_projection(aspect),
+                    right,
+                    up,
+                    half_size: 0.25e-6,
+                    spheres: false,
+                    range: (0.0, 10.0),
+                    colour_map: map as u32,
+                    tool_offset: None,
+                    background: [0.0; 3],
+                },
+            );
             let at = |p: [f32; 4]| {
                 let ndc = cam.project(Vec3::new(p[0], p[1], p[2]), aspect);
                 let x = ((ndc.x + 1.0) * 0.5 * w as f32) as usize;
@@ -377,12 +495,18 @@ mod tests {
             };
             for (p, t) in [(pts[0], 0.0), (pts[1], 1.0)] {
                 let want = crate::workbench::fields::colour_in(map, t);
-                let got = at(p);
-                for c in 0..3 {
-                    assert!(
-                        (got[c] as i32 - want[c] as i32).abs() <= 3,
-                        "map {map}, particle at {p:?}: {got:?}, expected {want:?}"
-                    );
+                // The centre and four points at 0.7 of the radius toward the diagonals: the
+                // whole disc is drawn, not a part of its quad.
+                let r = 0.7 * 0.25e-6 / std::f32::consts::SQRT_2;
+                for (dx, dy) in [(0.0, 0.0), (r, r), (-r, r), (r, -r), (-r, -r)] {
+                    let q = [p[0] + dx, p[1] + dy, p[2], p[3]];
+                    let got = at(q);
+                    for c in 0..3 {
+                        assert!(
+                            (got[c] as i32 - want[c] as i32).abs() <= 3,
+                            "map {map}, particle at {p:?}, point {q:?}: {got:?}, expected {want:?}"
+                        );
+                    }
                 }
             }
             assert_eq!(at(pts[2]), [0, 0, 0], "a failed particle is not drawn");

@@ -52,6 +52,9 @@ pub struct Ready {
     pub end_time: f64,
     pub backend: String,
     pub engine: Engine,
+    /// How many of the display buffer's particles to draw (its first ones; see
+    /// [`Shown::drawn`]).
+    pub drawn: usize,
     /// The initial state, the timeline's first frame.
     pub initial: Frame,
 }
@@ -150,6 +153,9 @@ impl EngineChoice {
 pub struct Shown {
     pub field: usize,
     pub range: (f64, f64),
+    /// The display buffer's first `drawn` particles are the ones that can be seen (the outer
+    /// shell of a large 3-D set, [`crate::workbench::shell`]); the rest are hidden.
+    pub drawn: usize,
 }
 
 /// The solver a worker steps, with what drawing needs of it.
@@ -163,6 +169,8 @@ enum Stepper {
         queue: wgpu::Queue,
         origin: DVec3,
         scratch: Vec<[f32; 4]>,
+        /// The lattice spacing of a 3-D set, whose hidden interior is left undrawn.
+        shell_spacing: Option<f32>,
     },
 }
 
@@ -181,6 +189,7 @@ impl Stepper {
             }
             Engine::Cpu => {
                 let origin = model.domain.0;
+                let shell_spacing = (model.dim == 3).then_some(model.spacing as f32);
                 let n = particles.len().max(1) as u64;
                 let display = gpu.device.create_buffer(&wgpu::BufferDescriptor {
                     label: Some("display (CPU back end)"),
@@ -190,12 +199,25 @@ impl Stepper {
                         | wgpu::BufferUsages::COPY_SRC,
                     mapped_at_creation: false,
                 });
+                let threads = match model.scenario.solver.threads {
+                    0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
+                    n => n,
+                };
+                let pool = rayon::ThreadPoolBuilder::new()
+                    .num_threads(threads)
+                    .thread_name(|i| format!("swarf-sim-{i}"))
+                    .start_handler(|_| lower_priority())
+                    .build()
+                    .map_err(|e| format!("the solver's threads: {e}"))?;
+                let mut solver = Box::new(CpuSolver::new(model, particles));
+                solver.set_pool(pool);
                 Ok(Self::Cpu {
-                    solver: Box::new(CpuSolver::new(model, particles)),
+                    solver,
                     display,
                     queue: gpu.queue,
                     origin,
                     scratch: Vec::new(),
+                    shell_spacing,
                 })
             }
         }
@@ -259,6 +281,7 @@ impl Stepper {
                 queue,
                 origin,
                 scratch,
+                shell_spacing,
             } => {
                 let p = solver.particles();
                 scratch.clear();
@@ -268,6 +291,10 @@ impl Stepper {
                     let v = crate::io::field_value(p, i, field);
                     [x.x as f32, x.y as f32, x.z as f32, v as f32]
                 }));
+                let drawn = match shell_spacing {
+                    Some(dx) => crate::workbench::shell::shell_first(scratch, *dx),
+                    None => scratch.len(),
+                };
                 queue.write_buffer(display, 0, bytemuck::cast_slice(scratch));
                 queue.submit([]);
                 let (lo, hi) = scratch
@@ -280,9 +307,22 @@ impl Stepper {
                 (lo <= hi).then_some(Shown {
                     field,
                     range: (lo, hi),
+                    drawn,
                 })
             }
         }
+    }
+}
+
+/// Lower the calling thread's scheduling priority (nice 10; Linux keeps a nice value per
+/// thread): the solver's threads then take the cores only while the window's threads (and the
+/// software rasteriser's, which the window's thread started) leave them, so a frame does not
+/// wait behind a step on a machine with few cores.
+fn lower_priority() {
+    // SAFETY: setpriority only reads its arguments; who = 0 is the calling thread.
+    #[cfg(target_os = "linux")]
+    unsafe {
+        libc::setpriority(libc::PRIO_PROCESS, 0, 10);
     }
 }
 
@@ -303,6 +343,7 @@ impl Worker {
         let handle = std::thread::Builder::new()
             .name("swarf-sim".into())
             .spawn(move || {
+                lower_priority();
                 if let Err(msg) = work(gpu, engine, &loaded, &field, frames, &req_rx, &rep_tx) {
                     let _ = rep_tx.send(Report::Failed(msg));
                 }
@@ -372,8 +413,9 @@ fn work(
     let mut solver = Stepper::new(engine, gpu, model, particles)
         .map_err(|e| format!("{}: {e}", loaded.source))?;
     let display = solver.display_buffer();
-    solver.update_display(field.load(Ordering::Relaxed));
+    let shown = solver.update_display(field.load(Ordering::Relaxed));
     let initial = solver.frame();
+    let drawn = shown.map_or(initial.positions.len(), |s| s.drawn);
     let ready = Ready {
         display,
         particles: initial.positions.len(),
@@ -385,6 +427,7 @@ fn work(
         end_time,
         backend: solver.solver().backend_name(),
         engine,
+        drawn,
         initial,
     };
     if tx.send(Report::Ready(Box::new(ready))).is_err() {
