@@ -96,7 +96,11 @@ fn prepare_draw(
         up,
         // Plane strain: discs of radius 0.8 spacings cover the lattice (its widest gap is at
         // 0.71) and the shear of a chip without black gaps; 3-D: spheres of the spacing.
-        half_size: if info.dim == 3 { 0.5 } else { 0.8 } * info.spacing as f32,
+        half_size: if info.dim == 3 {
+            crate::workbench::shell::SPHERE_RADIUS
+        } else {
+            0.8
+        } * info.spacing as f32,
         spheres: info.dim == 3,
         range: (view.range.0 as f32, view.range.1 as f32),
         colour_map: view.colour_map as u32,

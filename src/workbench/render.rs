@@ -362,7 +362,7 @@ mod tests {
     }
 
     /// A 3-D block drawn from its visible shell only looks as the whole block does, from an
-    /// oblique view where the second layer shows between the first's spheres.
+    /// oblique view where a layer under the surface would show between touching spheres.
     #[test]
     fn a_block_drawn_from_its_shell_looks_as_the_whole_block() {
         let ctx = context();
@@ -391,7 +391,7 @@ mod tests {
         let cam = OrbitCamera::fit(Vec3::ZERO, extent, false, aspect);
         let (right, up) = cam.basis();
         let mut target = Target::new(device, w, h);
-        let mut image = |data: &[[f32; 4]], particles: u32| {
+        let mut image = |data: &[[f32; 4]], particles: u32, radius: f32| {
             let display = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: None,
                 contents: bytemuck::cast_slice(data),
@@ -406,7 +406,7 @@ mod tests {
                     view_proj: cam.view_projection(aspect),
                     right,
                     up,
-                    half_size: 0.5 * dx,
+                    half_size: radius * dx,
                     spheres: true,
                     range: (0.0, 10.0),
                     colour_map: 0,
@@ -415,32 +415,36 @@ mod tests {
                 },
             )
         };
-        let whole = image(&pts, all);
-        let culled = image(&shell, drawn);
+        let differ = |a: &[u8], b: &[u8]| {
+            a.chunks(4)
+                .zip(b.chunks(4))
+                .filter(|(a, b)| (0..3).any(|c| (a[c] as i32 - b[c] as i32).abs() > 8))
+                .count()
+        };
+        let r = crate::workbench::shell::SPHERE_RADIUS;
+        let whole = image(&pts, all, r);
         let lit = whole.chunks(4).filter(|p| p[..3] != [0, 0, 0]).count();
         assert!(lit > (w * h / 10) as usize, "the block covers {lit} pixels");
-        let differ = whole
-            .chunks(4)
-            .zip(culled.chunks(4))
-            .filter(|(a, b)| (0..3).any(|c| (a[c] as i32 - b[c] as i32).abs() > 8))
-            .count();
+        let d = differ(&whole, &image(&shell, drawn, r));
         assert!(
-            differ * 200 < lit,
-            "{differ} of {lit} pixels differ between the whole block and its shell"
+            d * 200 < lit,
+            "{d} of {lit} pixels differ between the whole block and its shell"
         );
-        // Drawing too few (one layer) would show: the check can fail.
+        // The checks can fail: touching spheres (radius half a spacing) leave gaps between a
+        // layer's spheres, through which the hidden layer under the shell shows.
+        let touching = differ(&image(&pts, all, 0.5), &image(&shell, drawn, 0.5));
+        assert!(
+            touching * 200 > lit,
+            "touching spheres: only {touching} pixels differ"
+        );
+        // One face only is plainly different.
         let mut thin = pts.clone();
         thin.sort_by_key(|p| std::cmp::Reverse((p[2] / dx).round() as i64));
         let one_face = (n[0] * n[1]) as u32;
-        let partial = image(&thin, one_face);
-        let differ_thin = whole
-            .chunks(4)
-            .zip(partial.chunks(4))
-            .filter(|(a, b)| (0..3).any(|c| (a[c] as i32 - b[c] as i32).abs() > 8))
-            .count();
+        let d_face = differ(&whole, &image(&thin, one_face, r));
         assert!(
-            differ_thin * 200 > lit,
-            "one face only differs in {differ_thin} pixels"
+            d_face * 200 > lit,
+            "one face only differs in {d_face} pixels"
         );
     }
 

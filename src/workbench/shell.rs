@@ -1,13 +1,19 @@
 //! What of a 3-D workpiece can be seen: the particles of its outer shell. Sphere impostors are
-//! opaque, so a particle buried under two full layers in every axis direction never shows; a
+//! opaque and drawn wide enough to close the gaps of a lattice plane ([`SPHERE_RADIUS`]), so a
+//! particle with both neighbours occupied along every axis never shows; a
 //! software rasteriser spends most of a frame on them (259 200 spheres: about 0.3 s a frame on
 //! two cores). The display data is reordered so that the shell comes first and only it is drawn.
+
+/// The drawn radius of a 3-D particle, in lattice spacings: at least 1/√2, so that the
+/// spheres of one lattice plane leave no gap (the farthest point of a plane from its particles
+/// is a square's centre) and a free surface's first layer hides all beneath it.
+pub const SPHERE_RADIUS: f32 = 0.72;
 
 /// Below this many particles every particle is drawn (the saving is not worth a pass).
 pub const SHELL_MIN_PARTICLES: usize = 20_000;
 
 /// How many layers of the lattice are kept under a free surface.
-const LAYERS: i64 = 2;
+const LAYERS: i64 = 1;
 
 /// Reorder `data` (one `[x, y, z, value]` per particle, display space) so that the particles
 /// that can be seen come first, and return how many they are. A particle is hidden when the
@@ -100,21 +106,21 @@ mod tests {
     }
 
     #[test]
-    fn a_block_keeps_two_layers_under_each_face_and_loses_nothing() {
+    fn a_block_keeps_its_surface_layer_and_loses_nothing() {
         let dx = 0.5e-6;
         let mut d = block(40, 30, 20, dx);
         let before = d.clone();
         let drawn = shell_first(&mut d, dx);
-        assert_eq!(drawn, 40 * 30 * 20 - 36 * 26 * 16);
+        assert_eq!(drawn, 40 * 30 * 20 - 38 * 28 * 18);
         // A permutation: every particle still there once.
         let mut ids: Vec<u32> = d.iter().map(|p| p[3] as u32).collect();
         ids.sort_unstable();
         assert!(ids.iter().enumerate().all(|(i, &id)| i as u32 == id));
-        // Everything drawn is within two spacings of a face; nothing hidden is.
+        // Everything drawn is on a face; nothing hidden is.
         let near_face = |p: &[f32; 4]| {
             let c = [p[0] / dx, p[1] / dx, p[2] / dx].map(|v| v.round() as i64);
             let n = [40, 30, 20];
-            (0..3).any(|a| c[a] < 2 || c[a] >= n[a] - 2)
+            (0..3).any(|a| c[a] < 1 || c[a] >= n[a] - 1)
         };
         assert!(d[..drawn].iter().all(near_face));
         assert!(!d[drawn..].iter().any(near_face));
@@ -124,14 +130,14 @@ mod tests {
     #[test]
     fn a_cavity_and_small_sets_keep_their_particles() {
         let dx = 1.0;
-        // A hole in the middle: its walls show (two layers round it).
+        // A hole in the middle: its walls show (its six neighbours).
         let mut d: Vec<[f32; 4]> = block(30, 30, 30, dx)
             .into_iter()
             .filter(|p| !(p[0] == 15.0 && p[1] == 15.0 && p[2] == 15.0))
             .collect();
         let drawn = shell_first(&mut d, dx);
-        let solid = 30 * 30 * 30 - 26 * 26 * 26;
-        assert_eq!(drawn, solid + 12, "the cavity's 12 axis neighbours show");
+        let solid = 30 * 30 * 30 - 28 * 28 * 28;
+        assert_eq!(drawn, solid + 6, "the cavity's 6 axis neighbours show");
         // Fewer particles than the threshold: all drawn, order kept.
         let mut small = block(10, 10, 10, dx);
         let copy = small.clone();
