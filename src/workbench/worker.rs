@@ -199,20 +199,8 @@ impl Stepper {
                         | wgpu::BufferUsages::COPY_SRC,
                     mapped_at_creation: false,
                 });
-                let threads = match model.scenario.solver.threads {
-                    0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
-                    n => n,
-                };
-                let pool = rayon::ThreadPoolBuilder::new()
-                    .num_threads(threads)
-                    .thread_name(|i| format!("swarf-sim-{i}"))
-                    .start_handler(|_| lower_priority())
-                    .build()
-                    .map_err(|e| format!("the solver's threads: {e}"))?;
-                let mut solver = Box::new(CpuSolver::new(model, particles));
-                solver.set_pool(pool);
                 Ok(Self::Cpu {
-                    solver,
+                    solver: Box::new(CpuSolver::new(model, particles)),
                     display,
                     queue: gpu.queue,
                     origin,
@@ -314,18 +302,6 @@ impl Stepper {
     }
 }
 
-/// Lower the calling thread's scheduling priority (nice 10; Linux keeps a nice value per
-/// thread): the solver's threads then take the cores only while the window's threads (and the
-/// software rasteriser's, which the window's thread started) leave them, so a frame does not
-/// wait behind a step on a machine with few cores.
-fn lower_priority() {
-    // SAFETY: setpriority only reads its arguments; who = 0 is the calling thread.
-    #[cfg(target_os = "linux")]
-    unsafe {
-        libc::setpriority(libc::PRIO_PROCESS, 0, 10);
-    }
-}
-
 impl Worker {
     /// Start a worker on `loaded`; `frames` frames are kept over the cut (evenly in
     /// simulated time). Setup happens on the thread: a failure arrives as [`Report::Failed`].
@@ -343,7 +319,6 @@ impl Worker {
         let handle = std::thread::Builder::new()
             .name("swarf-sim".into())
             .spawn(move || {
-                lower_priority();
                 if let Err(msg) = work(gpu, engine, &loaded, &field, frames, &req_rx, &rep_tx) {
                     let _ = rep_tx.send(Report::Failed(msg));
                 }

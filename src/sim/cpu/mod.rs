@@ -131,11 +131,6 @@ impl CpuSolver {
         crate::sim::timestep::stable_dt(&self.model, &self.particles)
     }
 
-    /// Step in `pool` from now on (the workbench's, whose threads yield to the window's).
-    pub fn set_pool(&mut self, pool: rayon::ThreadPool) {
-        self.pool = Some(pool);
-    }
-
     fn in_pool<R: Send>(&mut self, f: impl FnOnce(&mut Self) -> R + Send) -> R {
         match self.pool.take() {
             Some(pool) => {
