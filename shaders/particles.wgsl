@@ -66,27 +66,27 @@ fn srgb_to_linear(c: vec3<f32>) -> vec3<f32> {
     return select(hi, lo, c <= vec3<f32>(0.04045));
 }
 
-// The colour maps of src/workbench/fields.rs (COLOUR_MAPS: five sRGB stops each), chosen by
-// selects rather than from a local array (indexed lane by lane by a software rasteriser).
+// Stop k (0 to 4) of five, by selects rather than from a local array (which a software
+// rasteriser indexes lane by lane).
+fn pick(k: u32, s0: vec3<f32>, s1: vec3<f32>, s2: vec3<f32>, s3: vec3<f32>,
+        s4: vec3<f32>) -> vec3<f32> {
+    return select(select(select(select(s4, s3, k == 3u), s2, k == 2u), s1, k == 1u), s0, k == 0u);
+}
+
+// The colour maps of src/workbench/fields.rs (COLOUR_MAPS: five sRGB stops each).
 fn stop(m: u32, k: u32) -> vec3<f32> {
     if (m == 1u) {
-        return select(select(select(select(
-            vec3<f32>(0.992, 0.906, 0.145),
-            vec3<f32>(0.369, 0.788, 0.384), k == 3u),
-            vec3<f32>(0.129, 0.569, 0.549), k == 2u),
-            vec3<f32>(0.231, 0.322, 0.545), k == 1u),
-            vec3<f32>(0.267, 0.005, 0.329), k == 0u);
+        return pick(k, vec3<f32>(0.267, 0.005, 0.329), vec3<f32>(0.231, 0.322, 0.545),
+                    vec3<f32>(0.129, 0.569, 0.549), vec3<f32>(0.369, 0.788, 0.384),
+                    vec3<f32>(0.992, 0.906, 0.145));
     }
     if (m == 2u) {
-        return vec3<f32>(select(select(select(select(0.95, 0.73, k == 3u), 0.52, k == 2u),
-                                       0.31, k == 1u), 0.10, k == 0u));
+        return pick(k, vec3<f32>(0.10), vec3<f32>(0.31), vec3<f32>(0.52), vec3<f32>(0.73),
+                    vec3<f32>(0.95));
     }
-    return select(select(select(select(
-        vec3<f32>(0.80, 0.10, 0.07),
-        vec3<f32>(0.96, 0.78, 0.15), k == 3u),
-        vec3<f32>(0.28, 0.82, 0.42), k == 2u),
-        vec3<f32>(0.12, 0.57, 0.85), k == 1u),
-        vec3<f32>(0.19, 0.07, 0.23), k == 0u);
+    return pick(k, vec3<f32>(0.19, 0.07, 0.23), vec3<f32>(0.12, 0.57, 0.85),
+                vec3<f32>(0.28, 0.82, 0.42), vec3<f32>(0.96, 0.78, 0.15),
+                vec3<f32>(0.80, 0.10, 0.07));
 }
 
 fn colour_map(t: f32) -> vec3<f32> {
