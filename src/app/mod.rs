@@ -322,11 +322,7 @@ fn upload_frame(w: &mut WorkbenchParams, f: &crate::io::Frame) {
             ]
         })
         .collect();
-    set.drawn = if info.dim == 3 {
-        crate::workbench::shell::shell_first(&mut data, info.spacing as f32) as u32
-    } else {
-        data.len() as u32
-    };
+    set.drawn = crate::workbench::shell::visible_first(&mut data, info.dim, info.spacing) as u32;
     queue.write_buffer(&set.display, 0, bytemuck::cast_slice(&data));
 }
 

@@ -15,6 +15,17 @@ pub const SHELL_MIN_PARTICLES: usize = 20_000;
 /// How many layers of the lattice are kept under a free surface.
 const LAYERS: i64 = 1;
 
+/// The display data of a set of dimension `dim` and lattice `spacing` (m), reordered so that
+/// what is drawn comes first; returns how many to draw: a 3-D set's shell ([`shell_first`]),
+/// every particle in plane strain.
+pub fn visible_first(data: &mut [[f32; 4]], dim: u32, spacing: f64) -> usize {
+    if dim == 3 {
+        shell_first(data, spacing as f32)
+    } else {
+        data.len()
+    }
+}
+
 /// Reorder `data` (one `[x, y, z, value]` per particle, display space) so that the particles
 /// that can be seen come first, and return how many they are. A particle is hidden when the
 /// lattice cells (edge `spacing`) of the `LAYERS` neighbours on each side along each axis are

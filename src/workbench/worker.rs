@@ -169,8 +169,9 @@ enum Stepper {
         queue: wgpu::Queue,
         origin: DVec3,
         scratch: Vec<[f32; 4]>,
-        /// The lattice spacing of a 3-D set, whose hidden interior is left undrawn.
-        shell_spacing: Option<f32>,
+        /// The set's dimension and lattice spacing (m): a 3-D set's hidden interior is left
+        /// undrawn.
+        lattice: (u32, f64),
     },
 }
 
@@ -189,7 +190,7 @@ impl Stepper {
             }
             Engine::Cpu => {
                 let origin = model.domain.0;
-                let shell_spacing = (model.dim == 3).then_some(model.spacing as f32);
+                let lattice = (model.dim, model.spacing);
                 let n = particles.len().max(1) as u64;
                 let display = gpu.device.create_buffer(&wgpu::BufferDescriptor {
                     label: Some("display (CPU back end)"),
@@ -205,7 +206,7 @@ impl Stepper {
                     queue: gpu.queue,
                     origin,
                     scratch: Vec::new(),
-                    shell_spacing,
+                    lattice,
                 })
             }
         }
@@ -269,7 +270,7 @@ impl Stepper {
                 queue,
                 origin,
                 scratch,
-                shell_spacing,
+                lattice,
             } => {
                 let p = solver.particles();
                 scratch.clear();
@@ -279,10 +280,7 @@ impl Stepper {
                     let v = crate::io::field_value(p, i, field);
                     [x.x as f32, x.y as f32, x.z as f32, v as f32]
                 }));
-                let drawn = match shell_spacing {
-                    Some(dx) => crate::workbench::shell::shell_first(scratch, *dx),
-                    None => scratch.len(),
-                };
+                let drawn = crate::workbench::shell::visible_first(scratch, lattice.0, lattice.1);
                 queue.write_buffer(display, 0, bytemuck::cast_slice(scratch));
                 queue.submit([]);
                 let (lo, hi) = scratch
