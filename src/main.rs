@@ -918,10 +918,19 @@ fn compare(
     let m = RecordingSet::read(recording)?;
     let mut report_dir = report.clone();
     let mut notes = Vec::new();
-    let (pairs, outside) = match (simulated, scenario) {
+    let (pairs, outside, series) = match (simulated, scenario) {
         (Some(simulated), _) => {
             let s = RecordingSet::read(simulated)?;
-            compare::pairs_between(&m, &s, along)?
+            let (found, series_notes) = swarf::diagnose::series::between_sets(&m, &s);
+            notes.extend(series_notes);
+            // A set of time series alone has no reduced observables to pair.
+            let series_only = !found.is_empty() && m.cuts.iter().all(|c| c.observables.is_empty());
+            let (pairs, outside) = if series_only {
+                (Vec::new(), 0)
+            } else {
+                compare::pairs_between(&m, &s, along)?
+            };
+            (pairs, outside, found)
         }
         (None, Some((spec, set, runs, vary))) => {
             let vary = vary
@@ -949,14 +958,14 @@ fn compare(
             )?;
             notes = sim.notes;
             report_dir = Some(dir);
-            (sim.pairs, sim.outside)
+            (sim.pairs, sim.outside, sim.series)
         }
         (None, None) => return Err("give --simulated SET or --scenario S".into()),
     };
     for n in &notes {
         println!("note: {n}");
     }
-    if pairs.is_empty() {
+    if pairs.is_empty() && series.is_empty() {
         return Err("no observable could be compared (see the notes above)".into());
     }
     let by_depth = simulated.is_none()
@@ -979,7 +988,8 @@ fn compare(
             p
         })
         .collect();
-    let l = compare::locate(&scaled, fdr, axis, unit);
+    let extra = swarf::diagnose::series::p_values(&series);
+    let (l, series_flags) = compare::locate_with(&scaled, &extra, fdr, axis, unit);
     println!(
         "{} pairs ({} cuts outside the simulated range left out)",
         pairs.len(),
@@ -1000,6 +1010,13 @@ fn compare(
         );
     }
     println!("{}", l.sentence);
+    for (k, c) in series.iter().enumerate() {
+        let flags = swarf::diagnose::series::flags_of(&series, &series_flags, k);
+        println!(
+            "time series: {}",
+            swarf::diagnose::series::describe(c, flags)
+        );
+    }
     if let Some(dir) = &report_dir {
         let source = match simulated {
             Some(sim) => format!(
@@ -1024,6 +1041,10 @@ fn compare(
             &source,
             &pairs,
             &l,
+            &swarf::diagnose::report::SeriesFound {
+                comparisons: &series,
+                flags: &series_flags,
+            },
             &notes,
             &axis_info,
         )?;

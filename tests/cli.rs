@@ -776,6 +776,102 @@ fn recording_check_prints_the_seed_sets_and_refuses_a_broken_one() {
     assert_clean_failure(&o, &["table1.csv", "line 19", "normal_force_N", "`n/a`"]);
 }
 
+/// `swarf compare` on time series where the answer is known: a recorded normal force 10 %
+/// higher over the last fifth of a 4 ms engagement, with noise, against a simulated history that
+/// starts 9.5 ms earlier: aligned, the mismatch is located in that window (and nowhere before
+/// the engagement's end), the report plots the series and compare.json flags it.
+#[test]
+fn compare_locates_a_time_series_mismatch_in_its_window() {
+    let d = scratch("compare-series");
+    let manifest = |name: &str| {
+        format!(
+            "name = \"{name}\"\n[chain]\nsampling_rate = 100000.0\nreduction = {{ kind = \"peak\" }}\n\
+             [chain.amplifier]\norder = 2\ncutoff = 5000.0\n\
+             [[cuts]]\nid = \"c1\"\n\
+             series = {{ file = \"{name}.txt\", time_column = \"t\", time_unit = \"ms\", channels = [{{ column = \"Fz\", quantity = \"normal_force\", unit = \"N\" }}] }}\n"
+        )
+    };
+    let shape = |t: f64, start: f64| {
+        let u = t - start;
+        if (0.0..4e-3).contains(&u) {
+            (std::f64::consts::PI * u / 4e-3).sin().min(0.8) / 0.8
+        } else {
+            0.0
+        }
+    };
+    let mut seed = 11u64;
+    let mut noise = || {
+        let mut s = 0.0;
+        for _ in 0..12 {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            s += (seed >> 11) as f64 / (1u64 << 53) as f64;
+        }
+        s - 6.0
+    };
+    // Both as the chain records them; the files hold 30 ms at 100 kS/s.
+    let (mut m, mut s) = (String::from("t Fz\n"), String::from("t Fz\n"));
+    for i in 0..3000 {
+        let t = i as f64 * 1e-5;
+        let bump = if (15.2e-3..16e-3).contains(&t) {
+            0.1
+        } else {
+            0.0
+        };
+        m += &format!("{} {}\n", t * 1e3, shape(t, 12e-3) + bump + 0.01 * noise());
+        s += &format!("{} {}\n", t * 1e3, shape(t, 2.5e-3));
+    }
+    std::fs::write(d.join("m.txt"), m).unwrap();
+    std::fs::write(d.join("s.txt"), s).unwrap();
+    std::fs::write(d.join("m.toml"), manifest("m")).unwrap();
+    std::fs::write(d.join("s.toml"), manifest("s")).unwrap();
+    let o = swarf(
+        &[
+            "compare",
+            "--recording",
+            "m.toml",
+            "--simulated",
+            "s.toml",
+            "--report",
+            "report",
+        ],
+        &d,
+    );
+    let out = String::from_utf8_lossy(&o.stdout).to_string();
+    assert!(o.status.success(), "{out}{}", stderr(&o));
+    let line = out
+        .lines()
+        .find(|l| l.starts_with("time series: cut `c1`, normal_force"))
+        .unwrap_or_else(|| panic!("no time-series line: {out}"));
+    assert!(line.contains("engagement 5/5"), "{line}");
+    for w in [
+        "before entry",
+        "engagement 1/5",
+        "engagement 2/5",
+        "engagement 3/5",
+    ] {
+        assert!(!line.contains(w), "{w} flagged: {line}");
+    }
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("report/compare.json")).unwrap())
+            .unwrap();
+    let c = &json["series"][0]["comparison"];
+    let shift = c["shift"].as_f64().unwrap();
+    assert!((shift - 9.5e-3).abs() < 3e-5, "shift {shift} s");
+    let windows = c["windows"].as_array().unwrap();
+    let k = windows
+        .iter()
+        .position(|w| w["name"] == "engagement 5/5")
+        .unwrap();
+    assert_eq!(json["series"][0]["significant"][k], true);
+    let html = std::fs::read_to_string(d.join("report/report.html")).unwrap();
+    assert!(html.contains("plots/series-c1-normal_force.png"), "{html}");
+    let png = std::fs::read(d.join("report/plots/series-c1-normal_force.png")).unwrap();
+    assert!(png.len() > 5000 && png.starts_with(b"\x89PNG"));
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
 /// `swarf compare` on sets where the answer is known: a simulated set with an offset planted in
 /// the normal force at the deep cuts only is located there; one that differs by noise alone is
 /// within the noise; the JSON is written.
@@ -941,9 +1037,53 @@ fn compare_runs_a_scenario_at_the_sets_conditions_and_locates_the_offset() {
          [chain.amplifier]\nkind = \"butterworth\"\norder = 2\ncutoff = 1000.0\n\
          [reduced]\nfile = \"m.csv\"\ncut_column = \"cut\"\n\
          conditions = [{ name = \"depth_of_cut\", column = \"doc_um\", unit = \"um\" }]\n\
-         observables = [{ name = \"mean_cutting_force\", column = \"fc_mN\", unit = \"mN\", uncertainty = 0.01 }]\n",
+         observables = [{ name = \"mean_cutting_force\", column = \"fc_mN\", unit = \"mN\", uncertainty = 0.01 }]\n\
+         [[cuts]]\nid = \"c0\"\n\
+         series = { file = \"c0.txt\", time_column = \"t\", time_unit = \"s\", channels = [{ column = \"Fc\", quantity = \"cutting_force\", unit = \"N\" }] }\n",
     )
     .unwrap();
+    // Cut c0's recorded cutting force: 1.3 times the run's from 40 to 160 ms of a 200 ms file,
+    // through the set's chain, with a little noise.
+    {
+        use swarf::recording::chain::{
+            Dynamometer, FilterKind, LowPass, MeasurementChain, Reduction,
+        };
+        let chain = MeasurementChain {
+            dynamometer: Some(Dynamometer {
+                eigenfrequency: 6000.0,
+                damping: 0.05,
+            }),
+            amplifier: Some(LowPass {
+                kind: FilterKind::Butterworth,
+                order: 2,
+                cutoff: 1000.0,
+            }),
+            sampling_rate: 1e5,
+            reduction: Reduction::SteadyMean { after: 0.05 },
+        };
+        let t: Vec<f64> = (0..20001).map(|i| i as f64 * 1e-5).collect();
+        let f: Vec<f64> = t
+            .iter()
+            .map(|&t| {
+                if (0.04..0.16).contains(&t) {
+                    1.3 * forces[0]
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        let (tr, fr) = chain.record(&t, &f).unwrap();
+        let mut seed = 5u64;
+        let mut text = String::from("t Fc\n");
+        for (t, v) in tr.iter().zip(&fr) {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            let u = (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
+            text += &format!("{t} {}\n", v + 2e-3 * forces[0] * u);
+        }
+        std::fs::write(d.join("c0.txt"), text).unwrap();
+    }
     let report = d.join("report");
     let compare = || {
         swarf(
@@ -970,7 +1110,19 @@ fn compare_runs_a_scenario_at_the_sets_conditions_and_locates_the_offset() {
         "{out}"
     );
     assert!(out.contains("at 2 of 2 cuts"), "{out}");
+    // The recorded series is 30 % over the run's steady force through the same chain: aligned
+    // (the simulated history is quiet for five time constants, 1/300 s each, before entry), it
+    // is higher in the engagement's windows.
+    let line = out
+        .lines()
+        .find(|l| l.starts_with("time series: cut `c0`, cutting_force"))
+        .unwrap_or_else(|| panic!("no time-series line: {out}"));
+    assert!(
+        line.contains("engagement 3/5") && line.contains("recorded higher"),
+        "{line}"
+    );
     let md = std::fs::read_to_string(report.join("report.md")).unwrap();
+    assert!(md.contains("### Cut c0, cutting_force"), "{md}");
     assert!(md.contains("| c0 | mean_cutting_force |"), "{md}");
     let html = std::fs::read_to_string(report.join("report.html")).unwrap();
     for f in [
@@ -995,6 +1147,11 @@ fn compare_runs_a_scenario_at_the_sets_conditions_and_locates_the_offset() {
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(report.join("compare.json")).unwrap())
             .unwrap();
+    let shift = json["series"][0]["comparison"]["shift"].as_f64().unwrap();
+    assert!(
+        (shift - (0.04 - 5.0 / 300.0)).abs() < 5e-4,
+        "shift {shift} s"
+    );
     let sim = json["pairs"][0]["simulated"].as_f64().unwrap();
     assert!(
         (sim / forces[0] - 1.0).abs() < 1e-3,

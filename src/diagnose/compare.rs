@@ -163,6 +163,19 @@ fn replicate_scatter_dof(x: &[f64], y: &[f64]) -> Option<(f64, usize)> {
 /// The noise of an observable is its stated uncertainty where every cut has one, else the
 /// replicate scatter, else the scatter about the trend along the condition.
 pub fn locate(pairs: &[Pair], fdr: f64, condition_name: &str, unit: &str) -> Located {
+    locate_with(pairs, &[], fdr, condition_name, unit).0
+}
+
+/// [`locate`] with `extra` p-values (e.g. the time series' windows and bands,
+/// `series::p_values`) in the same false-discovery family; also returns whether each extra
+/// test is significant.
+pub fn locate_with(
+    pairs: &[Pair],
+    extra: &[f64],
+    fdr: f64,
+    condition_name: &str,
+    unit: &str,
+) -> (Located, Vec<bool>) {
     let mut by_obs: BTreeMap<&str, Vec<&Pair>> = BTreeMap::new();
     for p in pairs {
         by_obs.entry(&p.observable).or_default().push(p);
@@ -229,8 +242,11 @@ pub fn locate(pairs: &[Pair], fdr: f64, condition_name: &str, unit: &str) -> Loc
             tests.push((obs.to_string(), format!("cut {}", p.cut), *zi, dof));
         }
     }
-    let p: Vec<f64> = tests.iter().map(|t| two_sided(t.2, t.3)).collect();
-    let q = benjamini_hochberg(&p);
+    let mut p: Vec<f64> = tests.iter().map(|t| two_sided(t.2, t.3)).collect();
+    p.extend_from_slice(extra);
+    let mut q = benjamini_hochberg(&p);
+    let extra_flags: Vec<bool> = q.split_off(tests.len()).iter().map(|&q| q <= fdr).collect();
+    p.truncate(tests.len());
     let tests: Vec<Test> = tests
         .into_iter()
         .zip(p.iter().zip(&q))
@@ -283,12 +299,19 @@ pub fn locate(pairs: &[Pair], fdr: f64, condition_name: &str, unit: &str) -> Loc
         parts.push(describe(&s, condition_name, unit));
         observables.push(s);
     }
-    Located {
-        false_discovery_rate: fdr,
-        tests,
-        observables,
-        sentence: parts.join("; ") + ".",
-    }
+    (
+        Located {
+            false_discovery_rate: fdr,
+            tests,
+            observables,
+            sentence: if parts.is_empty() {
+                "No reduced observable was compared.".to_string()
+            } else {
+                parts.join("; ") + "."
+            },
+        },
+        extra_flags,
+    )
 }
 
 fn describe(s: &ObservableSummary, condition: &str, unit: &str) -> String {

@@ -9,6 +9,7 @@ pub mod diagnosis;
 pub mod rank;
 pub mod refit;
 pub mod report;
+pub mod series;
 pub mod simulate;
 pub mod synth;
 pub mod verdict_report;

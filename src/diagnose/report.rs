@@ -3,6 +3,7 @@
 //! simulated and measured values against the axis, and the standardised residuals against it.
 
 use super::compare::{Located, NoiseSource, Pair};
+use super::series::{self, SeriesComparison};
 use crate::io::plot::{write_plot, Plot, Series, Style};
 use crate::io::RunDir;
 use crate::recording::set::with_unit;
@@ -51,12 +52,21 @@ pub(super) fn html_escape(s: &str) -> String {
 }
 
 /// Write the report into `dir`; returns the files written.
+/// The time series compared, with each window's and band's significance (the flags in
+/// `series::p_values` order, from the same false-discovery family as the located mismatch).
+pub struct SeriesFound<'a> {
+    pub comparisons: &'a [SeriesComparison],
+    pub flags: &'a [bool],
+}
+
+#[allow(clippy::too_many_arguments)]
 pub fn write_report(
     dir: &Path,
     title: &str,
     source: &str,
     pairs: &[Pair],
     located: &Located,
+    found: &SeriesFound,
     notes: &[String],
     axis: &Axis,
 ) -> Result<Vec<PathBuf>, String> {
@@ -128,6 +138,142 @@ pub fn write_report(
             files.push(dir.join(&name));
             figures.push((name, format!("{}: standardised residuals", o.observable)));
         }
+    }
+    // Time series: recorded and simulated overlaid, the residual, the windows' edges marked.
+    let mut series_md = String::new();
+    let mut series_html = String::new();
+    for (k, c) in found.comparisons.iter().enumerate() {
+        let flags = series::flags_of(found.comparisons, found.flags, k);
+        let ms = |t: f64| t * 1e3;
+        let trace = |j: usize| -> Vec<(f64, f64)> {
+            c.traces.iter().map(|r| (ms(r[0]), r[j] * 1e3)).collect()
+        };
+        let mut edges: Vec<(f64, f64)> = c
+            .windows
+            .iter()
+            .flat_map(|w| [(ms(w.start), 0.0), (ms(w.end), 0.0)])
+            .collect();
+        edges.dedup();
+        let plot = Plot {
+            title: format!(
+                "cut {}, {}: recorded and simulated through the chain",
+                c.cut, c.quantity
+            ),
+            x_label: "time (ms)".into(),
+            y_label: format!("{} (mN)", c.quantity),
+            log_x: false,
+            series: vec![
+                Series::new("recorded", trace(1), Style::Line),
+                Series::new("simulated, aligned", trace(2), Style::Line),
+                Series::new(
+                    "recorded − simulated",
+                    c.traces
+                        .iter()
+                        .map(|r| (ms(r[0]), (r[1] - r[2]) * 1e3))
+                        .collect(),
+                    Style::Line,
+                ),
+                Series::new("window edges", edges, Style::Points),
+            ],
+        };
+        let safe: String = format!("{}-{}", c.cut, c.quantity)
+            .chars()
+            .map(|ch| {
+                if ch.is_ascii_alphanumeric() || ch == '-' || ch == '_' {
+                    ch
+                } else {
+                    '_'
+                }
+            })
+            .collect();
+        let name = format!("plots/series-{safe}.png");
+        write_plot(&plot, &dir.join(&name), (900, 500))?;
+        files.push(dir.join(&name));
+        let sentence = series::describe(c, flags);
+        let (wf, bf) = flags.split_at(c.windows.len().min(flags.len()));
+        let mut rows: Vec<Vec<String>> = c
+            .windows
+            .iter()
+            .zip(wf)
+            .map(|(w, f)| {
+                vec![
+                    w.name.clone(),
+                    format!("{:.3}–{:.3} ms", ms(w.start), ms(w.end)),
+                    format!("{:+.4} mN", w.mean * 1e3),
+                    format!("{:+.1} %", 100.0 * w.relative),
+                    format!("{:+.2} σ", w.z),
+                    format!("{:.2e}", w.p),
+                    if *f { "yes".into() } else { String::new() },
+                ]
+            })
+            .collect();
+        rows.extend(c.bands.iter().zip(bf).map(|(b, f)| {
+            vec![
+                "band".into(),
+                format!("{:.0}–{:.0} Hz", b.low, b.high),
+                format!("{:.2} × noise power", b.ratio),
+                String::new(),
+                format!("{:.0} dof", b.dof),
+                format!("{:.2e}", b.p),
+                if *f { "yes".into() } else { String::new() },
+            ]
+        }));
+        let head = [
+            "window or band",
+            "span",
+            "residual",
+            "relative",
+            "z",
+            "p",
+            "significant",
+        ];
+        let about = format!(
+            "Aligned by {:+.4} ms (± {:.4} ms){}; correlation {:.3}; noise {:.3} mN from the {} (correlation time {:.1} samples).",
+            c.shift * 1e3,
+            c.shift_sigma * 1e3,
+            if c.sign_flipped { ", the recording's sign flipped" } else { "" },
+            c.correlation,
+            c.noise * 1e3,
+            match c.noise_source {
+                series::SeriesNoise::QuietPart => "quiet part before entry",
+                series::SeriesNoise::Differences => "first differences (white noise assumed)",
+            },
+            c.correlation_time
+        );
+        series_md.push_str(&format!(
+            "\n### Cut {}, {}\n\n**{sentence}**\n\n{about}\n\n| {} |\n|{}\n",
+            c.cut,
+            c.quantity,
+            head.join(" | "),
+            "---|".repeat(head.len())
+        ));
+        for r in &rows {
+            series_md.push_str(&format!("| {} |\n", r.join(" | ")));
+        }
+        series_md.push_str(&format!("\n![cut {} {}]({name})\n", c.cut, c.quantity));
+        series_html.push_str(&format!(
+            "<h3>Cut {}, {}</h3><p class=\"answer\">{}</p><p>{}</p><table><tr>",
+            html_escape(&c.cut),
+            html_escape(&c.quantity),
+            html_escape(&sentence),
+            html_escape(&about)
+        ));
+        for h in head {
+            series_html.push_str(&format!("<th>{h}</th>"));
+        }
+        series_html.push_str("</tr>\n");
+        for r in &rows {
+            series_html.push_str("<tr>");
+            for v in r {
+                series_html.push_str(&format!("<td>{}</td>", html_escape(v)));
+            }
+            series_html.push_str("</tr>\n");
+        }
+        series_html.push_str(&format!(
+            "</table><figure><img src=\"{name}\" alt=\"time series\"><figcaption>cut {}, {}</figcaption></figure>\n",
+            html_escape(&c.cut),
+            html_escape(&c.quantity)
+        ));
     }
     // Tables.
     let pair_rows: Vec<[String; 5]> = pairs
@@ -201,6 +347,10 @@ pub fn write_report(
         located.tests.len()
     ));
     md.push_str(&md_table(&obs_head, &or));
+    if !series_md.is_empty() {
+        md.push_str("\n## Time series (windows of the engagement and frequency bands, in the same family)\n");
+        md.push_str(&series_md);
+    }
     md.push_str("\nPairs:\n\n");
     md.push_str(&md_table(&pair_head, &pr));
     for n in notes {
@@ -234,6 +384,10 @@ pub fn write_report(
             c = html_escape(cap)
         ));
     }
+    if !series_html.is_empty() {
+        html.push_str("<h2>Time series</h2><p>Windows of the engagement and frequency bands, tested in the same false-discovery family.</p>\n");
+        html.push_str(&series_html);
+    }
     html.push_str("<h2>Pairs</h2>\n");
     html.push_str(&html_table(&pair_head, &pr));
     if !notes.is_empty() {
@@ -253,6 +407,10 @@ pub fn write_report(
         "axis": axis.name,
         "pairs": pairs,
         "located": located,
+        "series": found.comparisons.iter().enumerate().map(|(k, c)| serde_json::json!({
+            "comparison": c,
+            "significant": series::flags_of(found.comparisons, found.flags, k),
+        })).collect::<Vec<_>>(),
         "notes": notes,
     }))
     .map_err(|e| e.to_string())?;

@@ -60,6 +60,9 @@ fn summary_value(summary: &toml::Table, observable: &str) -> Option<(f64, bool)>
 /// What the comparison ran and found.
 pub struct Simulated {
     pub pairs: Vec<Pair>,
+    /// Each measured cut's force time series against the simulated history at its conditions
+    /// (cut by cut only: a design along an observable has no run at a cut's own conditions).
+    pub series: Vec<super::series::SeriesComparison>,
     /// Measured cuts outside the simulated range along the axis (left out).
     pub outside: usize,
     /// What was left out and why (unknown conditions, observables the runs do not give).
@@ -77,6 +80,18 @@ pub struct Simulated {
 /// and for the reduction's window (it comes back unchanged: the chain's static gain is one); a
 /// peak is refused, because it depends on the engagement.
 pub fn reduced_force(set: &RecordingSet, curve: &[(f64, f64)], depth: f64) -> Result<f64, String> {
+    let (tr, fr) = recorded_history(set, curve, depth)?;
+    set.manifest.chain.reduce(&tr, &fr)
+}
+
+/// The force history the set's instrument records of a cut at depth `depth` whose steady force
+/// against depth is `curve`: the engagement (as in [`reduced_force`]) through the chain, on the
+/// chain's sample times from the tool's entry.
+pub fn recorded_history(
+    set: &RecordingSet,
+    curve: &[(f64, f64)],
+    depth: f64,
+) -> Result<(Vec<f64>, Vec<f64>), String> {
     let c = &set.manifest.chain;
     let settle = 10.0 * c.time_constant();
     // The engagement and the history's length: the set's own engagement and the chain's
@@ -115,8 +130,39 @@ pub fn reduced_force(set: &RecordingSet, curve: &[(f64, f64)], depth: f64) -> Re
         |t| depth * engagement.depth_factor(t),
         steady_force_curve(curve),
     );
-    let (tr, fr) = c.record(&t, &f)?;
-    c.reduce(&tr, &fr)
+    c.record(&t, &f)
+}
+
+/// The force history the set's instrument records of a cut at depth `depth` (steady force
+/// against depth `curve`), to compare with the cut's recorded series `(t, y)`: quiet for five of
+/// the chain's time constants, the engagement (the set's own, or without one the full depth for
+/// as long as the recording shows the tool engaged), quiet again for five time constants.
+pub fn recorded_series(
+    set: &RecordingSet,
+    curve: &[(f64, f64)],
+    depth: f64,
+    (t, y): (&[f64], &[f64]),
+) -> Result<(Vec<f64>, Vec<f64>), String> {
+    let c = &set.manifest.chain;
+    let engagement = match &set.manifest.engagement {
+        Some(e) => *e,
+        None => Engagement {
+            shape: EngagementShape::Steady,
+            duration: super::series::engaged_span(t, y)
+                .filter(|d| *d > 0.0)
+                .ok_or("the recording shows no engagement to match")?,
+        },
+    };
+    let quiet = 5.0 * c.time_constant();
+    let total = 2.0 * quiet + engagement.duration;
+    let n = ((total * c.sampling_rate) as usize + 1).clamp(1000, 2_000_000);
+    let (th, fh) = engagement_history(
+        total,
+        n,
+        |t| depth * engagement.depth_factor(t - quiet),
+        steady_force_curve(curve),
+    );
+    c.record(&th, &fh)
 }
 
 /// The points to run: one per distinct set of the cuts' known conditions, or the `vary` grid
@@ -342,14 +388,53 @@ pub fn run(
             skipped.into_iter().collect::<Vec<_>>().join(", ")
         ));
     }
+    let mut series = Vec::new();
     let (pairs, outside) = if vary.is_empty() {
         // Cut by cut: each measured cut against the run at its own conditions.
         let mut pairs = Vec::new();
         for (cut, point) in set.cuts.iter().zip(&of_cut) {
-            let Some((_, sim)) = sim_cuts.iter().find(|(i, _)| Some(*i) == *point) else {
+            let Some((i, sim)) = sim_cuts.iter().find(|(i, _)| Some(*i) == *point) else {
                 notes.push(format!("cut `{}`: its run did not complete", cut.id));
                 continue;
             };
+            if let Some((t, channels)) = &cut.series {
+                for (quantity, y) in channels {
+                    // The steady force against depth, as for the reduced forces (one point
+                    // at a unit depth when the runs do not vary it).
+                    let (pts, d) = match depth_of(*i) {
+                        Some(d) => (curve(*i, quantity), d),
+                        None => (
+                            runs[*i]
+                                .as_ref()
+                                .and_then(|(_, s)| summary_value(s, quantity))
+                                .map(|(v, _)| vec![(1.0, v)])
+                                .unwrap_or_default(),
+                            1.0,
+                        ),
+                    };
+                    let compared = if pts.is_empty() {
+                        Err(format!("the runs give no {quantity}"))
+                    } else {
+                        recorded_series(set, &pts, d, (t, y)).and_then(|(ts, ys)| {
+                            super::series::compare_series(
+                                &cut.id,
+                                quantity,
+                                (t, y),
+                                (&ts, &ys),
+                                set.manifest.chain.sampling_rate,
+                                set.manifest.chain.time_constant(),
+                            )
+                        })
+                    };
+                    match compared {
+                        Ok(c) => series.push(c),
+                        Err(e) => notes.push(format!(
+                            "cut `{}`, {quantity}: time series not compared: {e}",
+                            cut.id
+                        )),
+                    }
+                }
+            }
             let condition = cut
                 .conditions
                 .get("depth_of_cut")
@@ -381,6 +466,7 @@ pub fn run(
     };
     Ok(Simulated {
         pairs,
+        series,
         outside,
         notes,
         sweep,

@@ -27,8 +27,8 @@ pub struct BrittleFracture {
     pub toughness: f64,
     /// Friction coefficient of the cracked material's residual strength (-).
     pub residual_friction: f64,
-    /// Width of the crack band (m); unless the scenario gives one, the kernel's support 2h:
-    /// the narrowest fully damaged band that leaves no particle pair interacting across it.
+    /// Width of the crack band (m); unless the scenario gives one, the smoothing length h
+    /// (fitted: docs/physics.md says against what, and what 2h gave).
     pub band_width: f64,
 }
 

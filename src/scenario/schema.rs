@@ -317,7 +317,7 @@ pub enum Damage {
     Tensile { tensile_strength: f64 },
     /// Regularised brittle fracture (crack band): softening from the tensile strength (Pa)
     /// with the fracture energy of the toughness K_IC (Pa m^0.5) over a band of `band_width`
-    /// (m, default the kernel's support 2h); cracks close under compression and keep a
+    /// (m, default the smoothing length h); cracks close under compression and keep a
     /// frictional strength `residual_friction` times the pressure.
     Brittle {
         tensile_strength: f64,

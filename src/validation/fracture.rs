@@ -29,9 +29,23 @@ pub fn lefm_fracture_stress() -> f64 {
     K_IC / ((std::f64::consts::PI * a).sqrt() * f)
 }
 
-/// One run: the peak far-field stress (Pa), the crack's damaged band width (m, damaged area
-/// over the length it grew), and the solver.
-fn run(dx: f64) -> (f64, f64, crate::sim::cpu::CpuSolver) {
+/// What one run measured.
+struct Outcome {
+    /// Peak far-field stress (Pa).
+    peak: f64,
+    /// Far-field stress when the first particle outside the pre-crack began to soften (Pa).
+    onset: f64,
+    /// Whether the load fell to half its peak (the crack ran) before the run's end.
+    ran: bool,
+    /// Length the crack grew in all, both tips (m), counting fully damaged particles only.
+    grown: f64,
+    /// The crack's damaged band width (m): particles damaged over half, less the pre-crack,
+    /// over the length grown.
+    band: f64,
+}
+
+/// One run at spacing `dx`, and the solver it ran.
+fn run(dx: f64) -> (Outcome, crate::sim::cpu::CpuSolver) {
     let text = format!(
         r#"
 name = "fracture"
@@ -84,6 +98,8 @@ xsph = 0.0
     }
     assert!(crack0 > 0, "no particle row on the mid-plane at dx = {dx}");
     let mut peak = 0.0f64;
+    let mut onset = f64::NAN;
+    let mut ran = false;
     let mut since_peak = 0usize;
     let t_end = 2.5 * t_lefm;
     while solver.time() < t_end {
@@ -98,46 +114,63 @@ xsph = 0.0
         } else {
             since_peak += 1;
         }
+        if onset.is_nan() && solver.particles.damage.iter().any(|&d| d > 0.0 && d < 1.0) {
+            onset = sigma;
+        }
         // Once the load has fallen to half its peak (past the start-up wave) the crack has run.
         if st.time > 0.3 * t_lefm && sigma < 0.5 * peak && since_peak > 100 {
+            ran = true;
             break;
         }
     }
     let p = &solver.particles;
+    let tip_reach = |threshold: f64| {
+        (0..p.len())
+            .filter(|&i| p.damage[i] >= threshold)
+            .map(|i| (p.x[i].x - xc).abs())
+            .fold(0.0f64, f64::max)
+            .max(HALF_CRACK)
+            * 2.0
+            - 2.0 * HALF_CRACK
+    };
     let damaged_area = (0..p.len())
         .filter(|&i| p.damage[i] > 0.5)
         .map(|i| p.m[i] / p.rho[i])
         .sum::<f64>();
     let row_area = crack0 as f64 * dx * dx;
-    let grown = (0..p.len())
-        .filter(|&i| p.damage[i] > 0.5)
-        .map(|i| (p.x[i].x - xc).abs())
-        .fold(0.0f64, f64::max)
-        .max(HALF_CRACK)
-        * 2.0
-        - 2.0 * HALF_CRACK;
-    let band = if grown > 2.0 * dx {
-        (damaged_area - row_area) / grown
+    let half_damaged = tip_reach(0.5);
+    let band = if half_damaged > 2.0 * dx {
+        (damaged_area - row_area) / half_damaged
     } else {
         f64::NAN
     };
-    (peak, band, solver)
+    let outcome = Outcome {
+        peak,
+        onset,
+        ran,
+        grown: tip_reach(1.0),
+        band,
+    };
+    (outcome, solver)
 }
 
-/// Peak far-field stress against LEFM within 15 % at each of two spacings; their ratio and the
-/// width of the band the crack damages are reported.
+/// Peak far-field stress against LEFM within 15 % at each spacing (two at the fast size, three
+/// at the full), and the crack must have run (the load fell to half its peak): a plate whose
+/// damage spreads without a crack running has a peak too, which is then no fracture load. The
+/// load at which the first particle softened, the length the crack grew, the width of the band
+/// it damaged and the finest spacing's fracture stress over the coarsest's are reported.
 pub fn fracture(size: Size) -> Vec<Check> {
     let spacings: &[f64] = if size == Size::Fast {
         &[0.7e-6, 0.5e-6]
     } else {
-        &[0.5e-6, 0.35e-6]
+        &[0.5e-6, 0.35e-6, 0.25e-6]
     };
     let expected = lefm_fracture_stress();
     let mut out = Vec::new();
     let mut peaks = Vec::new();
     for &dx in spacings {
         let started = Instant::now();
-        let (peak, band, solver) = run(dx);
+        let (o, solver) = run(dx);
         let base = |quantity: String, measured: f64, expected: f64, unit, tolerance, mode| Check {
             case: "fracture",
             quantity,
@@ -150,12 +183,12 @@ pub fn fracture(size: Size) -> Vec<Check> {
             steps: solver.steps_done(),
             wall_seconds: started.elapsed().as_secs_f64(),
         };
+        let at = format!("at dx = {} um", dx * 1e6);
         out.push(base(
             format!(
-                "centre-cracked plate: far-field stress at fracture, LEFM (a = 8 um, 2a/W = 0.5) at dx = {} um",
-                dx * 1e6
+                "centre-cracked plate: far-field stress at fracture, LEFM (a = 8 um, 2a/W = 0.5) {at}"
             ),
-            peak,
+            o.peak,
             expected,
             "Pa",
             0.15,
@@ -163,24 +196,48 @@ pub fn fracture(size: Size) -> Vec<Check> {
         ));
         out.push(base(
             format!(
-                "damaged band width of the grown crack over the spacing at dx = {} um",
-                dx * 1e6
+                "the crack ran: the load fell below half its peak within 2.5 t_LEFM (1 = yes) {at}"
             ),
-            band / dx,
+            if o.ran { 1.0 } else { 0.0 },
+            1.0,
+            "",
+            0.0,
+            Mode::AtLeast,
+        ));
+        out.push(base(
+            format!("far-field stress when the first particle outside the pre-crack softened {at}"),
+            o.onset,
+            expected,
+            "Pa",
+            0.0,
+            Mode::Reported,
+        ));
+        out.push(base(
+            format!("crack growth, both tips, fully damaged particles (ligament 16 um) {at}"),
+            o.grown,
+            2.0 * (0.5 * WIDTH - HALF_CRACK),
+            "m",
+            0.0,
+            Mode::Reported,
+        ));
+        out.push(base(
+            format!("damaged band width of the grown crack over the spacing {at}"),
+            o.band / dx,
             0.0,
             "",
             0.0,
             Mode::Reported,
         ));
-        peaks.push(peak);
+        peaks.push(o.peak);
     }
     let mut c = out[0].clone();
+    let last = spacings.len() - 1;
     c.quantity = format!(
         "fracture stress at dx = {} um over that at dx = {} um",
-        spacings[1] * 1e6,
+        spacings[last] * 1e6,
         spacings[0] * 1e6
     );
-    c.measured = peaks[1] / peaks[0];
+    c.measured = peaks[last] / peaks[0];
     c.expected = 1.0;
     c.unit = "";
     c.tolerance = 0.0;

@@ -1,0 +1,832 @@
+//! Time series compared: a recorded force history against the simulated one (both as the
+//! measurement chain records them), aligned in time and sign, with standardised residuals per
+//! time window of the engagement and per frequency band.
+//!
+//! - Alignment: the simulated history is resampled onto the recording's sample times (zero
+//!   outside it: the tool is out of the cut); its entry (first sample above a tenth of the peak)
+//!   is put on the recording's, then the shift is refined to the largest cross-correlation over
+//!   the entry (a force level that differs later does not move it) within a quarter of the
+//!   engagement either side (parabolic interpolation between samples).
+//!   A recording whose best correlation is negative has the opposite sign: it is flipped and
+//!   the comparison says so (a wrong `sign` in the manifest is the usual cause).
+//! - Noise: from the recording's quiet part before entry (less three of the chain's time
+//!   constants): its autocovariance to a quarter of its length, Bartlett-tapered (Blackman &
+//!   Tukey 1958), gives the standard deviation, the integrated autocorrelation time (so that a
+//!   filter's correlated noise counts as fewer independent samples) and the noise power in each
+//!   band; without a quiet part, the first differences (median absolute difference / (0.6745
+//!   sqrt 2), white noise assumed). Which was used is reported. The longer the quiet part, the
+//!   better: a lab file holds tens of milliseconds before the cut.
+//! - Windows: the engagement (entry to exit) in `WINDOWS` equal parts, and the parts before
+//!   entry and after exit: z = mean residual / sqrt(sigma^2 tau / n + (s_w sigma_shift)^2),
+//!   two-sided normal p; the second term is the alignment's own uncertainty (sigma_shift from
+//!   the least-squares covariance of shift, gain and offset over the entry, s_w the window's
+//!   mean slope of the simulated history).
+//! - Bands: octaves from two cycles over the engagement to a quarter of the sampling rate. The
+//!   residual passes through a band filter (fourth-order Butterworth high- and low-pass at the
+//!   octave's edges, the `biquad` crate's sections); the ratio of its mean power to the
+//!   noise's is chi-square over its degrees of freedom 2 B T (B the band's width, T
+//!   the engagement after the filter's start-up) under noise alone, one-sided p; the noise's
+//!   power in the band is the sum over lags of its autocovariance times the filter's
+//!   impulse-response autocorrelation.
+
+use biquad::{Biquad, Coefficients, DirectForm2Transposed, ToHertz, Type};
+use statrs::distribution::{ChiSquared, ContinuousCDF, Normal};
+
+/// Equal windows the engagement is split into.
+pub const WINDOWS: usize = 5;
+
+/// Fewest quiet samples (before entry) that give a noise level of their own.
+const MIN_QUIET: usize = 64;
+
+/// Where the noise level of a time series came from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SeriesNoise {
+    /// The recording's quiet part before the tool enters.
+    QuietPart,
+    /// The recording's first differences (no quiet part; white noise assumed).
+    Differences,
+}
+
+/// The residual (recorded - simulated) over one time window.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct WindowResidual {
+    /// "before entry", "engagement k/5" or "after exit".
+    pub name: String,
+    /// Start and end (s, the recording's time).
+    pub start: f64,
+    pub end: f64,
+    /// Mean residual (N) and its share of the window's mean recorded force.
+    pub mean: f64,
+    pub relative: f64,
+    pub z: f64,
+    pub p: f64,
+}
+
+/// The residual's power in one frequency band against the noise's.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct BandResidual {
+    /// Band edges (Hz).
+    pub low: f64,
+    pub high: f64,
+    /// Residual power over noise power in the band (about 1 under noise alone).
+    pub ratio: f64,
+    pub dof: f64,
+    pub p: f64,
+}
+
+/// One cut's channel compared.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct SeriesComparison {
+    pub cut: String,
+    pub quantity: String,
+    /// Time added to the simulated history to align it (s), and its standard uncertainty.
+    pub shift: f64,
+    pub shift_sigma: f64,
+    /// The recording had the simulated history's opposite sign and was flipped.
+    pub sign_flipped: bool,
+    /// Correlation of the aligned histories over the engagement (-).
+    pub correlation: f64,
+    /// Noise standard deviation (N), its source and integrated autocorrelation time (samples).
+    pub noise: f64,
+    pub noise_source: SeriesNoise,
+    pub correlation_time: f64,
+    /// The recording's entry and exit (s).
+    pub entry: f64,
+    pub exit: f64,
+    pub windows: Vec<WindowResidual>,
+    pub bands: Vec<BandResidual>,
+    /// (time s, recorded N with the sign compared, simulated N aligned), at most
+    /// `TRACE_POINTS` of them, for plots.
+    #[serde(skip)]
+    pub traces: Vec<[f64; 3]>,
+}
+
+/// Most points kept of the aligned histories for plotting.
+pub const TRACE_POINTS: usize = 2000;
+
+/// Linear interpolation of `(t, y)` at `x`, zero outside the history.
+fn sample_at(t: &[f64], y: &[f64], x: f64) -> f64 {
+    if t.is_empty() || x < t[0] || x > t[t.len() - 1] {
+        return 0.0;
+    }
+    let k = t.partition_point(|&ti| ti <= x).clamp(1, t.len() - 1);
+    let (t0, t1) = (t[k - 1], t[k]);
+    let w = if t1 > t0 { (x - t0) / (t1 - t0) } else { 0.0 };
+    y[k - 1] + w * (y[k] - y[k - 1])
+}
+
+/// How long a recording shows the tool engaged (s): from the first to the last sample whose
+/// excursion from the baseline (the median of its first tenth) exceeds a tenth of the largest.
+pub fn engaged_span(t: &[f64], y: &[f64]) -> Option<f64> {
+    let head = (y.len() / 10).max(1).min(y.len());
+    let mut h = y[..head].to_vec();
+    h.sort_by(f64::total_cmp);
+    let (a, b) = engaged(y, *h.get(h.len() / 2)?)?;
+    Some(t[b] - t[a])
+}
+
+/// The first and last index where |y - base| exceeds a tenth of its largest excursion.
+fn engaged(y: &[f64], base: f64) -> Option<(usize, usize)> {
+    let peak = y.iter().map(|v| (v - base).abs()).fold(0.0, f64::max);
+    if peak <= 0.0 {
+        return None;
+    }
+    let on = |v: &f64| (v - base).abs() > 0.1 * peak;
+    Some((y.iter().position(on)?, y.iter().rposition(on)?))
+}
+
+fn mean(v: &[f64]) -> f64 {
+    v.iter().sum::<f64>() / v.len().max(1) as f64
+}
+
+/// The autocovariance of `v` about its mean at lags 0..=`lags`, Bartlett-tapered (the
+/// Blackman-Tukey estimate's lag window: it keeps the implied spectrum non-negative).
+fn autocovariance(v: &[f64], lags: usize) -> Vec<f64> {
+    let m = mean(v);
+    let d: Vec<f64> = v.iter().map(|x| x - m).collect();
+    let n = d.len() as f64;
+    (0..=lags.min(d.len().saturating_sub(1)))
+        .map(|k| {
+            let c = d.iter().zip(&d[k..]).map(|(a, b)| a * b).sum::<f64>() / n;
+            c * (1.0 - k as f64 / (lags as f64 + 1.0))
+        })
+        .collect()
+}
+
+/// Standard deviation and integrated autocorrelation time (samples) of noise with the
+/// autocovariance `c`: tau = sum over all lags of the autocorrelation (Sokal 1997, Monte Carlo
+/// methods in statistical mechanics, Sec. 3), at least one.
+fn noise_of(c: &[f64]) -> (f64, f64) {
+    if c.is_empty() || c[0] <= 0.0 {
+        return (0.0, 1.0);
+    }
+    let tau = 1.0 + 2.0 * c[1..].iter().sum::<f64>() / c[0];
+    (c[0].sqrt(), tau.max(1.0))
+}
+
+/// The octave [low, high] as a fourth-order Butterworth high-pass at `low` followed by a
+/// fourth-order Butterworth low-pass at `high` (the `biquad` crate's sections): steep enough
+/// that a tone an octave outside carries a few per cent of its power into the band.
+fn band_filter(fs: f64, low: f64, high: f64) -> Option<Vec<DirectForm2Transposed<f64>>> {
+    let (qs, _) = crate::recording::chain::butterworth_sections(4);
+    let mut stages = Vec::new();
+    for (kind, f) in [(Type::HighPass, low), (Type::LowPass, high)] {
+        for &q in &qs {
+            let c = Coefficients::<f64>::from_params(kind, fs.hz(), f.hz(), q).ok()?;
+            stages.push(DirectForm2Transposed::<f64>::new(c));
+        }
+    }
+    Some(stages)
+}
+
+/// Mean power of `v` through the band's filter, after `settle` samples of start-up.
+fn band_power(v: &[f64], fs: f64, (low, high): (f64, f64), settle: usize) -> Option<f64> {
+    let mut f = band_filter(fs, low, high)?;
+    let out: Vec<f64> = v
+        .iter()
+        .map(|&x| f.iter_mut().fold(x, |y, s| s.run(y)))
+        .collect();
+    let tail = out.get(settle..).filter(|t| t.len() >= 8)?;
+    Some(tail.iter().map(|x| x * x).sum::<f64>() / tail.len() as f64)
+}
+
+/// Power of noise with autocovariance `c` (lags 0..) through the band's filter: the sum over
+/// lags of c(k) times the filter's impulse-response autocorrelation (white noise: c(0) times
+/// the sum of the squared impulse response).
+fn noise_band_power(c: &[f64], fs: f64, (low, high): (f64, f64)) -> Option<f64> {
+    let mut f = band_filter(fs, low, high)?;
+    let n = (40.0 * fs / low).min(1e6) as usize;
+    let h: Vec<f64> = (0..n)
+        .map(|i| {
+            f.iter_mut()
+                .fold(if i == 0 { 1.0 } else { 0.0 }, |y, s| s.run(y))
+        })
+        .collect();
+    let r = |k: usize| {
+        h.iter()
+            .zip(&h[k.min(h.len())..])
+            .map(|(a, b)| a * b)
+            .sum::<f64>()
+    };
+    Some(
+        c.iter()
+            .enumerate()
+            .map(|(k, ck)| if k == 0 { ck * r(0) } else { 2.0 * ck * r(k) })
+            .sum(),
+    )
+}
+
+/// Compare one recorded channel `(rec_t, rec_y)` with the simulated `(sim_t, sim_y)`, both as
+/// the chain records them, sampled at `fs` (Hz) for the recording. `chain_time` (s) is the
+/// chain's slowest time constant (the guard before entry).
+pub fn compare_series(
+    cut: &str,
+    quantity: &str,
+    (rec_t, rec_y): (&[f64], &[f64]),
+    (sim_t, sim_y): (&[f64], &[f64]),
+    fs: f64,
+    chain_time: f64,
+) -> Result<SeriesComparison, String> {
+    let at = format!("cut `{cut}`, {quantity}");
+    if rec_t.len() < 32 || rec_t.len() != rec_y.len() {
+        return Err(format!(
+            "{at}: the recording needs at least 32 samples of time and force (has {} and {})",
+            rec_t.len(),
+            rec_y.len()
+        ));
+    }
+    if sim_t.len() < 2 || sim_t.len() != sim_y.len() {
+        return Err(format!("{at}: the simulated history has too few points"));
+    }
+    let dt = 1.0 / fs;
+    // The simulated history's entry onto the recording's: the recording's baseline is its
+    // first tenth (before any engagement if the file starts before the cut).
+    let head = (rec_y.len() / 10).max(4);
+    let base = {
+        let mut h = rec_y[..head].to_vec();
+        h.sort_by(f64::total_cmp);
+        h[h.len() / 2]
+    };
+    let (e_rec, x_rec) = engaged(rec_y, base)
+        .ok_or_else(|| format!("{at}: the recording is flat: no engagement to compare"))?;
+    let (e_sim, _) =
+        engaged(sim_y, 0.0).ok_or_else(|| format!("{at}: the simulated history is all zero"))?;
+    let guess = rec_t[e_rec] - sim_t[e_sim];
+    let engaged_span = (rec_t[x_rec] - rec_t[e_rec]).max(dt);
+    let sim_on = |shift: f64| -> Vec<f64> {
+        rec_t
+            .iter()
+            .map(|&t| sample_at(sim_t, sim_y, t - shift))
+            .collect()
+    };
+    let corr = |a: &[f64], b: &[f64]| -> f64 {
+        let (ma, mb) = (mean(a), mean(b));
+        let (mut sab, mut saa, mut sbb) = (0.0, 0.0, 0.0);
+        for (x, y) in a.iter().zip(b) {
+            sab += (x - ma) * (y - mb);
+            saa += (x - ma) * (x - ma);
+            sbb += (y - mb) * (y - mb);
+        }
+        if saa > 0.0 && sbb > 0.0 {
+            sab / (saa * sbb).sqrt()
+        } else {
+            0.0
+        }
+    };
+    // Cross-correlation over the entry (from a tenth of the engagement before it to a fifth
+    // after: a force level that differs later must not move the alignment) at lags within a
+    // quarter of the engagement of the entry guess.
+    let reach = ((0.25 * engaged_span / dt).ceil() as i64).clamp(1, 2000);
+    let step = ((reach as f64 / 200.0).ceil() as i64).max(1);
+    let span_n = x_rec + 1 - e_rec;
+    let (ea, eb) = (
+        e_rec.saturating_sub(span_n / 10),
+        (e_rec + span_n / 5).min(rec_y.len() - 1),
+    );
+    let score = |lag: i64| {
+        let shift = guess + lag as f64 * dt;
+        let sim: Vec<f64> = rec_t[ea..=eb]
+            .iter()
+            .map(|&t| sample_at(sim_t, sim_y, t - shift))
+            .collect();
+        corr(&rec_y[ea..=eb], &sim)
+    };
+    let mut lags: Vec<(i64, f64)> = (-reach..=reach)
+        .step_by(step as usize)
+        .map(|l| (l, score(l)))
+        .collect();
+    let &(coarse, _) = lags
+        .iter()
+        .max_by(|a, b| a.1.abs().total_cmp(&b.1.abs()))
+        .expect("at least one lag");
+    if step > 1 {
+        lags = (coarse - step..=coarse + step)
+            .map(|l| (l, score(l)))
+            .collect();
+    }
+    let &(best, c_best) = lags
+        .iter()
+        .max_by(|a, b| a.1.abs().total_cmp(&b.1.abs()))
+        .expect("at least one lag");
+    let sign_flipped = c_best < 0.0;
+    let sign = if sign_flipped { -1.0 } else { 1.0 };
+    let (cm, cp) = (score(best - 1) * sign, score(best + 1) * sign);
+    let c0 = c_best * sign;
+    let curv = cm - 2.0 * c0 + cp;
+    let frac = if curv < 0.0 {
+        (0.5 * (cm - cp) / curv).clamp(-0.5, 0.5)
+    } else {
+        0.0
+    };
+    let shift = guess + (best as f64 + frac) * dt;
+    let sim = sim_on(shift);
+    let rec: Vec<f64> = rec_y.iter().map(|v| sign * v).collect();
+    let residual: Vec<f64> = rec.iter().zip(&sim).map(|(r, s)| r - s).collect();
+    let (entry, exit) = (e_rec, x_rec);
+
+    // Noise.
+    let guard = (3.0 * chain_time / dt).ceil() as usize;
+    let quiet_end = entry.saturating_sub(guard);
+    let (cov, noise_source) = if quiet_end >= MIN_QUIET {
+        (
+            autocovariance(&rec[..quiet_end], quiet_end / 4),
+            SeriesNoise::QuietPart,
+        )
+    } else {
+        let mut d: Vec<f64> = rec.windows(2).map(|w| (w[1] - w[0]).abs()).collect();
+        d.sort_by(f64::total_cmp);
+        let s = d[d.len() / 2] / (0.6745 * std::f64::consts::SQRT_2);
+        (vec![s * s], SeriesNoise::Differences)
+    };
+    let (noise, tau) = noise_of(&cov);
+    if noise.is_nan() || noise <= 0.0 {
+        return Err(format!(
+            "{at}: the recording has no noise to judge by (a quiet part of identical samples): \
+             is it a simulated or a rounded file?"
+        ));
+    }
+    // The shift is itself estimated from noisy data: maximising the correlation over the entry
+    // is least squares in shift, gain and offset there, so its variance is the (shift, shift)
+    // element of sigma^2 tau (J^T J)^-1 with J's columns the slope, the simulated history and
+    // one over the entry window; a shift error d moves a window's mean residual by its mean
+    // slope times d.
+    let slope: Vec<f64> = (0..sim.len())
+        .map(|i| {
+            let (a, b) = (i.saturating_sub(1), (i + 1).min(sim.len() - 1));
+            (sim[b] - sim[a]) / ((b - a).max(1) as f64 * dt)
+        })
+        .collect();
+    let shift_sigma = {
+        let mut jtj = nalgebra::Matrix3::<f64>::zeros();
+        for i in ea..=eb {
+            let j = nalgebra::Vector3::new(slope[i], sim[i], 1.0);
+            jtj += j * j.transpose();
+        }
+        jtj.try_inverse().map_or(0.0, |inv| {
+            (noise * noise * tau * inv[(0, 0)]).max(0.0).sqrt()
+        })
+    };
+    let normal = Normal::new(0.0, 1.0).expect("standard normal");
+    let mut windows = Vec::new();
+    let mut push_window = |name: String, a: usize, b: usize| {
+        if b <= a + 8 {
+            return;
+        }
+        let r = &residual[a..b];
+        let m = mean(r);
+        let level = mean(&rec[a..b]);
+        let from_shift = mean(&slope[a..b]) * shift_sigma;
+        let z = m / (noise * noise * tau / r.len() as f64 + from_shift * from_shift).sqrt();
+        windows.push(WindowResidual {
+            name,
+            start: rec_t[a],
+            end: rec_t[b - 1],
+            mean: m,
+            relative: if level.abs() > 0.0 {
+                m / level.abs()
+            } else {
+                f64::NAN
+            },
+            z,
+            p: 2.0 * (1.0 - normal.cdf(z.abs())),
+        });
+    };
+    push_window("before entry".into(), 0, quiet_end);
+    let span = exit + 1 - entry;
+    for k in 0..WINDOWS {
+        let a = entry + k * span / WINDOWS;
+        let b = entry + (k + 1) * span / WINDOWS;
+        push_window(format!("engagement {}/{WINDOWS}", k + 1), a, b);
+    }
+    let after = (exit + 1 + guard).min(rec.len());
+    push_window("after exit".into(), after, rec.len());
+
+    // Bands, over the engagement.
+    let eng = &residual[entry..=exit];
+    let t_eng = eng.len() as f64 * dt;
+    let mut bands = Vec::new();
+    let mut low = 2.0 / t_eng;
+    while 2.0 * low <= 0.25 * fs {
+        let band = (low, 2.0 * low);
+        let settle = ((3.0 * fs / low).ceil() as usize).min(eng.len() / 2);
+        let p_res = band_power(eng, fs, band, settle);
+        let p_noise = noise_band_power(&cov, fs, band);
+        if let (Some(pr), Some(pn)) = (p_res, p_noise) {
+            if pn > 0.0 {
+                let dof = (2.0 * low * (eng.len() - settle) as f64 * dt).max(2.0);
+                let ratio = pr / pn;
+                let chi = ChiSquared::new(dof).expect("positive degrees of freedom");
+                bands.push(BandResidual {
+                    low,
+                    high: band.1,
+                    ratio,
+                    dof,
+                    p: 1.0 - chi.cdf(ratio * dof),
+                });
+            }
+        }
+        low = band.1;
+    }
+    Ok(SeriesComparison {
+        cut: cut.to_string(),
+        quantity: quantity.to_string(),
+        shift,
+        shift_sigma,
+        sign_flipped,
+        correlation: corr(&rec[entry..=exit], &sim[entry..=exit]),
+        noise,
+        noise_source,
+        correlation_time: tau,
+        entry: rec_t[entry],
+        exit: rec_t[exit],
+        windows,
+        bands,
+        traces: {
+            let every = rec.len().div_ceil(TRACE_POINTS).max(1);
+            (0..rec.len())
+                .step_by(every)
+                .map(|i| [rec_t[i], rec[i], sim[i]])
+                .collect()
+        },
+    })
+}
+
+/// The flags of comparison `k` among the family flags of all (in [`p_values`] order).
+pub fn flags_of<'a>(all: &[SeriesComparison], flags: &'a [bool], k: usize) -> &'a [bool] {
+    let start: usize = all[..k]
+        .iter()
+        .map(|s| s.windows.len() + s.bands.len())
+        .sum();
+    let n = all[k].windows.len() + all[k].bands.len();
+    &flags[start.min(flags.len())..(start + n).min(flags.len())]
+}
+
+/// Comparisons of the same cuts' series in two sets (matched by cut id and quantity): the
+/// simulated set's series are taken as the chain records them. `fs` and `chain_time` are the
+/// measured set's sampling rate and chain time constant. Failures come back as notes.
+pub fn between_sets(
+    measured: &crate::recording::set::RecordingSet,
+    simulated: &crate::recording::set::RecordingSet,
+) -> (Vec<SeriesComparison>, Vec<String>) {
+    let chain = &measured.manifest.chain;
+    let (mut out, mut notes) = (Vec::new(), Vec::new());
+    for cut in &measured.cuts {
+        let Some((t, channels)) = &cut.series else {
+            continue;
+        };
+        let Some((st, sc)) = simulated
+            .cuts
+            .iter()
+            .find(|c| c.id == cut.id)
+            .and_then(|c| c.series.as_ref())
+        else {
+            notes.push(format!(
+                "cut `{}`: the simulated set has no time series of it; its series not compared",
+                cut.id
+            ));
+            continue;
+        };
+        for (quantity, y) in channels {
+            let Some(sy) = sc.get(quantity) else {
+                notes.push(format!(
+                    "cut `{}`: the simulated set's series has no {quantity}",
+                    cut.id
+                ));
+                continue;
+            };
+            match compare_series(
+                &cut.id,
+                quantity,
+                (t, y),
+                (st, sy),
+                chain.sampling_rate,
+                chain.time_constant(),
+            ) {
+                Ok(c) => out.push(c),
+                Err(e) => notes.push(format!("time series not compared: {e}")),
+            }
+        }
+    }
+    (out, notes)
+}
+
+/// Every window's and band's p-value in one family, in order: each comparison's windows, then
+/// its bands (for Benjamini-Hochberg beside the reduced observables' tests).
+pub fn p_values(c: &[SeriesComparison]) -> Vec<f64> {
+    c.iter()
+        .flat_map(|s| {
+            s.windows
+                .iter()
+                .map(|w| w.p)
+                .chain(s.bands.iter().map(|b| b.p))
+        })
+        .collect()
+}
+
+/// A sentence on one comparison, given which of its windows and bands were significant after
+/// the false-discovery control (`flags` in the order of [`p_values`] for this comparison).
+pub fn describe(s: &SeriesComparison, flags: &[bool]) -> String {
+    let (wf, bf) = flags.split_at(s.windows.len().min(flags.len()));
+    let mut parts = Vec::new();
+    if s.sign_flipped {
+        parts.push("the recording's sign is the opposite of the simulation's (flipped to compare: check the channel's sign in the manifest)".to_string());
+    }
+    let hot: Vec<&WindowResidual> = s
+        .windows
+        .iter()
+        .zip(wf)
+        .filter(|(_, f)| **f)
+        .map(|(w, _)| w)
+        .collect();
+    for w in &hot {
+        parts.push(format!(
+            "{} ({:.3}-{:.3} ms): recorded {} than simulated by {:.3e} N ({:+.0} %, {:+.1} sigma)",
+            w.name,
+            w.start * 1e3,
+            w.end * 1e3,
+            if w.mean > 0.0 { "higher" } else { "lower" },
+            w.mean.abs(),
+            100.0 * w.relative,
+            w.z
+        ));
+    }
+    for (b, _) in s.bands.iter().zip(bf).filter(|(_, f)| **f) {
+        parts.push(format!(
+            "{:.3e}-{:.3e} Hz: the residual carries {:.1} times the noise's power",
+            b.low, b.high, b.ratio
+        ));
+    }
+    if parts.is_empty() {
+        format!(
+            "cut `{}`, {}: the time series agree within the noise (noise {:.2e} N from the {}, shift {:+.3e} s)",
+            s.cut,
+            s.quantity,
+            s.noise,
+            match s.noise_source {
+                SeriesNoise::QuietPart => "quiet part before entry",
+                SeriesNoise::Differences => "first differences",
+            },
+            s.shift
+        )
+    } else {
+        format!("cut `{}`, {}: {}", s.cut, s.quantity, parts.join("; "))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::recording::chain::{LowPass, MeasurementChain, Reduction};
+    use rand::{rngs::StdRng, Rng, SeedableRng};
+
+    const FS: f64 = 100e3;
+
+    fn chain() -> MeasurementChain {
+        MeasurementChain {
+            dynamometer: None,
+            amplifier: Some(LowPass {
+                kind: crate::recording::chain::FilterKind::Butterworth,
+                order: 2,
+                cutoff: 5e3,
+            }),
+            sampling_rate: FS,
+            reduction: Reduction::Peak,
+        }
+    }
+
+    /// A 4 ms engagement starting at `start` (s) in a 10 ms record: a half-sine of 1 N with a
+    /// steady part, through the chain; `extra(t)` added before the chain.
+    fn history(start: f64, extra: impl Fn(f64) -> f64) -> (Vec<f64>, Vec<f64>) {
+        let n = 2000;
+        let (t, f): (Vec<f64>, Vec<f64>) = (0..n)
+            .map(|i| {
+                let t = 10e-3 * i as f64 / (n - 1) as f64;
+                let u = t - start;
+                let f = if (0.0..4e-3).contains(&u) {
+                    (std::f64::consts::PI * u / 4e-3).sin().min(0.8) / 0.8
+                } else {
+                    0.0
+                };
+                (t, f + extra(t))
+            })
+            .unzip();
+        chain().record(&t, &f).unwrap()
+    }
+
+    fn noisy(y: &[f64], sigma: f64, seed: u64) -> Vec<f64> {
+        let mut rng = StdRng::seed_from_u64(seed);
+        y.iter()
+            .map(|v| {
+                // Sum of uniforms: near-normal noise of the given deviation.
+                let u: f64 = (0..12).map(|_| rng.gen::<f64>()).sum::<f64>() - 6.0;
+                v + sigma * u
+            })
+            .collect()
+    }
+
+    fn family_flags(c: &SeriesComparison) -> Vec<bool> {
+        let q = crate::diagnose::compare::benjamini_hochberg(&p_values(std::slice::from_ref(c)));
+        q.iter().map(|&q| q <= 0.05).collect()
+    }
+
+    #[test]
+    fn the_same_history_shifted_and_noisy_agrees_within_the_noise_at_the_right_shift() {
+        let (ts, ys) = history(1e-3, |_| 0.0);
+        let (tr, yr) = history(3.2e-3, |_| 0.0);
+        let yr = noisy(&yr, 0.01, 1);
+        // Simulated at 1 ms, recorded at 3.2 ms: the simulated history moves 2.2 ms later.
+        let c = compare_series(
+            "c1",
+            "normal_force",
+            (&tr, &yr),
+            (&ts, &ys),
+            FS,
+            chain().time_constant(),
+        )
+        .unwrap();
+        assert!((c.shift - 2.2e-3).abs() < 2.0 / FS, "shift {}", c.shift);
+        assert!(!c.sign_flipped);
+        assert_eq!(c.noise_source, SeriesNoise::QuietPart);
+        assert!((c.noise - 0.01).abs() < 0.002, "noise {}", c.noise);
+        assert!(c.correlation > 0.99, "{}", c.correlation);
+        let flags = family_flags(&c);
+        assert!(flags.iter().all(|f| !f), "{}", describe(&c, &flags));
+        assert!(describe(&c, &flags).contains("within the noise"));
+    }
+
+    /// Noise before the amplifier (correlated by its filter) and after it (white): over 20
+    /// noise-only recordings, at a 5 % false discovery rate per recording, about one should
+    /// raise an alarm; more than four means the noise level or its correlation is misjudged.
+    #[test]
+    fn noise_alone_raises_few_alarms_also_when_the_filter_correlates_it() {
+        // A 30 ms file with the 4 ms cut at 12 ms (a lab file has its quiet part).
+        let shape = |t: f64| {
+            let u = t - 12e-3;
+            if (0.0..4e-3).contains(&u) {
+                (std::f64::consts::PI * u / 4e-3).sin().min(0.8) / 0.8
+            } else {
+                0.0
+            }
+        };
+        let n = 12000;
+        let times: Vec<f64> = (0..n).map(|i| 30e-3 * i as f64 / (n - 1) as f64).collect();
+        let clean: Vec<f64> = times.iter().map(|&t| shape(t)).collect();
+        let (ts, ys) = chain().record(&times, &clean).unwrap();
+        let mut alarms = Vec::new();
+        for seed in 0..20u64 {
+            let mut rng = StdRng::seed_from_u64(100 + seed);
+            let (t, f): (Vec<f64>, Vec<f64>) = times
+                .iter()
+                .zip(&clean)
+                .map(|(&t, &f)| {
+                    let e: f64 = (0..12).map(|_| rng.gen::<f64>()).sum::<f64>() - 6.0;
+                    (t, f + 0.03 * e)
+                })
+                .unzip();
+            let (tr, yr) = chain().record(&t, &f).unwrap();
+            let yr = noisy(&yr, 0.003, 200 + seed);
+            let c = compare_series(
+                "n",
+                "normal_force",
+                (&tr, &yr),
+                (&ts, &ys),
+                FS,
+                chain().time_constant(),
+            )
+            .unwrap();
+            assert!(
+                c.correlation_time > 1.5,
+                "filtered noise is correlated: tau {}",
+                c.correlation_time
+            );
+            let flags = family_flags(&c);
+            if flags.iter().any(|f| *f) {
+                alarms.push(describe(&c, &flags));
+            }
+        }
+        assert!(
+            alarms.len() <= 4,
+            "{} alarms in 20:\n{}",
+            alarms.len(),
+            alarms.join("\n")
+        );
+    }
+
+    #[test]
+    fn a_force_higher_late_in_the_engagement_is_located_in_its_window() {
+        let (ts, ys) = history(2.5e-3, |_| 0.0);
+        // 10 % more force over the last fifth of the engagement (5.7-6.5 ms of the record).
+        let (tr, yr) = history(2.5e-3, |t| {
+            if (5.7e-3..6.5e-3).contains(&t) {
+                0.1
+            } else {
+                0.0
+            }
+        });
+        let yr = noisy(&yr, 0.01, 2);
+        let c = compare_series(
+            "c2",
+            "normal_force",
+            (&tr, &yr),
+            (&ts, &ys),
+            FS,
+            chain().time_constant(),
+        )
+        .unwrap();
+        let flags = family_flags(&c);
+        let hot: Vec<&str> = c
+            .windows
+            .iter()
+            .zip(&flags)
+            .filter(|(_, f)| **f)
+            .map(|(w, _)| w.name.as_str())
+            .collect();
+        assert_eq!(hot, vec!["engagement 5/5"], "{}", describe(&c, &flags));
+        let w = c
+            .windows
+            .iter()
+            .find(|w| w.name == "engagement 5/5")
+            .unwrap();
+        assert!(w.mean > 0.05 && w.mean < 0.12, "{w:?}");
+    }
+
+    #[test]
+    fn an_oscillation_the_simulation_lacks_is_located_in_its_band() {
+        let (ts, ys) = history(2.5e-3, |_| 0.0);
+        let (tr, yr) = history(2.5e-3, |t| {
+            if (2.5e-3..6.5e-3).contains(&t) {
+                0.05 * (2.0 * std::f64::consts::PI * 3e3 * t).sin()
+            } else {
+                0.0
+            }
+        });
+        let yr = noisy(&yr, 0.01, 3);
+        let c = compare_series(
+            "c3",
+            "cutting_force",
+            (&tr, &yr),
+            (&ts, &ys),
+            FS,
+            chain().time_constant(),
+        )
+        .unwrap();
+        let flags = family_flags(&c);
+        let (_, bf) = flags.split_at(c.windows.len());
+        let hot: Vec<(f64, f64)> = c
+            .bands
+            .iter()
+            .zip(bf)
+            .filter(|(_, f)| **f)
+            .map(|(b, _)| (b.low, b.high))
+            .collect();
+        assert!(!hot.is_empty(), "{}", describe(&c, &flags));
+        assert!(
+            hot.iter().all(|&(lo, hi)| lo <= 6e3 && hi >= 1.5e3),
+            "bands {hot:?} should hold 3 kHz"
+        );
+        assert!(
+            hot.iter().any(|&(lo, hi)| lo <= 3e3 && hi >= 3e3),
+            "{hot:?}"
+        );
+    }
+
+    #[test]
+    fn a_recording_of_the_opposite_sign_is_flipped_and_said_so() {
+        let (ts, ys) = history(2.5e-3, |_| 0.0);
+        let (tr, yr) = history(2.5e-3, |_| 0.0);
+        let yr: Vec<f64> = noisy(&yr, 0.01, 4).iter().map(|v| -v).collect();
+        let c = compare_series(
+            "c4",
+            "normal_force",
+            (&tr, &yr),
+            (&ts, &ys),
+            FS,
+            chain().time_constant(),
+        )
+        .unwrap();
+        assert!(c.sign_flipped);
+        let flags = family_flags(&c);
+        assert!(describe(&c, &flags).contains("opposite"));
+        assert!(flags.iter().all(|f| !f), "{}", describe(&c, &flags));
+    }
+
+    #[test]
+    fn a_flat_or_short_recording_is_refused_with_the_cut_named() {
+        let (ts, ys) = history(1e-3, |_| 0.0);
+        let flat = vec![0.0; ts.len()];
+        let e =
+            compare_series("c5", "normal_force", (&ts, &flat), (&ts, &ys), FS, 1e-4).unwrap_err();
+        assert!(e.contains("c5") && e.contains("flat"), "{e}");
+        let e = compare_series(
+            "c6",
+            "normal_force",
+            (&ts[..10], &ys[..10]),
+            (&ts, &ys),
+            FS,
+            1e-4,
+        )
+        .unwrap_err();
+        assert!(e.contains("c6") && e.contains("32 samples"), "{e}");
+    }
+}
