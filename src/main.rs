@@ -977,7 +977,14 @@ fn compare(
     } else {
         "condition"
     });
-    let unit = if axis.contains("depth") { "um" } else { "" };
+    // The axis's unit: depths in µm, forces (comparing along a measured force) in N.
+    let unit = if axis.contains("depth") {
+        "um"
+    } else if axis.contains("force") {
+        "N"
+    } else {
+        ""
+    };
     let scaled: Vec<compare::Pair> = pairs
         .iter()
         .cloned()
@@ -1033,7 +1040,7 @@ fn compare(
         let axis_info = swarf::diagnose::report::Axis {
             name: axis,
             scale: if unit == "um" { 1e6 } else { 1.0 },
-            unit: if unit == "um" { "µm" } else { "" },
+            unit: if unit == "um" { "µm" } else { unit },
         };
         swarf::diagnose::report::write_report(
             dir,
