@@ -776,6 +776,19 @@ fn recording_check_prints_the_seed_sets_and_refuses_a_broken_one() {
     assert_clean_failure(&o, &["table1.csv", "line 19", "normal_force_N", "`n/a`"]);
 }
 
+/// A near-normal deviate of unit variance (a sum of twelve uniforms from a linear congruential
+/// generator): test data that every platform reproduces.
+fn near_normal(seed: &mut u64) -> f64 {
+    let mut s = 0.0;
+    for _ in 0..12 {
+        *seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        s += (*seed >> 11) as f64 / (1u64 << 53) as f64;
+    }
+    s - 6.0
+}
+
 /// `swarf compare` on time series where the answer is known: a recorded normal force 10 %
 /// higher over the last fifth of a 4 ms engagement, with noise, against a simulated history that
 /// starts 9.5 ms earlier: aligned, the mismatch is located in that window (and nowhere before
@@ -800,16 +813,7 @@ fn compare_locates_a_time_series_mismatch_in_its_window() {
         }
     };
     let mut seed = 11u64;
-    let mut noise = || {
-        let mut s = 0.0;
-        for _ in 0..12 {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            s += (seed >> 11) as f64 / (1u64 << 53) as f64;
-        }
-        s - 6.0
-    };
+    let mut noise = || near_normal(&mut seed);
     // Both as the chain records them; the files hold 30 ms at 100 kS/s.
     let (mut m, mut s) = (String::from("t Fz\n"), String::from("t Fz\n"));
     for i in 0..3000 {
@@ -888,16 +892,7 @@ fn compare_locates_a_planted_offset_and_passes_noise() {
         )
     };
     let mut seed = 7u64;
-    let mut noise = || {
-        let mut s = 0.0;
-        for _ in 0..12 {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            s += (seed >> 11) as f64 / (1u64 << 53) as f64;
-        }
-        s - 6.0
-    };
+    let mut noise = || near_normal(&mut seed);
     let (mut meas, mut planted, mut same) = (String::new(), String::new(), String::new());
     for t in [&mut meas, &mut planted, &mut same] {
         t.push_str("cut,doc_um,fn,fc\n");

@@ -630,6 +630,31 @@ mod tests {
         q.iter().map(|&q| q <= 0.05).collect()
     }
 
+    /// The simulated history against a recording of the same engagement with `extra` added
+    /// before the chain and white noise of 0.01 N after it: the comparison and its flags.
+    fn against(
+        cut: &str,
+        extra: impl Fn(f64) -> f64,
+        seed: u64,
+        flip: bool,
+    ) -> (SeriesComparison, Vec<bool>) {
+        let (ts, ys) = history(2.5e-3, |_| 0.0);
+        let (tr, yr) = history(2.5e-3, extra);
+        let sign = if flip { -1.0 } else { 1.0 };
+        let yr: Vec<f64> = noisy(&yr, 0.01, seed).iter().map(|v| sign * v).collect();
+        let c = compare_series(
+            cut,
+            "normal_force",
+            (&tr, &yr),
+            (&ts, &ys),
+            FS,
+            chain().time_constant(),
+        )
+        .unwrap();
+        let flags = family_flags(&c);
+        (c, flags)
+    }
+
     #[test]
     fn the_same_history_shifted_and_noisy_agrees_within_the_noise_at_the_right_shift() {
         let (ts, ys) = history(1e-3, |_| 0.0);
@@ -715,26 +740,15 @@ mod tests {
 
     #[test]
     fn a_force_higher_late_in_the_engagement_is_located_in_its_window() {
-        let (ts, ys) = history(2.5e-3, |_| 0.0);
         // 10 % more force over the last fifth of the engagement (5.7-6.5 ms of the record).
-        let (tr, yr) = history(2.5e-3, |t| {
+        let bump = |t: f64| {
             if (5.7e-3..6.5e-3).contains(&t) {
                 0.1
             } else {
                 0.0
             }
-        });
-        let yr = noisy(&yr, 0.01, 2);
-        let c = compare_series(
-            "c2",
-            "normal_force",
-            (&tr, &yr),
-            (&ts, &ys),
-            FS,
-            chain().time_constant(),
-        )
-        .unwrap();
-        let flags = family_flags(&c);
+        };
+        let (c, flags) = against("c2", bump, 2, false);
         let hot: Vec<&str> = c
             .windows
             .iter()
@@ -753,25 +767,14 @@ mod tests {
 
     #[test]
     fn an_oscillation_the_simulation_lacks_is_located_in_its_band() {
-        let (ts, ys) = history(2.5e-3, |_| 0.0);
-        let (tr, yr) = history(2.5e-3, |t| {
+        let tone = |t: f64| {
             if (2.5e-3..6.5e-3).contains(&t) {
                 0.05 * (2.0 * std::f64::consts::PI * 3e3 * t).sin()
             } else {
                 0.0
             }
-        });
-        let yr = noisy(&yr, 0.01, 3);
-        let c = compare_series(
-            "c3",
-            "cutting_force",
-            (&tr, &yr),
-            (&ts, &ys),
-            FS,
-            chain().time_constant(),
-        )
-        .unwrap();
-        let flags = family_flags(&c);
+        };
+        let (c, flags) = against("c3", tone, 3, false);
         let (_, bf) = flags.split_at(c.windows.len());
         let hot: Vec<(f64, f64)> = c
             .bands
@@ -793,20 +796,8 @@ mod tests {
 
     #[test]
     fn a_recording_of_the_opposite_sign_is_flipped_and_said_so() {
-        let (ts, ys) = history(2.5e-3, |_| 0.0);
-        let (tr, yr) = history(2.5e-3, |_| 0.0);
-        let yr: Vec<f64> = noisy(&yr, 0.01, 4).iter().map(|v| -v).collect();
-        let c = compare_series(
-            "c4",
-            "normal_force",
-            (&tr, &yr),
-            (&ts, &ys),
-            FS,
-            chain().time_constant(),
-        )
-        .unwrap();
+        let (c, flags) = against("c4", |_| 0.0, 4, true);
         assert!(c.sign_flipped);
-        let flags = family_flags(&c);
         assert!(describe(&c, &flags).contains("opposite"));
         assert!(flags.iter().all(|f| !f), "{}", describe(&c, &flags));
     }
