@@ -88,16 +88,19 @@ fn friction_heat_is_the_set_fraction_of_friction_work() {
 }
 
 /// The strain limit that closes seed 000's force gap (docs/validation.md): with the failure
-/// strain the three published cases run to the end at the coarse size, fail particles and land
-/// within 30 % of the published forces (at this size -2, -13, -22 %; the built-in is +38, +24,
-/// +8 % and fails no particle, so it fails this test).
+/// strain the three published cases run to the end, fail particles and land within the fast
+/// size's own bands (its mean deviation from the published F_s within four of its spreads over
+/// runs perturbed in the eighth digit: `validation::SEED000_FAST_FAILURE`). The no-rate 2 um
+/// case is checked (+15 % within 16 %; the built-in is +54 %, outside), the two Cowper-Symonds
+/// cases swing too much at this size and are reported; the built-in fails no particle.
 #[test]
 fn seed000_with_the_failure_strain_smoke() {
-    assert_all(validation::seed000_failure_checks(Size::Fast, 0.3));
+    assert_all(validation::seed000_failure_checks(Size::Fast, 0.2));
 }
 
-/// Smoke test of the seed 000 comparison at a coarse size (loose bounds); the full comparison
-/// is `swarf validate seed000 --size full` (docs/validation.md).
+/// Smoke test of the seed 000 comparison at a coarse size: the four base cases, each published
+/// case's F_s within the fast size's own band (`validation::SEED000_FAST_BUILTIN`); the full
+/// comparison is `swarf validate seed000 --size full` (docs/validation.md).
 #[test]
 fn seed000_specific_cutting_forces_smoke() {
     let out = std::env::temp_dir().join(format!("swarf-seed000-{}", std::process::id()));

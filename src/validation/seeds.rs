@@ -538,6 +538,70 @@ const SEED000_PUBLISHED: [(&str, &[&str], f64); 3] = [
     ),
 ];
 
+/// Where the fast size (0.5 µm spacing, 8 µm of travel) puts a published case's F_s: its mean
+/// deviation from the published value and its spread (one standard deviation, as a share of
+/// the published value) over runs with the cutting speed changed in the eighth digit — the
+/// rounding-level noise of the coarse cut (docs/validation.md, "The smoke tests' bounds").
+#[derive(Debug, Clone, Copy)]
+pub struct FastBand {
+    pub offset: f64,
+    pub spread: f64,
+}
+
+impl FastBand {
+    /// The smoke test's expected F_s and relative tolerance for published value `published`:
+    /// the fast size's own mean within four spreads (at least 5 % of the published value).
+    pub fn bound(&self, published: f64) -> (f64, f64) {
+        let expected = published * (1.0 + self.offset);
+        (
+            expected,
+            (4.0 * self.spread).max(0.05) / (1.0 + self.offset),
+        )
+    }
+}
+
+/// The fast size's bands of [`SEED000_PUBLISHED`]'s cases with the built-in (no strain limit),
+/// measured 2026-12-18 (four runs each, `swarf validate seed000 --size fast --set
+/// kinematics.cutting_speed=6.75(1 + k 1e-8)`, k = 0..3).
+pub const SEED000_FAST_BUILTIN: [FastBand; 3] = [
+    // 164.2, 160.3, 169.8, 167.2 MPa against 107.5.
+    FastBand {
+        offset: 0.538,
+        spread: 0.038,
+    },
+    // 355.3, 374.8, 361.6, 369.4 MPa against 305.1.
+    FastBand {
+        offset: 0.197,
+        spread: 0.028,
+    },
+    // 332.0, 351.0, 350.9, 350.5 MPa against 326.5.
+    FastBand {
+        offset: 0.060,
+        spread: 0.029,
+    },
+];
+
+/// The same with the failure strain 1.0. The two Cowper-Symonds cases swing by 10-12 % of
+/// the published value (which particles fail first changes with the rounding): too wide to
+/// check at this size ([`FAST_BAND_LIMIT`]), they are reported.
+pub const SEED000_FAST_FAILURE: [FastBand; 3] = [
+    // 120.9, 121.6, 130.0, 122.6 MPa.
+    FastBand {
+        offset: 0.151,
+        spread: 0.039,
+    },
+    // 362.1, 340.5, 339.9, 293.3 MPa.
+    FastBand {
+        offset: 0.095,
+        spread: 0.095,
+    },
+    // 252.0, 340.8, 283.3, 267.9 MPa.
+    FastBand {
+        offset: -0.124,
+        spread: 0.119,
+    },
+];
+
 /// One change from a published seed 000 case, for the report's sensitivity table.
 struct Variant {
     /// Index into [`SEED000_PUBLISHED`].
@@ -576,23 +640,73 @@ fn failed_particles(r: &RunResult) -> u64 {
 }
 
 /// The published-force check of each variant with a goal that ran (`ok[j]` is variant j's run).
-fn variant_goal_checks(variants: &[Variant], ok: &[Option<&RunResult>], tol: f64) -> Vec<Check> {
+/// The F_s check of published case `k`: at the full size against the published value within
+/// `tol`; at the fast size against the fast size's own band (`bands`), which says so.
+fn fs_check(
+    size: Size,
+    k: usize,
+    what: &str,
+    bands: &[FastBand; 3],
+    tol: f64,
+    r: &RunResult,
+) -> Check {
+    let (label, _, published) = SEED000_PUBLISHED[k];
+    let (expected, tolerance, whose) = if size == Size::Fast {
+        let b = bands[k];
+        let (e, t) = b.bound(published);
+        (
+            e,
+            t,
+            format!(
+                "the fast size's own {:+.0} % within four spreads of {:.1} %",
+                100.0 * b.offset,
+                100.0 * b.spread
+            ),
+        )
+    } else {
+        (published, tol, "the published value".to_string())
+    };
+    let mut c = check(
+        "seed000",
+        format!(
+            "specific cutting force{what}, {label} (FE-SPH {:.1} MPa; expected: {whose})",
+            published / 1e6
+        ),
+        r.summary.specific_cutting_force,
+        expected,
+        "Pa",
+        tolerance,
+        r,
+    );
+    // A case whose F_s swings by more than 30 % of the published value with a rounding-level
+    // change cannot be checked at this size: it is reported.
+    if size == Size::Fast && 4.0 * bands[k].spread > FAST_BAND_LIMIT {
+        c.mode = Mode::Reported;
+        c.quantity += ": too chaotic at this size to check, reported";
+    }
+    c
+}
+
+/// The widest band (four spreads, as a share of the published value) a fast-size F_s is
+/// checked against.
+pub const FAST_BAND_LIMIT: f64 = 0.3;
+
+fn variant_goal_checks(
+    size: Size,
+    variants: &[Variant],
+    ok: &[Option<&RunResult>],
+    tol: f64,
+) -> Vec<Check> {
     variants
         .iter()
         .zip(ok)
         .filter_map(|(v, r)| {
             let r = (*r).filter(|_| v.goal)?;
-            let (label, _, expected) = SEED000_PUBLISHED[v.base];
-            Some(check(
-                "seed000",
-                format!(
-                    "specific cutting force with {}, {label} (FE-SPH {:.1} MPa)",
-                    v.change,
-                    expected / 1e6
-                ),
-                r.summary.specific_cutting_force,
-                expected,
-                "Pa",
+            Some(fs_check(
+                size,
+                v.base,
+                &format!(" with {}", v.change),
+                &SEED000_FAST_FAILURE,
                 tol,
                 r,
             ))
@@ -653,6 +767,9 @@ fn seed000_variants() -> Vec<Variant> {
 /// The three published seed 000 cases with the failure strain of [`seed000_variants`]: each
 /// runs to the end, some particles fail, and F_s is within `tol` of the published simulation
 /// (the full report checks the 20 % goal; the test suite runs this at the fast size).
+/// The three published cases with the failure strain 1.0: each must run to the end, fail some
+/// particles and land within `tol` of the published F_s at the full size, or within the fast
+/// size's own band ([`SEED000_FAST_FAILURE`]) at the fast size.
 pub fn seed000_failure_checks(size: Size, tol: f64) -> Vec<Check> {
     let variants: Vec<Variant> = seed000_variants().into_iter().filter(|v| v.goal).collect();
     let specs: Vec<RunSpec> = variants.iter().map(|v| v.spec(size)).collect();
@@ -677,7 +794,7 @@ pub fn seed000_failure_checks(size: Size, tol: f64) -> Vec<Check> {
             }
         });
     }
-    checks.extend(variant_goal_checks(&variants, &ok, tol));
+    checks.extend(variant_goal_checks(size, &variants, &ok, tol));
     for (spec, r) in specs.iter().zip(&ok) {
         if let Some(r) = r {
             let mut c = check(
@@ -702,9 +819,8 @@ pub fn seed000_failure_checks(size: Size, tol: f64) -> Vec<Check> {
 /// of [`seed000_variants`] (nine more).
 pub fn seed000_report(size: Size, out: &Path, study: bool) -> Vec<Check> {
     let started = Instant::now();
-    // At the fast size the built-in lands +38, +24, +8 % from the published forces (0.5 um
-    // resolves the chip coarsely); 60 % still fails a force of zero or twice the published.
-    let tol = if size == Size::Fast { 0.6 } else { 0.2 };
+    // The 20 % goal at the full size; the fast size checks against its own bands.
+    let tol = 0.2;
     let (dx, travel) = seed000_size(size);
     let end = travel.parse::<f64>().unwrap_or(14.85e-6) / 6.75;
     let mut specs: Vec<RunSpec> = SEED000_PUBLISHED
@@ -784,26 +900,21 @@ pub fn seed000_report(size: Size, out: &Path, study: bool) -> Vec<Check> {
         .collect();
     let spacing = |k: usize| bands[k].as_ref().and_then(|b| b.spacing);
 
-    // Checks against the published simulation.
-    for (k, &(label, _, expected)) in SEED000_PUBLISHED.iter().enumerate() {
+    // Checks against the published simulation (at the fast size, against the fast size's
+    // own band).
+    for k in 0..SEED000_PUBLISHED.len() {
         if let Some(r) = ok[k] {
-            checks.push(check(
-                "seed000",
-                format!(
-                    "specific cutting force, {label} (FE-SPH {:.1} MPa)",
-                    expected / 1e6
-                ),
-                fs(k),
-                expected,
-                "Pa",
-                tol,
-                r,
-            ));
+            checks.push(fs_check(size, k, "", &SEED000_FAST_BUILTIN, tol, r));
         }
     }
     // The same goal with the strain limit seed 000's model has (a failure strain; its value
     // is not published, docs/validation.md).
-    checks.extend(variant_goal_checks(&variants, &ok[variant_start..], tol));
+    checks.extend(variant_goal_checks(
+        size,
+        &variants,
+        &ok[variant_start..],
+        tol,
+    ));
     if let (Some(r), true) = (ok[1], fs(0).is_finite()) {
         checks.push(check(
             "seed000",
