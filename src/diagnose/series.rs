@@ -10,10 +10,10 @@
 //!   A recording whose best correlation is negative has the opposite sign: it is flipped and
 //!   the comparison says so (a wrong `sign` in the manifest is the usual cause).
 //! - Noise: from the recording's quiet part before entry (less three of the chain's time
-//!   constants): its autocovariance to a quarter of its length, Bartlett-tapered (Blackman &
-//!   Tukey 1958), gives the standard deviation, the integrated autocorrelation time (so that a
-//!   filter's correlated noise counts as fewer independent samples) and the noise power in each
-//!   band; without a quiet part, the first differences (median absolute difference / (0.6745
+//!   constants): sigma and the integrated autocorrelation time (Sokal's automatic window: a
+//!   filter's correlated noise counts as fewer independent samples), and from its
+//!   Bartlett-tapered autocovariance (Blackman & Tukey 1958) the noise power in each band;
+//!   without a quiet part, the first differences (median absolute difference / (0.6745
 //!   sqrt 2), white noise assumed). Which was used is reported. The longer the quiet part, the
 //!   better: a lab file holds tens of milliseconds before the cut.
 //! - Windows: the engagement (entry to exit) in `WINDOWS` equal parts, and the parts before
@@ -143,26 +143,40 @@ fn mean(v: &[f64]) -> f64 {
 /// The autocovariance of `v` about its mean at lags 0..=`lags`, Bartlett-tapered (the
 /// Blackman-Tukey estimate's lag window: it keeps the implied spectrum non-negative).
 fn autocovariance(v: &[f64], lags: usize) -> Vec<f64> {
+    autocovariance_raw(v, lags)
+        .into_iter()
+        .enumerate()
+        .map(|(k, c)| c * (1.0 - k as f64 / (lags as f64 + 1.0)))
+        .collect()
+}
+
+/// Standard deviation and integrated autocorrelation time (samples) of the quiet samples `v`:
+/// tau = 1 + 2 sum of the autocorrelations up to the smallest window M >= 5 tau(M) (Sokal's
+/// automatic window: Sokal 1997, Monte Carlo methods in statistical mechanics, Sec. 3), at
+/// least one. Untapered: the taper that suits the band powers biases tau low.
+fn noise_of(v: &[f64]) -> (f64, f64) {
+    let c = autocovariance_raw(v, v.len() / 2);
+    if c.is_empty() || c[0] <= 0.0 {
+        return (0.0, 1.0);
+    }
+    let mut tau = 1.0;
+    for (m, ck) in c.iter().enumerate().skip(1) {
+        tau += 2.0 * ck / c[0];
+        if m as f64 >= 5.0 * tau {
+            break;
+        }
+    }
+    (c[0].sqrt(), tau.max(1.0))
+}
+
+/// The autocovariance of `v` about its mean at lags 0..=`lags` (divided by n).
+fn autocovariance_raw(v: &[f64], lags: usize) -> Vec<f64> {
     let m = mean(v);
     let d: Vec<f64> = v.iter().map(|x| x - m).collect();
     let n = d.len() as f64;
     (0..=lags.min(d.len().saturating_sub(1)))
-        .map(|k| {
-            let c = d.iter().zip(&d[k..]).map(|(a, b)| a * b).sum::<f64>() / n;
-            c * (1.0 - k as f64 / (lags as f64 + 1.0))
-        })
+        .map(|k| d.iter().zip(&d[k..]).map(|(a, b)| a * b).sum::<f64>() / n)
         .collect()
-}
-
-/// Standard deviation and integrated autocorrelation time (samples) of noise with the
-/// autocovariance `c`: tau = sum over all lags of the autocorrelation (Sokal 1997, Monte Carlo
-/// methods in statistical mechanics, Sec. 3), at least one.
-fn noise_of(c: &[f64]) -> (f64, f64) {
-    if c.is_empty() || c[0] <= 0.0 {
-        return (0.0, 1.0);
-    }
-    let tau = 1.0 + 2.0 * c[1..].iter().sum::<f64>() / c[0];
-    (c[0].sqrt(), tau.max(1.0))
 }
 
 /// The octave [low, high] as a fourth-order Butterworth high-pass at `low` followed by a
@@ -328,18 +342,21 @@ pub fn compare_series(
     // Noise.
     let guard = (3.0 * chain_time / dt).ceil() as usize;
     let quiet_end = entry.saturating_sub(guard);
-    let (cov, noise_source) = if quiet_end >= MIN_QUIET {
+    let (cov, noise, tau, noise_source) = if quiet_end >= MIN_QUIET {
+        let q = &rec[..quiet_end];
+        let (noise, tau) = noise_of(q);
         (
-            autocovariance(&rec[..quiet_end], quiet_end / 4),
+            autocovariance(q, quiet_end / 4),
+            noise,
+            tau,
             SeriesNoise::QuietPart,
         )
     } else {
         let mut d: Vec<f64> = rec.windows(2).map(|w| (w[1] - w[0]).abs()).collect();
         d.sort_by(f64::total_cmp);
         let s = d[d.len() / 2] / (0.6745 * std::f64::consts::SQRT_2);
-        (vec![s * s], SeriesNoise::Differences)
+        (vec![s * s], s, 1.0, SeriesNoise::Differences)
     };
-    let (noise, tau) = noise_of(&cov);
     if noise.is_nan() || noise <= 0.0 {
         return Err(format!(
             "{at}: the recording has no noise to judge by (a quiet part of identical samples): \
@@ -578,7 +595,7 @@ pub fn describe(s: &SeriesComparison, flags: &[bool]) -> String {
 mod tests {
     use super::*;
     use crate::recording::chain::{LowPass, MeasurementChain, Reduction};
-    use rand::{rngs::StdRng, Rng, SeedableRng};
+    use rand::{rngs::StdRng, SeedableRng};
 
     const FS: f64 = 100e3;
 
@@ -617,12 +634,13 @@ mod tests {
     fn noisy(y: &[f64], sigma: f64, seed: u64) -> Vec<f64> {
         let mut rng = StdRng::seed_from_u64(seed);
         y.iter()
-            .map(|v| {
-                // Sum of uniforms: near-normal noise of the given deviation.
-                let u: f64 = (0..12).map(|_| rng.gen::<f64>()).sum::<f64>() - 6.0;
-                v + sigma * u
-            })
+            .map(|v| v + sigma * crate::diagnose::synth::normal(&mut rng))
             .collect()
+    }
+
+    /// A normal-force comparison at the test chain.
+    fn compared(cut: &str, rec: (&[f64], &[f64]), sim: (&[f64], &[f64])) -> SeriesComparison {
+        compare_series(cut, "normal_force", rec, sim, FS, chain().time_constant()).unwrap()
     }
 
     fn family_flags(c: &SeriesComparison) -> Vec<bool> {
@@ -642,15 +660,7 @@ mod tests {
         let (tr, yr) = history(2.5e-3, extra);
         let sign = if flip { -1.0 } else { 1.0 };
         let yr: Vec<f64> = noisy(&yr, 0.01, seed).iter().map(|v| sign * v).collect();
-        let c = compare_series(
-            cut,
-            "normal_force",
-            (&tr, &yr),
-            (&ts, &ys),
-            FS,
-            chain().time_constant(),
-        )
-        .unwrap();
+        let c = compared(cut, (&tr, &yr), (&ts, &ys));
         let flags = family_flags(&c);
         (c, flags)
     }
@@ -661,15 +671,7 @@ mod tests {
         let (tr, yr) = history(3.2e-3, |_| 0.0);
         let yr = noisy(&yr, 0.01, 1);
         // Simulated at 1 ms, recorded at 3.2 ms: the simulated history moves 2.2 ms later.
-        let c = compare_series(
-            "c1",
-            "normal_force",
-            (&tr, &yr),
-            (&ts, &ys),
-            FS,
-            chain().time_constant(),
-        )
-        .unwrap();
+        let c = compared("c1", (&tr, &yr), (&ts, &ys));
         assert!((c.shift - 2.2e-3).abs() < 2.0 / FS, "shift {}", c.shift);
         assert!(!c.sign_flipped);
         assert_eq!(c.noise_source, SeriesNoise::QuietPart);
@@ -704,22 +706,11 @@ mod tests {
             let (t, f): (Vec<f64>, Vec<f64>) = times
                 .iter()
                 .zip(&clean)
-                .map(|(&t, &f)| {
-                    let e: f64 = (0..12).map(|_| rng.gen::<f64>()).sum::<f64>() - 6.0;
-                    (t, f + 0.03 * e)
-                })
+                .map(|(&t, &f)| (t, f + 0.03 * crate::diagnose::synth::normal(&mut rng)))
                 .unzip();
             let (tr, yr) = chain().record(&t, &f).unwrap();
             let yr = noisy(&yr, 0.003, 200 + seed);
-            let c = compare_series(
-                "n",
-                "normal_force",
-                (&tr, &yr),
-                (&ts, &ys),
-                FS,
-                chain().time_constant(),
-            )
-            .unwrap();
+            let c = compared("n", (&tr, &yr), (&ts, &ys));
             assert!(
                 c.correlation_time > 1.5,
                 "filtered noise is correlated: tau {}",
@@ -784,13 +775,16 @@ mod tests {
             .map(|(b, _)| (b.low, b.high))
             .collect();
         assert!(!hot.is_empty(), "{}", describe(&c, &flags));
+        // The strongest band holds 3 kHz; its neighbours may carry some of it (the filters'
+        // skirts) and of the alignment's residual at the edges.
+        let top = c
+            .bands
+            .iter()
+            .max_by(|a, b| a.ratio.total_cmp(&b.ratio))
+            .unwrap();
         assert!(
-            hot.iter().all(|&(lo, hi)| lo <= 6e3 && hi >= 1.5e3),
-            "bands {hot:?} should hold 3 kHz"
-        );
-        assert!(
-            hot.iter().any(|&(lo, hi)| lo <= 3e3 && hi >= 3e3),
-            "{hot:?}"
+            top.low <= 3e3 && top.high >= 3e3,
+            "strongest {top:?}; flagged {hot:?}"
         );
     }
 
