@@ -660,21 +660,35 @@ friction_heat_fraction = 0.3
     let mut solver = solver_for(&s);
     solver.model.tool.as_mut().unwrap().velocity = DVec3::new(-5.0, -2.0, 0.0);
     let started = Instant::now();
-    let hist = step_until(&mut solver, 0.1e-6, |s, st| {
-        if st.time > 0.05e-6 {
+    let heat_of = |s: &crate::sim::cpu::CpuSolver| {
+        let p = &s.particles;
+        (0..p.len())
+            .map(|i| p.m[i] * 700.0 * (p.temp[i] - 293.15))
+            .sum::<f64>()
+            * s.model.force_scale
+    };
+    // The tool presses in for 0.05 us while it slides, then slides at constant depth to
+    // 0.15 us. Heat and work are compared over the sliding at constant depth only (from
+    // 0.06 us): while the tool presses in, the surface under it bulges sideways, so the slip
+    // is not the tool's speed there.
+    let (t_press, t_from, t_end) = (0.05e-6, 0.06e-6, 0.15e-6);
+    let mut heat_from = None;
+    let hist = step_until(&mut solver, t_end, |s, st| {
+        if st.time > t_press {
             s.model.tool.as_mut().unwrap().velocity.y = 0.0;
         }
+        if st.time >= t_from && heat_from.is_none() {
+            heat_from = Some((st.time, heat_of(s)));
+        }
     });
-    let p = &solver.particles;
-    let heat: f64 = (0..p.len())
-        .map(|i| p.m[i] * 700.0 * (p.temp[i] - 293.15))
-        .sum::<f64>()
-        * solver.model.force_scale;
+    let (t_snap, heat_snap) = heat_from.unwrap_or((f64::NAN, f64::NAN));
+    let heat = heat_of(&solver) - heat_snap;
     // The friction work from the tool's side, independent of the contact's own friction
     // accumulator: the tangential force on the tool times the tool's sliding speed, summed
-    // over the steps (the block's surface barely moves: it is elastic and held at the bottom).
+    // over the same steps (at constant depth the elastic block's surface barely moves).
     let tool_work: f64 = hist
         .iter()
+        .filter(|h| h.time > t_snap)
         .map(|h| h.tool_force.x * 5.0 * h.dt)
         .sum::<f64>();
     let mut c = check(
@@ -683,7 +697,7 @@ friction_heat_fraction = 0.3
         heat / (0.3 * tool_work),
         1.0,
         "",
-        0.05,
+        0.01,
         &solver,
         started,
     );
