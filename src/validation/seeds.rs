@@ -902,8 +902,8 @@ pub fn seed000_report(size: Size, out: &Path, study: bool) -> Vec<Check> {
 
     // Checks against the published simulation (at the fast size, against the fast size's
     // own band).
-    for k in 0..SEED000_PUBLISHED.len() {
-        if let Some(r) = ok[k] {
+    for (k, r) in ok.iter().take(SEED000_PUBLISHED.len()).enumerate() {
+        if let Some(r) = r {
             checks.push(fs_check(size, k, "", &SEED000_FAST_BUILTIN, tol, r));
         }
     }
