@@ -22,12 +22,12 @@
 //!   the least-squares covariance of shift, gain and offset over the entry, s_w the window's
 //!   mean slope of the simulated history).
 //! - Bands: octaves from two cycles over the engagement to a quarter of the sampling rate. The
-//!   residual passes through a band filter (fourth-order Butterworth high- and low-pass at the
-//!   octave's edges, the `biquad` crate's sections); the ratio of its mean power to the
-//!   noise's is chi-square over its degrees of freedom 2 B T (B the band's width, T
-//!   the engagement after the filter's start-up) under noise alone, one-sided p; the noise's
-//!   power in the band is the sum over lags of its autocovariance times the filter's
-//!   impulse-response autocorrelation.
+//!   residual less each engagement window's mean (the windows test the level) passes through a
+//!   band filter (fourth-order Butterworth high- and low-pass at the octave's edges, the
+//!   `biquad` crate's sections); the ratio of its mean power to the noise's is chi-square over
+//!   its degrees of freedom 2 B T (B the band's width, T the engagement after the filter's
+//!   start-up) under noise alone, one-sided p; the noise's power in the band is the sum over
+//!   lags of its autocovariance times the filter's impulse-response autocorrelation.
 
 use biquad::{Biquad, Coefficients, DirectForm2Transposed, ToHertz, Type};
 use statrs::distribution::{ChiSquared, ContinuousCDF, Normal};
@@ -419,8 +419,19 @@ pub fn compare_series(
     let after = (exit + 1 + guard).min(rec.len());
     push_window("after exit".into(), after, rec.len());
 
-    // Bands, over the engagement.
-    let eng = &residual[entry..=exit];
+    // Bands, over the engagement, of the residual less each window's mean: the windows test
+    // the level, the bands what fluctuates within them (a chatter, a resonance).
+    let eng: Vec<f64> = {
+        let mut r = residual[entry..=exit].to_vec();
+        let n = r.len();
+        for k in 0..WINDOWS {
+            let (a, b) = (k * n / WINDOWS, (k + 1) * n / WINDOWS);
+            let m = mean(&r[a..b]);
+            r[a..b].iter_mut().for_each(|v| *v -= m);
+        }
+        r
+    };
+    let eng = &eng[..];
     let t_eng = eng.len() as f64 * dt;
     let mut bands = Vec::new();
     let mut low = 2.0 / t_eng;
