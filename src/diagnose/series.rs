@@ -606,7 +606,7 @@ pub fn describe(s: &SeriesComparison, flags: &[bool]) -> String {
 mod tests {
     use super::*;
     use crate::recording::chain::{LowPass, MeasurementChain, Reduction};
-    use rand::{rngs::StdRng, SeedableRng};
+    use rand::{rngs::StdRng, Rng, SeedableRng};
 
     const FS: f64 = 100e3;
 
@@ -642,11 +642,16 @@ mod tests {
         chain().record(&t, &f).unwrap()
     }
 
+    /// A standard normal deviate (Box-Muller; the generator's own is the answer-key side's).
+    fn normal(rng: &mut StdRng) -> f64 {
+        let u1: f64 = rng.gen_range(f64::EPSILON..1.0);
+        let u2: f64 = rng.gen();
+        (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+    }
+
     fn noisy(y: &[f64], sigma: f64, seed: u64) -> Vec<f64> {
         let mut rng = StdRng::seed_from_u64(seed);
-        y.iter()
-            .map(|v| v + sigma * crate::diagnose::synth::normal(&mut rng))
-            .collect()
+        y.iter().map(|v| v + sigma * normal(&mut rng)).collect()
     }
 
     /// A normal-force comparison at the test chain.
@@ -717,7 +722,7 @@ mod tests {
             let (t, f): (Vec<f64>, Vec<f64>) = times
                 .iter()
                 .zip(&clean)
-                .map(|(&t, &f)| (t, f + 0.03 * crate::diagnose::synth::normal(&mut rng)))
+                .map(|(&t, &f)| (t, f + 0.03 * normal(&mut rng)))
                 .unzip();
             let (tr, yr) = chain().record(&t, &f).unwrap();
             let yr = noisy(&yr, 0.003, 200 + seed);

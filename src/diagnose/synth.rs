@@ -43,8 +43,8 @@ pub struct Plan {
     pub seed: u64,
 }
 
-/// A standard normal deviate (Box-Muller).
-pub fn normal(rng: &mut StdRng) -> f64 {
+fn normal(rng: &mut StdRng) -> f64 {
+    // Box-Muller.
     let u1: f64 = rng.gen_range(f64::EPSILON..1.0);
     let u2: f64 = rng.gen();
     (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
