@@ -116,14 +116,28 @@ fn sample_at(t: &[f64], y: &[f64], x: f64) -> f64 {
     y[k - 1] + w * (y[k] - y[k - 1])
 }
 
-/// How long a recording shows the tool engaged (s): from the first to the last sample whose
-/// excursion from the baseline (the median of its first tenth) exceeds a tenth of the largest.
-pub fn engaged_span(t: &[f64], y: &[f64]) -> Option<f64> {
-    let head = (y.len() / 10).max(1).min(y.len());
+/// A recording's baseline: the median of its first tenth (at least four samples), before any
+/// engagement if the file starts before the cut.
+fn baseline(y: &[f64]) -> Option<f64> {
+    let head = (y.len() / 10).max(4).min(y.len());
     let mut h = y[..head].to_vec();
     h.sort_by(f64::total_cmp);
-    let (a, b) = engaged(y, *h.get(h.len() / 2)?)?;
+    h.get(h.len() / 2).copied()
+}
+
+/// How long a recording shows the tool engaged (s): from the first to the last sample whose
+/// excursion from the baseline exceeds a tenth of the largest.
+pub fn engaged_span(t: &[f64], y: &[f64]) -> Option<f64> {
+    let (a, b) = engaged(y, baseline(y)?)?;
     Some(t[b] - t[a])
+}
+
+/// The (lag, correlation) of largest |correlation|.
+fn strongest(lags: &[(i64, f64)]) -> (i64, f64) {
+    *lags
+        .iter()
+        .max_by(|a, b| a.1.abs().total_cmp(&b.1.abs()))
+        .expect("at least one lag")
 }
 
 /// The first and last index where |y - base| exceeds a tenth of its largest excursion.
@@ -254,22 +268,17 @@ pub fn compare_series(
         return Err(format!("{at}: the simulated history has too few points"));
     }
     let dt = 1.0 / fs;
-    // The simulated history's entry onto the recording's: the recording's baseline is its
-    // first tenth (before any engagement if the file starts before the cut).
-    let head = (rec_y.len() / 10).max(4);
-    let base = {
-        let mut h = rec_y[..head].to_vec();
-        h.sort_by(f64::total_cmp);
-        h[h.len() / 2]
-    };
+    // The simulated history's entry onto the recording's.
+    let base = baseline(rec_y).expect("at least 32 samples");
     let (e_rec, x_rec) = engaged(rec_y, base)
         .ok_or_else(|| format!("{at}: the recording is flat: no engagement to compare"))?;
     let (e_sim, _) =
         engaged(sim_y, 0.0).ok_or_else(|| format!("{at}: the simulated history is all zero"))?;
     let guess = rec_t[e_rec] - sim_t[e_sim];
     let engaged_span = (rec_t[x_rec] - rec_t[e_rec]).max(dt);
-    let sim_on = |shift: f64| -> Vec<f64> {
-        rec_t
+    // The simulated history shifted by `shift`, on the recording's sample times `times`.
+    let sim_on = |shift: f64, times: &[f64]| -> Vec<f64> {
+        times
             .iter()
             .map(|&t| sample_at(sim_t, sim_y, t - shift))
             .collect()
@@ -299,30 +308,22 @@ pub fn compare_series(
         (e_rec + span_n / 5).min(rec_y.len() - 1),
     );
     let score = |lag: i64| {
-        let shift = guess + lag as f64 * dt;
-        let sim: Vec<f64> = rec_t[ea..=eb]
-            .iter()
-            .map(|&t| sample_at(sim_t, sim_y, t - shift))
-            .collect();
-        corr(&rec_y[ea..=eb], &sim)
+        corr(
+            &rec_y[ea..=eb],
+            &sim_on(guess + lag as f64 * dt, &rec_t[ea..=eb]),
+        )
     };
     let mut lags: Vec<(i64, f64)> = (-reach..=reach)
         .step_by(step as usize)
         .map(|l| (l, score(l)))
         .collect();
-    let &(coarse, _) = lags
-        .iter()
-        .max_by(|a, b| a.1.abs().total_cmp(&b.1.abs()))
-        .expect("at least one lag");
+    let (coarse, _) = strongest(&lags);
     if step > 1 {
         lags = (coarse - step..=coarse + step)
             .map(|l| (l, score(l)))
             .collect();
     }
-    let &(best, c_best) = lags
-        .iter()
-        .max_by(|a, b| a.1.abs().total_cmp(&b.1.abs()))
-        .expect("at least one lag");
+    let (best, c_best) = strongest(&lags);
     let sign_flipped = c_best < 0.0;
     let sign = if sign_flipped { -1.0 } else { 1.0 };
     let (cm, cp) = (score(best - 1) * sign, score(best + 1) * sign);
@@ -334,7 +335,7 @@ pub fn compare_series(
         0.0
     };
     let shift = guess + (best as f64 + frac) * dt;
-    let sim = sim_on(shift);
+    let sim = sim_on(shift, rec_t);
     let rec: Vec<f64> = rec_y.iter().map(|v| sign * v).collect();
     let residual: Vec<f64> = rec.iter().zip(&sim).map(|(r, s)| r - s).collect();
     let (entry, exit) = (e_rec, x_rec);
