@@ -910,28 +910,15 @@ fn compare(
     fdr: f64,
     json: Option<&std::path::Path>,
 ) -> Result<(), String> {
-    use swarf::diagnose::compare;
+    use swarf::diagnose::comparison::{self, Against, ScenarioRuns};
     use swarf::recording::set::{with_unit, RecordingSet};
     if !(fdr > 0.0 && fdr < 1.0) {
         return Err(format!("--fdr {fdr}: allowed (0, 1)"));
     }
     let m = RecordingSet::read(recording)?;
     let mut report_dir = report.clone();
-    let mut notes = Vec::new();
-    let (pairs, outside, series) = match (simulated, scenario) {
-        (Some(simulated), _) => {
-            let s = RecordingSet::read(simulated)?;
-            let (found, series_notes) = swarf::diagnose::series::between_sets(&m, &s);
-            notes.extend(series_notes);
-            // A set of time series alone has no reduced observables to pair.
-            let series_only = !found.is_empty() && m.cuts.iter().all(|c| c.observables.is_empty());
-            let (pairs, outside) = if series_only {
-                (Vec::new(), 0)
-            } else {
-                compare::pairs_between(&m, &s, along)?
-            };
-            (pairs, outside, found)
-        }
+    let against = match (simulated, scenario) {
+        (Some(simulated), _) => Against::Simulated(simulated.to_path_buf()),
         (None, Some((spec, set, runs, vary))) => {
             let vary = vary
                 .iter()
@@ -940,71 +927,35 @@ fn compare(
             let dir = report.unwrap_or_else(|| {
                 PathBuf::from("out").join(format!("compare-{}", m.manifest.name))
             });
-            let backend = runs.backend().map_err(|e| e.to_string())?;
-            let exe = std::env::current_exe().map_err(|e| e.to_string())?;
             if let Err(e) = swarf::run::install_interrupt_handler() {
                 eprintln!("warning: {e}");
             }
-            let sim = swarf::diagnose::simulate::run(
-                &m,
-                &spec,
-                &set,
-                &vary,
-                along,
-                &dir.join("runs"),
-                &backend,
-                &exe,
-                false,
-            )?;
-            notes = sim.notes;
+            let r = ScenarioRuns {
+                scenario: spec,
+                sets: set,
+                vary,
+                backend: runs.backend().map_err(|e| e.to_string())?,
+                exe: std::env::current_exe().map_err(|e| e.to_string())?,
+                runs_dir: dir.join("runs"),
+                quiet: false,
+            };
             report_dir = Some(dir);
-            (sim.pairs, sim.outside, sim.series)
+            Against::Scenario(r)
         }
         (None, None) => return Err("give --simulated SET or --scenario S".into()),
     };
-    for n in &notes {
+    let c = comparison::run(&m, &against, along, fdr)?;
+    for n in &c.notes {
         println!("note: {n}");
     }
-    if pairs.is_empty() && series.is_empty() {
-        return Err("no observable could be compared (see the notes above)".into());
-    }
-    let by_depth = simulated.is_none()
-        && m.cuts
-            .iter()
-            .all(|c| c.conditions.contains_key("depth_of_cut"));
-    let axis = along.unwrap_or(if by_depth {
-        "depth_of_cut"
-    } else {
-        "condition"
-    });
-    // The axis's unit: depths in µm, forces (comparing along a measured force) in N.
-    let unit = if axis.contains("depth") {
-        "um"
-    } else if axis.contains("force") {
-        "N"
-    } else {
-        ""
-    };
-    let scaled: Vec<compare::Pair> = pairs
-        .iter()
-        .cloned()
-        .map(|mut p| {
-            if unit == "um" {
-                p.condition *= 1e6;
-            }
-            p
-        })
-        .collect();
-    let extra = swarf::diagnose::series::p_values(&series);
-    let (l, series_flags) = compare::locate_with(&scaled, &extra, fdr, axis, unit);
     println!(
         "{} pairs ({} cuts outside the simulated range left out)",
-        pairs.len(),
-        outside
+        c.pairs.len(),
+        c.outside
     );
     println!("| observable | noise | from | cuts | mean residual | mean relative | flagged cuts |");
     println!("|---|---|---|---|---|---|---|");
-    for o in &l.observables {
+    for o in &c.located.observables {
         println!(
             "| {} | {} | {:?} | {} | {:+.2} sigma | {:+.1} % | {} |",
             o.observable,
@@ -1016,49 +967,19 @@ fn compare(
             o.flagged.join(" ")
         );
     }
-    println!("{}", l.sentence);
-    for (k, c) in series.iter().enumerate() {
-        let flags = swarf::diagnose::series::flags_of(&series, &series_flags, k);
+    println!("{}", c.located.sentence);
+    for (k, s) in c.series.iter().enumerate() {
         println!(
             "time series: {}",
-            swarf::diagnose::series::describe(c, flags)
+            swarf::diagnose::series::describe(s, c.flags_of(k))
         );
     }
     if let Some(dir) = &report_dir {
-        let source = match simulated {
-            Some(sim) => format!(
-                "Recording set `{}` against the simulated set `{}`.",
-                m.path.display(),
-                sim.display()
-            ),
-            None => format!(
-                "Recording set `{}` against runs of the scenario at each cut's conditions (`{}`, results.csv there).",
-                m.path.display(),
-                dir.join("runs").display()
-            ),
-        };
-        let axis_info = swarf::diagnose::report::Axis {
-            name: axis,
-            scale: if unit == "um" { 1e6 } else { 1.0 },
-            unit: if unit == "um" { "µm" } else { unit },
-        };
-        swarf::diagnose::report::write_report(
-            dir,
-            &m.manifest.name,
-            &source,
-            &pairs,
-            &l,
-            &swarf::diagnose::report::SeriesFound {
-                comparisons: &series,
-                flags: &series_flags,
-            },
-            &notes,
-            &axis_info,
-        )?;
+        c.write_report(dir, &m.manifest.name)?;
         println!("report: {}", dir.join("report.html").display());
     }
     if let Some(j) = json {
-        let text = serde_json::to_string_pretty(&l).map_err(|e| e.to_string())?;
+        let text = serde_json::to_string_pretty(&c.located).map_err(|e| e.to_string())?;
         swarf::io::RunDir::write_atomic(j, text.as_bytes())
             .map_err(|e| format!("{}: cannot write: {e}", j.display()))?;
     }

@@ -4,6 +4,7 @@
 pub mod bench;
 pub mod catalogue;
 pub mod compare;
+pub mod comparison;
 pub mod deciding_cut;
 pub mod diagnosis;
 pub mod rank;

@@ -165,6 +165,112 @@ pub fn recorded_series(
     c.record(&th, &fh)
 }
 
+/// Each recorded channel of `cut` against the history the set's instrument records of a cut
+/// whose steady force against depth is `curve_of(quantity)` = (points, the cut's depth): the
+/// comparisons into `series`, what could not be compared into `notes`.
+fn series_of_cut(
+    set: &RecordingSet,
+    cut: &Cut,
+    curve_of: impl Fn(&str) -> (Vec<(f64, f64)>, f64),
+    series: &mut Vec<super::series::SeriesComparison>,
+    notes: &mut Vec<String>,
+) {
+    let Some((t, channels)) = &cut.series else {
+        return;
+    };
+    for (quantity, y) in channels {
+        let (pts, d) = curve_of(quantity);
+        let compared = if pts.is_empty() {
+            Err(format!("the runs give no {quantity}"))
+        } else {
+            recorded_series(set, &pts, d, (t, y)).and_then(|(ts, ys)| {
+                super::series::compare_series(
+                    &cut.id,
+                    quantity,
+                    (t, y),
+                    (&ts, &ys),
+                    set.manifest.chain.sampling_rate,
+                    set.manifest.chain.time_constant(),
+                )
+            })
+        };
+        match compared {
+            Ok(c) => series.push(c),
+            Err(e) => notes.push(format!(
+                "cut `{}`, {quantity}: time series not compared: {e}",
+                cut.id
+            )),
+        }
+    }
+}
+
+/// One observable of a cut: measured (with its stated uncertainty) beside what the set's
+/// instrument would read of the run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReducedBeside {
+    pub observable: String,
+    pub measured: f64,
+    pub sigma: Option<f64>,
+    pub simulated: f64,
+}
+
+/// One cut against one run (e.g. the workbench's live run): its force observables through the
+/// chain and reduction, its recorded channels against the run's history through the chain.
+#[derive(Debug, Clone, Default)]
+pub struct OneCut {
+    pub reduced: Vec<ReducedBeside>,
+    pub series: Vec<super::series::SeriesComparison>,
+    pub notes: Vec<String>,
+}
+
+/// `cut` of `set` against a run at depth `depth` (m) whose summary (steady values, SI, keyed
+/// as in summary.toml: cutting_force, normal_force, ...) is `summary`. The steady force is taken
+/// proportional to the depth along the set's engagement (the one run's force through zero).
+pub fn one_cut(set: &RecordingSet, cut: &Cut, depth: f64, summary: &toml::Table) -> OneCut {
+    let mut out = OneCut::default();
+    if !(depth > 0.0 && depth.is_finite()) {
+        out.notes.push(format!(
+            "the run's depth of cut {depth:e} m is not positive"
+        ));
+        return out;
+    }
+    for (obs, m) in &cut.observables {
+        let Some((v, force)) = summary_value(summary, obs) else {
+            out.notes.push(format!(
+                "{obs}: the run does not give it (run `compare` for it)"
+            ));
+            continue;
+        };
+        let simulated = if force {
+            match reduced_force(set, &[(depth, v)], depth) {
+                Ok(r) => r,
+                Err(e) => {
+                    out.notes.push(format!("{obs}: {e}"));
+                    continue;
+                }
+            }
+        } else {
+            v
+        };
+        out.reduced.push(ReducedBeside {
+            observable: obs.clone(),
+            measured: m.value,
+            sigma: m.sigma,
+            simulated,
+        });
+    }
+    let curve_of = |quantity: &str| {
+        (
+            summary_value(summary, quantity)
+                .map(|(v, _)| vec![(depth, v)])
+                .unwrap_or_default(),
+            depth,
+        )
+    };
+    series_of_cut(set, cut, curve_of, &mut out.series, &mut out.notes);
+    out
+}
+
 /// The points to run: one per distinct set of the cuts' known conditions, or the `vary` grid
 /// with the conditions every cut shares. Returns the keys, points and, per measured cut, its
 /// point (None with `vary`).
@@ -397,44 +503,20 @@ pub fn run(
                 notes.push(format!("cut `{}`: its run did not complete", cut.id));
                 continue;
             };
-            if let Some((t, channels)) = &cut.series {
-                for (quantity, y) in channels {
-                    // The steady force against depth, as for the reduced forces (one point
-                    // at a unit depth when the runs do not vary it).
-                    let (pts, d) = match depth_of(*i) {
-                        Some(d) => (curve(*i, quantity), d),
-                        None => (
-                            runs[*i]
-                                .as_ref()
-                                .and_then(|(_, s)| summary_value(s, quantity))
-                                .map(|(v, _)| vec![(1.0, v)])
-                                .unwrap_or_default(),
-                            1.0,
-                        ),
-                    };
-                    let compared = if pts.is_empty() {
-                        Err(format!("the runs give no {quantity}"))
-                    } else {
-                        recorded_series(set, &pts, d, (t, y)).and_then(|(ts, ys)| {
-                            super::series::compare_series(
-                                &cut.id,
-                                quantity,
-                                (t, y),
-                                (&ts, &ys),
-                                set.manifest.chain.sampling_rate,
-                                set.manifest.chain.time_constant(),
-                            )
-                        })
-                    };
-                    match compared {
-                        Ok(c) => series.push(c),
-                        Err(e) => notes.push(format!(
-                            "cut `{}`, {quantity}: time series not compared: {e}",
-                            cut.id
-                        )),
-                    }
-                }
-            }
+            // The steady force against depth, as for the reduced forces (one point at a unit
+            // depth when the runs do not vary it).
+            let curve_of = |quantity: &str| match depth_of(*i) {
+                Some(d) => (curve(*i, quantity), d),
+                None => (
+                    runs[*i]
+                        .as_ref()
+                        .and_then(|(_, s)| summary_value(s, quantity))
+                        .map(|(v, _)| vec![(1.0, v)])
+                        .unwrap_or_default(),
+                    1.0,
+                ),
+            };
+            series_of_cut(set, cut, curve_of, &mut series, &mut notes);
             let condition = cut
                 .conditions
                 .get("depth_of_cut")
@@ -471,4 +553,86 @@ pub fn run(
         notes,
         sweep,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A set of one cut at 1 µm: peak normal force 1.5 N in its table, and a time series that is
+    /// the instrument's record of a steady 2 N (half-sine engagement over 4 ms).
+    fn one_cut_set(dir: &Path) -> RecordingSet {
+        std::fs::create_dir_all(dir).unwrap();
+        let manifest = "name = \"one\"\n\
+             [chain]\nsampling_rate = 100000.0\nreduction = { kind = \"peak\" }\n\
+             [chain.amplifier]\norder = 2\ncutoff = 5000.0\n\
+             [engagement]\nshape = \"half-sine\"\nduration = 0.004\n\
+             [reduced]\nfile = \"table.csv\"\ncut_column = \"cut\"\n\
+             conditions = [{ name = \"depth_of_cut\", column = \"d_um\", unit = \"um\" }]\n\
+             observables = [{ name = \"peak_normal_force\", column = \"fn_N\", unit = \"N\" }]\n\
+             [[cuts]]\nid = \"c1\"\n\
+             series = { file = \"c1.txt\", time_column = \"t\", time_unit = \"s\", channels = [{ column = \"Fn\", quantity = \"normal_force\", unit = \"N\" }] }\n";
+        std::fs::write(dir.join("set.toml"), manifest).unwrap();
+        std::fs::write(dir.join("table.csv"), "cut,d_um,fn_N\nc1,1.0,1.5\n").unwrap();
+        // A first read with a flat file, to record the 2 N history through the set's chain.
+        std::fs::write(dir.join("c1.txt"), "t Fn\n0 0\n0.001 0\n").unwrap();
+        let set = RecordingSet::read(&dir.join("set.toml")).unwrap();
+        let (t, f) = recorded_series(&set, &[(1e-6, 2.0)], 1e-6, (&[], &[])).unwrap();
+        let mut text = String::from("t Fn\n");
+        for (t, f) in t.iter().zip(&f) {
+            text += &format!("{t:e} {f:e}\n");
+        }
+        std::fs::write(dir.join("c1.txt"), text).unwrap();
+        RecordingSet::read(&dir.join("set.toml")).unwrap()
+    }
+
+    #[test]
+    fn one_cut_passes_a_runs_steady_force_through_the_chain() {
+        let dir = std::env::temp_dir().join(format!("swarf-one-cut-{}", std::process::id()));
+        let set = one_cut_set(&dir);
+        let cut = &set.cuts[0];
+        let summary = |fn_: f64| -> toml::Table {
+            format!("cutting_force = 1.0\nnormal_force = {fn_:e}\n")
+                .parse()
+                .unwrap()
+        };
+        let a = one_cut(&set, cut, 1e-6, &summary(2.0));
+        assert!(a.notes.is_empty(), "{:?}", a.notes);
+        assert_eq!(a.reduced.len(), 1);
+        let r = &a.reduced[0];
+        assert_eq!(
+            (r.observable.as_str(), r.measured),
+            ("peak_normal_force", 1.5)
+        );
+        // The half-sine's peak through a 5 kHz filter over 4 ms: close to the steady force.
+        assert!(
+            r.simulated > 1.9 && r.simulated < 2.05,
+            "peak through the chain {} N",
+            r.simulated
+        );
+        // The chain is linear: twice the force reads twice.
+        let b = one_cut(&set, cut, 1e-6, &summary(4.0));
+        assert!((b.reduced[0].simulated / r.simulated - 2.0).abs() < 1e-9);
+        // The recorded series is this run's record: aligned, correlated, nothing flagged.
+        assert_eq!(a.series.len(), 1);
+        let s = &a.series[0];
+        assert!(s.correlation > 0.999, "correlation {}", s.correlation);
+        assert!(s.shift.abs() < 2e-5, "shift {} s", s.shift);
+        assert!(s.windows.iter().all(|w| w.z.abs() < 0.1), "{:?}", s.windows);
+        // Twice the force: every engaged window is half the recording too high.
+        let engaged: Vec<f64> = b.series[0]
+            .windows
+            .iter()
+            .filter(|w| w.name.starts_with("engagement"))
+            .map(|w| w.relative)
+            .collect();
+        assert!(
+            engaged.iter().all(|r| (r + 1.0).abs() < 0.05),
+            "{engaged:?}"
+        );
+        // A depth that is not positive is said so, nothing compared.
+        let z = one_cut(&set, cut, 0.0, &summary(2.0));
+        assert!(z.reduced.is_empty() && z.notes[0].contains("not positive"));
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 }
