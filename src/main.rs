@@ -133,6 +133,14 @@ enum Command {
         /// force plot.
         #[arg(long, value_name = "VERDICT_JSON")]
         diagnosis: Option<PathBuf>,
+        /// With --recording-set: show the compare window with this cut chosen and taken
+        /// through the set's chain against the run at the moment shown.
+        #[arg(long, value_name = "CUT_ID", requires = "recording_set")]
+        compare_cut: Option<String>,
+        /// With --recording-set: compare the whole set with the scenario from the compare
+        /// window (its batch of runs in out/compare-SETNAME) and show the answer.
+        #[arg(long, requires = "recording_set")]
+        compare_all: bool,
         /// The solver's back end: auto (the CPU on a software adapter), cpu or gpu.
         #[arg(long, default_value = "auto")]
         backend: String,
@@ -575,6 +583,8 @@ fn main() -> ExitCode {
             import_tool,
             recording_set,
             diagnosis,
+            compare_cut,
+            compare_all,
             backend,
             plot_windows,
         }) => match screenshot(
@@ -585,7 +595,7 @@ fn main() -> ExitCode {
             &field,
             &set,
             (panel, scrub, probes, import_tool),
-            (recording_set, diagnosis, &backend, &plot_windows),
+            (recording_set, diagnosis, (compare_cut, compare_all), &backend, &plot_windows),
         ) {
             Ok(()) => {
                 println!("wrote {}", out.display());
@@ -723,6 +733,16 @@ fn parse_size(size: &str) -> Result<(u32, u32), String> {
         })
 }
 
+/// `screenshot`'s windows: the recording set, the diagnosis, the compare window's cut and
+/// whole-set compare, the back end and the plots in windows of their own.
+type ShotWindows<'a> = (
+    Option<PathBuf>,
+    Option<PathBuf>,
+    (Option<String>, bool),
+    &'a str,
+    &'a [String],
+);
+
 /// `swarf screenshot`: the workbench headless at a moment of the cut, then a PNG.
 #[cfg(feature = "workbench")]
 #[allow(clippy::too_many_arguments)]
@@ -734,12 +754,7 @@ fn screenshot(
     field: &str,
     set: &[String],
     (panel, scrub, probes, import_tool): (bool, Option<f64>, Vec<u32>, Option<PathBuf>),
-    (recording_set, diagnosis, backend, plot_windows): (
-        Option<PathBuf>,
-        Option<PathBuf>,
-        &str,
-        &[String],
-    ),
+    (recording_set, diagnosis, (compare_cut, compare_all), backend, plot_windows): ShotWindows,
 ) -> Result<(), String> {
     use swarf::app::Action;
     let field =
@@ -781,8 +796,29 @@ fn screenshot(
     // Read here first, so that a bad file is an error of the command, not a notice in the
     // picture.
     if let Some(p) = recording_set {
-        swarf::recording::set::RecordingSet::read(&p)?;
-        actions.push(Action::OpenRecordingSet(p));
+        let set = swarf::recording::set::RecordingSet::read(&p)?;
+        // The compare window open first: the set then opens there, not in the diagnosis.
+        if compare_cut.is_some() || compare_all {
+            actions.push(Action::ShowCompare);
+        }
+        actions.push(Action::OpenRecordingSet(p.clone()));
+        if let Some(id) = compare_cut {
+            let k = set.cuts.iter().position(|c| c.id == id).ok_or_else(|| {
+                format!(
+                    "--compare-cut {id}: {} has no such cut (its cuts: {})",
+                    p.display(),
+                    set.cuts
+                        .iter()
+                        .map(|c| c.id.as_str())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                )
+            })?;
+            actions.extend([Action::ChooseCut(k), Action::ThroughChain]);
+        }
+        if compare_all {
+            actions.push(Action::Compare);
+        }
     }
     if let Some(p) = diagnosis {
         swarf::diagnose::diagnosis::Diagnosis::read(&p)?;
@@ -872,7 +908,7 @@ fn screenshot(
     _: &str,
     _: &[String],
     _: (bool, Option<f64>, Vec<u32>, Option<PathBuf>),
-    _: (Option<PathBuf>, Option<PathBuf>, &str, &[String]),
+    _: ShotWindows,
 ) -> Result<(), String> {
     Err(NO_WORKBENCH.into())
 }
@@ -940,7 +976,7 @@ fn compare(
                 quiet: false,
             };
             report_dir = Some(dir);
-            Against::Scenario(r)
+            Against::Scenario(Box::new(r))
         }
         (None, None) => return Err("give --simulated SET or --scenario S".into()),
     };

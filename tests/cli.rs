@@ -1101,7 +1101,7 @@ fn compare_runs_a_scenario_at_the_sets_conditions_and_locates_the_offset() {
     let out = String::from_utf8_lossy(&o.stdout).to_string();
     assert!(o.status.success(), "{out}{}", stderr(&o));
     assert!(
-        out.contains("mean_cutting_force is simulated lower than measured by -23 %"),
+        out.contains("mean_cutting_force is simulated lower than measured by 23 %"),
         "{out}"
     );
     assert!(out.contains("at 2 of 2 cuts"), "{out}");

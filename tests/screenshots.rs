@@ -303,6 +303,40 @@ fn diagnosis_window() {
     });
 }
 
+/// The compare window: a recording set's cut chosen, its peak forces beside what the set's
+/// dynamometer, filter and peak reduction read of the run at the moment shown, its recorded
+/// time series overlaid with the run's history through the chain (at the recording's
+/// millisecond scale), and both pairs of forces on the live force plot. A cut the set does not
+/// have is refused by name before anything renders.
+#[test]
+fn compare_window() {
+    let set = "screenshots/compare-cut/recording.toml";
+    check(Shot {
+        name: "compare-window",
+        scenario: "silk-orthogonal",
+        steps: 1500,
+        sets: SILK,
+        size: "1280x800",
+        panel: true,
+        extra: &["--recording-set", set, "--compare-cut", "c2"],
+    });
+    let o = Command::new(env!("CARGO_BIN_EXE_swarf"))
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .args(["screenshot", "silk-orthogonal", "--out", "/dev/null"])
+        .args(["--recording-set", set, "--compare-cut", "c9"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success(),
+        "a cut that is not in the set was accepted"
+    );
+    assert!(
+        err.contains("--compare-cut c9") && err.contains("its cuts: c1, c2"),
+        "{err}"
+    );
+}
+
 /// Plots in windows of their own: the force plot and the histogram float over the viewport
 /// (resizable, with a "dock" button), the other two widen to share the strip.
 #[test]

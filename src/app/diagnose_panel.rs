@@ -48,16 +48,18 @@ impl Default for DiagnoseState {
     }
 }
 
-/// The scenario as `swarf diagnose` takes it: the built-in's name or the file, or (edited in
-/// the panel) the edited scenario written into the report folder.
-fn scenario_spec(loaded: &LoadedScenario, out: &Path) -> Result<String, String> {
-    if let Some(name) = loaded.source.strip_prefix("builtin:") {
-        if !loaded.source.ends_with("(edited)") {
-            return Ok(name.to_string());
-        }
-    }
-    if !loaded.source.ends_with("(edited)") {
-        return Ok(loaded.source.clone());
+/// The scenario as `swarf diagnose` and `swarf compare` take it: the built-in's name or the
+/// file as it was read, or (edited in the panel, or opened with overrides) the scenario as it
+/// runs now, written into the report folder.
+pub(super) fn scenario_spec(loaded: &LoadedScenario, out: &Path) -> Result<String, String> {
+    let spec = loaded
+        .source
+        .strip_prefix("builtin:")
+        .unwrap_or(&loaded.source);
+    let as_read = !loaded.source.ends_with("(edited)")
+        && crate::scenario::load(spec, &[]).is_ok_and(|l| l.scenario == loaded.scenario);
+    if as_read {
+        return Ok(spec.to_string());
     }
     let path = out.join("scenario.toml");
     std::fs::create_dir_all(out).map_err(|e| format!("{}: cannot create: {e}", out.display()))?;
@@ -71,7 +73,8 @@ impl DiagnoseState {
         self.job.is_some()
     }
 
-    /// Read a recording set's manifest; the message says what was read or what is wrong.
+    /// Read a recording set's manifest; the message says what was read or what is wrong. The
+    /// caller opens the window that shows it.
     pub fn load_set(&mut self, path: &Path) -> Result<String, String> {
         let s = RecordingSet::read(path)?;
         let msg = format!(
@@ -81,7 +84,6 @@ impl DiagnoseState {
             path.display()
         );
         self.set = Some(s);
-        self.open = true;
         Ok(msg)
     }
 

@@ -6,6 +6,7 @@
 //! probe. The SPH step runs on a worker thread on Bevy's own render device; a system asks it
 //! for the frame's sub-steps, so the UI never waits for the GPU.
 
+pub mod compare_panel;
 pub mod diagnose_panel;
 mod dialogs;
 mod draft;
@@ -55,6 +56,7 @@ pub struct WorkbenchParams<'w, 's> {
     grain: ResMut<'w, GrainImport>,
     recording_load: ResMut<'w, RecordingLoad>,
     diagnose: ResMut<'w, diagnose_panel::DiagnoseState>,
+    compare: ResMut<'w, compare_panel::CompareState>,
     sets: Query<'w, 's, &'static mut ParticleSet>,
     probes: Query<'w, 's, (Entity, &'static ProbeMarker, &'static Transform)>,
     commands: Commands<'w, 's>,
@@ -109,6 +111,7 @@ pub fn add_workbench(app: &mut App, options: Options) {
         .init_resource::<GrainImport>()
         .init_resource::<RecordingLoad>()
         .init_resource::<diagnose_panel::DiagnoseState>()
+        .init_resource::<compare_panel::CompareState>()
         .add_plugins((sim::SimPlugin, viewport::ViewportPlugin))
         .add_systems(EguiPrimaryContextPass, ui_system)
         .add_systems(
@@ -202,10 +205,10 @@ fn ui_system(mut contexts: EguiContexts, mut w: WorkbenchParams) -> Result {
         }
     }
     if let Some(r) = w.diagnose.poll() {
-        match r {
-            Ok(m) => w.session.notify(m, false),
-            Err(e) => w.session.notify(e, true),
-        }
+        notify_result(&mut w, r);
+    }
+    if let Some(r) = w.compare.poll() {
+        notify_result(&mut w, r);
     }
     if let Some((purpose, path)) = dialogs::typed_path_window(&ctx, &mut w.dialogs) {
         chosen(&mut w, purpose, path);
@@ -216,6 +219,14 @@ fn ui_system(mut contexts: EguiContexts, mut w: WorkbenchParams) -> Result {
             diagnose_panel::Ask::OpenSet => Action::Dialog(Purpose::OpenRecordingSet),
             diagnose_panel::Ask::OpenVerdict => Action::Dialog(Purpose::OpenDiagnosis),
             diagnose_panel::Ask::Diagnose => Action::Diagnose,
+        });
+    }
+    for ask in compare_panel::window(&ctx, &mut w.compare, w.diagnose.set.as_ref(), busy) {
+        actions.push(match ask {
+            compare_panel::Ask::OpenSet => Action::Dialog(Purpose::OpenRecordingSet),
+            compare_panel::Ask::UseConditions(c) => Action::UseConditions(c),
+            compare_panel::Ask::ThroughChain => Action::ThroughChain,
+            compare_panel::Ask::Compare => Action::Compare,
         });
     }
     for a in actions {
@@ -475,6 +486,14 @@ fn act(w: &mut WorkbenchParams, a: Action) {
         Action::ShowDiagnosis => w.diagnose.open = true,
         Action::OpenRecordingSet(path) => {
             let r = w.diagnose.load_set(&path);
+            if r.is_ok() {
+                // Shown in the compare window when that is open, else in the diagnosis.
+                if !w.compare.open {
+                    w.diagnose.open = true;
+                }
+                w.compare.cut = 0;
+                w.compare.live = None;
+            }
             notify_result(w, r);
         }
         Action::OpenDiagnosis(path) => {
@@ -486,7 +505,60 @@ fn act(w: &mut WorkbenchParams, a: Action) {
             let r = w.diagnose.start(&loaded);
             notify_result(w, r);
         }
+        Action::ShowCompare => w.compare.open = true,
+        Action::ChooseCut(k) => {
+            w.compare.cut = k;
+            w.compare.live = None;
+        }
+        Action::UseConditions(conditions) => use_conditions(w, &conditions),
+        Action::ThroughChain => {
+            let r = match &w.diagnose.set {
+                Some(set) => {
+                    let s = &w.session.loaded.scenario;
+                    let (depth, fraction) = (s.kinematics.depth_of_cut, s.output.steady_fraction);
+                    w.compare.through_chain(
+                        set,
+                        depth,
+                        (&w.history.time, &w.history.force),
+                        fraction,
+                    )
+                }
+                None => Err("load a recording set first (Open recording set...)".into()),
+            };
+            notify_result(w, r);
+        }
+        Action::Compare => {
+            let loaded = w.session.loaded.clone();
+            let r = match &w.diagnose.set {
+                Some(set) => w.compare.start(set, &loaded),
+                None => Err("load a recording set first (Open recording set...)".into()),
+            };
+            notify_result(w, r);
+        }
     }
+}
+
+/// A recording cut's conditions into the panel's draft fields (the user applies them).
+fn use_conditions(w: &mut WorkbenchParams, conditions: &[(&'static str, f64)]) {
+    let mut set = Vec::new();
+    for (key, v) in conditions {
+        let Some(spec) = draft::CUT.iter().find(|s| s.key == *key) else {
+            w.session.notify(
+                format!("{key}: the panel has no field for it (set it in the scenario file)"),
+                true,
+            );
+            return;
+        };
+        w.draft.enter(spec, &format!("{}", v / spec.factor));
+        set.push(format!("{} {} {}", spec.label, v / spec.factor, spec.unit));
+    }
+    w.session.notify(
+        format!(
+            "The panel's draft has the cut's conditions ({}): Apply to run them.",
+            set.join(", ")
+        ),
+        false,
+    );
 }
 
 fn notify_result(w: &mut WorkbenchParams, r: Result<String, String>) {

@@ -34,6 +34,16 @@ pub enum Action {
     ImportTool(std::path::PathBuf),
     /// Show the diagnosis window.
     ShowDiagnosis,
+    /// Show the compare window.
+    ShowCompare,
+    /// Put a recording cut's conditions (scenario key, SI value) into the draft.
+    UseConditions(Vec<(&'static str, f64)>),
+    /// Choose the compare window's cut (an index into the loaded set's cuts).
+    ChooseCut(usize),
+    /// The chosen cut against the live run through the set's chain.
+    ThroughChain,
+    /// Compare the loaded set with the scenario (a batch on a worker thread).
+    Compare,
     /// Load a recording set's manifest for the diagnosis.
     OpenRecordingSet(std::path::PathBuf),
     /// Show an earlier diagnosis from its verdict.json.
@@ -476,13 +486,26 @@ fn files_section(ui: &mut egui::Ui, w: &mut WorkbenchParams, actions: &mut Vec<A
             }
         }
     });
-    if ui
-        .button("Diagnosis...")
-        .on_hover_text("What physics the scenario lacks against a recording set: swarf diagnose")
-        .clicked()
-    {
-        actions.push(Action::ShowDiagnosis);
-    }
+    ui.horizontal(|ui| {
+        if ui
+            .button("Compare...")
+            .on_hover_text(
+                "A recording set's cuts beside the run through its measurement chain, and where                  the scenario and the set disagree: swarf compare",
+            )
+            .clicked()
+        {
+            actions.push(Action::ShowCompare);
+        }
+        if ui
+            .button("Diagnosis...")
+            .on_hover_text(
+                "What physics the scenario lacks against a recording set: swarf diagnose",
+            )
+            .clicked()
+        {
+            actions.push(Action::ShowDiagnosis);
+        }
+    });
     if let Some(r) = &w.history.recording {
         ui.label(format!(
             "recording: {} ({} points plotted)",

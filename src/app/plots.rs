@@ -348,6 +348,18 @@ fn plot_body(ui: &mut egui::Ui, kind: PlotKind, w: &WorkbenchParams, height: f32
                         p.hline(HLine::new(format!("after {obs}"), f));
                     }
                 }
+                // The compare window's chosen cut: what was measured, and what the set's
+                // instrument reads of this run through its chain and reduction.
+                for (label, measured, through) in w.compare.force_lines() {
+                    p.hline(
+                        HLine::new(format!("{label} measured"), measured)
+                            .style(LineStyle::dashed_dense()),
+                    );
+                    p.hline(
+                        HLine::new(format!("{label} run via chain"), through)
+                            .style(LineStyle::dotted_dense()),
+                    );
+                }
                 p.vline(VLine::new("now", now_us));
             });
         }

@@ -217,6 +217,19 @@ pub fn render_png(
     for _ in 0..14 {
         h.pump()?;
     }
+    // A comparison the actions started (its batch of runs) is waited for, and its answer
+    // laid out.
+    if h.world()
+        .resource::<super::compare_panel::CompareState>()
+        .running()
+    {
+        h.until("the comparison", Duration::from_secs(3600), |w| {
+            !w.resource::<super::compare_panel::CompareState>().running()
+        })?;
+        for _ in 0..8 {
+            h.pump()?;
+        }
+    }
     let name = out
         .file_name()
         .map_or("swarf.png".into(), |n| n.to_string_lossy().into_owned());

@@ -337,9 +337,9 @@ fn describe(s: &ObservableSummary, condition: &str, unit: &str) -> String {
     }
     let dir = if s.mean_z > 0.0 { "higher" } else { "lower" };
     let mut t = format!(
-        "{} is simulated {dir} than measured by {:+.0} % ({:+.1} sigma on average)",
+        "{} is simulated {dir} than measured by {:.0} % ({:+.1} sigma on average)",
         s.observable,
-        100.0 * s.mean_relative,
+        100.0 * s.mean_relative.abs(),
         s.mean_z
     );
     if let Some((a, b)) = s.flagged_range {

@@ -31,7 +31,7 @@ pub struct ScenarioRuns {
 pub enum Against {
     /// A set of simulated values in the manifest format.
     Simulated(PathBuf),
-    Scenario(ScenarioRuns),
+    Scenario(Box<ScenarioRuns>),
 }
 
 /// The comparison's answer.

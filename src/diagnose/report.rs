@@ -30,8 +30,9 @@ pub(super) fn display_unit(observable: &str) -> (f64, &'static str) {
     }
 }
 
-/// The value in the unit a person reads it in, four significant digits.
-pub(super) fn shown(observable: &str, v: f64) -> String {
+/// The value in the unit a person reads it in (forces in mN, lengths in µm, stresses in MPa),
+/// four decimals.
+pub fn shown(observable: &str, v: f64) -> String {
     let (f, u) = display_unit(observable);
     if u == "-" {
         format!("{:.4}", v)

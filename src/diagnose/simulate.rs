@@ -220,7 +220,17 @@ pub struct ReducedBeside {
 pub struct OneCut {
     pub reduced: Vec<ReducedBeside>,
     pub series: Vec<super::series::SeriesComparison>,
+    /// Per window and band of `series` (in `series::p_values` order): significant at a false
+    /// discovery rate of 5 % over this cut's windows and bands (Benjamini-Hochberg).
+    pub series_flags: Vec<bool>,
     pub notes: Vec<String>,
+}
+
+impl OneCut {
+    /// The window and band flags of series `k`.
+    pub fn flags_of(&self, k: usize) -> &[bool] {
+        super::series::flags_of(&self.series, &self.series_flags, k)
+    }
 }
 
 /// `cut` of `set` against a run at depth `depth` (m) whose summary (steady values, SI, keyed
@@ -268,6 +278,10 @@ pub fn one_cut(set: &RecordingSet, cut: &Cut, depth: f64, summary: &toml::Table)
         )
     };
     series_of_cut(set, cut, curve_of, &mut out.series, &mut out.notes);
+    out.series_flags = super::compare::benjamini_hochberg(&super::series::p_values(&out.series))
+        .into_iter()
+        .map(|q| q <= 0.05)
+        .collect();
     out
 }
 
@@ -619,6 +633,7 @@ mod tests {
         assert!(s.correlation > 0.999, "correlation {}", s.correlation);
         assert!(s.shift.abs() < 2e-5, "shift {} s", s.shift);
         assert!(s.windows.iter().all(|w| w.z.abs() < 0.1), "{:?}", s.windows);
+        assert!(a.series_flags.iter().all(|f| !f), "{:?}", a.series_flags);
         // Twice the force: every engaged window is half the recording too high.
         let engaged: Vec<f64> = b.series[0]
             .windows
