@@ -148,6 +148,9 @@ fn check(shot: Shot) {
         );
     }
     println!("{name}: RMS difference {d:.2}, colour bar {ds:.2} (allowed {TOLERANCE})");
+    // Passed: the new image is not kept (a failure keeps it and its difference).
+    let _ = std::fs::remove_file(&new);
+    let _ = std::fs::remove_dir(&out_dir);
 }
 
 /// Width of the strip at the right edge that holds the colour bar and its labels.
