@@ -15,6 +15,17 @@ use nalgebra::{DMatrix, DVector};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
+/// The share of the resolution check's difference (base against 0.8 of the spacing) that the
+/// ranking keeps as independent noise per value. The rest is a discrepancy of known shape: per
+/// observable, the difference's vector over the cuts with a free amplitude, projected out like a
+/// calibrated parameter (the converged answer lies along it at an unknown distance: Richardson's
+/// extrapolation with an unknown order; Kennedy & O'Hagan 2001's model discrepancy, here of
+/// rank one per observable). Independent noise of the difference's full size (what the refit
+/// and the errors use) hides every pattern smaller than the discretisation error; the share
+/// kept is for the truth's convergence not following that one shape. Set to one half before
+/// the benchmark was run with it, not tuned on it.
+pub const DISCRETISATION_SHAPE_NOISE: f64 = 0.5;
+
 /// What a diagnosis is asked to do.
 pub struct Options {
     pub scenario: String,
@@ -173,7 +184,7 @@ pub struct Diagnosis {
     pub chi2_recalibrated: f64,
     pub dof_recalibrated: usize,
     pub p_recalibrated: f64,
-    /// Degrees of freedom of the noise level (the tests are F tests when finite).
+    /// Degrees of freedom of the ranking's noise level (the tests are F tests when finite).
     #[serde(deserialize_with = "null_is_infinite")]
     pub noise_dof: f64,
     pub verdict: Verdict,
@@ -626,6 +637,9 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
         });
     }
     let mut rows = Vec::new();
+    // The ranking's noise per value: the discretisation's part mostly a discrepancy of known
+    // shape (`DISCRETISATION_SHAPE_NOISE`).
+    let mut rank_sigma = Vec::new();
     for k in &keys {
         let p = pair_of(k);
         let n = noise.iter().find(|n| n.observable == k.1).expect("noise");
@@ -634,12 +648,16 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
             (NoiseSource::Unknown, _) => 0.0,
             _ => n.measurement,
         };
-        let mut sigma =
-            (meas * meas + n.simulation * n.simulation + n.discretisation * n.discretisation)
-                .sqrt();
-        if sigma.is_nan() || sigma <= 0.0 {
-            sigma = 0.01 * p.measured.abs().max(1e-300);
-        }
+        let quadrature = |disc: f64| {
+            let s = (meas * meas + n.simulation * n.simulation + disc * disc).sqrt();
+            if s.is_nan() || s <= 0.0 {
+                0.01 * p.measured.abs().max(1e-300)
+            } else {
+                s
+            }
+        };
+        let sigma = quadrature(n.discretisation);
+        rank_sigma.push(quadrature(DISCRETISATION_SHAPE_NOISE * n.discretisation));
         rows.push(Row {
             cut: k.0.clone(),
             observable: k.1.clone(),
@@ -670,70 +688,137 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
     let r = DVector::from_fn(nrow, |i, _| {
         (rows[i].measured - rows[i].base) / rows[i].sigma
     });
-    let column = |c: &Candidate, v: &Values| -> DVector<f64> {
+    let column = |c: &Candidate, v: &Values, sigma: &dyn Fn(usize) -> f64| -> DVector<f64> {
         DVector::from_fn(nrow, |i, _| {
             let k = &keys[i];
             let origin = if c.on_chain() { base[k] } else { replicate[k] };
-            (v[k] - origin) / (c.step * rows[i].sigma)
+            (v[k] - origin) / (c.step * sigma(i))
         })
     };
-    let cal_m = DMatrix::from_columns(
-        &columns[..ncal]
+    let matrix = |cols: Vec<DVector<f64>>| {
+        if cols.is_empty() {
+            DMatrix::zeros(nrow, 0)
+        } else {
+            DMatrix::from_columns(&cols)
+        }
+    };
+    let row_sigma = |i: usize| rows[i].sigma;
+    let ranked_sigma = |i: usize| rank_sigma[i];
+    let cal_m = matrix(
+        columns[..ncal]
             .iter()
-            .map(|(c, v)| column(c, v))
-            .collect::<Vec<_>>(),
+            .map(|(c, v)| column(c, v, &row_sigma))
+            .collect(),
     );
-    let cand_cols: Vec<DVector<f64>> = columns[ncal..].iter().map(|(c, v)| column(c, v)).collect();
-    let cand_m = if cand_cols.is_empty() {
-        DMatrix::zeros(nrow, 0)
+    let cand_m = matrix(
+        columns[ncal..]
+            .iter()
+            .map(|(c, v)| column(c, v, &row_sigma))
+            .collect(),
+    );
+    // The ranking's problem: standardised by the ranking's noise, the discretisation's
+    // directions (one per observable) beside the calibrated columns.
+    let disc_m = matrix(if o.resolution_check {
+        noise
+            .iter()
+            .map(|n| {
+                DVector::from_fn(nrow, |i, _| {
+                    let k = &keys[i];
+                    if k.1 == n.observable {
+                        (resolution[k] - base[k]) / rank_sigma[i]
+                    } else {
+                        0.0
+                    }
+                })
+            })
+            .filter(|c| c.norm() > 0.0)
+            .collect()
     } else {
-        DMatrix::from_columns(&cand_cols)
-    };
-    let cal_m = if ncal == 0 {
-        DMatrix::zeros(nrow, 0)
-    } else {
-        cal_m
-    };
+        Vec::new()
+    });
+    if disc_m.ncols() > 0 {
+        run.notes.push(format!(
+            "the ranking takes the resolution check's difference as a discrepancy of known              shape: per observable ({}) its vector over the cuts with a free amplitude,              projected out like a calibrated parameter, and {:.0} % of it as independent noise;              the refit's and the errors' noise holds all of it",
+            disc_m.ncols(),
+            100.0 * DISCRETISATION_SHAPE_NOISE
+        ));
+    }
+    let mut rank_cal = matrix(
+        columns[..ncal]
+            .iter()
+            .map(|(c, v)| column(c, v, &ranked_sigma))
+            .collect(),
+    );
+    for c in disc_m.column_iter() {
+        let n = rank_cal.ncols();
+        rank_cal = rank_cal.insert_column(n, 0.0);
+        rank_cal.set_column(n, &c);
+    }
+    let rank_cand = matrix(
+        columns[ncal..]
+            .iter()
+            .map(|(c, v)| column(c, v, &ranked_sigma))
+            .collect(),
+    );
+    let rank_r = DVector::from_fn(nrow, |i, _| {
+        (rows[i].measured - rows[i].base) / rank_sigma[i]
+    });
     // The noise level's degrees of freedom (Welch-Satterthwaite over its parts: a stated
     // uncertainty is known, the trend or replicate scatter has the dof locate gave it, and
     // the runs' scatter and the discretisation error have one per compared value); the
     // smallest over the observables.
-    let noise_dof = noise
-        .iter()
-        .map(|n| {
-            let m = keys.iter().filter(|k| k.1 == n.observable).count().max(1) as f64;
-            let meas_dof = match n.source {
-                NoiseSource::Stated => f64::INFINITY,
-                NoiseSource::Unknown => f64::INFINITY,
-                NoiseSource::Replicates | NoiseSource::TrendScatter => (m - 2.0).max(1.0),
-            };
-            let meas = if n.source == NoiseSource::Unknown {
-                0.0
-            } else {
-                n.measurement
-            };
-            let parts = [(meas, meas_dof), (n.simulation, m), (n.discretisation, m)];
-            let total: f64 = parts.iter().map(|(s, _)| s * s).sum();
-            let denom: f64 = parts
-                .iter()
-                .filter(|(_, d)| d.is_finite())
-                .map(|(s, d)| s.powi(4) / d)
-                .sum();
-            if denom > 0.0 {
-                total * total / denom
-            } else {
-                f64::INFINITY
-            }
-        })
-        .fold(f64::INFINITY, f64::min);
+    let dof_with = |disc_share: f64| {
+        noise
+            .iter()
+            .map(|n| {
+                let m = keys.iter().filter(|k| k.1 == n.observable).count().max(1) as f64;
+                let meas_dof = match n.source {
+                    NoiseSource::Stated => f64::INFINITY,
+                    NoiseSource::Unknown => f64::INFINITY,
+                    NoiseSource::Replicates | NoiseSource::TrendScatter => (m - 2.0).max(1.0),
+                };
+                let meas = if n.source == NoiseSource::Unknown {
+                    0.0
+                } else {
+                    n.measurement
+                };
+                let parts = [
+                    (meas, meas_dof),
+                    (n.simulation, m),
+                    (disc_share * n.discretisation, m),
+                ];
+                let total: f64 = parts.iter().map(|(s, _)| s * s).sum();
+                let denom: f64 = parts
+                    .iter()
+                    .filter(|(_, d)| d.is_finite())
+                    .map(|(s, d)| s.powi(4) / d)
+                    .sum();
+                if denom > 0.0 {
+                    total * total / denom
+                } else {
+                    f64::INFINITY
+                }
+            })
+            .fold(f64::INFINITY, f64::min)
+    };
+    let noise_dof = dof_with(1.0);
+    let non_negative: Vec<bool> = cat.candidates.iter().map(|c| c.bounds.0 >= 0.0).collect();
+    // The problem in the refit's noise (for the extra cuts' search) and the ranking's.
     let problem = Problem {
         r: r.clone(),
         calibrated: cal_m.clone(),
         candidates: cand_m.clone(),
-        non_negative: cat.candidates.iter().map(|c| c.bounds.0 >= 0.0).collect(),
+        non_negative: non_negative.clone(),
         noise_dof,
     };
-    let ranking: Ranking = rank::rank(&problem);
+    let ranked = Problem {
+        r: rank_r,
+        calibrated: rank_cal,
+        candidates: rank_cand,
+        non_negative,
+        noise_dof: dof_with(DISCRETISATION_SHAPE_NOISE),
+    };
+    let ranking: Ranking = rank::rank(&ranked);
     for s in &ranking.scores {
         if s.signature < 0.5 {
             run.notes.push(format!(
@@ -869,15 +954,16 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
         if second_stage && winners.len() == 1 && training_after.is_some() {
             second_stage = false;
             let a = winners[0];
+            // In the ranking's noise, the discretisation's directions projected out.
             let r2 = DVector::from_fn(nrow, |i, _| {
-                (rows[i].measured - rows[i].fitted.unwrap_or(rows[i].base)) / rows[i].sigma
+                (rows[i].measured - rows[i].fitted.unwrap_or(rows[i].base)) / rank_sigma[i]
             });
-            let left = r2.norm_squared();
-            let dof = nrow.saturating_sub(fit_levers.len());
-            if rank::chi2_p(left, dof, noise_dof) < rank::ALPHA {
+            let left = rank::project_out(&disc_m, &r2).norm_squared();
+            let dof = nrow.saturating_sub(fit_levers.len() + disc_m.ncols());
+            if rank::chi2_p(left, dof, ranked.noise_dof) < rank::ALPHA {
                 let p2 = Problem {
                     r: r2,
-                    ..problem.clone()
+                    ..ranked.clone()
                 };
                 if let Some(b) = rank::second_mechanism(&p2, a) {
                     if matches!(verdict, Verdict::Explained { .. }) {
@@ -1036,7 +1122,7 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
         chi2_recalibrated: ranking.chi2_recalibrated,
         dof_recalibrated: ranking.dof_recalibrated,
         p_recalibrated: ranking.p_recalibrated,
-        noise_dof,
+        noise_dof: ranked.noise_dof,
         verdict: verdict.clone(),
         verdict_ids,
         sentence,
