@@ -8,7 +8,7 @@
 //! mismatch, the residual table and the values and residuals against the axis.
 
 use crate::diagnose::comparison::{self, Against, Comparison, ScenarioRuns};
-use crate::diagnose::report::shown;
+use crate::diagnose::report::{observable_cells, shown, OBSERVABLE_HEAD};
 use crate::diagnose::simulate::{self, OneCut};
 use crate::recording::set::{with_unit, RecordingSet};
 use crate::scenario::LoadedScenario;
@@ -392,6 +392,22 @@ pub fn window(
     asks
 }
 
+/// A striped table: the head in bold, then the rows.
+fn grid(ui: &mut egui::Ui, id: &str, head: &[&str], rows: &[Vec<String>]) {
+    egui::Grid::new(id).striped(true).show(ui, |ui| {
+        for h in head {
+            ui.strong(*h);
+        }
+        ui.end_row();
+        for row in rows {
+            for cell in row {
+                ui.label(cell);
+            }
+            ui.end_row();
+        }
+    });
+}
+
 fn live_ui(ui: &mut egui::Ui, st: &CompareState) {
     let Some(l) = &st.live else {
         ui.label("Through the chain: not taken for this cut yet.");
@@ -405,34 +421,37 @@ fn live_ui(ui: &mut egui::Ui, st: &CompareState) {
         l.steady[0] * 1e3,
         l.steady[1] * 1e3
     ));
-    egui::Grid::new("one-cut").striped(true).show(ui, |ui| {
-        for h in [
+    let rows: Vec<Vec<String>> = l
+        .found
+        .reduced
+        .iter()
+        .map(|r| {
+            vec![
+                r.observable.clone(),
+                match r.sigma {
+                    Some(s) => format!(
+                        "{} ± {}",
+                        shown(&r.observable, r.measured),
+                        shown(&r.observable, s)
+                    ),
+                    None => shown(&r.observable, r.measured),
+                },
+                shown(&r.observable, r.simulated),
+                format!("{:+.1} %", 100.0 * (r.simulated / r.measured - 1.0)),
+            ]
+        })
+        .collect();
+    grid(
+        ui,
+        "one-cut",
+        &[
             "observable",
             "measured",
             "this run, through the chain",
             "relative",
-        ] {
-            ui.strong(h);
-        }
-        ui.end_row();
-        for r in &l.found.reduced {
-            ui.label(&r.observable);
-            ui.label(match r.sigma {
-                Some(s) => format!(
-                    "{} ± {}",
-                    shown(&r.observable, r.measured),
-                    shown(&r.observable, s)
-                ),
-                None => shown(&r.observable, r.measured),
-            });
-            ui.label(shown(&r.observable, r.simulated));
-            ui.label(format!(
-                "{:+.1} %",
-                100.0 * (r.simulated / r.measured - 1.0)
-            ));
-            ui.end_row();
-        }
-    });
+        ],
+        &rows,
+    );
     for n in &l.found.notes {
         ui.label(format!("- {n}"));
     }
@@ -481,59 +500,48 @@ fn result_ui(ui: &mut egui::Ui, dir: &std::path::Path, c: &Comparison) {
     egui::CollapsingHeader::new("Per observable")
         .default_open(true)
         .show(ui, |ui| {
-            egui::Grid::new("cmp-obs").striped(true).show(ui, |ui| {
-                for h in [
-                    "observable",
-                    "noise",
-                    "from",
-                    "cuts",
-                    "mean residual",
-                    "mean relative",
-                    "flagged",
-                ] {
-                    ui.strong(h);
-                }
-                ui.end_row();
-                for o in &c.located.observables {
-                    ui.label(&o.observable);
-                    ui.label(shown(&o.observable, o.noise));
-                    ui.label(format!("{:?}", o.noise_source));
-                    ui.label(o.cuts.to_string());
-                    ui.label(format!("{:+.2} σ", o.mean_z));
-                    ui.label(format!("{:+.1} %", 100.0 * o.mean_relative));
-                    ui.label(o.flagged.join(" "));
-                    ui.end_row();
-                }
-            });
+            let rows: Vec<Vec<String>> = c
+                .located
+                .observables
+                .iter()
+                .map(|o| observable_cells(o).to_vec())
+                .collect();
+            grid(ui, "cmp-obs", &OBSERVABLE_HEAD, &rows);
         });
     let z = c.residuals();
     egui::CollapsingHeader::new(format!("Residuals ({} pairs)", c.pairs.len())).show(ui, |ui| {
-        egui::Grid::new("cmp-pairs").striped(true).show(ui, |ui| {
-            for h in [
+        let rows: Vec<Vec<String>> = c
+            .pairs
+            .iter()
+            .zip(&z)
+            .map(|(p, z)| {
+                vec![
+                    p.cut.clone(),
+                    format!("{:.4}", p.condition),
+                    p.observable.clone(),
+                    shown(&p.observable, p.measured),
+                    shown(&p.observable, p.simulated),
+                    if z.is_finite() {
+                        format!("{z:+.2} σ")
+                    } else {
+                        "noise unknown".into()
+                    },
+                ]
+            })
+            .collect();
+        grid(
+            ui,
+            "cmp-pairs",
+            &[
                 "cut",
                 &axis,
                 "observable",
                 "measured",
                 "simulated",
                 "residual",
-            ] {
-                ui.strong(h);
-            }
-            ui.end_row();
-            for (p, z) in c.pairs.iter().zip(&z) {
-                ui.label(&p.cut);
-                ui.label(format!("{:.4}", p.condition));
-                ui.label(&p.observable);
-                ui.label(shown(&p.observable, p.measured));
-                ui.label(shown(&p.observable, p.simulated));
-                ui.label(if z.is_finite() {
-                    format!("{z:+.2} σ")
-                } else {
-                    "noise unknown".into()
-                });
-                ui.end_row();
-            }
-        });
+            ],
+            &rows,
+        );
     });
     for (k, s) in c.series.iter().enumerate() {
         ui.label(format!(

@@ -52,6 +52,30 @@ pub(super) fn html_escape(s: &str) -> String {
         .replace('>', "&gt;")
 }
 
+/// The per-observable table's head and one observable's cells (the report's and the
+/// workbench's compare window).
+pub const OBSERVABLE_HEAD: [&str; 7] = [
+    "observable",
+    "noise",
+    "from",
+    "cuts",
+    "mean residual",
+    "mean relative",
+    "flagged cuts",
+];
+
+pub fn observable_cells(o: &super::compare::ObservableSummary) -> [String; 7] {
+    [
+        o.observable.clone(),
+        shown(&o.observable, o.noise),
+        format!("{:?}", o.noise_source),
+        o.cuts.to_string(),
+        format!("{:+.2} σ", o.mean_z),
+        format!("{:+.1} %", 100.0 * o.mean_relative),
+        o.flagged.join(" "),
+    ]
+}
+
 /// Write the report into `dir`; returns the files written.
 /// The time series compared, with each window's and band's significance (the flags in
 /// `series::p_values` order, from the same false-discovery family as the located mismatch).
@@ -289,31 +313,9 @@ pub fn write_report(
             ]
         })
         .collect();
-    let obs_rows: Vec<[String; 7]> = located
-        .observables
-        .iter()
-        .map(|o| {
-            [
-                o.observable.clone(),
-                shown(&o.observable, o.noise),
-                format!("{:?}", o.noise_source),
-                o.cuts.to_string(),
-                format!("{:+.2} σ", o.mean_z),
-                format!("{:+.1} %", 100.0 * o.mean_relative),
-                o.flagged.join(" "),
-            ]
-        })
-        .collect();
+    let obs_rows: Vec<[String; 7]> = located.observables.iter().map(observable_cells).collect();
     let pair_head = ["cut", "observable", axis.name, "simulated", "measured"];
-    let obs_head = [
-        "observable",
-        "noise",
-        "from",
-        "cuts",
-        "mean residual",
-        "mean relative",
-        "flagged cuts",
-    ];
+    let obs_head = OBSERVABLE_HEAD;
     let md_table = |head: &[&str], rows: &[Vec<String>]| {
         let mut t = format!("| {} |\n|{}\n", head.join(" | "), "---|".repeat(head.len()));
         for r in rows {
