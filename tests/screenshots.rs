@@ -94,7 +94,10 @@ fn check(shot: Shot) {
     let reference = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("screenshots")
         .join(format!("{name}.png"));
-    let out_dir = std::env::temp_dir().join(format!("swarf-screens-{}", std::process::id()));
+    // One folder per shot: the shots run in parallel, and a passing one removes its own.
+    let out_dir = std::env::temp_dir()
+        .join(format!("swarf-screens-{}", std::process::id()))
+        .join(name);
     std::fs::create_dir_all(&out_dir).unwrap();
     let new: PathBuf = out_dir.join(format!("{name}-new.png"));
     render(&shot, &new, &[]);
@@ -149,8 +152,7 @@ fn check(shot: Shot) {
     }
     println!("{name}: RMS difference {d:.2}, colour bar {ds:.2} (allowed {TOLERANCE})");
     // Passed: the new image is not kept (a failure keeps it and its difference).
-    let _ = std::fs::remove_file(&new);
-    let _ = std::fs::remove_dir(&out_dir);
+    let _ = std::fs::remove_dir_all(&out_dir);
 }
 
 /// Width of the strip at the right edge that holds the colour bar and its labels.

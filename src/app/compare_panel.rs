@@ -408,6 +408,84 @@ fn grid(ui: &mut egui::Ui, id: &str, head: &[&str], rows: &[Vec<String>]) {
     });
 }
 
+/// A compared time series: one line on its alignment and noise, then its windows and bands
+/// in a table, those more than the noise (`flags`, in `series::p_values` order) marked.
+fn series_ui(ui: &mut egui::Ui, s: &crate::diagnose::series::SeriesComparison, flags: &[bool]) {
+    let (wf, bf) = flags.split_at(s.windows.len().min(flags.len()));
+    let hot = wf.iter().chain(bf).filter(|f| **f).count();
+    ui.label(format!(
+        "cut {}, {}: {} - shift {:+.3} ms{}, correlation {:.3}, noise {:.3} mN ({})",
+        s.cut,
+        s.quantity,
+        if hot == 0 {
+            "within the noise".to_string()
+        } else {
+            format!("{hot} windows or bands more than the noise")
+        },
+        s.shift * 1e3,
+        if s.sign_flipped { ", sign flipped" } else { "" },
+        s.correlation,
+        s.noise * 1e3,
+        match s.noise_source {
+            crate::diagnose::series::SeriesNoise::QuietPart => "quiet part before entry",
+            crate::diagnose::series::SeriesNoise::Differences => "first differences",
+        }
+    ));
+    let mark = |f: Option<&bool>| {
+        if f.copied().unwrap_or(false) {
+            "more than noise"
+        } else {
+            ""
+        }
+    };
+    let mut rows: Vec<Vec<String>> = s
+        .windows
+        .iter()
+        .enumerate()
+        .map(|(k, w)| {
+            vec![
+                w.name.clone(),
+                format!("{:.3}-{:.3} ms", w.start * 1e3, w.end * 1e3),
+                format!("{:+.4} mN", w.mean * 1e3),
+                if w.relative.is_finite() {
+                    format!("{:+.1} %", 100.0 * w.relative)
+                } else {
+                    "-".into()
+                },
+                format!("{:+.1} σ", w.z),
+                mark(wf.get(k)).into(),
+            ]
+        })
+        .collect();
+    rows.extend(s.bands.iter().enumerate().map(|(k, b)| {
+        vec![
+            "band".into(),
+            format!("{:.0}-{:.0} Hz", b.low, b.high),
+            format!("power × {:.1}", b.ratio),
+            String::new(),
+            String::new(),
+            mark(bf.get(k)).into(),
+        ]
+    }));
+    egui::CollapsingHeader::new(format!("windows and bands: cut {}, {}", s.cut, s.quantity))
+        .id_salt(format!("series-{}-{}", s.cut, s.quantity))
+        .show(ui, |ui| {
+            grid(
+                ui,
+                &format!("series-grid-{}-{}", s.cut, s.quantity),
+                &[
+                    "window",
+                    "span",
+                    "recorded − simulated",
+                    "relative",
+                    "z",
+                    "",
+                ],
+                &rows,
+            );
+        });
+}
+
 fn live_ui(ui: &mut egui::Ui, st: &CompareState) {
     let Some(l) = &st.live else {
         ui.label("Through the chain: not taken for this cut yet.");
@@ -456,7 +534,7 @@ fn live_ui(ui: &mut egui::Ui, st: &CompareState) {
         ui.label(format!("- {n}"));
     }
     for (k, s) in l.found.series.iter().enumerate() {
-        ui.label(crate::diagnose::series::describe(s, l.found.flags_of(k)));
+        series_ui(ui, s, l.found.flags_of(k));
         Plot::new(format!("one-cut-series-{}", s.quantity))
             .legend(Legend::default())
             .height(170.0)
@@ -544,10 +622,7 @@ fn result_ui(ui: &mut egui::Ui, dir: &std::path::Path, c: &Comparison) {
         );
     });
     for (k, s) in c.series.iter().enumerate() {
-        ui.label(format!(
-            "time series: {}",
-            crate::diagnose::series::describe(s, c.flags_of(k))
-        ));
+        series_ui(ui, s, c.flags_of(k));
     }
     let observables: std::collections::BTreeSet<&str> =
         c.pairs.iter().map(|p| p.observable.as_str()).collect();

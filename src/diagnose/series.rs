@@ -116,19 +116,43 @@ fn sample_at(t: &[f64], y: &[f64], x: f64) -> f64 {
     y[k - 1] + w * (y[k] - y[k - 1])
 }
 
-/// A recording's baseline: the median of its first tenth (at least four samples), before any
-/// engagement if the file starts before the cut.
-fn baseline(y: &[f64]) -> Option<f64> {
-    let head = (y.len() / 10).max(4).min(y.len());
-    let mut h = y[..head].to_vec();
+/// A recording's first tenth (at least four samples): before any engagement if the file
+/// starts before the cut.
+fn head(y: &[f64]) -> &[f64] {
+    &y[..(y.len() / 10).max(4).min(y.len())]
+}
+
+fn median(v: &[f64]) -> Option<f64> {
+    let mut h = v.to_vec();
     h.sort_by(f64::total_cmp);
     h.get(h.len() / 2).copied()
+}
+
+/// A recording's baseline: the median of its head.
+fn baseline(y: &[f64]) -> Option<f64> {
+    median(head(y))
+}
+
+/// The noise of a recording's head, robustly: 1.4826 times the median absolute deviation
+/// (the standard deviation of Gaussian noise; a spike or two do not move it).
+fn head_spread(y: &[f64]) -> f64 {
+    let h = head(y);
+    median(h)
+        .and_then(|m| median(&h.iter().map(|v| (v - m).abs()).collect::<Vec<_>>()))
+        .map_or(0.0, |mad| 1.4826 * mad)
+}
+
+/// The engaged part of a recording: where its excursion from the baseline exceeds a tenth of
+/// the largest and five times the head's noise (so that a noise sample before the entry is
+/// not taken for it).
+fn engaged_recording(y: &[f64]) -> Option<(usize, usize)> {
+    engaged(y, baseline(y)?, 5.0 * head_spread(y))
 }
 
 /// How long a recording shows the tool engaged (s): from the first to the last sample whose
 /// excursion from the baseline exceeds a tenth of the largest.
 pub fn engaged_span(t: &[f64], y: &[f64]) -> Option<f64> {
-    let (a, b) = engaged(y, baseline(y)?)?;
+    let (a, b) = engaged_recording(y)?;
     Some(t[b] - t[a])
 }
 
@@ -140,13 +164,15 @@ fn strongest(lags: &[(i64, f64)]) -> (i64, f64) {
         .expect("at least one lag")
 }
 
-/// The first and last index where |y - base| exceeds a tenth of its largest excursion.
-fn engaged(y: &[f64], base: f64) -> Option<(usize, usize)> {
+/// The first and last index where |y - base| exceeds a tenth of its largest excursion and
+/// `floor`.
+fn engaged(y: &[f64], base: f64, floor: f64) -> Option<(usize, usize)> {
     let peak = y.iter().map(|v| (v - base).abs()).fold(0.0, f64::max);
     if peak <= 0.0 {
         return None;
     }
-    let on = |v: &f64| (v - base).abs() > 0.1 * peak;
+    let threshold = (0.1 * peak).max(floor);
+    let on = |v: &f64| (v - base).abs() > threshold;
     Some((y.iter().position(on)?, y.iter().rposition(on)?))
 }
 
@@ -269,11 +295,10 @@ pub fn compare_series(
     }
     let dt = 1.0 / fs;
     // The simulated history's entry onto the recording's.
-    let base = baseline(rec_y).expect("at least 32 samples");
-    let (e_rec, x_rec) = engaged(rec_y, base)
+    let (e_rec, x_rec) = engaged_recording(rec_y)
         .ok_or_else(|| format!("{at}: the recording is flat: no engagement to compare"))?;
-    let (e_sim, _) =
-        engaged(sim_y, 0.0).ok_or_else(|| format!("{at}: the simulated history is all zero"))?;
+    let (e_sim, _) = engaged(sim_y, 0.0, 0.0)
+        .ok_or_else(|| format!("{at}: the simulated history is all zero"))?;
     let guess = rec_t[e_rec] - sim_t[e_sim];
     let engaged_span = (rec_t[x_rec] - rec_t[e_rec]).max(dt);
     // The simulated history shifted by `shift`, on the recording's sample times `times`.
@@ -697,6 +722,26 @@ mod tests {
         let flags = family_flags(&c);
         assert!(flags.iter().all(|f| !f), "{}", describe(&c, &flags));
         assert!(describe(&c, &flags).contains("within the noise"));
+    }
+
+    /// Noise of 4 % of the peak: a tenth of the peak is only 2.5 noise levels, so a dozen quiet
+    /// samples before the entry pass it; the entry must still be the engagement's, not the
+    /// first noise spike's (a lab recording's common case).
+    #[test]
+    fn a_noisy_quiet_part_does_not_move_the_entry() {
+        let (ts, ys) = history(1e-3, |_| 0.0);
+        let (tr, yr) = history(3.2e-3, |_| 0.0);
+        let yr = noisy(&yr, 0.04, 3);
+        let spikes = yr[..600].iter().filter(|v| v.abs() > 0.1).count();
+        assert!(
+            spikes >= 3,
+            "the test needs noise over a tenth of the peak ({spikes})"
+        );
+        let c = compared("c1", (&tr, &yr), (&ts, &ys));
+        assert!((c.shift - 2.2e-3).abs() < 3e-5, "shift {} s", c.shift);
+        assert!(c.correlation > 0.95, "{}", c.correlation);
+        let flags = family_flags(&c);
+        assert!(flags.iter().all(|f| !f), "{}", describe(&c, &flags));
     }
 
     /// Noise before the amplifier (correlated by its filter) and after it (white): over 20
