@@ -948,9 +948,6 @@ fn compare(
 ) -> Result<(), String> {
     use swarf::diagnose::comparison::{self, Against, ScenarioRuns};
     use swarf::recording::set::{with_unit, RecordingSet};
-    if !(fdr > 0.0 && fdr < 1.0) {
-        return Err(format!("--fdr {fdr}: allowed (0, 1)"));
-    }
     let m = RecordingSet::read(recording)?;
     let mut report_dir = report.clone();
     let against = match (simulated, scenario) {

@@ -59,7 +59,7 @@ fn the_compare_window_compares_the_whole_set_with_the_running_scenario() {
     // Two cuts, two peak forces each, along the depth of cut (µm), and cut c2's two channels.
     assert_eq!(c.axis, "depth_of_cut");
     assert_eq!(c.pairs.len(), 4);
-    let mut depths: Vec<f64> = c.pairs.iter().map(|p| p.condition).collect();
+    let mut depths: Vec<f64> = c.pairs.iter().map(|p| p.condition * c.scale).collect();
     depths.dedup();
     assert_eq!(depths.len(), 2, "{depths:?}");
     assert!(depths.iter().all(|d| *d == 1.5 || *d == 2.0), "{depths:?}");

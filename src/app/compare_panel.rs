@@ -97,6 +97,12 @@ fn cut_label(set: &RecordingSet, k: usize) -> String {
 }
 
 impl CompareState {
+    /// Choose cut `k` of the set shown; what was taken through the chain was another cut's.
+    pub fn choose(&mut self, k: usize) {
+        self.cut = k;
+        self.live = None;
+    }
+
     pub fn running(&self) -> bool {
         self.job.is_some()
     }
@@ -307,17 +313,17 @@ pub fn window(
                 return;
             }
             st.cut = st.cut.min(set.cuts.len() - 1);
-            let before = st.cut;
+            let mut chosen = st.cut;
             egui::ComboBox::from_label("cut")
-                .selected_text(cut_label(set, st.cut))
+                .selected_text(cut_label(set, chosen))
                 .width(420.0)
                 .show_ui(ui, |ui| {
                     for k in 0..set.cuts.len() {
-                        ui.selectable_value(&mut st.cut, k, cut_label(set, k));
+                        ui.selectable_value(&mut chosen, k, cut_label(set, k));
                     }
                 });
-            if st.cut != before {
-                st.live = None;
+            if chosen != st.cut {
+                st.choose(chosen);
             }
             ui.horizontal(|ui| {
                 let conditions = conditions_of(set, st.cut);
@@ -595,7 +601,7 @@ fn result_ui(ui: &mut egui::Ui, dir: &std::path::Path, c: &Comparison) {
             .map(|(p, z)| {
                 vec![
                     p.cut.clone(),
-                    format!("{:.4}", p.condition),
+                    format!("{:.4}", p.condition * c.scale),
                     p.observable.clone(),
                     shown(&p.observable, p.measured),
                     shown(&p.observable, p.simulated),
@@ -647,7 +653,7 @@ fn result_ui(ui: &mut egui::Ui, dir: &std::path::Path, c: &Comparison) {
                         Points::new(
                             "measured",
                             idx.iter()
-                                .map(|&i| [c.pairs[i].condition, c.pairs[i].measured])
+                                .map(|&i| [c.pairs[i].condition * c.scale, c.pairs[i].measured])
                                 .collect::<PlotPoints>(),
                         )
                         .radius(4.0),
@@ -656,7 +662,7 @@ fn result_ui(ui: &mut egui::Ui, dir: &std::path::Path, c: &Comparison) {
                         "simulated",
                         sorted
                             .iter()
-                            .map(|&i| [c.pairs[i].condition, c.pairs[i].simulated])
+                            .map(|&i| [c.pairs[i].condition * c.scale, c.pairs[i].simulated])
                             .collect::<PlotPoints>(),
                     ));
                 });
@@ -670,7 +676,7 @@ fn result_ui(ui: &mut egui::Ui, dir: &std::path::Path, c: &Comparison) {
                             "residual",
                             idx.iter()
                                 .filter(|&&i| z[i].is_finite())
-                                .map(|&i| [c.pairs[i].condition, z[i]])
+                                .map(|&i| [c.pairs[i].condition * c.scale, z[i]])
                                 .collect::<PlotPoints>(),
                         )
                         .radius(4.0),

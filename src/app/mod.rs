@@ -491,8 +491,7 @@ fn act(w: &mut WorkbenchParams, a: Action) {
                 if !w.compare.open {
                     w.diagnose.open = true;
                 }
-                w.compare.cut = 0;
-                w.compare.live = None;
+                w.compare.choose(0);
             }
             notify_result(w, r);
         }
@@ -506,10 +505,7 @@ fn act(w: &mut WorkbenchParams, a: Action) {
             notify_result(w, r);
         }
         Action::ShowCompare => w.compare.open = true,
-        Action::ChooseCut(k) => {
-            w.compare.cut = k;
-            w.compare.live = None;
-        }
+        Action::ChooseCut(k) => w.compare.choose(k),
         Action::UseConditions(conditions) => use_conditions(w, &conditions),
         Action::ThroughChain => {
             let r = match &w.diagnose.set {

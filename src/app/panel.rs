@@ -490,7 +490,8 @@ fn files_section(ui: &mut egui::Ui, w: &mut WorkbenchParams, actions: &mut Vec<A
         if ui
             .button("Compare...")
             .on_hover_text(
-                "A recording set's cuts beside the run through its measurement chain, and where                  the scenario and the set disagree: swarf compare",
+                "A recording set's cuts beside the run through its measurement chain, and where \
+                 the scenario and the set disagree: swarf compare",
             )
             .clicked()
         {

@@ -36,10 +36,8 @@ pub enum Against {
 
 /// The comparison's answer.
 pub struct Comparison {
-    /// As the report and the table show them: along `axis`, in `unit` (depths in µm).
+    /// The compared pairs, their condition in SI (`scale` gives the axis's unit).
     pub pairs: Vec<Pair>,
-    /// The same pairs with the condition in SI (for plots that scale it themselves).
-    pub pairs_si: Vec<Pair>,
     /// Measured cuts outside the simulated range along the axis (left out).
     pub outside: usize,
     pub series: Vec<SeriesComparison>,
@@ -65,7 +63,9 @@ pub fn run(
     fdr: f64,
 ) -> Result<Comparison, String> {
     if !(fdr > 0.0 && fdr < 1.0) {
-        return Err(format!("false discovery rate {fdr}: allowed (0, 1)"));
+        return Err(format!(
+            "false discovery rate (--fdr) {fdr}: allowed (0, 1)"
+        ));
     }
     let mut notes = Vec::new();
     let (pairs, outside, series_found, source) = match against {
@@ -139,6 +139,7 @@ pub fn run(
     } else {
         ("", 1.0)
     };
+    // Located along the axis in its unit (the sentence's ranges read in it).
     let scaled: Vec<Pair> = pairs
         .iter()
         .cloned()
@@ -150,8 +151,7 @@ pub fn run(
     let extra = series::p_values(&series_found);
     let (located, series_flags) = compare::locate_with(&scaled, &extra, fdr, &axis, unit);
     Ok(Comparison {
-        pairs: scaled,
-        pairs_si: pairs,
+        pairs,
         outside,
         series: series_found,
         series_flags,
@@ -176,7 +176,7 @@ impl Comparison {
             dir,
             title,
             &self.source,
-            &self.pairs_si,
+            &self.pairs,
             &self.located,
             &super::report::SeriesFound {
                 comparisons: &self.series,
@@ -236,7 +236,6 @@ mod tests {
         let c = run(&table1(), &against, Some("peak_cutting_force"), 0.05).unwrap();
         assert_eq!(c.axis, "peak_cutting_force");
         assert_eq!((c.unit, c.scale), ("N", 1.0));
-        assert_eq!(c.pairs.len(), c.pairs_si.len());
         let z = c.residuals();
         assert_eq!(z.len(), c.pairs.len());
         // The normal force is simulated too high at every scratch (1.2 to 11 times), each

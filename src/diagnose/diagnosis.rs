@@ -718,7 +718,7 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
     );
     // The ranking's problem: standardised by the ranking's noise, the discretisation's
     // directions (one per observable) beside the calibrated columns.
-    let disc_m = matrix(if o.resolution_check {
+    let disc_cols: Vec<DVector<f64>> = if o.resolution_check {
         noise
             .iter()
             .map(|n| {
@@ -735,25 +735,25 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
             .collect()
     } else {
         Vec::new()
-    });
+    };
+    let disc_m = matrix(disc_cols.clone());
     if disc_m.ncols() > 0 {
         run.notes.push(format!(
-            "the ranking takes the resolution check's difference as a discrepancy of known              shape: per observable ({}) its vector over the cuts with a free amplitude,              projected out like a calibrated parameter, and {:.0} % of it as independent noise;              the refit's and the errors' noise holds all of it",
+            "the ranking takes the resolution check's difference as a discrepancy of known \
+             shape: per observable ({}) its vector over the cuts with a free amplitude, \
+             projected out like a calibrated parameter, and {:.0} % of it as independent \
+             noise; the refit's and the errors' noise holds all of it",
             disc_m.ncols(),
             100.0 * DISCRETISATION_SHAPE_NOISE
         ));
     }
-    let mut rank_cal = matrix(
+    let rank_cal = matrix(
         columns[..ncal]
             .iter()
             .map(|(c, v)| column(c, v, &ranked_sigma))
+            .chain(disc_cols)
             .collect(),
     );
-    for c in disc_m.column_iter() {
-        let n = rank_cal.ncols();
-        rank_cal = rank_cal.insert_column(n, 0.0);
-        rank_cal.set_column(n, &c);
-    }
     let rank_cand = matrix(
         columns[ncal..]
             .iter()
