@@ -875,15 +875,16 @@ av_alpha = 0.2
         mv = -v,
     );
     // Checked at alpha = 0.2; reported at the cutting scenarios' own stabilisation (alpha =
-    // beta = 1, artificial stress 0.3, XSPH 0.5: silk-orthogonal's), which dissipates more.
+    // beta = 1, artificial stress 0.3, XSPH 0: the built-in cutting scenarios'), which
+    // dissipates more.
     let runs: [(&str, Vec<String>, bool); 2] = [
         ("final length / L0 (AV alpha = 0.2, beta = 1)", vec![], true),
         (
-            "final length / L0 at the cutting settings (AV alpha = beta = 1, artificial stress 0.3, XSPH 0.5)",
+            "final length / L0 at the cutting settings (AV alpha = beta = 1, artificial stress 0.3, XSPH 0)",
             vec![
                 "solver.av_alpha=1.0".into(),
                 "solver.artificial_stress=0.3".into(),
-                "solver.xsph=0.5".into(),
+                "solver.xsph=0.0".into(),
             ],
             false,
         ),

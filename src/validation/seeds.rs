@@ -1106,7 +1106,16 @@ pub fn seed000_report(size: Size, out: &Path, study: bool) -> Vec<Check> {
         "\nMeasured in the experiments: 2.4 µm (2 µm) and 2.1 µm (1.5 µm).\n"
     );
     if study {
-        let _ = writeln!(md, "## One change at a time\n\nFrom the built-in (artificial stress eps = 0.3, XSPH 0.5, bilinear hardening with E_tan = 172.4 MPa, no failure), one change per run. The failure strain is the effective plastic strain at which a particle loses its deviatoric stress and tension (seed 000 says its chip cracks when the material exceeds a strain limit, without giving it).\n\n| run | change | F_s (MPa) | FE-SPH (MPa) | difference | spread of F_c | failed particles | morphology |\n|---|---|---|---|---|---|---|---|");
+        let base = crate::scenario::load("silk-orthogonal", &[])
+            .map(|l| {
+                let sv = &l.scenario.solver;
+                format!(
+                    "artificial stress eps = {}, XSPH {}, AV alpha = {}, beta = {}",
+                    sv.artificial_stress, sv.xsph, sv.av_alpha, sv.av_beta
+                )
+            })
+            .unwrap_or_else(|e| format!("the built-in could not be read: {e}"));
+        let _ = writeln!(md, "## One change at a time\n\nFrom the built-in ({base}, bilinear hardening with E_tan = 172.4 MPa, no failure), one change per run. The failure strain is the effective plastic strain at which a particle loses its deviatoric stress and tension (seed 000 says its chip cracks when the material exceeds a strain limit, without giving it).\n\n| run | change | F_s (MPa) | FE-SPH (MPa) | difference | spread of F_c | failed particles | morphology |\n|---|---|---|---|---|---|---|---|");
         let rows = (0..3).map(|k| (k, k, "none (built-in)")).chain(
             variants
                 .iter()
