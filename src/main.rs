@@ -883,6 +883,14 @@ fn bench_ui(
         r.steps as f64 / r.wall_s,
         sig3(r.simulated_s / r.wall_s * 1e6)
     );
+    if !r.slow_frames.is_empty() {
+        let list: Vec<String> = r
+            .slow_frames
+            .iter()
+            .map(|(i, t)| format!("frame {i}: {} ms", sig3(t * 1e3)))
+            .collect();
+        println!("frames over 100 ms: {}", list.join(", "));
+    }
     println!(
         "from launch: solver ready after {}, {}",
         duration(r.ready_s),

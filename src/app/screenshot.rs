@@ -274,6 +274,9 @@ pub struct UiBench {
     /// The longest frame and the 99th percentile while the cut played (s).
     pub longest_frame_s: f64,
     pub p99_frame_s: f64,
+    /// The frames longer than 100 ms (the goal): their index from the first timed
+    /// frame and their time (s).
+    pub slow_frames: Vec<(usize, f64)>,
     /// From launch to the solver's first report (s).
     pub ready_s: f64,
     /// From launch to the end of the cut (s), where it was reached.
@@ -370,6 +373,12 @@ pub fn bench_ui(
         simulated_s: pb.time - t0,
         longest_frame_s: sorted.last().copied().unwrap_or(0.0),
         p99_frame_s: p99,
+        slow_frames: times
+            .iter()
+            .enumerate()
+            .filter(|(_, &t)| t > 0.1)
+            .map(|(i, &t)| (i, t))
+            .collect(),
         ready_s,
         launch_to_end_s: launch.elapsed().as_secs_f64(),
         finished,
