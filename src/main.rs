@@ -889,7 +889,11 @@ fn bench_ui(
             .iter()
             .map(|(i, t)| format!("frame {i}: {} ms", sig3(t * 1e3)))
             .collect();
-        println!("frames over 100 ms: {}", list.join(", "));
+        println!(
+            "frames over {} ms: {}",
+            sig3(swarf::app::screenshot::SLOW_FRAME_S * 1e3),
+            list.join(", ")
+        );
     }
     println!(
         "from launch: solver ready after {}, {}",

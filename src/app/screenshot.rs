@@ -274,8 +274,8 @@ pub struct UiBench {
     /// The longest frame and the 99th percentile while the cut played (s).
     pub longest_frame_s: f64,
     pub p99_frame_s: f64,
-    /// The frames longer than 100 ms (the issue's goal): their index from the first timed
-    /// frame and their time (s).
+    /// The frames longer than [`SLOW_FRAME_S`]: their index from the first timed frame and
+    /// their time (s).
     pub slow_frames: Vec<(usize, f64)>,
     /// From launch to the solver's first report (s).
     pub ready_s: f64,
@@ -284,6 +284,9 @@ pub struct UiBench {
     pub finished: bool,
     pub backend: String,
 }
+
+/// A frame longer than this (s) misses issue 21's goal; `swarf bench --ui` lists them.
+pub const SLOW_FRAME_S: f64 = 0.1;
 
 /// How long `swarf bench --ui` plays.
 #[derive(Clone, Copy, Debug)]
@@ -376,7 +379,7 @@ pub fn bench_ui(
         slow_frames: times
             .iter()
             .enumerate()
-            .filter(|(_, &t)| t > 0.1)
+            .filter(|(_, &t)| t > SLOW_FRAME_S)
             .map(|(i, &t)| (i, t))
             .collect(),
         ready_s,

@@ -874,18 +874,18 @@ av_alpha = 0.2
         y0 = 0.5 * dx,
         mv = -v,
     );
-    // Checked at alpha = 0.2; reported at the cutting scenarios' own stabilisation (alpha =
-    // beta = 1, artificial stress 0.3, XSPH 0: the built-in cutting scenarios'), which
-    // dissipates more.
-    let runs: [(&str, Vec<String>, bool); 2] = [
-        ("final length / L0 (AV alpha = 0.2, beta = 1)", vec![], true),
+    // Checked at alpha = 0.2; reported at the built-in cutting scenarios' own stabilisation
+    // (read from the built-in), which dissipates more.
+    let (cutting, described) = super::cutting_stabilisation();
+    let runs: [(String, Vec<String>, bool); 2] = [
         (
-            "final length / L0 at the cutting settings (AV alpha = beta = 1, artificial stress 0.3, XSPH 0)",
-            vec![
-                "solver.av_alpha=1.0".into(),
-                "solver.artificial_stress=0.3".into(),
-                "solver.xsph=0.0".into(),
-            ],
+            "final length / L0 (AV alpha = 0.2, beta = 1)".into(),
+            vec![],
+            true,
+        ),
+        (
+            format!("final length / L0 at the cutting settings ({described})"),
+            cutting,
             false,
         ),
     ];
@@ -904,7 +904,7 @@ av_alpha = 0.2
         let length = hi - lo + dx;
         let mut c = check(
             "taylor",
-            label,
+            &label,
             length / l0,
             0.66,
             "",

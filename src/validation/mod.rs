@@ -129,6 +129,30 @@ pub fn scenario_from(text: &str, overrides: &[String]) -> Scenario {
     scenario::parse(text, "validation case", &all).unwrap_or_else(|e| panic!("{e}"))
 }
 
+/// The built-in silk cut that the seed 000 runs and the cutting-settings rows start from.
+pub const SILK_SCENARIO: &str = "silk-orthogonal";
+
+/// The stabilisation the built-in cuts run with (artificial viscosity, artificial stress,
+/// XSPH), read from the built-in silk scenario: the overrides that give a case the same, and
+/// their description for a report.
+pub fn cutting_stabilisation() -> (Vec<String>, String) {
+    let loaded = scenario::load(SILK_SCENARIO, &[])
+        .unwrap_or_else(|e| panic!("the built-in {SILK_SCENARIO} cannot be read: {e}"));
+    let sv = &loaded.scenario.solver;
+    (
+        vec![
+            format!("solver.av_alpha={:?}", sv.av_alpha),
+            format!("solver.av_beta={:?}", sv.av_beta),
+            format!("solver.artificial_stress={:?}", sv.artificial_stress),
+            format!("solver.xsph={:?}", sv.xsph),
+        ],
+        format!(
+            "AV alpha = {}, beta = {}, artificial stress {}, XSPH {}",
+            sv.av_alpha, sv.av_beta, sv.artificial_stress, sv.xsph
+        ),
+    )
+}
+
 /// Build a CPU solver for a scenario.
 pub fn solver_for(s: &Scenario) -> CpuSolver {
     let (p, m) = build(s, std::path::Path::new(".")).unwrap_or_else(|e| panic!("{e}"));

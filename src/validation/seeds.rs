@@ -324,7 +324,7 @@ fn silk(label: &str, size: Size, extra: &[String]) -> RunSpec {
         format!("kinematics.travel={travel}"),
     ];
     sets.extend(extra.iter().cloned());
-    RunSpec::new(label, "silk-orthogonal", sets)
+    RunSpec::new(label, super::SILK_SCENARIO, sets)
 }
 
 /// Edge radii of the ploughing series as fractions of the depth of cut, sharp to as large as
@@ -1106,15 +1106,7 @@ pub fn seed000_report(size: Size, out: &Path, study: bool) -> Vec<Check> {
         "\nMeasured in the experiments: 2.4 µm (2 µm) and 2.1 µm (1.5 µm).\n"
     );
     if study {
-        let base = crate::scenario::load("silk-orthogonal", &[])
-            .map(|l| {
-                let sv = &l.scenario.solver;
-                format!(
-                    "artificial stress eps = {}, XSPH {}, AV alpha = {}, beta = {}",
-                    sv.artificial_stress, sv.xsph, sv.av_alpha, sv.av_beta
-                )
-            })
-            .unwrap_or_else(|e| format!("the built-in could not be read: {e}"));
+        let (_, base) = super::cutting_stabilisation();
         let _ = writeln!(md, "## One change at a time\n\nFrom the built-in ({base}, bilinear hardening with E_tan = 172.4 MPa, no failure), one change per run. The failure strain is the effective plastic strain at which a particle loses its deviatoric stress and tension (seed 000 says its chip cracks when the material exceeds a strain limit, without giving it).\n\n| run | change | F_s (MPa) | FE-SPH (MPa) | difference | spread of F_c | failed particles | morphology |\n|---|---|---|---|---|---|---|---|");
         let rows = (0..3).map(|k| (k, k, "none (built-in)")).chain(
             variants
