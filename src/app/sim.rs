@@ -106,7 +106,16 @@ fn collect_reports(
     mut tools: Query<&mut Transform, With<ToolBody>>,
     mut probes: Query<&mut ProbeMarker>,
     mut sets: Query<&mut ParticleSet>,
+    queue: Option<Res<RenderQueue>>,
 ) {
+    // The CPU worker's display data is written here, on the window's thread, into the buffer
+    // the viewport draws (the set's; a set spawned by this call's Ready is not queryable yet).
+    let mut display: Option<wgpu::Buffer> = sets.iter().next().map(|s| s.display.clone());
+    let upload = |buffer: &Option<wgpu::Buffer>, update: &worker::DisplayUpdate| {
+        if let (Some(q), Some(b)) = (&queue, buffer) {
+            update.upload(&q.0, b);
+        }
+    };
     let mut reports = Vec::new();
     if let Some(w) = &session.worker {
         while let Some(r) = w.try_recv() {
@@ -117,6 +126,8 @@ fn collect_reports(
         match r {
             Report::Ready(ready) => {
                 session.display_version += 1;
+                display = Some(ready.display.clone());
+                upload(&display, &ready.first_display);
                 let origin = ready.origin;
                 let generation = session.generation + 1;
                 session.generation = generation;
@@ -169,12 +180,13 @@ fn collect_reports(
                 stats,
                 wall_s,
                 finished,
-                shown,
+                display: update,
             } => {
                 playback.in_flight = playback.in_flight.saturating_sub(1);
                 session.display_version += 1;
-                set_drawn(&mut sets, shown);
-                live_range(&mut view, &playback, shown);
+                upload(&display, &update);
+                set_drawn(&mut sets, update.shown);
+                live_range(&mut view, &playback, update.shown);
                 let Some(info) = &session.info else { continue };
                 let origin = info.origin;
                 for s in &stats {
@@ -227,10 +239,11 @@ fn collect_reports(
                 }
                 history.latest = Some(*frame);
             }
-            Report::Displayed(_, shown) => {
+            Report::Displayed(_, update) => {
                 session.display_version += 1;
-                set_drawn(&mut sets, shown);
-                live_range(&mut view, &playback, shown);
+                upload(&display, &update);
+                set_drawn(&mut sets, update.shown);
+                live_range(&mut view, &playback, update.shown);
             }
             Report::Failed(msg) => {
                 playback.in_flight = 0;

@@ -1,10 +1,13 @@
 //! The simulation worker: a thread that owns the solver and steps it on request, so that the
 //! workbench's frame never waits for the simulation. It steps either back end ([`Engine`]):
 //! the GPU solver on the device it is given (the workbench passes Bevy's render device, so the
-//! renderer draws from the solver's display buffer directly), or the CPU solver, which writes
-//! the same display buffer from the host after each batch of steps — the faster choice on a
-//! software adapter, where GPU compute shares the CPU with rendering and blocks the queue the
-//! window presents on. It reports step statistics, kept frames and failures over a channel.
+//! renderer draws from the solver's display buffer directly), or the CPU solver, which fills
+//! the same display layout in host memory after each batch of steps and hands it to the window
+//! with its report ([`DisplayUpdate`]) — the faster choice on a software adapter, where GPU
+//! compute shares the CPU with rendering and blocks the queue the window presents on. The CPU
+//! worker never touches the GPU queue after set-up: the window uploads the data on its own
+//! thread, so a frame never waits for a worker that holds the queue. It reports step
+//! statistics, kept frames and failures over a channel.
 
 use crate::io::Frame;
 use crate::scenario::LoadedScenario;
@@ -57,21 +60,44 @@ pub struct Ready {
     pub drawn: usize,
     /// The initial state, the timeline's first frame.
     pub initial: Frame,
+    /// The display buffer's first contents (the CPU engine's, for the window to upload).
+    pub first_display: DisplayUpdate,
+}
+
+/// What a display update produced: the range of the field drawn (where the back end knows it
+/// without a read-back: the CPU's) and, from the CPU engine, the display buffer's new contents
+/// for the window to write ([`DisplayUpdate::upload`]); the GPU engine writes its buffer itself.
+#[derive(Default)]
+pub struct DisplayUpdate {
+    pub shown: Option<Shown>,
+    /// One `vec4` per particle (position relative to the origin, field value), in the display
+    /// buffer's order.
+    pub data: Option<Vec<[f32; 4]>>,
+}
+
+impl DisplayUpdate {
+    /// Write the data (if any) into `display` through the window's queue; it reaches the GPU
+    /// with the window's next submission, before the draw that reads it.
+    pub fn upload(&self, queue: &wgpu::Queue, display: &wgpu::Buffer) {
+        if let Some(d) = &self.data {
+            queue.write_buffer(display, 0, bytemuck::cast_slice(d));
+        }
+    }
 }
 
 pub enum Report {
     Ready(Box<Ready>),
     /// Steps done since the last report, with the wall time they took, and the display
-    /// buffer's field and its range (SI; where the back end knows it without a read-back:
-    /// the CPU's), so the colour bar matches what is drawn.
+    /// update after them (the field, its range, so the colour bar matches what is drawn, and
+    /// the CPU engine's data to upload).
     Stepped {
         stats: Vec<StepStats>,
         wall_s: f64,
         finished: bool,
-        shown: Option<Shown>,
+        display: DisplayUpdate,
     },
-    /// The display buffer holds the requested field now.
-    Displayed(Field, Option<Shown>),
+    /// The display update for the requested field.
+    Displayed(Field, DisplayUpdate),
     /// A frame kept for the timeline (every `frame_interval` of simulated time).
     Frame(Box<Frame>),
     /// Setup failed or the run went unstable; the worker has stopped.
@@ -164,11 +190,10 @@ enum Stepper {
     Cpu {
         solver: Box<CpuSolver>,
         /// One `vec4` per particle (position relative to `origin`, field value), as the GPU's
-        /// display pass writes it, in particle id order.
+        /// display pass writes it, in particle id order; written by the window from the data
+        /// each update hands it.
         display: wgpu::Buffer,
-        queue: wgpu::Queue,
         origin: DVec3,
-        scratch: Vec<[f32; 4]>,
         /// The set's dimension and lattice spacing (m): a 3-D set's hidden interior is left
         /// undrawn.
         lattice: (u32, f64),
@@ -203,9 +228,7 @@ impl Stepper {
                 Ok(Self::Cpu {
                     solver: Box::new(CpuSolver::new(model, particles)),
                     display,
-                    queue: gpu.queue,
                     origin,
-                    scratch: Vec::new(),
                     lattice,
                 })
             }
@@ -256,45 +279,47 @@ impl Stepper {
         }
     }
 
-    /// Write field `field` (the snapshot store's index) of the live state into the display
-    /// buffer.
-    fn update_display(&mut self, field: usize) -> Option<Shown> {
+    /// Show field `field` (the snapshot store's index) of the live state: the GPU engine
+    /// rewrites its display buffer; the CPU engine returns the data for the window to upload.
+    fn update_display(&mut self, field: usize) -> DisplayUpdate {
         match self {
             Self::Gpu(s) => {
                 s.update_display(field as u32);
-                None
+                DisplayUpdate::default()
             }
             Self::Cpu {
                 solver,
-                display,
-                queue,
                 origin,
-                scratch,
                 lattice,
+                ..
             } => {
                 let p = solver.particles();
-                scratch.clear();
-                scratch.extend(p.index_of_ids().iter().map(|&i| {
-                    let i = i as usize;
-                    let x = p.x[i] - *origin;
-                    let v = crate::io::field_value(p, i, field);
-                    [x.x as f32, x.y as f32, x.z as f32, v as f32]
-                }));
-                let drawn = crate::workbench::shell::visible_first(scratch, lattice.0, lattice.1);
-                queue.write_buffer(display, 0, bytemuck::cast_slice(scratch));
-                queue.submit([]);
-                let (lo, hi) = scratch
+                let mut data: Vec<[f32; 4]> = p
+                    .index_of_ids()
+                    .iter()
+                    .map(|&i| {
+                        let i = i as usize;
+                        let x = p.x[i] - *origin;
+                        let v = crate::io::field_value(p, i, field);
+                        [x.x as f32, x.y as f32, x.z as f32, v as f32]
+                    })
+                    .collect();
+                let drawn = crate::workbench::shell::visible_first(&mut data, lattice.0, lattice.1);
+                let (lo, hi) = data
                     .iter()
                     .map(|d| d[3] as f64)
                     .filter(|v| v.is_finite())
                     .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
                         (a.min(v), b.max(v))
                     });
-                (lo <= hi).then_some(Shown {
-                    field,
-                    range: (lo, hi),
-                    drawn,
-                })
+                DisplayUpdate {
+                    shown: (lo <= hi).then_some(Shown {
+                        field,
+                        range: (lo, hi),
+                        drawn,
+                    }),
+                    data: Some(data),
+                }
             }
         }
     }
@@ -386,9 +411,11 @@ fn work(
     let mut solver = Stepper::new(engine, gpu, model, particles)
         .map_err(|e| format!("{}: {e}", loaded.source))?;
     let display = solver.display_buffer();
-    let shown = solver.update_display(field.load(Ordering::Relaxed));
+    let first_display = solver.update_display(field.load(Ordering::Relaxed));
     let initial = solver.frame();
-    let drawn = shown.map_or(initial.positions.len(), |s| s.drawn);
+    let drawn = first_display
+        .shown
+        .map_or(initial.positions.len(), |s| s.drawn);
     let ready = Ready {
         display,
         particles: initial.positions.len(),
@@ -402,6 +429,7 @@ fn work(
         engine,
         drawn,
         initial,
+        first_display,
     };
     if tx.send(Report::Ready(Box::new(ready))).is_err() {
         return Ok(());
@@ -415,8 +443,8 @@ fn work(
             }
             Request::Display(f) => {
                 field.store(f.store_index(), Ordering::Relaxed);
-                let shown = solver.update_display(f.store_index());
-                let _ = tx.send(Report::Displayed(f, shown));
+                let display = solver.update_display(f.store_index());
+                let _ = tx.send(Report::Displayed(f, display));
             }
             Request::Steps { max, wall_s } => {
                 let start = Instant::now();
@@ -439,14 +467,14 @@ fn work(
                     }
                 }
                 finished |= solver.time() >= end_time;
-                let shown = solver.update_display(field.load(Ordering::Relaxed));
+                let display = solver.update_display(field.load(Ordering::Relaxed));
                 let wall_s = start.elapsed().as_secs_f64();
                 if tx
                     .send(Report::Stepped {
                         stats,
                         wall_s,
                         finished,
-                        shown,
+                        display,
                     })
                     .is_err()
                 {
@@ -506,7 +534,12 @@ mod tests {
                     assert_eq!(f.positions.len(), ready.particles);
                     last = Some(f);
                 }
-                Report::Stepped { stats, .. } => break stats.len(),
+                Report::Stepped { stats, display, .. } => {
+                    // As the window does: the CPU engine's data written through its queue.
+                    assert_eq!(display.data.is_some(), engine == Engine::Cpu);
+                    display.upload(&ctx.queue, &ready.display);
+                    break stats.len();
+                }
                 Report::Failed(m) => panic!("{m}"),
                 _ => {}
             }
@@ -562,8 +595,11 @@ mod tests {
                 wall_s: 1e9
             }));
             let shown = loop {
-                if let Some(Report::Stepped { shown, .. }) = w.recv() {
-                    break shown.expect("the CPU worker reports the range it drew");
+                if let Some(Report::Stepped { display, .. }) = w.recv() {
+                    display.upload(&ctx.queue, &ready.display);
+                    break display
+                        .shown
+                        .expect("the CPU worker reports the range it drew");
                 }
             };
             assert!(w.send(Request::Keep));
