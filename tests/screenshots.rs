@@ -153,6 +153,11 @@ fn check(shot: Shot) {
     println!("{name}: RMS difference {d:.2}, colour bar {ds:.2} (allowed {TOLERANCE})");
     // Passed: the new image is not kept (a failure keeps it and its difference).
     let _ = std::fs::remove_dir_all(&out_dir);
+    // The shots' common folder too, once the last passing shot has removed its own (a failing
+    // shot's files stay for a look, and keep it).
+    if let Some(parent) = out_dir.parent() {
+        let _ = std::fs::remove_dir(parent);
+    }
 }
 
 /// Width of the strip at the right edge that holds the colour bar and its labels.

@@ -424,7 +424,7 @@ mod tests {
 
     #[test]
     fn a_plot_exports_its_table() {
-        let dir = std::env::temp_dir().join(format!("swarf-plot-csv-{}", std::process::id()));
+        let dir = crate::io::scratch_dir::ScratchDir::new("plot-csv");
         let e = CsvExport {
             name: "tool-force-step2".into(),
             header: vec!["time_s".into(), "cutting_force_N".into()],
@@ -437,6 +437,5 @@ mod tests {
         assert_eq!(lines.len(), 3);
         let back: Vec<f64> = lines[2].split(',').map(|v| v.parse().unwrap()).collect();
         assert_eq!(back, vec![2e-9, 0.25]);
-        let _ = std::fs::remove_dir_all(&dir);
     }
 }

@@ -324,8 +324,7 @@ mod tests {
 
     #[test]
     fn a_list_file_gives_one_point_per_row_and_names_bad_lines() {
-        let dir = std::env::temp_dir().join(format!("swarf-design-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
+        let dir = crate::io::scratch_dir::ScratchDir::new("design");
         let f = dir.join("points.csv");
         std::fs::write(
             &f,
@@ -346,6 +345,5 @@ mod tests {
         std::fs::write(&f, "a.b,c.d\n1,2\n3\n").unwrap();
         let e = points(&kind, &[]).unwrap_err();
         assert!(e.contains("line 3"), "{e}");
-        std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -342,8 +342,7 @@ mod tests {
 
     #[test]
     fn the_config_table_is_read_and_checked() {
-        let dir = std::env::temp_dir().join(format!("swarf-slurmcfg-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
+        let dir = crate::io::scratch_dir::ScratchDir::new("slurmcfg");
         let f = dir.join("cluster.toml");
         std::fs::write(
             &f,
@@ -362,6 +361,5 @@ mod tests {
         std::fs::write(&f, "[slurm]\npartitoin = \"x\"\n").unwrap();
         let e = SlurmOptions::from_file(&f).unwrap_err().to_string();
         assert!(e.contains("partitoin"), "{e}");
-        std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -602,7 +602,7 @@ mod tests {
 
     #[test]
     fn one_cut_passes_a_runs_steady_force_through_the_chain() {
-        let dir = std::env::temp_dir().join(format!("swarf-one-cut-{}", std::process::id()));
+        let dir = crate::io::scratch_dir::ScratchDir::new("one-cut");
         let set = one_cut_set(&dir);
         let cut = &set.cuts[0];
         let summary = |fn_: f64| -> toml::Table {
@@ -648,6 +648,5 @@ mod tests {
         // A depth that is not positive is said so, nothing compared.
         let z = one_cut(&set, cut, 0.0, &summary(2.0));
         assert!(z.reduced.is_empty() && z.notes[0].contains("not positive"));
-        let _ = std::fs::remove_dir_all(&dir);
     }
 }

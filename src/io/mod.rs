@@ -4,6 +4,8 @@
 mod csv_out;
 pub mod plot;
 mod rundir;
+#[cfg(test)]
+pub(crate) mod scratch_dir;
 mod snapshot;
 mod vtk;
 

@@ -284,7 +284,7 @@ mod tests {
 
     #[test]
     fn a_plot_and_a_picture_are_written_and_not_blank() {
-        let dir = std::env::temp_dir().join(format!("swarf-plot-{}", std::process::id()));
+        let dir = crate::io::scratch_dir::ScratchDir::new("plot");
         let plot = Plot {
             title: "test".into(),
             x_label: "x (m)".into(),
@@ -331,6 +331,5 @@ mod tests {
             .count();
         assert!(red > 100, "high values not drawn: {red} pixels");
         assert!(!dir.join("pic.png.partial").exists());
-        let _ = std::fs::remove_dir_all(&dir);
     }
 }

@@ -295,10 +295,11 @@ impl RunDir {
 mod tests {
     use super::*;
 
-    fn scratch(name: &str) -> PathBuf {
-        let d = std::env::temp_dir().join(format!("swarf-rundir-{name}-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&d);
-        d
+    /// A test folder (removed when the guard drops) and a run directory in it, not yet made.
+    fn scratch(name: &str) -> (crate::io::scratch_dir::ScratchDir, PathBuf) {
+        let s = crate::io::scratch_dir::ScratchDir::new(&format!("rundir-{name}"));
+        let d = s.join("run");
+        (s, d)
     }
 
     #[test]
@@ -331,7 +332,7 @@ mod tests {
 
     #[test]
     fn a_held_directory_is_refused_and_a_used_one_needs_force() {
-        let d = scratch("lock");
+        let (_scratch, d) = scratch("lock");
         let a = RunDir::create(&d, false).unwrap();
         // A second taker while the first holds it, even with force.
         let e = RunDir::create(&d, true).err().unwrap().to_string();
@@ -358,7 +359,7 @@ mod tests {
 
     #[test]
     fn a_file_named_as_the_directory_and_a_failed_write_are_explained() {
-        let d = scratch("file");
+        let (_scratch, d) = scratch("file");
         std::fs::create_dir_all(&d).unwrap();
         let f = d.join("afile");
         std::fs::write(&f, "x").unwrap();

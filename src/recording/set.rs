@@ -659,17 +659,23 @@ conditions = { depth_of_cut = "1.5 um" }
 series = { file = "s2.txt", time_column = "t", time_unit = "ms", channels = [{ column = "Fz", quantity = "normal_force", unit = "N", sign = -1, offset = 0.01 }] }
 "#;
 
-    fn fixture(tag: &str) -> PathBuf {
-        let dir = std::env::temp_dir().join(format!("swarf-set-{tag}-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        write(&dir, "table.csv", "# a comment\ncut,mode,fn_mN,fc_N,depth_um\n1,ductile,129,-0.071,0.55\n2,brittle,440,-0.174,1.48\n");
-        write(&dir, "s2.txt", "t Fz\n0.0 0.01\n0.5 -0.2\n1.0 -0.4\n");
-        write(&dir, "set.toml", MANIFEST)
+    /// The set's folder (removed when the guard drops) and its manifest.
+    fn fixture(tag: &str) -> (crate::io::scratch_dir::ScratchDir, PathBuf) {
+        let dir = crate::io::scratch_dir::ScratchDir::new(&format!("set-{tag}"));
+        let manifest = fill(&dir);
+        (dir, manifest)
+    }
+
+    /// The set's files written (again) into `dir`; the manifest's path.
+    fn fill(dir: &Path) -> PathBuf {
+        write(dir, "table.csv", "# a comment\ncut,mode,fn_mN,fc_N,depth_um\n1,ductile,129,-0.071,0.55\n2,brittle,440,-0.174,1.48\n");
+        write(dir, "s2.txt", "t Fz\n0.0 0.01\n0.5 -0.2\n1.0 -0.4\n");
+        write(dir, "set.toml", MANIFEST)
     }
 
     #[test]
     fn a_set_reads_to_si_with_its_conditions_series_and_uncertainties() {
-        let p = fixture("ok");
+        let (_dir, p) = fixture("ok");
         let s = RecordingSet::read(&p).unwrap();
         assert_eq!(s.cuts.len(), 2);
         let c1 = &s.cuts[0];
@@ -699,8 +705,7 @@ series = { file = "s2.txt", time_column = "t", time_unit = "ms", channels = [{ c
 
     #[test]
     fn every_mistake_names_file_line_and_field() {
-        let p = fixture("bad");
-        let dir = p.parent().unwrap().to_path_buf();
+        let (dir, p) = fixture("bad");
         let cases: &[(&str, &str, &str, &str)] = &[
             ("set.toml", "fn_mN", "fn_kN", "no column `fn_kN`"),
             (
@@ -739,7 +744,7 @@ series = { file = "s2.txt", time_column = "t", time_unit = "ms", channels = [{ c
             ("s2.txt", "1.0 -0.4", "0.5 -0.4", "times must increase"),
         ];
         for (target, from, to, expect) in cases {
-            let _ = fixture("bad");
+            fill(&dir);
             let f = dir.join(target);
             let text = std::fs::read_to_string(&f).unwrap();
             assert!(text.contains(from), "{target} lacks {from}");

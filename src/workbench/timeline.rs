@@ -154,8 +154,7 @@ mod tests {
 
     #[test]
     fn frames_spill_to_disk_within_the_budget_and_read_back() {
-        let dir = std::env::temp_dir().join(format!("swarf-timeline-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
+        let dir = crate::io::scratch_dir::ScratchDir::new("timeline");
         let frame_bytes = Frame::from_particles(&state(100, 0.0), 0.0, 0).bytes();
         let mut tl = Timeline::new(3 * frame_bytes, &dir.join("spill.swarfsnap"));
         for k in 0..10 {
@@ -175,6 +174,5 @@ mod tests {
         }
         assert_eq!(tl.index_at(4.5e-9), Some(4));
         assert!(tl.frame(10).is_err());
-        let _ = std::fs::remove_dir_all(&dir);
     }
 }
