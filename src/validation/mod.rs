@@ -132,6 +132,19 @@ pub fn scenario_from(text: &str, overrides: &[String]) -> Scenario {
 /// The built-in silk cut that the seed 000 runs and the cutting-settings rows start from.
 pub const SILK_SCENARIO: &str = "silk-orthogonal";
 
+/// The built-in silk law's bilinear tangent modulus E_tan (Pa), as the seed 000 report states
+/// it.
+pub fn silk_tangent_modulus() -> f64 {
+    let loaded = scenario::load(SILK_SCENARIO, &[])
+        .unwrap_or_else(|e| panic!("the built-in {SILK_SCENARIO} cannot be read: {e}"));
+    loaded
+        .scenario
+        .material
+        .bilinear
+        .as_ref()
+        .map_or(0.0, |b| b.tangent_modulus)
+}
+
 /// The stabilisation the built-in cuts run with (artificial viscosity, artificial stress,
 /// XSPH), read from the built-in silk scenario: the overrides that give a case the same, and
 /// their description for a report.

@@ -1107,7 +1107,8 @@ pub fn seed000_report(size: Size, out: &Path, study: bool) -> Vec<Check> {
     );
     if study {
         let (_, base) = super::cutting_stabilisation();
-        let _ = writeln!(md, "## One change at a time\n\nFrom the built-in ({base}, bilinear hardening with E_tan = 172.4 MPa, no failure), one change per run. The failure strain is the effective plastic strain at which a particle loses its deviatoric stress and tension (seed 000 says its chip cracks when the material exceeds a strain limit, without giving it).\n\n| run | change | F_s (MPa) | FE-SPH (MPa) | difference | spread of F_c | failed particles | morphology |\n|---|---|---|---|---|---|---|---|");
+        let e_tan = super::silk_tangent_modulus();
+        let _ = writeln!(md, "## One change at a time\n\nFrom the built-in ({base}, bilinear hardening with E_tan = {:.1} MPa, no failure), one change per run. The failure strain is the effective plastic strain at which a particle loses its deviatoric stress and tension (seed 000 says its chip cracks when the material exceeds a strain limit, without giving it).\n\n| run | change | F_s (MPa) | FE-SPH (MPa) | difference | spread of F_c | failed particles | morphology |\n|---|---|---|---|---|---|---|---|", e_tan * 1e-6);
         let rows = (0..3).map(|k| (k, k, "none (built-in)")).chain(
             variants
                 .iter()
