@@ -287,6 +287,10 @@ enum Command {
         /// seed000: the four published cases only (no p, D and artificial-stress study).
         #[arg(long)]
         published_only: bool,
+        /// fracture: the particle spacings to run (m, comma-separated; 0.1 to 2 um) instead
+        /// of the size's own (fast 0.7, 0.5 um; full 0.5, 0.35, 0.25 um).
+        #[arg(long, value_delimiter = ',', value_name = "M,M,...")]
+        spacings: Vec<f64>,
     },
 }
 
@@ -680,8 +684,19 @@ fn main() -> ExitCode {
             out,
             backend,
             published_only,
+            spacings,
         }) => {
             swarf::validation::set_extra_overrides(set);
+            if !spacings.is_empty() {
+                if name != "fracture" {
+                    eprintln!("error: --spacings applies to the fracture case only (not {name})");
+                    return ExitCode::from(2);
+                }
+                if let Err(e) = swarf::validation::set_fracture_spacings(spacings) {
+                    eprintln!("error: {e}");
+                    return ExitCode::from(2);
+                }
+            }
             match backend.as_str() {
                 "cpu" => swarf::validation::set_backend(swarf::run::Backend::Cpu),
                 "gpu" => swarf::validation::set_backend(swarf::run::Backend::Gpu),

@@ -133,6 +133,29 @@ fn non_physical_values_name_field_and_range() {
 }
 
 #[test]
+fn fracture_spacings_out_of_range_or_for_another_case_are_refused() {
+    let d = scratch("spacings");
+    for (args, expect) in [
+        (
+            &["validate", "fracture", "--size", "fast", "--spacings", "0.7e-6,5e-6"][..],
+            &["--spacings", "5.00 µm", "100 nm to 2 µm"][..],
+        ),
+        (
+            &["validate", "fracture", "--spacings", "nan"][..],
+            &["--spacings", "outside"][..],
+        ),
+        (
+            &["validate", "wave", "--spacings", "1e-6"][..],
+            &["--spacings", "fracture case only"][..],
+        ),
+    ] {
+        let o = swarf(args, &d);
+        assert_clean_failure(&o, expect);
+        assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    }
+}
+
+#[test]
 fn unreadable_mesh_is_reported() {
     let d = scratch("mesh");
     let text = SMALL.replace(

@@ -29,6 +29,39 @@ pub fn lefm_fracture_stress() -> f64 {
     K_IC / ((std::f64::consts::PI * a).sqrt() * f)
 }
 
+/// The spacings `swarf validate fracture --spacings` asked for (m), instead of the size's.
+static SPACINGS: std::sync::OnceLock<Vec<f64>> = std::sync::OnceLock::new();
+
+/// The range `--spacings` accepts (m): at least 0.1 µm (about 150 000 particles) and at most
+/// 2 µm (the 8 µm ligament beside each crack tip then holds four particles).
+pub const SPACING_RANGE: (f64, f64) = (0.1e-6, 2e-6);
+
+/// Run the fracture case at these spacings (m) instead of the size's own; a value outside
+/// [`SPACING_RANGE`] is refused with the flag and the range named.
+pub fn set_spacings(v: Vec<f64>) -> Result<(), String> {
+    let (lo, hi) = SPACING_RANGE;
+    if v.is_empty() {
+        return Err("--spacings: give at least one spacing (m), e.g. 0.7e-6,0.5e-6".into());
+    }
+    if let Some(bad) = v
+        .iter()
+        .find(|d| !(d.is_finite() && **d >= lo && **d <= hi))
+    {
+        let shown = if bad.is_finite() {
+            crate::units::length(*bad)
+        } else {
+            format!("{bad}")
+        };
+        return Err(format!(
+            "--spacings: {shown} is outside the allowed {} to {}",
+            crate::units::round_length(lo),
+            crate::units::round_length(hi)
+        ));
+    }
+    let _ = SPACINGS.set(v);
+    Ok(())
+}
+
 /// What one run measured.
 struct Outcome {
     /// Peak far-field stress (Pa).
@@ -160,11 +193,12 @@ xsph = 0.0
 /// load at which the first particle softened, the length the crack grew, the width of the band
 /// it damaged and the finest spacing's fracture stress over the coarsest's are reported.
 pub fn fracture(size: Size) -> Vec<Check> {
-    let spacings: &[f64] = if size == Size::Fast {
+    let default: &[f64] = if size == Size::Fast {
         &[0.7e-6, 0.5e-6]
     } else {
         &[0.5e-6, 0.35e-6, 0.25e-6]
     };
+    let spacings = SPACINGS.get().map_or(default, |v| v.as_slice());
     let expected = lefm_fracture_stress();
     let mut out = Vec::new();
     let mut peaks = Vec::new();

@@ -5,7 +5,7 @@ mod cases;
 mod fracture;
 mod seeds;
 pub use cases::*;
-pub use fracture::{fracture, lefm_fracture_stress};
+pub use fracture::{fracture, lefm_fracture_stress, set_spacings as set_fracture_spacings};
 pub use seeds::*;
 
 use crate::scenario::{self, Scenario};
