@@ -137,7 +137,14 @@ fn fracture_spacings_out_of_range_or_for_another_case_are_refused() {
     let d = scratch("spacings");
     for (args, expect) in [
         (
-            &["validate", "fracture", "--size", "fast", "--spacings", "0.7e-6,5e-6"][..],
+            &[
+                "validate",
+                "fracture",
+                "--size",
+                "fast",
+                "--spacings",
+                "0.7e-6,5e-6",
+            ][..],
             &["--spacings", "5.00 µm", "100 nm to 2 µm"][..],
         ),
         (
