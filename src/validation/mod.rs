@@ -132,13 +132,17 @@ pub fn scenario_from(text: &str, overrides: &[String]) -> Scenario {
 /// The built-in silk cut that the seed 000 runs and the cutting-settings rows start from.
 pub const SILK_SCENARIO: &str = "silk-orthogonal";
 
+/// The built-in silk scenario as shipped (no overrides).
+fn silk_scenario() -> Scenario {
+    scenario::load(SILK_SCENARIO, &[])
+        .unwrap_or_else(|e| panic!("the built-in {SILK_SCENARIO} cannot be read: {e}"))
+        .scenario
+}
+
 /// The built-in silk law's bilinear tangent modulus E_tan (Pa), as the seed 000 report states
 /// it.
 pub fn silk_tangent_modulus() -> f64 {
-    let loaded = scenario::load(SILK_SCENARIO, &[])
-        .unwrap_or_else(|e| panic!("the built-in {SILK_SCENARIO} cannot be read: {e}"));
-    loaded
-        .scenario
+    silk_scenario()
         .material
         .bilinear
         .as_ref()
@@ -149,9 +153,7 @@ pub fn silk_tangent_modulus() -> f64 {
 /// XSPH), read from the built-in silk scenario: the overrides that give a case the same, and
 /// their description for a report.
 pub fn cutting_stabilisation() -> (Vec<String>, String) {
-    let loaded = scenario::load(SILK_SCENARIO, &[])
-        .unwrap_or_else(|e| panic!("the built-in {SILK_SCENARIO} cannot be read: {e}"));
-    let sv = &loaded.scenario.solver;
+    let sv = &silk_scenario().solver;
     (
         vec![
             format!("solver.av_alpha={:?}", sv.av_alpha),

@@ -190,8 +190,8 @@ enum Stepper {
     Cpu {
         solver: Box<CpuSolver>,
         /// One `vec4` per particle (position relative to `origin`, field value), as the GPU's
-        /// display pass writes it, in particle id order; written by the window from the data
-        /// each update hands it.
+        /// display pass writes it: in particle id order, a 3-D set's visible shell first;
+        /// written by the window from the data each update hands it.
         display: wgpu::Buffer,
         origin: DVec3,
         /// The set's dimension and lattice spacing (m): a 3-D set's hidden interior is left
