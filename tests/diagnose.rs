@@ -36,14 +36,51 @@ fn exe() -> PathBuf {
     PathBuf::from(env!("CARGO_BIN_EXE_swarf"))
 }
 
-fn root() -> PathBuf {
+/// The tests' shared folder (sets, keys, the batch cache), held while a test uses it: the last
+/// test to let go removes it unless SWARF_DIAGNOSE_TEST_DIR named it (then the batches are kept
+/// for the next run) or a test failed (then it is kept to look at, and its path printed).
+struct Root {
+    path: PathBuf,
+    kept: bool,
+}
+
+static ROOT_USERS: std::sync::Mutex<usize> = std::sync::Mutex::new(0);
+
+impl std::ops::Deref for Root {
+    type Target = Path;
+    fn deref(&self) -> &Path {
+        &self.path
+    }
+}
+
+impl Drop for Root {
+    fn drop(&mut self) {
+        use std::sync::atomic::Ordering;
+        let mut users = ROOT_USERS.lock().unwrap_or_else(|e| e.into_inner());
+        *users -= 1;
+        if std::thread::panicking() {
+            FAILED.store(true, Ordering::SeqCst);
+            eprintln!("diagnose test folder kept: {}", self.path.display());
+        } else if *users == 0 && !self.kept && !FAILED.load(Ordering::SeqCst) {
+            let _ = std::fs::remove_dir_all(&self.path);
+        }
+    }
+}
+
+/// A test failed: the folder stays for a look.
+static FAILED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+fn root() -> Root {
     // SWARF_DIAGNOSE_TEST_DIR keeps the batches between runs of the test (they are reused).
-    let d = std::env::var_os("SWARF_DIAGNOSE_TEST_DIR").map_or_else(
+    let named = std::env::var_os("SWARF_DIAGNOSE_TEST_DIR");
+    let kept = named.is_some();
+    let path = named.map_or_else(
         || std::env::temp_dir().join(format!("swarf-diagnose-test-{}", std::process::id())),
         PathBuf::from,
     );
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    *ROOT_USERS.lock().unwrap_or_else(|e| e.into_inner()) += 1;
+    std::fs::create_dir_all(&path).unwrap();
+    Root { path, kept }
 }
 
 fn case(root: &Path, name: &str, planted: &[(&str, &[&str])], seed: u64) -> Diagnosis {

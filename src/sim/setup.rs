@@ -173,12 +173,20 @@ pub fn build_with_grain(
             } else {
                 let (mlo, mhi) = mesh.bounds();
                 let gap = s.kinematics.start_gap.unwrap_or(dx);
+                let y = surface_y - doc - mlo.y;
+                // Across the cut (3-D) the tool's footprint, its section below the surface at
+                // this depth, is centred on the workpiece: a measured grain's tip need not lie
+                // at the middle of its bounds. A made tool is symmetric and centred by them.
+                let mesh_centre = match (t.kind, footprint_z_range(&mesh, y, surface_y)) {
+                    (ToolKind::Mesh, Some((zl, zh))) => 0.5 * (zl + zh),
+                    _ => 0.5 * (mlo.z + mhi.z),
+                };
                 let z = if dim == 3 {
-                    0.5 * (lo.z + hi.z) - 0.5 * (mlo.z + mhi.z)
+                    0.5 * (lo.z + hi.z) - mesh_centre
                 } else {
                     0.0
                 };
-                DVec3::new(hi.x + 0.5 * dx + gap - mlo.x, surface_y - doc - mlo.y, z)
+                DVec3::new(hi.x + 0.5 * dx + gap - mlo.x, y, z)
             };
             let duration = match (s.kinematics.end_time, s.kinematics.travel) {
                 (Some(t), _) => t,
@@ -249,6 +257,31 @@ pub fn build_with_grain(
         },
         grain,
     ))
+}
+
+/// The z range (mesh frame, m) of the tool's footprint: its section below the surface
+/// `surface_y` with the mesh lowered to height `y`, from the vertices under the surface and the
+/// points where edges cross it. `None` when nothing of the tool reaches below the surface.
+fn footprint_z_range(mesh: &TriMesh, y: f64, surface_y: f64) -> Option<(f64, f64)> {
+    let mut range: Option<(f64, f64)> = None;
+    let mut take = |z: f64| {
+        range = Some(range.map_or((z, z), |(a, b)| (a.min(z), b.max(z))));
+    };
+    let below = |v: DVec3| v.y + y < surface_y;
+    for tri in &mesh.triangles {
+        for k in 0..3 {
+            let a = mesh.vertices[tri[k] as usize];
+            let b = mesh.vertices[tri[(k + 1) % 3] as usize];
+            if below(a) {
+                take(a.z);
+            }
+            if below(a) != below(b) {
+                let f = (surface_y - y - a.y) / (b.y - a.y);
+                take(a.z + f * (b.z - a.z));
+            }
+        }
+    }
+    range
 }
 
 fn bounds(p: &Particles) -> (DVec3, DVec3) {
@@ -389,6 +422,47 @@ mod wear_tests {
         let l = crate::scenario::load("silk-orthogonal", &sets).unwrap();
         let (_, m) = super::build(&l.scenario, &l.base_dir).unwrap();
         m.tool.unwrap().mesh.vertices
+    }
+
+    /// A measured grain's footprint is centred across the workpiece, whatever its width: the
+    /// built-in grain's tip lies 8.7 um off the middle of its bounds, so a 14 um wide block once
+    /// left it beside the workpiece (a run of zero forces) and a 32 um one cut 1.2 um from the
+    /// fixed front face.
+    #[test]
+    fn a_measured_grain_cuts_in_the_middle_of_the_workpiece() {
+        for width in [14e-6, 32e-6] {
+            let sets = vec![
+                "workpiece.spacing=1e-6".to_string(),
+                format!("workpiece.size=[28e-6, 3e-6, {width:e}]"),
+                "kinematics.depth_of_cut=2e-7".to_string(),
+            ];
+            let l = crate::scenario::load("grain-scratch", &sets).unwrap();
+            let (_, m) = super::build(&l.scenario, &l.base_dir).unwrap();
+            let t = m.tool.unwrap();
+            let (zl, zh) = super::footprint_z_range(&t.mesh, t.position.y, m.surface_y)
+                .expect("the grain reaches below the surface");
+            let (a, b) = (zl + t.position.z, zh + t.position.z);
+            let mid = 0.5 * width;
+            assert!(
+                (0.5 * (a + b) - mid).abs() < 1e-9,
+                "width {width:e}: footprint z = {a:e} to {b:e} m, workpiece middle {mid:e} m"
+            );
+            assert!(a > 0.0 && b < width, "width {width:e}: {a:e} to {b:e} m");
+            // The lowest point is in the footprint and at the depth of cut.
+            let low = t
+                .mesh
+                .vertices
+                .iter()
+                .map(|v| *v + t.position)
+                .min_by(|p, q| p.y.total_cmp(&q.y))
+                .unwrap();
+            assert!(
+                low.z >= a && low.z <= b,
+                "tip z {:e} outside the footprint",
+                low.z
+            );
+            assert!((m.surface_y - low.y - 2e-7).abs() < 1e-12);
+        }
     }
 
     /// Tool wear is the edge radius grown by rate × cut length: no wear is the new tool bit for
