@@ -44,7 +44,8 @@ struct Root {
     kept: bool,
 }
 
-static ROOT_USERS: std::sync::Mutex<usize> = std::sync::Mutex::new(0);
+/// How many tests hold the folder, and whether one of them failed (then it stays for a look).
+static ROOT_USERS: std::sync::Mutex<(usize, bool)> = std::sync::Mutex::new((0, false));
 
 impl std::ops::Deref for Root {
     type Target = Path;
@@ -55,20 +56,16 @@ impl std::ops::Deref for Root {
 
 impl Drop for Root {
     fn drop(&mut self) {
-        use std::sync::atomic::Ordering;
         let mut users = ROOT_USERS.lock().unwrap_or_else(|e| e.into_inner());
-        *users -= 1;
+        users.0 -= 1;
         if std::thread::panicking() {
-            FAILED.store(true, Ordering::SeqCst);
+            users.1 = true;
             eprintln!("diagnose test folder kept: {}", self.path.display());
-        } else if *users == 0 && !self.kept && !FAILED.load(Ordering::SeqCst) {
+        } else if users.0 == 0 && !self.kept && !users.1 {
             let _ = std::fs::remove_dir_all(&self.path);
         }
     }
 }
-
-/// A test failed: the folder stays for a look.
-static FAILED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
 
 fn root() -> Root {
     // SWARF_DIAGNOSE_TEST_DIR keeps the batches between runs of the test (they are reused).
@@ -78,7 +75,7 @@ fn root() -> Root {
         || std::env::temp_dir().join(format!("swarf-diagnose-test-{}", std::process::id())),
         PathBuf::from,
     );
-    *ROOT_USERS.lock().unwrap_or_else(|e| e.into_inner()) += 1;
+    ROOT_USERS.lock().unwrap_or_else(|e| e.into_inner()).0 += 1;
     std::fs::create_dir_all(&path).unwrap();
     Root { path, kept }
 }

@@ -177,11 +177,12 @@ pub fn build_with_grain(
                 // Across the cut (3-D) the tool's footprint, its section below the surface at
                 // this depth, is centred on the workpiece: a measured grain's tip need not lie
                 // at the middle of its bounds. A made tool is symmetric and centred by them.
-                let mesh_centre = match (t.kind, footprint_z_range(&mesh, y, surface_y)) {
-                    (ToolKind::Mesh, Some((zl, zh))) => 0.5 * (zl + zh),
-                    _ => 0.5 * (mlo.z + mhi.z),
-                };
                 let z = if dim == 3 {
+                    let footprint = (t.kind == ToolKind::Mesh)
+                        .then(|| footprint_z_range(&mesh, y, surface_y))
+                        .flatten();
+                    let mesh_centre =
+                        footprint.map_or(0.5 * (mlo.z + mhi.z), |(zl, zh)| 0.5 * (zl + zh));
                     0.5 * (lo.z + hi.z) - mesh_centre
                 } else {
                     0.0
