@@ -174,20 +174,25 @@ pub fn build_with_grain(
                 let (mlo, mhi) = mesh.bounds();
                 let gap = s.kinematics.start_gap.unwrap_or(dx);
                 let y = surface_y - doc - mlo.y;
-                // Across the cut (3-D) the tool's footprint, its section below the surface at
-                // this depth, is centred on the workpiece: a measured grain's tip need not lie
-                // at the middle of its bounds. A made tool is symmetric and centred by them.
+                // A mesh tool (a measured grain, an STL) is placed by its footprint, the part
+                // of it the top particles can touch (below their centres plus the contact
+                // offset; the box's surface by default): a measured grain's tip need not lie at
+                // the middle of its bounds across the cut, and its widest part, which leads,
+                // may lie above the surface, where it would only add idle travel. A made tool
+                // is placed by its bounds (it is symmetric across the cut).
+                let reach_y = hi.y + s.contact.offset * dx;
+                let footprint = (t.kind == ToolKind::Mesh)
+                    .then(|| footprint_bounds(&mesh, y, reach_y))
+                    .flatten();
+                let lead_x = footprint.map_or(mlo.x, |(flo, _)| flo.x);
                 let z = if dim == 3 {
-                    let footprint = (t.kind == ToolKind::Mesh)
-                        .then(|| footprint_z_range(&mesh, y, surface_y))
-                        .flatten();
                     let mesh_centre =
-                        footprint.map_or(0.5 * (mlo.z + mhi.z), |(zl, zh)| 0.5 * (zl + zh));
+                        footprint.map_or(0.5 * (mlo.z + mhi.z), |(flo, fhi)| 0.5 * (flo.z + fhi.z));
                     0.5 * (lo.z + hi.z) - mesh_centre
                 } else {
                     0.0
                 };
-                DVec3::new(hi.x + 0.5 * dx + gap - mlo.x, y, z)
+                DVec3::new(hi.x + 0.5 * dx + gap - lead_x, y, z)
             };
             let duration = match (s.kinematics.end_time, s.kinematics.travel) {
                 (Some(t), _) => t,
@@ -260,13 +265,13 @@ pub fn build_with_grain(
     ))
 }
 
-/// The z range (mesh frame, m) of the tool's footprint: its section below the surface
+/// The bounds (mesh frame, m) of the tool's footprint: its section below the surface
 /// `surface_y` with the mesh lowered to height `y`, from the vertices under the surface and the
 /// points where edges cross it. `None` when nothing of the tool reaches below the surface.
-fn footprint_z_range(mesh: &TriMesh, y: f64, surface_y: f64) -> Option<(f64, f64)> {
-    let mut range: Option<(f64, f64)> = None;
-    let mut take = |z: f64| {
-        range = Some(range.map_or((z, z), |(a, b)| (a.min(z), b.max(z))));
+fn footprint_bounds(mesh: &TriMesh, y: f64, surface_y: f64) -> Option<(DVec3, DVec3)> {
+    let mut range: Option<(DVec3, DVec3)> = None;
+    let mut take = |p: DVec3| {
+        range = Some(range.map_or((p, p), |(a, b)| (a.min(p), b.max(p))));
     };
     let below = |v: DVec3| v.y + y < surface_y;
     for tri in &mesh.triangles {
@@ -274,11 +279,11 @@ fn footprint_z_range(mesh: &TriMesh, y: f64, surface_y: f64) -> Option<(f64, f64
             let a = mesh.vertices[tri[k] as usize];
             let b = mesh.vertices[tri[(k + 1) % 3] as usize];
             if below(a) {
-                take(a.z);
+                take(a);
             }
             if below(a) != below(b) {
                 let f = (surface_y - y - a.y) / (b.y - a.y);
-                take(a.z + f * (b.z - a.z));
+                take(a + f * (b - a));
             }
         }
     }
@@ -425,30 +430,43 @@ mod wear_tests {
         m.tool.unwrap().mesh.vertices
     }
 
-    /// A measured grain's footprint is centred across the workpiece, whatever its width: the
-    /// built-in grain's tip lies 8.7 um off the middle of its bounds, so a 14 um wide block once
-    /// left it beside the workpiece (a run of zero forces) and a 32 um one cut 1.2 um from the
-    /// fixed front face.
+    /// A measured grain's footprint is centred across the workpiece, whatever its width, and
+    /// starts one start gap in front of it: the built-in grain's tip lies 8.7 um off the middle
+    /// of its bounds, so a 14 um wide block once left it beside the workpiece (a run of zero
+    /// forces) and a 32 um one cut 1.2 um from the fixed front face; and its widest part, above
+    /// the surface, leads the footprint by 2.4 um at 200 nm, travel that once touched nothing.
     #[test]
-    fn a_measured_grain_cuts_in_the_middle_of_the_workpiece() {
-        for width in [14e-6, 32e-6] {
-            let sets = vec![
+    fn a_measured_grain_cuts_in_the_middle_of_the_workpiece_from_one_gap_in_front() {
+        for (width, gap) in [(14e-6, None), (32e-6, Some(5e-7))] {
+            let mut sets = vec![
                 "workpiece.spacing=1e-6".to_string(),
                 format!("workpiece.size=[28e-6, 3e-6, {width:e}]"),
                 "kinematics.depth_of_cut=2e-7".to_string(),
             ];
+            if let Some(g) = gap {
+                sets.push(format!("kinematics.start_gap={g:e}"));
+            }
             let l = crate::scenario::load("grain-scratch", &sets).unwrap();
-            let (_, m) = super::build(&l.scenario, &l.base_dir).unwrap();
+            let (p, m) = super::build(&l.scenario, &l.base_dir).unwrap();
             let t = m.tool.unwrap();
-            let (zl, zh) = super::footprint_z_range(&t.mesh, t.position.y, m.surface_y)
+            let (flo, fhi) = super::footprint_bounds(&t.mesh, t.position.y, m.surface_y)
                 .expect("the grain reaches below the surface");
-            let (a, b) = (zl + t.position.z, zh + t.position.z);
+            let (a, b) = (flo.z + t.position.z, fhi.z + t.position.z);
             let mid = 0.5 * width;
             assert!(
                 (0.5 * (a + b) - mid).abs() < 1e-9,
                 "width {width:e}: footprint z = {a:e} to {b:e} m, workpiece middle {mid:e} m"
             );
             assert!(a > 0.0 && b < width, "width {width:e}: {a:e} to {b:e} m");
+            // The footprint's leading point is one start gap in front of the +x face (half a
+            // spacing beyond the last particle centres), and the grain's bounds lead it.
+            let face = super::bounds(&p).1.x + 0.5e-6;
+            let lead = flo.x + t.position.x;
+            assert!(
+                (lead - face - gap.unwrap_or(1e-6)).abs() < 1e-12,
+                "footprint leads at {lead:e} m, face {face:e} m"
+            );
+            assert!(t.mesh.bounds().0.x + t.position.x < lead - 2e-6);
             // The lowest point is in the footprint and at the depth of cut.
             let low = t
                 .mesh
@@ -464,6 +482,21 @@ mod wear_tests {
             );
             assert!((m.surface_y - low.y - 2e-7).abs() < 1e-12);
         }
+    }
+
+    /// A made tool is still placed by its bounds: its leading point is one start gap in front.
+    #[test]
+    fn a_made_tool_leads_by_its_bounds() {
+        let l = crate::scenario::load("silicon-scratch", &[]).unwrap();
+        let (p, m) = super::build(&l.scenario, &l.base_dir).unwrap();
+        let t = m.tool.unwrap();
+        let face = super::bounds(&p).1.x + 0.5 * m.spacing;
+        let gap = l.scenario.kinematics.start_gap.unwrap_or(m.spacing);
+        let lead = t.mesh.bounds().0.x + t.position.x;
+        assert!(
+            (lead - face - gap).abs() < 1e-12,
+            "{lead:e} {face:e} {gap:e}"
+        );
     }
 
     /// Tool wear is the edge radius grown by rate × cut length: no wear is the new tool bit for

@@ -1208,9 +1208,11 @@ pub const SEED001_TABLE1: [(f64, f64, f64); 20] = [
 
 /// The grain-scratch runs of a size. Full is seed 001's own discretisation (0.333 um, 40 x 40
 /// x 6 um, 27 um of travel: ~260 000 particles, a GPU job). Fast is a 1 um smoke size on a
-/// block shortened and narrowed to what the grain needs: 27 um of travel (seed 001's) lets the
-/// grain (18 um long) clear a stretch of groove on a 28 um block; 32 um covers the engaged
-/// width at 1.5 um (28 um); 3 um deep.
+/// block shortened and narrowed to what the grain needs: 24.5 um of travel lets the grain
+/// (18 um long, its footprint starting one spacing in front of the block) clear a stretch of
+/// groove on a 28 um block and stop 4.5 um short of the fixed back face; the block is as wide
+/// as the grain's engaged width at that depth plus [`SEED001_FAST_MARGIN`] on either side
+/// (21 um at 200 nm, 41 um at 1.5 um); 3 um deep.
 fn seed001_spec(size: Size, depth: f64) -> RunSpec {
     let sets = match size {
         Size::Full => vec![
@@ -1220,8 +1222,11 @@ fn seed001_spec(size: Size, depth: f64) -> RunSpec {
         ],
         Size::Fast => vec![
             "workpiece.spacing=1e-6".into(),
-            "workpiece.size=[28e-6, 3e-6, 32e-6]".into(),
-            "kinematics.travel=27e-6".into(),
+            format!(
+                "workpiece.size=[28e-6, 3e-6, {:e}]",
+                seed001_fast_width(depth)
+            ),
+            "kinematics.travel=24.5e-6".into(),
         ],
     };
     let mut sets: Vec<String> = sets;
@@ -1233,6 +1238,22 @@ fn seed001_spec(size: Size, depth: f64) -> RunSpec {
     );
     spec.must_complete = true;
     spec
+}
+
+/// Free material (m) beside the grain's engaged width on either side of the fast seed 001
+/// block, the two fixed layers included: six spacings, several times the pile-up's width.
+pub const SEED001_FAST_MARGIN: f64 = 6e-6;
+
+/// The fast seed 001 block's width (m) at a depth of cut (m): the built-in grain's engaged
+/// width plus [`SEED001_FAST_MARGIN`] on either side, rounded up to whole spacings (1 um).
+pub fn seed001_fast_width(depth: f64) -> f64 {
+    let l = crate::scenario::load("grain-scratch", &[]).expect("the built-in grain-scratch loads");
+    let t = l.scenario.tool.as_ref().expect("grain-scratch has a tool");
+    let grain = crate::sim::setup::scenario_grain(t, &l.base_dir)
+        .expect("grain-scratch cuts with a measured grain")
+        .expect("the built-in grain imports");
+    let w = grain.engagement(depth).width + 2.0 * SEED001_FAST_MARGIN;
+    (w / 1e-6 - 1e-9).ceil() * 1e-6
 }
 
 /// Seed 001 side by side at the given depths of cut (m): forces, peak temperature, residual
@@ -1257,13 +1278,25 @@ pub fn seed001_report(size: Size, out: &Path, depths: &[f64]) -> Vec<Check> {
          The built-in grain-scratch scenario: the Alicona grain (assets/grains/grain-trapezoid.al3d, meshed by swarf), \
          Johnson-Cook silicon of seed 001 Table 2, 10 m/s, mu = 0.3. Forces are means over the second half of the \
          travel (steady), peaks over the whole run; seed 001's cutting force is negative by their sign convention, \
-         magnitudes here.\n",
+         magnitudes here. {}\n",
         if size == Size::Fast { "fast" } else { "full" },
         if size == Size::Fast { "fast" } else { "full" },
         validate_flags(true),
         today(),
         machine(),
         started.elapsed().as_secs_f64(),
+        match size {
+            Size::Full => "Seed 001's discretisation: 0.333 µm spacing, a 40 × 6 × 40 µm block, 27 µm of travel.".to_string(),
+            Size::Fast => format!(
+                "Fast size: 1 µm spacing, a 28 µm long, 3 µm deep block as wide as the grain's engaged width plus {:.0} µm either side ({} µm), 24.5 µm of travel.",
+                SEED001_FAST_MARGIN * 1e6,
+                depths
+                    .iter()
+                    .map(|&d| format!("{:.0} at {:.0} nm", seed001_fast_width(d) * 1e6, d * 1e9))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        },
     );
     let _ = writeln!(md, "| depth of cut (nm) | F_c swarf (N) | F_c seed 001 (N) | diff | F_n swarf (N) | F_n seed 001 (N) | diff | peak F_c / F_n (N) | T_max swarf / seed 001 (K) | residual depth swarf / seed 001 (nm) | recovery (nm) | peak pressure (GPa) | peak von Mises (GPa) |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     // The 25 % goal against Table 3 is checked at seed 001's resolution only; at the fast size
@@ -1506,4 +1539,56 @@ pub fn default_out(case: &str, size: Size) -> PathBuf {
         "{case}-{}",
         if size == Size::Fast { "fast" } else { "full" }
     ))
+}
+
+#[cfg(test)]
+mod tests {
+    /// Each fast seed 001 block leaves the grain's placed footprint at least the margin from
+    /// either side face (fixed layers included), and ends the travel short of the back face.
+    #[test]
+    fn the_fast_seed001_blocks_leave_free_material_beside_the_grain() {
+        for depth in [200e-9, 500e-9, 1000e-9, 1500e-9] {
+            let spec = super::seed001_spec(super::Size::Fast, depth);
+            let l = crate::scenario::load(spec.scenario, &spec.sets).unwrap();
+            let (p, m) = crate::sim::build(&l.scenario, &l.base_dir).unwrap();
+            let t = m.tool.as_ref().unwrap();
+            let width = l.scenario.workpiece.size[2];
+            // The grain's lowest layer of vertices under the surface spans its engaged width.
+            let under: Vec<f64> = t
+                .mesh
+                .vertices
+                .iter()
+                .map(|v| *v + t.position)
+                .filter(|v| v.y < m.surface_y)
+                .map(|v| v.z)
+                .collect();
+            let (a, b) = under
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &z| {
+                    (a.min(z), b.max(z))
+                });
+            let margin = super::SEED001_FAST_MARGIN - 0.5e-6;
+            assert!(
+                a > margin && width - b > margin,
+                "{depth:e}: footprint z {a:e}..{b:e} m in a {width:e} m block"
+            );
+            assert!(width < 45e-6, "{depth:e}: {width:e} m");
+            // The footprint's leading point ends the travel about 4.5 um from the back face.
+            let lead_x = t
+                .mesh
+                .vertices
+                .iter()
+                .map(|v| *v + t.position)
+                .filter(|v| v.y < m.surface_y)
+                .map(|v| v.x)
+                .fold(f64::INFINITY, f64::min);
+            let end = lead_x - l.scenario.kinematics.travel.unwrap();
+            let back = p.x.iter().map(|x| x.x).fold(f64::INFINITY, f64::min) - 0.5e-6;
+            assert!(
+                end - back > 4e-6,
+                "{depth:e}: ends {:e} m from the back face",
+                end - back
+            );
+        }
+    }
 }
