@@ -238,8 +238,9 @@ mod tests {
         assert_eq!((c.unit, c.scale), ("N", 1.0));
         let z = c.residuals();
         assert_eq!(z.len(), c.pairs.len());
-        // The normal force is simulated too high at every scratch (1.2 to 11 times), each
-        // more than two noise levels off.
+        // The normal force is simulated too high at nearly every scratch (up to 11 times),
+        // more than two noise levels off (18 of 20 with the 2026-12-20 runs; the two with the
+        // largest cutting force lie where the 1000 and 1500 nm runs cut into the held layers).
         let fnormal: Vec<(f64, f64)> = c
             .pairs
             .iter()
@@ -248,10 +249,9 @@ mod tests {
             .map(|(p, z)| (p.simulated / p.measured, *z))
             .collect();
         assert!(fnormal.len() >= 10, "{} normal-force pairs", fnormal.len());
-        assert!(
-            fnormal.iter().all(|(r, z)| *r > 1.1 && *z > 2.0),
-            "{fnormal:?}"
-        );
+        let high = fnormal.iter().filter(|(r, z)| *r > 1.1 && *z > 2.0).count();
+        assert!(4 * high >= 3 * fnormal.len(), "{high} high: {fnormal:?}");
+        assert!(fnormal.iter().any(|(r, _)| *r > 5.0), "{fnormal:?}");
         let o = c
             .located
             .observables

@@ -332,4 +332,42 @@ mod tests {
             "{err}"
         );
     }
+
+    /// A cut that reaches the held bottom layers is refused (contact does not push held
+    /// particles, so the tool would pass through them): a 3 um block at 1 um spacing holds its
+    /// two lowest layers, so a 1 um cut (a mesh tool) or a 2 um cut (a wedge) is refused and a
+    /// 0.9 um one runs.
+    #[test]
+    fn a_cut_into_the_held_bottom_layers_is_refused() {
+        let grain = BUILTIN.iter().find(|b| b.0 == "grain-scratch").unwrap().1;
+        let sets = |doc: &str| -> Vec<String> {
+            vec![
+                "workpiece.spacing=1e-6".into(),
+                "workpiece.size=[28e-6, 3e-6, 20e-6]".into(),
+                format!("kinematics.depth_of_cut={doc}"),
+            ]
+        };
+        assert!(parse(grain, "g.toml", &sets("0.9e-6")).is_ok());
+        for doc in ["1e-6", "1.5e-6"] {
+            let err = parse(grain, "g.toml", &sets(doc)).unwrap_err().to_string();
+            assert!(
+                err.contains("kinematics.depth_of_cut")
+                    && err.contains("fixed_layers")
+                    && err.contains("g.toml"),
+                "{doc}: {err}"
+            );
+        }
+        let silk = BUILTIN.iter().find(|b| b.0 == "silk-orthogonal").unwrap().1;
+        let ok = parse(silk, "s.toml", &[]).unwrap();
+        let w = &ok.workpiece;
+        let reach = w.size[1] - w.fixed_layers as f64 * w.spacing;
+        let err = parse(
+            silk,
+            "s.toml",
+            &[format!("kinematics.depth_of_cut={reach:e}")],
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(err.contains("fixed_layers"), "{err}");
+    }
 }

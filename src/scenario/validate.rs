@@ -666,6 +666,7 @@ fn check_tool(c: &Checker, t: &Tool, s: &Scenario) -> Result<(), ScenarioError> 
                     ),
                 ));
             }
+            held_layers_below_the_cut(s, c)?;
             if let Some(w) = t.width {
                 c.positive("tool.width", w, "m")?;
             }
@@ -712,6 +713,7 @@ fn check_tool(c: &Checker, t: &Tool, s: &Scenario) -> Result<(), ScenarioError> 
                     ),
                 ));
             }
+            held_layers_below_the_cut(s, c)?;
             if t.grain_smooth > MAX_SMOOTH_PASSES {
                 return Err(c.fail(
                     "tool.grain_smooth",
@@ -751,6 +753,29 @@ fn check_tool(c: &Checker, t: &Tool, s: &Scenario) -> Result<(), ScenarioError> 
 }
 
 /// The box that holds a body's particles (m); plane strain leaves z at zero.
+/// A cutting tool must stay above the layers a fixed bottom face holds: contact does not push
+/// held particles, so a tool reaching them would pass through the material there unresisted.
+/// The held layers' contact reach ends `fixed_layers` spacings above the bottom of a box.
+fn held_layers_below_the_cut(s: &Scenario, c: &Checker) -> Result<(), ScenarioError> {
+    let w = &s.workpiece;
+    if w.shape != Shape::Box || !w.fixed_faces.contains(&Face::Bottom) {
+        return Ok(());
+    }
+    let free = w.size[1] - w.fixed_layers as f64 * w.spacing;
+    let doc = s.kinematics.depth_of_cut;
+    if doc >= free * (1.0 - 1e-9) {
+        return Err(c.fail(
+            "kinematics.depth_of_cut",
+            format!("{doc} m"),
+            &format!(
+                "must be less than {free} m: the workpiece height workpiece.size[1] ({} m) less the {} layers its fixed bottom face holds (workpiece.fixed_layers × workpiece.spacing), which the tool must not reach",
+                w.size[1], w.fixed_layers
+            ),
+        ));
+    }
+    Ok(())
+}
+
 fn body_bounds(b: &Body, three_d: bool) -> (DVec3, DVec3) {
     let o = DVec3::from_array(b.origin);
     let (lo, hi) = match b.shape {

@@ -1212,7 +1212,9 @@ pub const SEED001_TABLE1: [(f64, f64, f64); 20] = [
 /// (18 um long, its footprint starting one spacing in front of the block) clear a stretch of
 /// groove on a 28 um block and stop 4.5 um short of the fixed back face; the block is as wide
 /// as the grain's engaged width at that depth plus [`SEED001_FAST_MARGIN`] on either side
-/// (21 um at 200 nm, 41 um at 1.5 um); 3 um deep.
+/// (20 um at 200 nm, 41 um at 1.5 um) and as deep as the held bottom layers plus at least
+/// 0.8 um of free material under the cut (3 um at 200 nm, 5 um at 1.5 um: the 3 um block used
+/// for every depth until 2026-12-20 put the 1 and 1.5 um cuts into the held layers).
 fn seed001_spec(size: Size, depth: f64) -> RunSpec {
     let sets = match size {
         Size::Full => vec![
@@ -1222,10 +1224,10 @@ fn seed001_spec(size: Size, depth: f64) -> RunSpec {
         ],
         Size::Fast => vec![
             "workpiece.spacing=1e-6".into(),
-            format!(
-                "workpiece.size=[28e-6, 3e-6, {:e}]",
-                seed001_fast_width(depth)
-            ),
+            {
+                let (width, height) = seed001_fast_block(depth);
+                format!("workpiece.size=[28e-6, {height}e-6, {width}e-6]")
+            },
             "kinematics.travel=24.5e-6".into(),
         ],
     };
@@ -1244,16 +1246,19 @@ fn seed001_spec(size: Size, depth: f64) -> RunSpec {
 /// block, the two fixed layers included: six spacings, several times the pile-up's width.
 pub const SEED001_FAST_MARGIN: f64 = 6e-6;
 
-/// The fast seed 001 block's width (m) at a depth of cut (m): the built-in grain's engaged
-/// width plus [`SEED001_FAST_MARGIN`] on either side, rounded up to whole spacings (1 um).
-pub fn seed001_fast_width(depth: f64) -> f64 {
+/// The fast seed 001 block's width and height (whole um) at a depth of cut (m): the built-in
+/// grain's engaged width plus [`SEED001_FAST_MARGIN`] on either side, and the two held bottom
+/// layers plus at least 0.8 um of free material under the cut (3 um at 200 nm), both rounded
+/// up to whole spacings (1 um).
+pub fn seed001_fast_block(depth: f64) -> (u32, u32) {
     let l = crate::scenario::load("grain-scratch", &[]).expect("the built-in grain-scratch loads");
     let t = l.scenario.tool.as_ref().expect("grain-scratch has a tool");
     let grain = crate::sim::setup::scenario_grain(t, &l.base_dir)
         .expect("grain-scratch cuts with a measured grain")
         .expect("the built-in grain imports");
-    let w = grain.engagement(depth).width + 2.0 * SEED001_FAST_MARGIN;
-    (w / 1e-6 - 1e-9).ceil() * 1e-6
+    let um = |m: f64| (m / 1e-6 - 1e-6).ceil() as u32;
+    let width = um(grain.engagement(depth).width + 2.0 * SEED001_FAST_MARGIN);
+    (width, 2 + um(depth + 0.8e-6))
 }
 
 /// Seed 001 side by side at the given depths of cut (m): forces, peak temperature, residual
@@ -1288,11 +1293,14 @@ pub fn seed001_report(size: Size, out: &Path, depths: &[f64]) -> Vec<Check> {
         match size {
             Size::Full => "Seed 001's discretisation: 0.333 µm spacing, a 40 × 6 × 40 µm block, 27 µm of travel.".to_string(),
             Size::Fast => format!(
-                "Fast size: 1 µm spacing, a 28 µm long, 3 µm deep block as wide as the grain's engaged width plus {:.0} µm either side ({} µm), 24.5 µm of travel.",
+                "Fast size: 1 µm spacing, a 28 µm long block as wide as the grain's engaged width plus {:.0} µm either side and as deep as the two held bottom layers plus at least 0.8 µm of free material under the cut (width × depth {}), 24.5 µm of travel.",
                 SEED001_FAST_MARGIN * 1e6,
                 depths
                     .iter()
-                    .map(|&d| format!("{:.0} at {:.0} nm", seed001_fast_width(d) * 1e6, d * 1e9))
+                    .map(|&d| {
+                        let (w, h) = seed001_fast_block(d);
+                        format!("{w} × {h} µm at {:.0} nm", d * 1e9)
+                    })
                     .collect::<Vec<_>>()
                     .join(", ")
             ),
@@ -1573,6 +1581,12 @@ mod tests {
                 "{depth:e}: footprint z {a:e}..{b:e} m in a {width:e} m block"
             );
             assert!(width < 45e-6, "{depth:e}: {width:e} m");
+            // Free material under the cut, above the two held bottom layers.
+            let free = l.scenario.workpiece.size[1] - 2e-6 - depth;
+            assert!(
+                free > 0.79e-6 && free < 1.81e-6,
+                "{depth:e}: {free:e} m free under the cut"
+            );
             // The footprint's leading point ends the travel about 4.5 um from the back face.
             let lead_x = t
                 .mesh
