@@ -1561,19 +1561,18 @@ mod tests {
             let (p, m) = crate::sim::build(&l.scenario, &l.base_dir).unwrap();
             let t = m.tool.as_ref().unwrap();
             let width = l.scenario.workpiece.size[2];
-            // The grain's lowest layer of vertices under the surface spans its engaged width.
-            let under: Vec<f64> = t
+            // The grain's vertices under the surface span its engaged width.
+            let under: Vec<glam::DVec3> = t
                 .mesh
                 .vertices
                 .iter()
                 .map(|v| *v + t.position)
                 .filter(|v| v.y < m.surface_y)
-                .map(|v| v.z)
                 .collect();
             let (a, b) = under
                 .iter()
-                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &z| {
-                    (a.min(z), b.max(z))
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+                    (a.min(v.z), b.max(v.z))
                 });
             let margin = super::SEED001_FAST_MARGIN - 0.5e-6;
             assert!(
@@ -1588,14 +1587,7 @@ mod tests {
                 "{depth:e}: {free:e} m free under the cut"
             );
             // The footprint's leading point ends the travel about 4.5 um from the back face.
-            let lead_x = t
-                .mesh
-                .vertices
-                .iter()
-                .map(|v| *v + t.position)
-                .filter(|v| v.y < m.surface_y)
-                .map(|v| v.x)
-                .fold(f64::INFINITY, f64::min);
+            let lead_x = under.iter().map(|v| v.x).fold(f64::INFINITY, f64::min);
             let end = lead_x - l.scenario.kinematics.travel.unwrap();
             let back = p.x.iter().map(|x| x.x).fold(f64::INFINITY, f64::min) - 0.5e-6;
             assert!(
