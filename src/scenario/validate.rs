@@ -666,7 +666,6 @@ fn check_tool(c: &Checker, t: &Tool, s: &Scenario) -> Result<(), ScenarioError> 
                     ),
                 ));
             }
-            held_layers_below_the_cut(s, c)?;
             if let Some(w) = t.width {
                 c.positive("tool.width", w, "m")?;
             }
@@ -713,7 +712,6 @@ fn check_tool(c: &Checker, t: &Tool, s: &Scenario) -> Result<(), ScenarioError> 
                     ),
                 ));
             }
-            held_layers_below_the_cut(s, c)?;
             if t.grain_smooth > MAX_SMOOTH_PASSES {
                 return Err(c.fail(
                     "tool.grain_smooth",
@@ -749,10 +747,12 @@ fn check_tool(c: &Checker, t: &Tool, s: &Scenario) -> Result<(), ScenarioError> 
             }
         }
     }
+    if t.kind != ToolKind::Box {
+        held_layers_below_the_cut(s, c)?;
+    }
     Ok(())
 }
 
-/// The box that holds a body's particles (m); plane strain leaves z at zero.
 /// A cutting tool must stay above the layers a fixed bottom face holds: contact does not push
 /// held particles, so a tool reaching them would pass through the material there unresisted.
 /// The held layers' contact reach ends `fixed_layers` spacings above the bottom of a box.
@@ -776,6 +776,7 @@ fn held_layers_below_the_cut(s: &Scenario, c: &Checker) -> Result<(), ScenarioEr
     Ok(())
 }
 
+/// The box that holds a body's particles (m); plane strain leaves z at zero.
 fn body_bounds(b: &Body, three_d: bool) -> (DVec3, DVec3) {
     let o = DVec3::from_array(b.origin);
     let (lo, hi) = match b.shape {

@@ -1293,16 +1293,8 @@ pub fn seed001_report(size: Size, out: &Path, depths: &[f64]) -> Vec<Check> {
         match size {
             Size::Full => "Seed 001's discretisation: 0.333 µm spacing, a 40 × 6 × 40 µm block, 27 µm of travel.".to_string(),
             Size::Fast => format!(
-                "Fast size: 1 µm spacing, a 28 µm long block as wide as the grain's engaged width plus {:.0} µm either side and as deep as the two held bottom layers plus at least 0.8 µm of free material under the cut (width × depth {}), 24.5 µm of travel.",
+                "Fast size: 1 µm spacing, a 28 µm long block as wide as the grain's engaged width plus {:.0} µm either side and as deep as the two held bottom layers plus at least 0.8 µm of free material under the cut (each run's block is in its command under Runs), 24.5 µm of travel.",
                 SEED001_FAST_MARGIN * 1e6,
-                depths
-                    .iter()
-                    .map(|&d| {
-                        let (w, h) = seed001_fast_block(d);
-                        format!("{w} × {h} µm at {:.0} nm", d * 1e9)
-                    })
-                    .collect::<Vec<_>>()
-                    .join(", ")
             ),
         },
     );
@@ -1581,7 +1573,9 @@ mod tests {
             );
             assert!(width < 45e-6, "{depth:e}: {width:e} m");
             // Free material under the cut, above the two held bottom layers.
-            let free = l.scenario.workpiece.size[1] - 2e-6 - depth;
+            let w = &l.scenario.workpiece;
+            assert_eq!(w.fixed_layers, 2);
+            let free = w.size[1] - w.fixed_layers as f64 * w.spacing - depth;
             assert!(
                 free > 0.79e-6 && free < 1.81e-6,
                 "{depth:e}: {free:e} m free under the cut"
