@@ -102,15 +102,7 @@ pub fn run(
             ));
         }
     }
-    let max = crate::scenario::MAX_THREADS;
-    if threads > max {
-        return Err(format!(
-            "--threads {threads}: allowed 0 (all cores) to {max}"
-        ));
-    }
-    if steps == 0 || steps > 10_000_000 {
-        return Err(format!("--steps {steps}: allowed 1 to 10000000"));
-    }
+    check_steps_and_threads(steps, threads)?;
     println!("machine: {}", machine());
     println!("case, particles, mean neighbours, threads, steps, wall s, particle-steps/s");
     for (size, case) in CASES.iter().filter(|(s, _)| wanted.contains(s)) {
@@ -135,39 +127,78 @@ pub fn run(
         overrides.extend(sets.iter().cloned());
         let loaded = scenario::load("silk-orthogonal", &overrides).map_err(|e| e.to_string())?;
         let (p, m) = build(&loaded.scenario, &loaded.base_dir).map_err(|e| e.to_string())?;
-        let mut solver = CpuSolver::new(m, p);
-        // Warm up (neighbour buffers, first re-sort), then time.
-        for _ in 0..5 {
-            solver.step().map_err(|e| e.to_string())?;
-        }
-        let n = solver.particles.len();
-        solver.times.reset();
-        let start = Instant::now();
-        for _ in 0..steps {
-            solver.step().map_err(|e| e.to_string())?;
-        }
-        let wall = start.elapsed().as_secs_f64();
-        let nb = solver.mean_neighbours();
-        println!(
-            "{} ({size}), {n}, {nb:.1}, {}, {steps}, {wall:.3}, {:.3e}",
-            case.label,
-            solver.backend_name(),
-            n as f64 * steps as f64 / wall
-        );
-        if profile {
-            let split = solver.times.seconds();
-            let parts: Vec<String> = split
-                .iter()
-                .map(|(name, t)| {
-                    format!(
-                        "{name} {:.3} ms ({:.0} %)",
-                        1e3 * t / steps as f64,
-                        100.0 * t / wall
-                    )
-                })
-                .collect();
-            println!("  per step: {}", parts.join(", "));
-        }
+        let solver = CpuSolver::new(m, p);
+        time_case(&format!("{} ({size})", case.label), solver, steps, profile)?;
+    }
+    Ok(())
+}
+
+/// `swarf bench --scenario S`: the CPU step on a user's own scenario (a built-in name or a
+/// file, with `sets` applied and `solver.threads` set to `threads`), `steps` steps after a
+/// warm-up of five, with `profile` its split by pass.
+pub fn run_scenario(
+    spec: &str,
+    steps: u64,
+    threads: usize,
+    profile: bool,
+    sets: &[String],
+) -> Result<(), String> {
+    check_steps_and_threads(steps, threads)?;
+    let mut overrides = sets.to_vec();
+    overrides.push(format!("solver.threads={threads}"));
+    let loaded = scenario::load(spec, &overrides).map_err(|e| e.to_string())?;
+    let (p, m) = build(&loaded.scenario, &loaded.base_dir).map_err(|e| e.to_string())?;
+    println!("machine: {}", machine());
+    println!("case, particles, mean neighbours, threads, steps, wall s, particle-steps/s");
+    time_case(&loaded.scenario.name, CpuSolver::new(m, p), steps, profile)
+}
+
+fn check_steps_and_threads(steps: u64, threads: usize) -> Result<(), String> {
+    let max = crate::scenario::MAX_THREADS;
+    if threads > max {
+        return Err(format!(
+            "--threads {threads}: allowed 0 (all cores) to {max}"
+        ));
+    }
+    if steps == 0 || steps > 10_000_000 {
+        return Err(format!("--steps {steps}: allowed 1 to 10000000"));
+    }
+    Ok(())
+}
+
+/// Warm up (neighbour buffers, first re-sort), then time `steps` steps and print one row (and
+/// with `profile` the split by pass: ms per step and share of the wall time).
+fn time_case(label: &str, mut solver: CpuSolver, steps: u64, profile: bool) -> Result<(), String> {
+    for _ in 0..5 {
+        solver.step().map_err(|e| e.to_string())?;
+    }
+    let n = solver.particles.len();
+    solver.times.reset();
+    let start = Instant::now();
+    for _ in 0..steps {
+        solver.step().map_err(|e| e.to_string())?;
+    }
+    let wall = start.elapsed().as_secs_f64();
+    let nb = solver.mean_neighbours();
+    println!(
+        "{label}, {n}, {nb:.1}, {}, {steps}, {wall:.3}, {:.3e}",
+        solver.backend_name(),
+        n as f64 * steps as f64 / wall
+    );
+    if profile {
+        let parts: Vec<String> = solver
+            .times
+            .seconds()
+            .iter()
+            .map(|(name, t)| {
+                format!(
+                    "{name} {:.3} ms ({:.0} %)",
+                    1e3 * t / steps as f64,
+                    100.0 * t / wall
+                )
+            })
+            .collect();
+        println!("  per step: {}", parts.join(", "));
     }
     Ok(())
 }

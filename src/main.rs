@@ -82,7 +82,9 @@ enum Command {
         /// Image size for --ui.
         #[arg(long, default_value = "1600x960")]
         size: String,
-        /// --ui: the scenario to play (default: the built-in default).
+        /// The scenario (a built-in name or a file): with --ui the one to play (default: the
+        /// built-in default); without, time the CPU step on it instead of the bench's own cases
+        /// (--steps steps after a warm-up, --set applied; --profile for the split by pass).
         #[arg(long)]
         scenario: Option<String>,
         /// --ui: play to the end of the cut and time it from launch (instead of --frames).
@@ -552,18 +554,20 @@ fn main() -> ExitCode {
             ui,
             frames,
             size,
-            scenario: ui_scenario,
+            scenario: bench_scenario,
             to_end,
             preview,
         }) => match if ui {
             bench_ui(
-                ui_scenario.as_deref().unwrap_or(scenario::DEFAULT_SCENARIO),
+                bench_scenario.as_deref().unwrap_or(scenario::DEFAULT_SCENARIO),
                 &set,
                 (frames, to_end, preview, gpu),
                 &size,
             )
         } else if gpu {
             swarf::bench::run_gpu(&sizes, steps)
+        } else if let Some(spec) = bench_scenario.as_deref() {
+            swarf::bench::run_scenario(spec, steps, threads, profile, &set)
         } else {
             swarf::bench::run(&sizes, steps, threads, profile, &set)
         } {

@@ -1356,3 +1356,51 @@ fn diagnose_refuses_a_short_budget_a_missing_set_and_an_axisless_design() {
     );
     assert_clean_failure(&o, &["--along"]);
 }
+
+/// `swarf bench --scenario` times the CPU step on a user's own scenario with its split by pass,
+/// and a bad override is refused naming the field.
+#[test]
+fn bench_times_a_scenario_of_ones_own_with_its_split_by_pass() {
+    let dir = scratch("bench-scenario");
+    let o = swarf(
+        &[
+            "bench",
+            "--scenario",
+            "silk-orthogonal",
+            "--steps",
+            "4",
+            "--threads",
+            "1",
+            "--profile",
+            "--set",
+            "workpiece.spacing=1e-6",
+        ],
+        &dir,
+    );
+    let out = String::from_utf8_lossy(&o.stdout).to_string();
+    assert!(o.status.success(), "{out}{}", stderr(&o));
+    let row = out
+        .lines()
+        .find(|l| l.starts_with("silk-orthogonal, "))
+        .unwrap_or_else(|| panic!("no row for the scenario: {out}"));
+    let cells: Vec<&str> = row.split(", ").collect();
+    assert_eq!(cells[3], "cpu (1 threads)", "{row}");
+    assert_eq!(cells[4], "4", "{row}");
+    let rate: f64 = cells[6].parse().unwrap();
+    assert!(rate > 0.0, "{row}");
+    assert!(
+        out.contains("per step: ") && out.contains("forces "),
+        "{out}"
+    );
+    let o = swarf(
+        &[
+            "bench",
+            "--scenario",
+            "silk-orthogonal",
+            "--set",
+            "workpiece.spacing=-1e-6",
+        ],
+        &dir,
+    );
+    assert_clean_failure(&o, &["workpiece.spacing"]);
+}

@@ -24,6 +24,9 @@ struct Grid {
     dims: IVec3,
     start: Vec<u32>,
     items: Vec<u32>,
+    /// Each triangle's bounding box (lo, hi), for skipping the triangles of a cell that cannot
+    /// be closer than the best one found so far.
+    tri_box: Vec<(DVec3, DVec3)>,
 }
 
 /// A point's relation to the mesh surface.
@@ -171,6 +174,14 @@ impl TriMesh {
         let dims = (ext / cell).ceil().as_ivec3().max(IVec3::ONE);
         let total = (dims.x * dims.y * dims.z) as usize;
         let mut lists: Vec<Vec<u32>> = vec![Vec::new(); total];
+        let tri_box: Vec<(DVec3, DVec3)> = self
+            .triangles
+            .iter()
+            .map(|t| {
+                let (a, b, c) = tri(&self.vertices, t);
+                (a.min(b).min(c), a.max(b).max(c))
+            })
+            .collect();
         for (ti, t) in self.triangles.iter().enumerate() {
             let (a, b, c) = tri(&self.vertices, t);
             let tlo = a.min(b).min(c) - DVec3::splat(query_radius);
@@ -205,12 +216,19 @@ impl TriMesh {
             dims,
             start,
             items,
+            tri_box,
         };
     }
 
     /// Signed distance and normal for a point within the query radius of the surface;
     /// None when no triangle is that close.
     pub fn query(&self, p: DVec3) -> Option<Contact> {
+        self.query_in_cell(p, true)
+    }
+
+    /// [`TriMesh::query`], with `prune` skipping the cell's triangles that cannot be closer
+    /// than the best so far (off only to test that skipping changes nothing).
+    fn query_in_cell(&self, p: DVec3, prune: bool) -> Option<Contact> {
         let g = &self.grid;
         let c = ((p - g.lo) / g.cell).floor().as_ivec3();
         if c.cmplt(IVec3::ZERO).any() || c.cmpge(g.dims).any() {
@@ -219,7 +237,19 @@ impl TriMesh {
         let l = (c.x + g.dims.x * (c.y + g.dims.y * c.z)) as usize;
         let cands = &g.items[g.start[l] as usize..g.start[l + 1] as usize];
         let mut best: Option<(f64, DVec3, DVec3)> = None;
+        // The squared distance to a triangle's bounding box is a lower bound of the distance
+        // to the triangle: a triangle whose bound exceeds the best distance so far (with a
+        // margin far above rounding) could not replace it, so the answer is the one the full
+        // scan gives, bit for bit.
+        let tiny = (1e-12 * g.cell) * (1e-12 * g.cell);
         for &ti in cands {
+            if let Some((b2, _, _)) = best.filter(|_| prune) {
+                let (lo, hi) = g.tri_box[ti as usize];
+                let out = (lo - p).max(p - hi).max(DVec3::ZERO);
+                if out.length_squared() > b2 * (1.0 + 1e-9) + tiny {
+                    continue;
+                }
+            }
             let t = &self.triangles[ti as usize];
             let (q, feature) = closest_on_triangle(p, tri(&self.vertices, t));
             let d2 = (p - q).length_squared();
@@ -416,6 +446,43 @@ mod tests {
         assert!(c.distance > 0.0);
         assert!(m.contains(DVec3::splat(0.5)));
         assert!(!m.contains(DVec3::splat(1.5)));
+    }
+
+    /// Skipping the triangles whose bounding box lies farther than the best one so far gives
+    /// the full scan's answer bit for bit, at points around a faceted cylinder (many
+    /// triangles per cell, near-ties at its edges).
+    #[test]
+    fn pruned_queries_are_the_full_scan_bit_for_bit() {
+        let profile: Vec<glam::DVec2> = (0..48)
+            .map(|k| {
+                let a = std::f64::consts::TAU * k as f64 / 48.0;
+                glam::DVec2::new(a.cos(), a.sin())
+            })
+            .collect();
+        let m = crate::tool::parametric::extrude(&profile, 2.0, 0.4).unwrap();
+        let mut s: u64 = 11;
+        let mut r = || {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (s >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut found = 0;
+        for _ in 0..4000 {
+            let p = DVec3::new(2.8 * r() - 1.4, 2.8 * r() - 1.4, 2.8 * r() - 1.4);
+            let (a, b) = (m.query_in_cell(p, true), m.query_in_cell(p, false));
+            match (a, b) {
+                (Some(a), Some(b)) => {
+                    assert_eq!(a.distance.to_bits(), b.distance.to_bits(), "{p}");
+                    assert_eq!(a.normal, b.normal, "{p}");
+                    assert_eq!(a.closest, b.closest, "{p}");
+                    found += 1;
+                }
+                (None, None) => {}
+                _ => panic!("{p}: {a:?} against {b:?}"),
+            }
+        }
+        assert!(found > 1000, "{found} points near the mesh");
     }
 
     #[test]

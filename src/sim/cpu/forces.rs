@@ -1,4 +1,4 @@
-//! Neighbour loops: correction matrices, artificial stress, momentum and energy rates,
+//! Neighbour loops: artificial stress, momentum and energy rates (with the correction matrices),
 //! heat conduction, velocity gradient and XSPH.
 
 use super::space::{Plane, Solid, Space};
@@ -47,44 +47,6 @@ impl CpuSolver {
             .par_extend(p.m.par_iter().zip(p.rho.par_iter()).map(|(m, r)| m / r));
     }
 
-    /// Randles & Libersky (1996) correction: M_i = sum_j V_j (x_j - x_i) ⊗ grad_i W_ij, stored inverted.
-    pub(super) fn correction_matrices(&mut self) {
-        let n = self.particles.len();
-        self.minv.resize(n, DMat3::IDENTITY);
-        if !self.model.scenario.solver.correction {
-            self.minv.iter_mut().for_each(|m| *m = DMat3::IDENTITY);
-            return;
-        }
-        if self.model.dim == 2 {
-            self.correction_in::<Plane>();
-        } else {
-            self.correction_in::<Solid>();
-        }
-    }
-
-    fn correction_in<S: Space>(&mut self) {
-        let p = &self.particles;
-        let nb = &self.nb;
-        let xs: Vec<S::V> = p.x.par_iter().map(|x| S::v(*x)).collect();
-        let vol = &self.vol;
-        self.minv.par_iter_mut().enumerate().for_each(|(i, out)| {
-            let mut m = S::ZERO_M;
-            let xi = xs[i];
-            for k in nb.neighbours_of(i) {
-                let j = nb.j[k] as usize;
-                let xji = xs[j] - xi;
-                // grad_i W_ij = x_ij (dW/dr)/r = −x_ji (dW/dr)/r
-                m += S::outer(xji * vol[j], xji * -nb.dw_r[k]);
-            }
-            let det = S::det(&m);
-            *out = if det.is_finite() && det > 1e-3 {
-                S::to_m3(S::inverse(&m), 1.0)
-            } else {
-                DMat3::IDENTITY
-            };
-        });
-    }
-
     /// Gray, Monaghan & Swift (2001) artificial stress: R = -eps sigma'/rho^2 on tensile principal components.
     pub(super) fn artificial_stress(&mut self) {
         let eps = self.model.scenario.solver.artificial_stress;
@@ -125,8 +87,13 @@ impl CpuSolver {
 
     /// Momentum rate from sigma^n with artificial viscosity and artificial stress (Monaghan 1992;
     /// Gray et al. 2001), viscous heating, and the conduction term (Brookshaw 1985 or PSE).
+    /// The same pair loop forms the Randles & Libersky (1996) correction
+    /// M_i = sum_j V_j (x_j - x_i) ⊗ grad_i W_ij, stored inverted, for the velocity gradient
+    /// (one walk over the pairs instead of two; the sums are the ones a separate pass made, bit
+    /// for bit: (x_j - x_i) V_j ⊗ (x_j - x_i)(−dW/dr)/r = −(x_ij V_j ⊗ grad_i W_ij) exactly).
     pub(super) fn forces(&mut self) {
         let n = self.particles.len();
+        self.minv.resize(n, DMat3::IDENTITY);
         self.acc.resize(n, DVec3::ZERO);
         self.heat.resize(n, 0.0);
         self.visc_heat.resize(n, 0.0);
@@ -157,6 +124,7 @@ impl CpuSolver {
         let n_exp = sv.artificial_stress_exponent;
         let n_int = (n_exp.fract() == 0.0).then_some(n_exp as i32);
         let use_art = sv.artificial_stress > 0.0;
+        let correct = mech && sv.correction;
         let vol = &self.vol;
         let has_art: Vec<bool> = art.par_iter().map(|a| *a != DMat3::ZERO).collect();
         let art: Vec<S::M> = art.par_iter().map(S::m).collect();
@@ -184,8 +152,9 @@ impl CpuSolver {
             .par_iter_mut()
             .zip(self.heat.par_iter_mut())
             .zip(self.visc_heat.par_iter_mut())
+            .zip(self.minv.par_iter_mut())
             .enumerate()
-            .for_each(|(i, ((acc, heat), vh))| {
+            .for_each(|(i, (((acc, heat), vh), minv))| {
                 let (xi, vi, ai) = (xs[i], vs[i], sigma_over_rho2[i]);
                 let art_i = has_art[i];
                 // a_i = sum_j m_j (A_i + A_j + Pi_ij + R_ij f_ij) grad_i W_ij with A = sigma/rho^2:
@@ -194,11 +163,15 @@ impl CpuSolver {
                 let mut a = S::ZERO_V;
                 let mut de = 0.0;
                 let mut lap = 0.0;
+                let mut m = S::ZERO_M;
                 for k in nb.neighbours_of(i) {
                     let j = nb.j[k] as usize;
                     let xij = xi - xs[j];
                     let g = xij * nb.dw_r[k];
                     let r2 = S::dot(xij, xij);
+                    if correct {
+                        m -= S::outer(xij * vol[j], g);
+                    }
                     if mech {
                         let mj = p.m[j];
                         let vij = vi - vs[j];
@@ -243,6 +216,16 @@ impl CpuSolver {
                 }
                 a += ai * mg;
                 *acc = S::to_v3(a);
+                *minv = if correct {
+                    let det = S::det(&m);
+                    if det.is_finite() && det > 1e-3 {
+                        S::to_m3(S::inverse(&m), 1.0)
+                    } else {
+                        DMat3::IDENTITY
+                    }
+                } else {
+                    DMat3::IDENTITY
+                };
                 *vh = de;
                 *heat = if p.flags[i] & flags::FIX_T != 0 {
                     0.0

@@ -162,10 +162,9 @@ impl CpuSolver {
         self.volumes();
         self.times.mark(Pass::Neighbours);
         if mech {
-            self.correction_matrices();
             self.artificial_stress();
         }
-        self.times.mark(Pass::Correction);
+        self.times.mark(Pass::ArtificialStress);
         self.forces();
         self.times.mark(Pass::Forces);
         let contact = if mech {

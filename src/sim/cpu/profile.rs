@@ -10,8 +10,9 @@ pub enum Pass {
     Resort,
     /// Cell list, pair list, kernel values and gradients.
     Neighbours,
-    /// Randles–Libersky correction matrices and the artificial stress.
-    Correction,
+    /// The artificial stress (the Randles–Libersky correction matrices are formed in the
+    /// force pass's pair loop since 2026-12-21; before, this pass formed them too).
+    ArtificialStress,
     /// Momentum and energy rates, conduction.
     Forces,
     /// Penalty contact with the tool.
@@ -31,7 +32,7 @@ impl Pass {
     pub const ALL: [Pass; 9] = [
         Pass::Resort,
         Pass::Neighbours,
-        Pass::Correction,
+        Pass::ArtificialStress,
         Pass::Forces,
         Pass::Contact,
         Pass::Kick,
@@ -44,7 +45,7 @@ impl Pass {
         match self {
             Pass::Resort => "resort",
             Pass::Neighbours => "neighbours",
-            Pass::Correction => "correction",
+            Pass::ArtificialStress => "artificial stress",
             Pass::Forces => "forces",
             Pass::Contact => "contact",
             Pass::Kick => "kick",

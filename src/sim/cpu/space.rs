@@ -19,6 +19,7 @@ pub trait Space: Copy + Send + Sync + 'static {
         + Sync
         + Add<Output = Self::M>
         + AddAssign
+        + SubAssign
         + Mul<Self::V, Output = Self::V>
         + Mul<Self::M, Output = Self::M>
         + Mul<f64, Output = Self::M>;
