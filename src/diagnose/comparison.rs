@@ -239,8 +239,8 @@ mod tests {
         let z = c.residuals();
         assert_eq!(z.len(), c.pairs.len());
         // The normal force is simulated too high at nearly every scratch (up to 11 times),
-        // more than two noise levels off (18 of 20 with the 2026-12-20 runs; the two with the
-        // largest cutting force lie where the 1000 and 1500 nm runs cut into the held layers).
+        // more than two noise levels off (19 of 19 in range with the 2026-12-21 runs; 18 of 20
+        // with the 2026-12-20 runs, whose 1000 and 1500 nm scratches cut into the held layers).
         let fnormal: Vec<(f64, f64)> = c
             .pairs
             .iter()
