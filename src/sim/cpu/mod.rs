@@ -131,6 +131,11 @@ impl CpuSolver {
         crate::sim::timestep::stable_dt(&self.model, &self.particles)
     }
 
+    /// Run `f` (a whole step) on a worker thread of the solver's pool — its own, or rayon's
+    /// global one when `solver.threads` is 0 — so that the step's parallel passes start from
+    /// inside the pool: called from outside it, each pass would be handed to the pool and
+    /// waited for, a hand-over per pass (about a dozen a step) instead of one per step. The
+    /// same threads do the same work either way.
     fn in_pool<R: Send>(&mut self, f: impl FnOnce(&mut Self) -> R + Send) -> R {
         match self.pool.take() {
             Some(pool) => {
@@ -138,7 +143,9 @@ impl CpuSolver {
                 self.pool = Some(pool);
                 r
             }
-            None => f(self),
+            // On a worker thread already this runs `f` in place; from any other thread it
+            // hands `f` to the global pool and waits.
+            None => rayon::scope(|_| f(self)),
         }
     }
 
