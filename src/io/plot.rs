@@ -103,6 +103,84 @@ fn bounds(plot: &Plot) -> ((f64, f64), (f64, f64)) {
     (pad(x0, x1, plot.log_x), pad(y0.min(0.0), y1, false))
 }
 
+/// The corner of the plot area whose legend box would cover the fewest data: points, and
+/// lines sampled along their segments (upper right first on a tie). The box's size is
+/// estimated from the labels (about 8 px a character, 22 px a row) against the plot area.
+fn legend_corner(
+    plot: &Plot,
+    ((x0, x1), (y0, y1)): ((f64, f64), (f64, f64)),
+    size: (u32, u32),
+) -> SeriesLabelPosition {
+    let (area_w, area_h) = (
+        (size.0 as f64 - 110.0).max(50.0),
+        (size.1 as f64 - 110.0).max(50.0),
+    );
+    let longest = plot.series.iter().map(|s| s.label.chars().count()).max();
+    let box_w = ((longest.unwrap_or(0) as f64 * 8.0 + 50.0) / area_w).min(0.9);
+    let box_h = ((plot.series.len() as f64 * 22.0 + 14.0) / area_h).min(0.9);
+    let u = |x: f64| {
+        if plot.log_x {
+            (x.ln() - x0.ln()) / (x1.ln() - x0.ln())
+        } else {
+            (x - x0) / (x1 - x0)
+        }
+    };
+    let v = |y: f64| (y - y0) / (y1 - y0);
+    let mut data = Vec::new();
+    for s in &plot.series {
+        let pts: Vec<(f64, f64)> = s
+            .points
+            .iter()
+            .filter(|p| p.0.is_finite() && p.1.is_finite() && (!plot.log_x || p.0 > 0.0))
+            .map(|&(x, y)| (u(x), v(y)))
+            .collect();
+        data.extend(pts.iter().copied());
+        if matches!(s.style, Style::Line | Style::LinePoints) {
+            for w in pts.windows(2) {
+                data.extend((1..20).map(|k| {
+                    let f = k as f64 / 20.0;
+                    (
+                        w[0].0 + f * (w[1].0 - w[0].0),
+                        w[0].1 + f * (w[1].1 - w[0].1),
+                    )
+                }));
+            }
+        }
+    }
+    // (corner, its box: u from-to, v from-to), in order of preference.
+    let corners = [
+        (
+            SeriesLabelPosition::UpperRight,
+            (1.0 - box_w, 1.0),
+            (1.0 - box_h, 1.0),
+        ),
+        (
+            SeriesLabelPosition::UpperLeft,
+            (0.0, box_w),
+            (1.0 - box_h, 1.0),
+        ),
+        (
+            SeriesLabelPosition::LowerRight,
+            (1.0 - box_w, 1.0),
+            (0.0, box_h),
+        ),
+        (SeriesLabelPosition::LowerLeft, (0.0, box_w), (0.0, box_h)),
+    ];
+    let covered = |(a, b): (f64, f64), (c, d): (f64, f64)| {
+        data.iter()
+            .filter(|&&(x, y)| x >= a && x <= b && y >= c && y <= d)
+            .count()
+    };
+    let mut best = (usize::MAX, SeriesLabelPosition::UpperRight);
+    for (corner, us, vs) in corners {
+        let n = covered(us, vs);
+        if n < best.0 {
+            best = (n, corner);
+        }
+    }
+    best.1
+}
+
 /// Write `plot` as a PNG of `size` pixels.
 pub fn write_plot(plot: &Plot, path: &Path, size: (u32, u32)) -> Result<(), String> {
     register_font();
@@ -152,7 +230,7 @@ pub fn write_plot(plot: &Plot, path: &Path, size: (u32, u32)) -> Result<(), Stri
                 }
                 chart
                     .configure_series_labels()
-                    .position(SeriesLabelPosition::UpperRight)
+                    .position(legend_corner(plot, ((x0, x1), (y0, y1)), size))
                     .background_style(WHITE.mix(0.85))
                     .border_style(BLACK)
                     .label_font(("sans-serif", 15))
@@ -281,6 +359,41 @@ pub fn write_particles(pic: &ParticlePicture, path: &Path, size: (u32, u32)) -> 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The legend goes to a corner free of data: the forces-against-depth plot of the seed 001
+    /// report put it over the deepest cut's normal force (upper right).
+    #[test]
+    fn the_legend_goes_where_it_covers_no_data() {
+        let series = |pts: Vec<(f64, f64)>| Plot {
+            title: "t".into(),
+            x_label: "x".into(),
+            y_label: "y".into(),
+            log_x: false,
+            series: vec![
+                Series::new("F_n swarf", pts, Style::LinePoints),
+                Series::new(
+                    "F_c seed 001 SPH",
+                    vec![(200.0, 0.0), (1500.0, 0.14)],
+                    Style::LinePoints,
+                ),
+            ],
+        };
+        let corner = |p: &Plot| format!("{:?}", legend_corner(p, bounds(p), (800, 520)));
+        let rising = series(vec![
+            (200.0, 0.42),
+            (500.0, 1.33),
+            (1000.0, 3.18),
+            (1500.0, 3.01),
+        ]);
+        assert_eq!(corner(&rising), "UpperLeft");
+        let falling = series(vec![
+            (200.0, 3.0),
+            (500.0, 1.3),
+            (1000.0, 0.4),
+            (1500.0, 0.2),
+        ]);
+        assert_eq!(corner(&falling), "UpperRight");
+    }
 
     #[test]
     fn a_plot_and_a_picture_are_written_and_not_blank() {
