@@ -75,12 +75,17 @@ fn save(buf: Vec<u8>, (w, h): (u32, u32), path: &Path) -> Result<(), String> {
     std::fs::rename(&partial, path).map_err(|e| format!("{}: {e}", path.display()))
 }
 
+/// Whether a point can be placed on the plot's axes (finite, and x > 0 on a log axis).
+fn plotted(plot: &Plot, p: &(f64, f64)) -> bool {
+    p.0.is_finite() && p.1.is_finite() && (!plot.log_x || p.0 > 0.0)
+}
+
 fn bounds(plot: &Plot) -> ((f64, f64), (f64, f64)) {
     let pts = plot
         .series
         .iter()
         .flat_map(|s| s.points.iter())
-        .filter(|p| p.0.is_finite() && p.1.is_finite() && (!plot.log_x || p.0 > 0.0));
+        .filter(|p| plotted(plot, p));
     let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
     for &(x, y) in pts {
         x0 = x0.min(x);
@@ -131,7 +136,7 @@ fn legend_corner(
         let pts: Vec<(f64, f64)> = s
             .points
             .iter()
-            .filter(|p| p.0.is_finite() && p.1.is_finite() && (!plot.log_x || p.0 > 0.0))
+            .filter(|p| plotted(plot, p))
             .map(|&(x, y)| (u(x), v(y)))
             .collect();
         data.extend(pts.iter().copied());
@@ -147,33 +152,21 @@ fn legend_corner(
             }
         }
     }
-    // (corner, its box: u from-to, v from-to), in order of preference.
-    let corners = [
-        (
-            SeriesLabelPosition::UpperRight,
-            (1.0 - box_w, 1.0),
-            (1.0 - box_h, 1.0),
-        ),
-        (
-            SeriesLabelPosition::UpperLeft,
-            (0.0, box_w),
-            (1.0 - box_h, 1.0),
-        ),
-        (
-            SeriesLabelPosition::LowerRight,
-            (1.0 - box_w, 1.0),
-            (0.0, box_h),
-        ),
-        (SeriesLabelPosition::LowerLeft, (0.0, box_w), (0.0, box_h)),
-    ];
-    let covered = |(a, b): (f64, f64), (c, d): (f64, f64)| {
-        data.iter()
-            .filter(|&&(x, y)| x >= a && x <= b && y >= c && y <= d)
-            .count()
-    };
+    // Each corner's box (u and v ranges), in order of preference; the first with the fewest
+    // data under it wins.
+    let side = |far: bool, size: f64| if far { (1.0 - size, 1.0) } else { (0.0, size) };
     let mut best = (usize::MAX, SeriesLabelPosition::UpperRight);
-    for (corner, us, vs) in corners {
-        let n = covered(us, vs);
+    for (corner, right, upper) in [
+        (SeriesLabelPosition::UpperRight, true, true),
+        (SeriesLabelPosition::UpperLeft, false, true),
+        (SeriesLabelPosition::LowerRight, true, false),
+        (SeriesLabelPosition::LowerLeft, false, false),
+    ] {
+        let ((a, b), (c, d)) = (side(right, box_w), side(upper, box_h));
+        let n = data
+            .iter()
+            .filter(|&&(x, y)| x >= a && x <= b && y >= c && y <= d)
+            .count();
         if n < best.0 {
             best = (n, corner);
         }
