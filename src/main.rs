@@ -241,9 +241,13 @@ enum Command {
         /// Overrides for every run (e.g. a coarser spacing).
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
-        /// Most simulation runs to make.
+        /// Most simulation runs to make, per replica.
         #[arg(long, default_value_t = 200)]
         budget: usize,
+        /// Chaotic replicas averaged in every batch (the tool's start 10⁻⁶ of a spacing
+        /// apart): the runs' own scatter falls as 1/√N, the cost rises N-fold.
+        #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..=16))]
+        replicates: u64,
         /// Report folder; default out/diagnose-SETNAME.
         #[arg(long)]
         report: Option<PathBuf>,
@@ -642,16 +646,24 @@ fn main() -> ExitCode {
                     out,
                     cache,
                     budget,
+                    replicates,
                     runs,
                 }),
             ..
-        }) => finish(diagnose_bench(cases, out, cache, budget, &runs)),
+        }) => finish(diagnose_bench(
+            cases,
+            out,
+            cache,
+            (budget, replicates as usize),
+            &runs,
+        )),
         Some(Command::Diagnose {
             action: None,
             scenario,
             recording,
             set,
             budget,
+            replicates,
             report,
             cache,
             calibrated,
@@ -664,7 +676,7 @@ fn main() -> ExitCode {
             scenario,
             &recording,
             set,
-            budget,
+            (budget, replicates as usize),
             report,
             cache,
             calibrated,
@@ -1065,9 +1077,13 @@ enum DiagnoseCommand {
         /// Folder of the diagnoses' batches (shared by the cases); default OUT/cache.
         #[arg(long)]
         cache: Option<PathBuf>,
-        /// Most simulation runs per case's diagnosis.
+        /// Most simulation runs per case's diagnosis, per replica.
         #[arg(long, default_value_t = 200)]
         budget: usize,
+        /// Chaotic replicas averaged in every batch of every diagnosis (the benchmark's
+        /// design: 3, set before it was run with them).
+        #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u64).range(1..=16))]
+        replicates: u64,
         /// Where the runs go (the truth runs and every diagnosis's batches).
         #[command(flatten)]
         runs: swarf::batch::cli::BackendArgs,
@@ -1078,7 +1094,7 @@ fn diagnose_bench(
     cases: Option<usize>,
     out: PathBuf,
     cache: Option<PathBuf>,
-    budget: usize,
+    (budget, replicates): (usize, usize),
     runs: &swarf::batch::cli::BackendArgs,
 ) -> Result<(), String> {
     use swarf::diagnose::bench;
@@ -1090,7 +1106,8 @@ fn diagnose_bench(
         cases: cases.unwrap_or(bench::cases().len()),
         cache: cache.unwrap_or_else(|| out.join("cache")),
         out: out.clone(),
-        budget,
+        budget: budget * replicates,
+        replicates,
         backend,
         exe: std::env::current_exe().map_err(|e| e.to_string())?,
         quiet: false,
@@ -1118,7 +1135,7 @@ fn diagnose(
     scenario: String,
     recording: &std::path::Path,
     sets: Vec<String>,
-    budget: usize,
+    (budget, replicates): (usize, usize),
     report: Option<PathBuf>,
     cache: Option<PathBuf>,
     calibrated: Vec<String>,
@@ -1147,7 +1164,8 @@ fn diagnose(
         vary,
         along: along.clone(),
         calibrated,
-        budget,
+        budget: budget * replicates,
+        replicates,
         resolution_check,
         cache: cache.unwrap_or_else(|| out.join("runs")),
         out: out.clone(),

@@ -145,6 +145,7 @@ fn case_on(
         along: None,
         calibrated: Vec::new(),
         budget: 200,
+        replicates: 1,
         resolution_check: false,
         out: root.join(name).join("diagnosis"),
         cache: root.join("cache"),
@@ -391,7 +392,15 @@ fn the_diagnosis_code_never_opens_an_answer_key() {
 fn the_benchmark_runs_and_scores_a_null_and_a_planted_case(root: &Path) {
     let out = root.join("bench");
     let o = std::process::Command::new(exe())
-        .args(["diagnose", "bench", "--cases", "2", "--out"])
+        .args([
+            "diagnose",
+            "bench",
+            "--cases",
+            "2",
+            "--replicates",
+            "1",
+            "--out",
+        ])
         .arg(&out)
         .arg("--cache")
         .arg(root.join("cache"))

@@ -120,6 +120,7 @@ impl DiagnoseState {
             along: None,
             calibrated: Vec::new(),
             budget: self.budget,
+            replicates: 1,
             resolution_check: true,
             cache: out.join("runs"),
             out: out.clone(),

@@ -267,7 +267,10 @@ pub struct BenchOptions {
     /// Where the diagnoses' batches live (shared between the cases: the base and
     /// finite-difference batches are the same for all); usually OUT/cache.
     pub cache: PathBuf,
+    /// Most runs per case's diagnosis (all replicas counted).
     pub budget: usize,
+    /// Chaotic replicas each diagnosis averages in every batch.
+    pub replicates: usize,
     pub backend: Backend,
     pub exe: PathBuf,
     pub quiet: bool,
@@ -470,6 +473,7 @@ pub fn run(o: &BenchOptions) -> Result<Vec<Scored>, String> {
                 along: None,
                 calibrated: Vec::new(),
                 budget: o.budget,
+                replicates: o.replicates,
                 resolution_check: true,
                 out: dir.clone(),
                 cache: o.cache.clone(),

@@ -121,7 +121,7 @@ pub(super) fn search(
         .iter()
         .chain([&candidates[a], &candidates[b]])
         .collect();
-    let per_cut = 1 + levers.iter().filter(|c| !c.on_chain()).count();
+    let per_cut = run.o.replicates.max(1) * (1 + levers.iter().filter(|c| !c.on_chain()).count());
     let affordable = run.o.budget.saturating_sub(run.made) / per_cut;
     if affordable == 0 {
         run.notes.push(format!(

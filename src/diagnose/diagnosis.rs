@@ -36,6 +36,10 @@ pub struct Options {
     pub calibrated: Vec<String>,
     /// Most simulation runs to make (the design's are counted before any is made).
     pub budget: usize,
+    /// Chaotic replicas averaged in every batch (1: one run per point). Each replica starts the
+    /// tool 10⁻⁶ of a spacing apart, so the runs' own scatter in a compared value falls as
+    /// 1/√replicates at replicates times the runs.
+    pub replicates: usize,
     /// Run the base also at 0.8 of the spacing and count the difference as noise (on by
     /// default; off only for data made with the diagnosis's own numerics).
     pub resolution_check: bool,
@@ -162,8 +166,15 @@ pub struct Noise {
     pub observable: String,
     pub measurement: f64,
     pub source: NoiseSource,
-    /// The runs' own scatter (base against the replicate).
+    /// The runs' own scatter in a compared value (a mean of `replicates` runs): one run's,
+    /// pooled over the base's and the replicate's runs, over √replicates.
     pub simulation: f64,
+    /// Replicas averaged per compared value (1 in verdicts written before there were more).
+    #[serde(default = "one")]
+    pub replicates: usize,
+    /// Degrees of freedom of the simulation scatter's estimate.
+    #[serde(default)]
+    pub simulation_dof: f64,
     /// RMS of the base against a run at 0.8 of the spacing.
     pub discretisation: f64,
 }
@@ -209,9 +220,15 @@ pub struct Diagnosis {
     pub seconds: f64,
 }
 
+fn one() -> usize {
+    1
+}
+
 pub(super) struct Runner<'a> {
     pub(super) set: &'a RecordingSet,
     pub(super) o: &'a Options,
+    /// The scenario's start gap (m): the replicas' tool starts are shifted from it.
+    gap: f64,
     batches: Vec<RunBatch>,
     pub(super) notes: Vec<String>,
     pub(super) made: usize,
@@ -221,8 +238,82 @@ pub(super) type Values = BTreeMap<(String, String), f64>;
 
 impl Runner<'_> {
     /// Run (or reuse) a batch of the scenario with `extra` overrides, on `set` (the set's cuts
-    /// or a subset, its chain or another); returns the simulated value per (cut, observable).
+    /// or a subset, its chain or another), as `replicates` chaotic replicas; returns the
+    /// replicas' mean per (cut, observable), and the pairs with that mean as the simulated value.
     pub(super) fn batch(
+        &mut self,
+        variant: &str,
+        dir: &str,
+        extra: &[String],
+        set: &RecordingSet,
+    ) -> Result<(Values, Vec<Pair>), String> {
+        let (replicas, pairs) = self.replicas(variant, dir, extra, set, 0)?;
+        Ok((mean_of(&replicas), pairs))
+    }
+
+    /// The replicas of a batch, each its own values, and the pairs at their mean. Replica k
+    /// starts the tool at the start gap × (1 + (first + 2k)·10⁻⁶): `first` 0 for every batch
+    /// (k = 0 the scenario as it is), 1 for the replicate, so that no two batches of one lever
+    /// share a run and the replicate shares none with the base.
+    fn replicas(
+        &mut self,
+        variant: &str,
+        dir: &str,
+        extra: &[String],
+        set: &RecordingSet,
+        first: usize,
+    ) -> Result<(Vec<Values>, Vec<Pair>), String> {
+        let n = self.o.replicates.max(1);
+        let mut all = Vec::with_capacity(n);
+        let mut pairs = Vec::new();
+        for k in 0..n {
+            let shift = first + 2 * k;
+            let mut ex = extra.to_vec();
+            if shift > 0 {
+                let gap = self.gap_with(extra)?;
+                ex.push(format!(
+                    "kinematics.start_gap={:?}",
+                    gap * (1.0 + shift as f64 * 1e-6)
+                ));
+            }
+            let (v, d) = if k == 0 {
+                (variant.to_string(), dir.to_string())
+            } else {
+                (
+                    format!("{variant} (replica {} of {n})", k + 1),
+                    format!("{dir}-r{}", k + 1),
+                )
+            };
+            let (values, p) = self.batch_once(&v, &d, &ex, set)?;
+            if k == 0 {
+                pairs = p;
+            }
+            all.push(values);
+        }
+        let mean = mean_of(&all);
+        pairs.retain(|p| mean.contains_key(&(p.cut.clone(), p.observable.clone())));
+        for p in &mut pairs {
+            p.simulated = mean[&(p.cut.clone(), p.observable.clone())];
+        }
+        Ok((all, pairs))
+    }
+
+    /// The start gap (m) of the scenario with the diagnosis's and `extra` overrides (a finer
+    /// spacing moves it when the scenario leaves it to the spacing).
+    fn gap_with(&self, extra: &[String]) -> Result<f64, String> {
+        if extra.is_empty() {
+            return Ok(self.gap);
+        }
+        let mut sets = self.o.sets.clone();
+        sets.extend_from_slice(extra);
+        let sc = crate::scenario::load(&self.o.scenario, &sets)
+            .map_err(|e| format!("{}: {e}", self.o.scenario))?
+            .scenario;
+        Ok(sc.kinematics.start_gap.unwrap_or(sc.workpiece.spacing))
+    }
+
+    /// One run per point of a batch (no replicas).
+    fn batch_once(
         &mut self,
         variant: &str,
         dir: &str,
@@ -348,6 +439,51 @@ impl Runner<'_> {
     }
 }
 
+/// One run's scatter of the values `keys` and its degrees of freedom: the variance of each
+/// value's runs (the base's replicas and the replicate's, one mean), pooled over the values.
+/// With one replica each that is Σ (base − replicate)² / 2n on n degrees of freedom.
+fn replica_scatter(
+    keys: &[&(String, String)],
+    base: &[Values],
+    replicate: &[Values],
+) -> (f64, f64) {
+    let mut ss = 0.0;
+    let mut dof = 0usize;
+    for k in keys {
+        let x: Vec<f64> = base
+            .iter()
+            .chain(replicate)
+            .filter_map(|r| r.get(*k).copied())
+            .collect();
+        if x.len() < 2 {
+            continue;
+        }
+        let m = x.iter().sum::<f64>() / x.len() as f64;
+        ss += x.iter().map(|v| (v - m) * (v - m)).sum::<f64>();
+        dof += x.len() - 1;
+    }
+    if dof == 0 {
+        (0.0, 1.0)
+    } else {
+        ((ss / dof as f64).sqrt(), dof as f64)
+    }
+}
+
+/// The mean per key over the replicas' values, of the keys every replica has.
+fn mean_of(replicas: &[Values]) -> Values {
+    let Some(first) = replicas.first() else {
+        return Values::new();
+    };
+    first
+        .keys()
+        .filter(|k| replicas.iter().all(|r| r.contains_key(*k)))
+        .map(|k| {
+            let sum: f64 = replicas.iter().map(|r| r[k]).sum();
+            (k.clone(), sum / replicas.len() as f64)
+        })
+        .collect()
+}
+
 /// FNV-1a, 64 bit (Fowler, Noll & Vo): a stable name for a batch's folder.
 fn fnv1a(bytes: &[u8]) -> u64 {
     bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, b| {
@@ -457,9 +593,17 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
     let scenario = crate::scenario::load(&o.scenario, &o.sets)
         .map_err(|e| format!("{}: {e}", o.scenario))?
         .scenario;
+    // The replicate: the same runs with the tool's start shifted by 1e-6 of a spacing, a change
+    // far below anything physical that shows the runs' own (rounding-level, chaotic) scatter.
+    let gap = scenario
+        .kinematics
+        .start_gap
+        .unwrap_or(scenario.workpiece.spacing);
+    let reps = o.replicates.max(1);
     let mut run = Runner {
         set,
         o,
+        gap,
         batches: Vec::new(),
         notes: Vec::new(),
         made: 0,
@@ -478,23 +622,18 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
     };
     // The least a diagnosis needs: base, replicate, resolution, the calibrated parameters' and
     // at least one candidate's batch, and a confirming run.
-    let least = points * (3 + cal_count + 1) + points;
+    let least = reps * (points * (3 + cal_count + 1) + points);
     if least > o.budget {
         return Err(format!(
             "--budget {}: a diagnosis of these {points} condition(s) needs at least {least} runs \
              (base, replicate, a finer resolution, {cal_count} calibrated parameter(s), one \
-             candidate and a confirming run, {points} run(s) each); allowed: {least} or more",
+             candidate and a confirming run, {points} run(s) each, × {reps} replica(s)); \
+             allowed: {least} or more",
             o.budget
         ));
     }
-    let (base, base_pairs) = run.batch("base", "base", &[], set)?;
-    // The replicate: the same runs with the tool's start shifted by 1e-6 of a spacing, a change
-    // far below anything physical that shows the runs' own (rounding-level, chaotic) scatter.
-    let gap = scenario
-        .kinematics
-        .start_gap
-        .unwrap_or(scenario.workpiece.spacing);
-    let replicate_set = vec![format!("kinematics.start_gap={:?}", gap * (1.0 + 1e-6))];
+    let (base_replicas, base_pairs) = run.replicas("base", "base", &[], set, 0)?;
+    let base = mean_of(&base_replicas);
     let base_dir = PathBuf::from(&run.batches[0].dir);
     let sc = scales(set, &o.vary, &base_dir);
     let calibrated = catalogue::calibrated(&scenario, &o.calibrated)?;
@@ -504,16 +643,17 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
         .chain(&cat.candidates)
         .filter(|c| !c.on_chain())
         .count();
-    let needed = points * (2 + usize::from(o.resolution_check) + levers_on_sim);
+    let needed = reps * points * (2 + usize::from(o.resolution_check) + levers_on_sim);
     if needed > o.budget {
         return Err(format!(
             "the diagnosis needs {needed} runs ({points} conditions × (base, replicate, a finer resolution and \
-             {levers_on_sim} finite-difference batches)) before the refit's, more than --budget {}: raise the budget, \
+             {levers_on_sim} finite-difference batches) × {reps} replica(s)) before the refit's, more than --budget {}: raise the budget, \
              or coarsen the scenario (e.g. --set workpiece.spacing=...) so each run costs less",
             o.budget
         ));
     }
-    let (replicate, _) = run.batch("replicate", "replicate", &replicate_set, set)?;
+    let (replicate_replicas, _) = run.replicas("replicate", "replicate", &[], set, 1)?;
+    let replicate = mean_of(&replicate_replicas);
     // The discretisation's error: the base at 0.8 of the spacing. The difference is part of
     // the error budget (the model at this resolution cannot be trusted closer than that).
     let finer = vec![format!(
@@ -616,12 +756,10 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
     };
     let mut noise = Vec::new();
     for s in &located.observables {
-        let d: Vec<f64> = keys
-            .iter()
-            .filter(|k| k.1 == s.observable)
-            .map(|k| base[k] - replicate[k])
-            .collect();
-        let sim = (d.iter().map(|x| x * x).sum::<f64>() / (2.0 * d.len().max(1) as f64)).sqrt();
+        // One run's scatter, pooled over the base's and the replicate's replicas of each value
+        // (2·replicates runs of one mean each), then that of a mean of `replicates` runs.
+        let mine: Vec<&(String, String)> = keys.iter().filter(|k| k.1 == s.observable).collect();
+        let (sim, sim_dof) = replica_scatter(&mine, &base_replicas, &replicate_replicas);
         let e: Vec<f64> = keys
             .iter()
             .filter(|k| k.1 == s.observable)
@@ -632,7 +770,9 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
             observable: s.observable.clone(),
             measurement: s.noise,
             source: s.noise_source,
-            simulation: sim,
+            simulation: sim / (reps as f64).sqrt(),
+            replicates: reps,
+            simulation_dof: sim_dof,
             discretisation: disc,
         });
     }
@@ -784,7 +924,7 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
                 };
                 let parts = [
                     (meas, meas_dof),
-                    (n.simulation, m),
+                    (n.simulation, n.simulation_dof.max(1.0)),
                     (disc_share * n.discretisation, m),
                 ];
                 let total: f64 = parts.iter().map(|(s, _)| s * s).sum();
@@ -867,7 +1007,7 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
         // Confirm the fit by simulation.
         let (overrides, fit_set) = combined(&fit_levers, &full.theta, set);
         let mut training_after = None;
-        if run.made + points <= o.budget && !fit_levers.is_empty() {
+        if run.made + reps * points <= o.budget && !fit_levers.is_empty() {
             let tag = format!("fit-{}", winners.len());
             let (v, _) = run.batch(&tag, &tag, &overrides, &fit_set)?;
             for (row, k) in rows.iter_mut().zip(&keys) {
@@ -879,7 +1019,7 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
             // the finite-difference step and the fitted strength differ, and the mechanisms
             // are not linear.
             let confirmed: Option<Vec<f64>> = rows.iter().map(|r| r.fitted).collect();
-            if let (Some(y1), true) = (confirmed, run.made + points <= o.budget) {
+            if let (Some(y1), true) = (confirmed, run.made + reps * points <= o.budget) {
                 let chi = |y: &[f64]| -> f64 {
                     rows.iter()
                         .zip(y)
@@ -1027,7 +1167,7 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
             held_any = true;
             // Confirm by a run at the held-out condition where the budget allows.
             let group_points = 1;
-            if !vary_mode && run.made + group_points <= o.budget && !fit_levers.is_empty() {
+            if !vary_mode && run.made + reps * group_points <= o.budget && !fit_levers.is_empty() {
                 let mut subset = set.clone();
                 subset.cuts.retain(|c| g.contains(&c.id));
                 let (ov, subset) = combined(&fit_levers, &f.theta, &subset);
@@ -1257,5 +1397,51 @@ fn sentence(k: &Ranking, verdict: &Verdict, c: &[Candidate], fitted: &[Fitted]) 
                 k.chi2_recalibrated, k.dof_recalibrated, k.p_recalibrated
             )
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn values(v: &[(&str, f64)]) -> Values {
+        v.iter()
+            .map(|(c, x)| ((c.to_string(), "f".to_string()), *x))
+            .collect()
+    }
+
+    #[test]
+    fn one_replica_each_gives_the_base_against_replicate_scatter() {
+        let base = [values(&[("a", 1.0), ("b", 5.0)])];
+        let rep = [values(&[("a", 3.0), ("b", 4.0)])];
+        let keys: Vec<(String, String)> = base[0].keys().cloned().collect();
+        let refs: Vec<&(String, String)> = keys.iter().collect();
+        let (s, dof) = replica_scatter(&refs, &base, &rep);
+        // Σ d² / 2n = (4 + 1) / 4.
+        assert!((s * s - 1.25).abs() < 1e-12, "{s}");
+        assert_eq!(dof, 2.0);
+    }
+
+    #[test]
+    fn replicas_pool_their_variance_and_average_the_keys_all_have() {
+        let base = [
+            values(&[("a", 1.0), ("b", 10.0)]),
+            values(&[("a", 2.0), ("b", 10.0)]),
+        ];
+        let rep = [
+            values(&[("a", 3.0), ("b", 12.0)]),
+            values(&[("a", 2.0), ("b", 8.0)]),
+        ];
+        let keys: Vec<(String, String)> = base[0].keys().cloned().collect();
+        let refs: Vec<&(String, String)> = keys.iter().collect();
+        let (s, dof) = replica_scatter(&refs, &base, &rep);
+        // a: mean 2, ss 2; b: mean 10, ss 8; (2 + 8) / (3 + 3).
+        assert!((s * s - 10.0 / 6.0).abs() < 1e-12, "{s}");
+        assert_eq!(dof, 6.0);
+        let mut partial = base.to_vec();
+        partial[1].remove(&("b".to_string(), "f".to_string()));
+        let m = mean_of(&partial);
+        assert_eq!(m.len(), 1, "{m:?}");
+        assert!((m[&("a".to_string(), "f".to_string())] - 1.5).abs() < 1e-12);
     }
 }

@@ -265,7 +265,12 @@ pub fn write_diagnosis(
                 n.observable.clone(),
                 shown(&n.observable, n.measurement),
                 format!("{:?}", n.source),
-                shown(&n.observable, n.simulation),
+                format!(
+                    "{} (mean of {} run(s), {:.0} dof)",
+                    shown(&n.observable, n.simulation),
+                    n.replicates,
+                    n.simulation_dof
+                ),
                 shown(&n.observable, n.discretisation),
             ]
         })
@@ -274,7 +279,7 @@ pub fn write_diagnosis(
         "observable",
         "measurement noise",
         "from",
-        "simulation scatter (replicate)",
+        "simulation scatter (replicas pooled)",
         "discretisation (0.8 × spacing)",
     ];
     let runs: Vec<Vec<String>> = d
