@@ -107,7 +107,7 @@ pub fn build_with_grain(
     let (lo, hi) = bounds(&particles);
     let wp = s.workpiece.body();
     let surface_y = match wp.shape {
-        Shape::Box => wp.origin[1] + wp.size[1],
+        Shape::Box => wp.origin[1] + filled_extent(wp.size[1], dx),
         _ => hi.y,
     };
     let plane_width = s.workpiece.width.unwrap_or(1.0);
@@ -301,6 +301,25 @@ fn bounds(p: &Particles) -> (DVec3, DVec3) {
 }
 
 /// Fill a body with particles on a square (cubic) lattice of spacing dx.
+/// Rows of particles a box of extent `e` gets at spacing `dx` (the nearest whole number, at
+/// least one).
+fn box_rows(e: f64, dx: f64) -> usize {
+    ((e / dx).round() as usize).max(1)
+}
+
+/// The extent the rows of a box of nominal extent `e` fill (each particle stands for a cell of
+/// `dx`): the nominal one where it is a whole number of spacings, else up to half a spacing
+/// more or less. The tool's depth of cut is measured from the filled surface: from the nominal
+/// one, a 2 µm cut of a 9.6 µm high block at 1 µm spacing (ten rows) was 2.4 µm deep.
+pub fn filled_extent(e: f64, dx: f64) -> f64 {
+    let filled = box_rows(e, dx) as f64 * dx;
+    if (filled - e).abs() <= 1e-9 * e.abs() {
+        e
+    } else {
+        filled
+    }
+}
+
 fn fill_body(p: &mut Particles, bi: u16, b: &Body, dim: u32, dx: f64, rho: f64, t0: f64) {
     let o = DVec3::from_array(b.origin);
     let mass = rho * dx.powi(dim as i32);
@@ -309,7 +328,7 @@ fn fill_body(p: &mut Particles, bi: u16, b: &Body, dim: u32, dx: f64, rho: f64, 
     let mut pts = Vec::new();
     match b.shape {
         Shape::Box => {
-            let n = |e: f64| ((e / dx).round() as usize).max(1);
+            let n = |e: f64| box_rows(e, dx);
             let (nx, ny) = (n(b.size[0]), n(b.size[1]));
             let nz = if dim == 3 { n(b.size[2]) } else { 1 };
             for k in 0..nz {
@@ -549,6 +568,51 @@ mod wear_tests {
             Err(e) => e.to_string(),
         };
         assert!(e.contains("wedge"), "{e}");
+    }
+}
+
+#[cfg(test)]
+mod surface_tests {
+    /// The depth of cut is measured from the particles' surface (the top row's centre plus half
+    /// a spacing), whatever the block's height in spacings: 9.6 µm at 1 µm fills ten rows (a
+    /// surface at 10 µm), at 0.9 µm eleven (9.9 µm), at 0.8 µm twelve (9.6 µm exactly).
+    #[test]
+    fn the_tool_cuts_its_depth_below_the_particles_surface() {
+        for (dx, top) in [
+            (1e-6, 10e-6),
+            (0.9e-6, 9.9e-6),
+            (0.8e-6, 9.6e-6),
+            (0.5e-6, 9.5e-6),
+        ] {
+            let sets = vec![
+                format!("workpiece.spacing={dx:e}"),
+                "kinematics.depth_of_cut=2e-6".to_string(),
+            ];
+            let l = crate::scenario::load("silk-orthogonal", &sets).unwrap();
+            let (p, m) = super::build(&l.scenario, &l.base_dir).unwrap();
+            let hi = p.x.iter().map(|x| x.y).fold(f64::MIN, f64::max);
+            assert!(
+                (hi + 0.5 * dx - top).abs() < 1e-12,
+                "dx {dx}: top row at {hi}"
+            );
+            assert!(
+                (m.surface_y - top).abs() < 1e-12,
+                "dx {dx}: surface {}",
+                m.surface_y
+            );
+            let t = m.tool.unwrap();
+            let tip = t
+                .mesh
+                .vertices
+                .iter()
+                .map(|v| v.y + t.position.y)
+                .fold(f64::MAX, f64::min);
+            assert!(
+                (top - tip - 2e-6).abs() < 1e-12,
+                "dx {dx}: the tip is {} below the surface",
+                top - tip
+            );
+        }
     }
 }
 
