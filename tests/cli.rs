@@ -1324,6 +1324,37 @@ fn diagnose_refuses_a_short_budget_a_missing_set_and_an_axisless_design() {
         &dir,
     );
     assert_clean_failure(&o, &["--budget 5", "needs at least", "allowed"]);
+    // The budget counts runs per replica, and says so with replicas.
+    let o = swarf(
+        &[
+            "diagnose",
+            "--scenario",
+            "silk-orthogonal",
+            "--recording",
+            set,
+            "--budget",
+            "5",
+            "--replicates",
+            "3",
+            "--report",
+            "r",
+        ],
+        &dir,
+    );
+    assert_clean_failure(&o, &["--budget 5", "per replica", "3 replica(s)"]);
+    let o = swarf(
+        &[
+            "diagnose",
+            "--scenario",
+            "silk-orthogonal",
+            "--recording",
+            set,
+            "--replicates",
+            "0",
+        ],
+        &dir,
+    );
+    assert_clean_failure(&o, &["--replicates", "0"]);
     assert!(
         !dir.join("r/verdict.json").exists()
             && !dir

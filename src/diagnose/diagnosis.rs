@@ -622,14 +622,15 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
     };
     // The least a diagnosis needs: base, replicate, resolution, the calibrated parameters' and
     // at least one candidate's batch, and a confirming run.
-    let least = reps * (points * (3 + cal_count + 1) + points);
-    if least > o.budget {
+    // Budgets are counted per replica (each run of a batch is made `reps` times).
+    let per_replica = o.budget / reps;
+    let least = points * (3 + cal_count + 1) + points;
+    if least > per_replica {
         return Err(format!(
-            "--budget {}: a diagnosis of these {points} condition(s) needs at least {least} runs \
-             (base, replicate, a finer resolution, {cal_count} calibrated parameter(s), one \
-             candidate and a confirming run, {points} run(s) each, × {reps} replica(s)); \
-             allowed: {least} or more",
-            o.budget
+            "--budget {per_replica}: a diagnosis of these {points} condition(s) needs at least \
+             {least} runs per replica (base, replicate, a finer resolution, {cal_count} \
+             calibrated parameter(s), one candidate and a confirming run, {points} run(s) each; \
+             {reps} replica(s) of each run); allowed: {least} or more"
         ));
     }
     let (base_replicas, base_pairs) = run.replicas("base", "base", &[], set, 0)?;
@@ -643,13 +644,12 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
         .chain(&cat.candidates)
         .filter(|c| !c.on_chain())
         .count();
-    let needed = reps * points * (2 + usize::from(o.resolution_check) + levers_on_sim);
-    if needed > o.budget {
+    let needed = points * (2 + usize::from(o.resolution_check) + levers_on_sim);
+    if needed > per_replica {
         return Err(format!(
-            "the diagnosis needs {needed} runs ({points} conditions × (base, replicate, a finer resolution and \
-             {levers_on_sim} finite-difference batches) × {reps} replica(s)) before the refit's, more than --budget {}: raise the budget, \
-             or coarsen the scenario (e.g. --set workpiece.spacing=...) so each run costs less",
-            o.budget
+            "the diagnosis needs {needed} runs per replica ({points} conditions × (base, replicate, a finer resolution and \
+             {levers_on_sim} finite-difference batches); {reps} replica(s) of each run) before the refit's, more than --budget {per_replica}: raise the budget, \
+             or coarsen the scenario (e.g. --set workpiece.spacing=...) so each run costs less"
         ));
     }
     let (replicate_replicas, _) = run.replicas("replicate", "replicate", &[], set, 1)?;
