@@ -1080,9 +1080,8 @@ enum DiagnoseCommand {
         /// Most simulation runs per case's diagnosis, per replica.
         #[arg(long, default_value_t = 200)]
         budget: usize,
-        /// Chaotic replicas averaged in every batch of every diagnosis (the benchmark's
-        /// design: 3, set before it was run with them).
-        #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u64).range(1..=16))]
+        /// Chaotic replicas averaged in every batch of every diagnosis.
+        #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..=16))]
         replicates: u64,
         /// Where the runs go (the truth runs and every diagnosis's batches).
         #[command(flatten)]

@@ -91,8 +91,9 @@ fn friction_heat_is_the_set_fraction_of_friction_work() {
 /// strain the three published cases run to the end, fail particles and land within the fast
 /// size's own bands (its mean deviation from the published F_s within four of its spreads over
 /// runs perturbed in the eighth digit: `validation::SEED000_FAST_FAILURE`). The no-rate 2 um
-/// case is checked (+15 % within 16 %; the built-in is +54 %, outside), the two Cowper-Symonds
-/// cases swing too much at this size and are reported; the built-in fails no particle.
+/// case is checked (+24 % within 6 %; the built-in is +59 %, outside), so is the Cowper-Symonds
+/// 2 um case (+15 % within 5 %; the built-in +27 %); the 1.5 um one swings too much at this
+/// size and is reported; the built-in fails no particle.
 #[test]
 fn seed000_with_the_failure_strain_smoke() {
     assert_all(validation::seed000_failure_checks(Size::Fast, 0.2));

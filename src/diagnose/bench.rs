@@ -50,14 +50,17 @@ pub struct Case {
     pub confounder: String,
 }
 
-/// The diagnosis's base numerics (coarse) and the truth's (another resolution).
+/// The diagnosis's base numerics (coarse) and the truth's (another, finer resolution). The
+/// coarse spacing gives the shallowest cut (2 µm) 2.5 spacings: at 1 µm, two spacings once the
+/// depth was measured from the filled surface, the 2 µm cuts failed their energy checks in
+/// 6 of 12 finite-difference batches.
 pub const DIAGNOSIS_SETS: [&str; 3] = [
-    "workpiece.spacing=1e-6",
+    "workpiece.spacing=0.8e-6",
     "kinematics.travel=8e-6",
     "contact.friction_decay_speed=4.0",
 ];
 pub const TRUTH_SETS: [&str; 3] = [
-    "workpiece.spacing=0.9e-6",
+    "workpiece.spacing=0.7e-6",
     "kinematics.travel=8e-6",
     "contact.friction_decay_speed=4.0",
 ];

@@ -175,8 +175,21 @@ pub struct Noise {
     /// Degrees of freedom of the simulation scatter's estimate.
     #[serde(default)]
     pub simulation_dof: f64,
+    /// The recorded cut's own scatter as the runs show it (one run's, over a window as long as
+    /// theirs): counted where the measurement's noise is stated or unknown, which says nothing
+    /// of the process; 0 where it comes from replicates or the trend scatter, which hold it.
+    #[serde(default)]
+    pub process: f64,
     /// RMS of the base against a run at 0.8 of the spacing.
     pub discretisation: f64,
+}
+
+impl Noise {
+    /// The chaotic scatter of a residual: the prediction's (a mean of the replicas) and the
+    /// recorded cut's own, both from the one estimate of a run's scatter.
+    pub fn chaos(&self) -> f64 {
+        self.simulation.hypot(self.process)
+    }
 }
 
 /// Everything the diagnosis found (verdict.json).
@@ -766,6 +779,12 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
             .map(|k| base[k] - resolution[k])
             .collect();
         let disc = (e.iter().map(|x| x * x).sum::<f64>() / e.len().max(1) as f64).sqrt();
+        // The recording is one realisation of a chaotic process too: where its noise is an
+        // instrument's (stated) or unknown, its own scatter is the runs' (one run's).
+        let process = match s.noise_source {
+            NoiseSource::Stated | NoiseSource::Unknown => sim,
+            NoiseSource::Replicates | NoiseSource::TrendScatter => 0.0,
+        };
         noise.push(Noise {
             observable: s.observable.clone(),
             measurement: s.noise,
@@ -773,6 +792,7 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
             simulation: sim / (reps as f64).sqrt(),
             replicates: reps,
             simulation_dof: sim_dof,
+            process,
             discretisation: disc,
         });
     }
@@ -789,7 +809,7 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
             _ => n.measurement,
         };
         let quadrature = |disc: f64| {
-            let s = (meas * meas + n.simulation * n.simulation + disc * disc).sqrt();
+            let s = (meas * meas + n.chaos() * n.chaos() + disc * disc).sqrt();
             if s.is_nan() || s <= 0.0 {
                 0.01 * p.measured.abs().max(1e-300)
             } else {
@@ -924,7 +944,7 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
                 };
                 let parts = [
                     (meas, meas_dof),
-                    (n.simulation, n.simulation_dof.max(1.0)),
+                    (n.chaos(), n.simulation_dof.max(1.0)),
                     (disc_share * n.discretisation, m),
                 ];
                 let total: f64 = parts.iter().map(|(s, _)| s * s).sum();

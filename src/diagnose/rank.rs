@@ -43,7 +43,8 @@ pub struct Score {
     /// The score statistic (0 when the best step has the forbidden sign).
     pub score: f64,
     pub p: f64,
-    /// Bonferroni-adjusted over the candidates scored.
+    /// Bonferroni-adjusted over the effective number of candidates scored (their signatures'
+    /// correlation counted: [`effective_tests`]).
     pub p_adjusted: f64,
     /// Share of the χ² left after recalibration that it takes.
     pub explained: f64,
@@ -115,11 +116,15 @@ pub fn scores(p: &Problem, included: &[usize]) -> Vec<Score> {
     let others: Vec<usize> = (0..p.candidates.ncols())
         .filter(|j| !included.contains(j))
         .collect();
-    let m = others.len().max(1) as f64;
+    let projected: Vec<DVector<f64>> = others
+        .iter()
+        .map(|&j| project_out(&n, &p.candidates.column(j).into_owned()))
+        .collect();
+    let m = effective_tests(&projected);
     others
         .iter()
-        .map(|&j| {
-            let s = project_out(&n, &p.candidates.column(j).into_owned());
+        .zip(&projected)
+        .map(|(&j, s)| {
             let ss = s.norm_squared();
             let sr = s.dot(&r);
             let theta = if ss > 0.0 { sr / ss } else { 0.0 };
@@ -150,6 +155,36 @@ pub fn scores(p: &Problem, included: &[usize]) -> Vec<Score> {
             }
         })
         .collect()
+}
+
+/// The effective number of tests among score tests whose statistics are correlated as their
+/// signatures are (the cosine between two projected signatures is the correlation of their
+/// scores under "nothing missing"): Li & Ji (2005, Heredity 95, 221), M_eff = Σ f(|λ_i|) over
+/// the eigenvalues of that correlation matrix, f(x) = [x ≥ 1] + (x − ⌊x⌋). k candidates with
+/// one signature are one test (M_eff = 1), k orthogonal ones k. Signatures of zero length (the
+/// conditions cannot show the candidate; its score is 0) are left out. At least 1.
+pub fn effective_tests(signatures: &[DVector<f64>]) -> f64 {
+    let unit: Vec<DVector<f64>> = signatures
+        .iter()
+        .filter(|s| s.norm() > 0.0)
+        .map(|s| s / s.norm())
+        .collect();
+    if unit.len() <= 1 {
+        return 1.0;
+    }
+    let k = unit.len();
+    let c = DMatrix::from_fn(k, k, |a, b| unit[a].dot(&unit[b]));
+    let m: f64 = c
+        .symmetric_eigenvalues()
+        .iter()
+        .map(|l| {
+            // f jumps at whole numbers: rounding noise of the eigenvalues (3 − 4e-16 for three
+            // parallel signatures) must not count a whole test.
+            let x = (l.abs() * 1e9).round() / 1e9;
+            f64::from(u8::from(x >= 1.0)) + (x - x.floor())
+        })
+        .sum();
+    m.clamp(1.0, k as f64)
 }
 
 /// |cos| of the angle between two candidates' signatures after projecting out the calibrated
@@ -360,6 +395,41 @@ pub fn rank(p: &Problem) -> Ranking {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn parallel_signatures_count_as_one_test_and_orthogonal_ones_each() {
+        let v = |x: &[f64]| DVector::from_column_slice(x);
+        let same = [
+            v(&[1.0, 2.0, 0.0]),
+            v(&[-2.0, -4.0, 0.0]),
+            v(&[0.5, 1.0, 0.0]),
+        ];
+        let m = effective_tests(&same);
+        assert!((m - 1.0).abs() < 1e-9, "{m}");
+        let apart = [
+            v(&[1.0, 0.0, 0.0]),
+            v(&[0.0, 3.0, 0.0]),
+            v(&[0.0, 0.0, 2.0]),
+        ];
+        assert!((effective_tests(&apart) - 3.0).abs() < 1e-9);
+        // Two alike and one apart: two tests; a zero signature is no test.
+        let mixed = [
+            v(&[1.0, 0.0, 0.0]),
+            v(&[1.0, 1e-9, 0.0]),
+            v(&[0.0, 1.0, 0.0]),
+            v(&[0.0; 3]),
+        ];
+        let m = effective_tests(&mixed);
+        assert!((m - 2.0).abs() < 1e-6, "{m}");
+        // Three correlated 0.97 pairwise (eigenvalues 2.94, 0.03, 0.03): two tests.
+        let partly = [
+            v(&[4.0, 3.0, 3.0]),
+            v(&[3.0, 4.0, 3.0]),
+            v(&[3.0, 3.0, 4.0]),
+        ];
+        let m = effective_tests(&partly);
+        assert!((m - 2.0).abs() < 1e-6, "{m}");
+    }
+
     use super::*;
 
     fn problem(r: Vec<f64>, cal: Vec<Vec<f64>>, cand: Vec<Vec<f64>>, nonneg: Vec<bool>) -> Problem {

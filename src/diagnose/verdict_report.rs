@@ -266,10 +266,18 @@ pub fn write_diagnosis(
                 shown(&n.observable, n.measurement),
                 format!("{:?}", n.source),
                 format!(
-                    "{} (mean of {} run(s), {:.0} dof)",
+                    "{} (mean of {} run(s), {:.0} dof){}",
                     shown(&n.observable, n.simulation),
                     n.replicates,
-                    n.simulation_dof
+                    n.simulation_dof,
+                    if n.process > 0.0 {
+                        format!(
+                            "; the recorded cut's own {}",
+                            shown(&n.observable, n.process)
+                        )
+                    } else {
+                        String::new()
+                    }
                 ),
                 shown(&n.observable, n.discretisation),
             ]

@@ -561,44 +561,44 @@ impl FastBand {
 }
 
 /// The fast size's bands of [`SEED000_PUBLISHED`]'s cases with the built-in (no strain limit),
-/// measured 2026-12-18 (four runs each, `swarf validate seed000 --size fast --set
-/// kinematics.cutting_speed=6.75(1 + k 1e-8)`, k = 0..3).
+/// measured 2026-12-21 with the depth of cut from the filled surface (four runs each, `swarf
+/// validate seed000 --size fast --set kinematics.cutting_speed=6.75(1 + k 1e-8)`, k = 0..3).
 pub const SEED000_FAST_BUILTIN: [FastBand; 3] = [
-    // 164.2, 160.3, 169.8, 167.2 MPa against 107.5.
+    // 169.4, 176.4, 167.5, 170.7 MPa against 107.5.
     FastBand {
-        offset: 0.538,
-        spread: 0.038,
+        offset: 0.591,
+        spread: 0.035,
     },
-    // 355.3, 374.8, 361.6, 369.4 MPa against 305.1.
+    // 403.5, 379.0, 381.0, 388.9 MPa against 305.1.
     FastBand {
-        offset: 0.197,
-        spread: 0.028,
+        offset: 0.272,
+        spread: 0.036,
     },
-    // 332.0, 351.0, 350.9, 350.5 MPa against 326.5.
+    // 317.7, 343.7, 327.4, 352.6 MPa against 326.5.
     FastBand {
-        offset: 0.060,
-        spread: 0.029,
+        offset: 0.027,
+        spread: 0.048,
     },
 ];
 
-/// The same with the failure strain 1.0. The two Cowper-Symonds cases swing by 10-12 % of
+/// The same with the failure strain 1.0. The Cowper-Symonds 1.5 um case swings by an eighth of
 /// the published value (which particles fail first changes with the rounding): too wide to
-/// check at this size ([`FAST_BAND_LIMIT`]), they are reported.
+/// check at this size ([`FAST_BAND_LIMIT`]), it is reported.
 pub const SEED000_FAST_FAILURE: [FastBand; 3] = [
-    // 120.9, 121.6, 130.0, 122.6 MPa.
+    // 132.6, 131.8, 132.3, 135.4 MPa.
+    FastBand {
+        offset: 0.237,
+        spread: 0.015,
+    },
+    // 354.3, 348.3, 351.7, 349.8 MPa.
     FastBand {
         offset: 0.151,
-        spread: 0.039,
+        spread: 0.009,
     },
-    // 362.1, 340.5, 339.9, 293.3 MPa.
+    // 304.1, 217.7, 244.1, 217.0 MPa.
     FastBand {
-        offset: 0.095,
-        spread: 0.095,
-    },
-    // 252.0, 340.8, 283.3, 267.9 MPa.
-    FastBand {
-        offset: -0.124,
-        spread: 0.119,
+        offset: -0.247,
+        spread: 0.125,
     },
 ];
 
