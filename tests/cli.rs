@@ -1309,51 +1309,24 @@ fn diagnose_refuses_a_short_budget_a_missing_set_and_an_axisless_design() {
     let set =
         Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/recordings/seed000-silk/recording.toml");
     let set = set.to_str().unwrap();
-    let o = swarf(
-        &[
+    // The diagnosis of the seed 000 set with further arguments.
+    let diagnose = |more: &[&str]| {
+        let mut args = vec![
             "diagnose",
             "--scenario",
             "silk-orthogonal",
             "--recording",
             set,
-            "--budget",
-            "5",
-            "--report",
-            "r",
-        ],
-        &dir,
-    );
+        ];
+        args.extend_from_slice(more);
+        swarf(&args, &dir)
+    };
+    let o = diagnose(&["--budget", "5", "--report", "r"]);
     assert_clean_failure(&o, &["--budget 5", "needs at least", "allowed"]);
     // The budget counts runs per replica, and says so with replicas.
-    let o = swarf(
-        &[
-            "diagnose",
-            "--scenario",
-            "silk-orthogonal",
-            "--recording",
-            set,
-            "--budget",
-            "5",
-            "--replicates",
-            "3",
-            "--report",
-            "r",
-        ],
-        &dir,
-    );
+    let o = diagnose(&["--budget", "5", "--replicates", "3", "--report", "r"]);
     assert_clean_failure(&o, &["--budget 5", "per replica", "3 replica(s)"]);
-    let o = swarf(
-        &[
-            "diagnose",
-            "--scenario",
-            "silk-orthogonal",
-            "--recording",
-            set,
-            "--replicates",
-            "0",
-        ],
-        &dir,
-    );
+    let o = diagnose(&["--replicates", "0"]);
     assert_clean_failure(&o, &["--replicates", "0"]);
     assert!(
         !dir.join("r/verdict.json").exists()
