@@ -279,11 +279,16 @@ impl Runner<'_> {
         let n = self.o.replicates.max(1);
         let mut all = Vec::with_capacity(n);
         let mut pairs = Vec::new();
+        // The batch's own start gap, read once (a scenario load) when some replica shifts it.
+        let gap = if first > 0 || n > 1 {
+            self.gap_with(extra)?
+        } else {
+            self.gap
+        };
         for k in 0..n {
             let shift = first + 2 * k;
             let mut ex = extra.to_vec();
             if shift > 0 {
-                let gap = self.gap_with(extra)?;
                 ex.push(format!(
                     "kinematics.start_gap={:?}",
                     gap * (1.0 + shift as f64 * 1e-6)
@@ -606,8 +611,7 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
     let scenario = crate::scenario::load(&o.scenario, &o.sets)
         .map_err(|e| format!("{}: {e}", o.scenario))?
         .scenario;
-    // The replicate: the same runs with the tool's start shifted by 1e-6 of a spacing, a change
-    // far below anything physical that shows the runs' own (rounding-level, chaotic) scatter.
+    // The start gap the replicas' tool starts are shifted from.
     let gap = scenario
         .kinematics
         .start_gap
@@ -665,6 +669,8 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
              or coarsen the scenario (e.g. --set workpiece.spacing=...) so each run costs less"
         ));
     }
+    // The replicate: the same runs with the tool's start shifted by 1e-6 of the gap, a change
+    // far below anything physical that shows the runs' own (rounding-level, chaotic) scatter.
     let (replicate_replicas, _) = run.replicas("replicate", "replicate", &[], set, 1)?;
     let replicate = mean_of(&replicate_replicas);
     // The discretisation's error: the base at 0.8 of the spacing. The difference is part of
