@@ -26,6 +26,20 @@ use std::path::{Path, PathBuf};
 /// the benchmark was run with it, not tuned on it.
 pub const DISCRETISATION_SHAPE_NOISE: f64 = 0.5;
 
+/// The least RMS change a finite-difference step must make in the compared values, in units of
+/// the scatter of a difference of two runs (√2 · one run's scatter / √replicates): below it the
+/// step is taken again, `STEP_GROWTH` times larger within the lever's bounds, at most
+/// `STEP_RETAKES` times. At 3 the column's own scatter is about a third of its size (a column
+/// of pure scatter has an RMS of 1). Set from that reading, not tuned on the benchmark.
+pub const STEP_SIGNAL: f64 = 3.0;
+/// How much larger a retaken step is.
+pub const STEP_GROWTH: f64 = 3.0;
+/// Most retakes of one lever's step.
+pub const STEP_RETAKES: usize = 2;
+/// A retaken step is kept where its change's square above the scatter, z² − 1, grew at least
+/// this many times (a linear mechanism's grows `STEP_GROWTH`² = 9 times): twice.
+pub const STEP_GROWN: f64 = 2.0;
+
 /// What a diagnosis is asked to do.
 pub struct Options {
     pub scenario: String,
@@ -487,6 +501,49 @@ fn replica_scatter(
     }
 }
 
+/// The RMS change a lever's batch `v` makes against the replicate, in units of the scatter of a
+/// difference of two batches (√2 · `one_run` / √`reps`, per observable); `None` where no
+/// observable has a scatter to measure it by (deterministic runs).
+fn step_signal(
+    v: &Values,
+    replicate: &Values,
+    one_run: &BTreeMap<String, f64>,
+    reps: usize,
+) -> Option<f64> {
+    let mut ss = 0.0;
+    let mut n = 0usize;
+    for (k, x) in v {
+        let (Some(r), Some(s)) = (replicate.get(k), one_run.get(&k.1)) else {
+            continue;
+        };
+        let sd = s * (2.0 / reps.max(1) as f64).sqrt();
+        if sd > 0.0 && sd.is_finite() {
+            ss += ((x - r) / sd).powi(2);
+            n += 1;
+        }
+    }
+    (n > 0).then(|| (ss / n as f64).sqrt())
+}
+
+/// Whether a retaken step's change (`z2`, in the scatter's units) grew from the smaller step's
+/// (`z`) as a mechanism's does: z2² − 1 at least `STEP_GROWN` times z² − 1 (each the change's
+/// square above what the scatter alone gives).
+fn step_grew(z: f64, z2: f64) -> bool {
+    z2 * z2 - 1.0 >= STEP_GROWN * (z * z - 1.0).max(0.0)
+}
+
+/// The step `STEP_GROWTH` times larger, held within `bounds` (θ's range); `None` where the
+/// bound leaves no room to grow.
+fn larger_step(step: f64, bounds: (f64, f64)) -> Option<f64> {
+    let grown = step * STEP_GROWTH;
+    let held = if step > 0.0 {
+        grown.min(bounds.1)
+    } else {
+        grown.max(bounds.0)
+    };
+    (held.is_finite() && held.abs() > step.abs() * 1.01).then_some(held)
+}
+
 /// The mean per key over the replicas' values, of the keys every replica has.
 fn mean_of(replicas: &[Values]) -> Values {
     let Some(first) = replicas.first() else {
@@ -689,9 +746,80 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
         );
         base.clone()
     };
+    // One run's scatter per observable (base against replicate): what a finite-difference
+    // column's every value carries twice over (its step's run and the replicate it starts from).
+    let mut one_run: BTreeMap<String, f64> = BTreeMap::new();
+    for obs in base
+        .keys()
+        .map(|k| k.1.clone())
+        .collect::<std::collections::BTreeSet<_>>()
+    {
+        let mine: Vec<&(String, String)> = base.keys().filter(|k| k.1 == obs).collect();
+        one_run.insert(
+            obs,
+            replica_scatter(&mine, &base_replicas, &replicate_replicas).0,
+        );
+    }
     let mut columns: Vec<(Candidate, Values)> = Vec::new();
-    for c in calibrated.iter().chain(&cat.candidates) {
-        let v = run.lever(c, c.step, "step")?;
+    let mut calibrated = calibrated;
+    for c in calibrated.iter_mut().chain(cat.candidates.iter_mut()) {
+        let mut v = run.lever(c, c.step, "step")?;
+        // A step whose change is hardly above the runs' own scatter gives a column of noise:
+        // take it again, larger, while the budget leaves the runs the refit and the held-out
+        // checks need (`STEP_SIGNAL`); keep the larger one only where its change grew as a
+        // mechanism's does (`STEP_GROWN`), else the smaller (the effect saturates between them,
+        // and the larger step's secant would misstate the slope at the base).
+        if !c.on_chain() {
+            let mut tries = 0;
+            while let Some(z) = step_signal(&v, &replicate, &one_run, reps) {
+                let reserve = reps * points * (3 + points);
+                if z >= STEP_SIGNAL
+                    || tries == STEP_RETAKES
+                    || run.made + reps * points + reserve > o.budget
+                {
+                    break;
+                }
+                let Some(larger) = larger_step(c.step, c.bounds) else {
+                    break;
+                };
+                tries += 1;
+                let said = format!(
+                    "{}: its step {:.3e} changed the compared values by {z:.2} times the runs' \
+                     own scatter (RMS, below {STEP_SIGNAL}); taken again at {larger:.3e}",
+                    c.id, c.step
+                );
+                // A larger step whose runs fail (in part) is not kept: the smaller one's batch
+                // is whole.
+                let w = match run.lever(c, larger, &format!("step{}", tries + 1)) {
+                    Ok(w) if v.keys().all(|k| w.contains_key(k)) => w,
+                    Ok(_) => {
+                        run.notes.push(format!(
+                            "{said}: not kept (some of its runs failed; see the runs table)"
+                        ));
+                        break;
+                    }
+                    Err(e) => {
+                        run.notes.push(format!("{said}: not kept ({e})"));
+                        break;
+                    }
+                };
+                let z2 = step_signal(&w, &replicate, &one_run, reps).unwrap_or(z);
+                let grew = step_grew(z, z2);
+                run.notes.push(format!(
+                    "{said}: {z2:.2}, {}",
+                    if grew {
+                        "kept"
+                    } else {
+                        "not kept (the change did not grow with the step: it saturates)"
+                    }
+                ));
+                if !grew {
+                    break;
+                }
+                c.step = larger;
+                v = w;
+            }
+        }
         columns.push((c.clone(), v));
     }
     // A candidate whose batch lacks a whole cut (a run that failed) is left out of the
@@ -986,7 +1114,8 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
     };
     let ranking: Ranking = rank::rank(&ranked);
     for s in &ranking.scores {
-        if s.signature < 0.5 {
+        // The signature is per unit θ: measured at the lever's step, as the report shows it.
+        if s.signature * cat.candidates[s.index].step.abs() < 0.5 {
             run.notes.push(format!(
                 "{}: hardly any signature on these conditions (|s| = {:.2} noise levels per \
                  step after recalibration): the set cannot show it",
@@ -1469,5 +1598,50 @@ mod tests {
         let m = mean_of(&partial);
         assert_eq!(m.len(), 1, "{m:?}");
         assert!((m[&("a".to_string(), "f".to_string())] - 1.5).abs() < 1e-12);
+    }
+
+    /// A step's change is measured in the scatter of a difference of two runs: one run's
+    /// scatter 1 gives a difference's √2 (√2 / √2 = 1 at two replicas each).
+    #[test]
+    fn a_steps_signal_is_its_change_over_the_difference_scatter() {
+        let rep = values(&[("a", 1.0), ("b", 2.0)]);
+        let step = values(&[
+            ("a", 1.0 + 3.0 * 2f64.sqrt()),
+            ("b", 2.0 - 3.0 * 2f64.sqrt()),
+        ]);
+        let one_run: BTreeMap<String, f64> = [("f".to_string(), 1.0)].into();
+        let z = step_signal(&step, &rep, &one_run, 1).unwrap();
+        assert!((z - 3.0).abs() < 1e-12, "{z}");
+        let z2 = step_signal(&step, &rep, &one_run, 2).unwrap();
+        assert!((z2 - 3.0 * 2f64.sqrt()).abs() < 1e-12, "{z2}");
+        // No scatter to measure by (deterministic runs): no verdict on the step.
+        let none: BTreeMap<String, f64> = [("f".to_string(), 0.0)].into();
+        assert_eq!(step_signal(&step, &rep, &none, 1), None);
+    }
+
+    /// A retaken step grows by `STEP_GROWTH` on its own side, stops at the bound, and is refused
+    /// where the bound leaves no room.
+    #[test]
+    fn a_larger_step_grows_on_its_side_within_the_bounds() {
+        assert_eq!(larger_step(0.1, (-0.2, 1.0)), Some(0.1 * STEP_GROWTH));
+        assert_eq!(larger_step(0.5, (-0.2, 1.0)), Some(1.0));
+        assert_eq!(larger_step(1.0, (-0.2, 1.0)), None);
+        assert_eq!(larger_step(-1.0, (-5.0, 5.0)), Some(-STEP_GROWTH));
+        assert_eq!(larger_step(-3.0, (-5.0, 5.0)), Some(-5.0));
+        assert_eq!(
+            larger_step(0.1, (0.0, f64::INFINITY)),
+            Some(0.1 * STEP_GROWTH)
+        );
+    }
+
+    /// A change that grows with the step is kept; one that stays put (friction past sticking)
+    /// or falls is not; from pure scatter (z ≈ 1) any real growth counts.
+    #[test]
+    fn a_retaken_step_is_kept_only_where_its_change_grew() {
+        assert!(step_grew(2.0, 5.0));
+        assert!(!step_grew(2.07, 2.0));
+        assert!(!step_grew(2.0, 2.5));
+        assert!(step_grew(1.01, 1.19));
+        assert!(!step_grew(1.5, 0.9));
     }
 }
