@@ -435,6 +435,77 @@ impl Runner<'_> {
         Ok((values, sim.pairs))
     }
 
+    /// A lever's finite-difference batch at its step on the set's cuts. A step whose change is
+    /// hardly above the runs' own scatter gives a column of noise: it is taken again, larger,
+    /// while the budget leaves the runs the refit and the held-out checks need
+    /// (`STEP_SIGNAL`), and the larger one kept only where its change grew as a mechanism's
+    /// does (`STEP_GROWN`), else the smaller (the effect saturates between them, and the larger
+    /// step's secant would misstate the slope at the base). `c.step` becomes the step kept.
+    /// A chain lever (no runs of its own, no scatter in its column) is taken as it is.
+    fn lever_with_signal(
+        &mut self,
+        c: &mut Candidate,
+        replicate: &Values,
+        one_run: &BTreeMap<String, f64>,
+        points: usize,
+    ) -> Result<Values, String> {
+        let mut v = self.lever(c, c.step, "step")?;
+        if c.on_chain() {
+            return Ok(v);
+        }
+        let reps = self.o.replicates.max(1);
+        let reserve = reps * points * (3 + points);
+        let mut tries = 0;
+        while let Some(z) = step_signal(&v, replicate, one_run, reps) {
+            if z >= STEP_SIGNAL
+                || tries == STEP_RETAKES
+                || self.made + reps * points + reserve > self.o.budget
+            {
+                break;
+            }
+            let Some(larger) = larger_step(c.step, c.bounds) else {
+                break;
+            };
+            tries += 1;
+            let said = format!(
+                "{}: its step {:.3e} changed the compared values by {z:.2} times the runs' \
+                 own scatter (RMS, below {STEP_SIGNAL}); taken again at {larger:.3e}",
+                c.id, c.step
+            );
+            // A larger step whose runs fail (in part) is not kept: the smaller one's batch
+            // is whole.
+            let w = match self.lever(c, larger, &format!("step{}", tries + 1)) {
+                Ok(w) if v.keys().all(|k| w.contains_key(k)) => w,
+                Ok(_) => {
+                    self.notes.push(format!(
+                        "{said}: not kept (some of its runs failed; see the runs table)"
+                    ));
+                    break;
+                }
+                Err(e) => {
+                    self.notes.push(format!("{said}: not kept ({e})"));
+                    break;
+                }
+            };
+            let z2 = step_signal(&w, replicate, one_run, reps).unwrap_or(z);
+            let grew = step_grew(z, z2);
+            self.notes.push(format!(
+                "{said}: {z2:.2}, {}",
+                if grew {
+                    "kept"
+                } else {
+                    "not kept (the change did not grow with the step: it saturates)"
+                }
+            ));
+            if !grew {
+                break;
+            }
+            c.step = larger;
+            v = w;
+        }
+        Ok(v)
+    }
+
     /// A lever's batch at θ on the set's cuts.
     fn lever(&mut self, c: &Candidate, theta: f64, tag: &str) -> Result<Values, String> {
         let set = self.set;
@@ -763,63 +834,7 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
     let mut columns: Vec<(Candidate, Values)> = Vec::new();
     let mut calibrated = calibrated;
     for c in calibrated.iter_mut().chain(cat.candidates.iter_mut()) {
-        let mut v = run.lever(c, c.step, "step")?;
-        // A step whose change is hardly above the runs' own scatter gives a column of noise:
-        // take it again, larger, while the budget leaves the runs the refit and the held-out
-        // checks need (`STEP_SIGNAL`); keep the larger one only where its change grew as a
-        // mechanism's does (`STEP_GROWN`), else the smaller (the effect saturates between them,
-        // and the larger step's secant would misstate the slope at the base).
-        if !c.on_chain() {
-            let mut tries = 0;
-            while let Some(z) = step_signal(&v, &replicate, &one_run, reps) {
-                let reserve = reps * points * (3 + points);
-                if z >= STEP_SIGNAL
-                    || tries == STEP_RETAKES
-                    || run.made + reps * points + reserve > o.budget
-                {
-                    break;
-                }
-                let Some(larger) = larger_step(c.step, c.bounds) else {
-                    break;
-                };
-                tries += 1;
-                let said = format!(
-                    "{}: its step {:.3e} changed the compared values by {z:.2} times the runs' \
-                     own scatter (RMS, below {STEP_SIGNAL}); taken again at {larger:.3e}",
-                    c.id, c.step
-                );
-                // A larger step whose runs fail (in part) is not kept: the smaller one's batch
-                // is whole.
-                let w = match run.lever(c, larger, &format!("step{}", tries + 1)) {
-                    Ok(w) if v.keys().all(|k| w.contains_key(k)) => w,
-                    Ok(_) => {
-                        run.notes.push(format!(
-                            "{said}: not kept (some of its runs failed; see the runs table)"
-                        ));
-                        break;
-                    }
-                    Err(e) => {
-                        run.notes.push(format!("{said}: not kept ({e})"));
-                        break;
-                    }
-                };
-                let z2 = step_signal(&w, &replicate, &one_run, reps).unwrap_or(z);
-                let grew = step_grew(z, z2);
-                run.notes.push(format!(
-                    "{said}: {z2:.2}, {}",
-                    if grew {
-                        "kept"
-                    } else {
-                        "not kept (the change did not grow with the step: it saturates)"
-                    }
-                ));
-                if !grew {
-                    break;
-                }
-                c.step = larger;
-                v = w;
-            }
-        }
+        let v = run.lever_with_signal(c, &replicate, &one_run, points)?;
         columns.push((c.clone(), v));
     }
     // A candidate whose batch lacks a whole cut (a run that failed) is left out of the
