@@ -175,9 +175,12 @@ fn time_case(label: &str, mut solver: CpuSolver, steps: u64, profile: bool) -> R
     let n = solver.particles.len();
     solver.times.reset();
     let start = Instant::now();
-    for _ in 0..steps {
-        solver.step().map_err(|e| e.to_string())?;
-    }
+    solver.stepping_in_pool(|s| -> Result<(), String> {
+        for _ in 0..steps {
+            s.step().map_err(|e| e.to_string())?;
+        }
+        Ok(())
+    })?;
     let wall = start.elapsed().as_secs_f64();
     let nb = solver.mean_neighbours();
     println!(

@@ -181,7 +181,7 @@ pub fn run(loaded: &LoadedScenario, out: &Path, opts: RunOptions) -> Result<RunR
     };
     let started = Instant::now();
     let mut history = Vec::new();
-    let snapshot = |solver: &mut Box<dyn Solver>,
+    let snapshot = |solver: &mut dyn Solver,
                     dir: &mut RunDir,
                     pvd_entries: &mut Vec<(f64, String)>,
                     store: &mut Option<SnapshotWriter>|
@@ -213,42 +213,54 @@ pub fn run(loaded: &LoadedScenario, out: &Path, opts: RunOptions) -> Result<RunR
     };
     let mut failure = None;
     let mut outcome = Outcome::Complete;
-    while solver.time() < end * (1.0 - 1e-12) {
-        if solver.steps_done() >= max_steps {
-            outcome = Outcome::Stopped;
-            break;
-        }
-        if interrupted() {
-            outcome = Outcome::Interrupted;
-            break;
-        }
-        if solver.time() >= next_snap {
-            snapshot(&mut solver, &mut dir, &mut pvd_entries, &mut store)?;
-            next_snap += snap_every;
-        }
-        match solver.step() {
-            Ok(st) => {
-                if st.step % s.output.csv_every == 0 {
-                    csv.row(&st).map_err(io_err(&csv_path))?;
-                }
-                history.push(st);
-                if let Some(b) = &bar {
-                    if st.step % 50 == 0 {
-                        b.set_position((1000.0 * st.time / end) as u64);
-                        b.set_message(format!(
-                            "step {} t = {:.3e} s  Fc = {:.3e} N  Fn = {:.3e} N",
-                            st.step, st.time, st.tool_force.x, st.tool_force.y
-                        ));
-                    }
-                }
-            }
-            Err(e) => {
-                failure = Some(e);
+    // The loop runs where the back end's steps start cheapest (the CPU's: on a worker of its
+    // pool); an output error stops it and is returned once it is out.
+    let mut written: Result<(), RunError> = Ok(());
+    solver.stepping(&mut |solver: &mut dyn Solver| {
+        while solver.time() < end * (1.0 - 1e-12) {
+            if solver.steps_done() >= max_steps {
+                outcome = Outcome::Stopped;
                 break;
             }
+            if interrupted() {
+                outcome = Outcome::Interrupted;
+                break;
+            }
+            if solver.time() >= next_snap {
+                if let Err(e) = snapshot(solver, &mut dir, &mut pvd_entries, &mut store) {
+                    written = Err(e);
+                    return;
+                }
+                next_snap += snap_every;
+            }
+            match solver.step() {
+                Ok(st) => {
+                    if st.step % s.output.csv_every == 0 {
+                        if let Err(e) = csv.row(&st).map_err(io_err(&csv_path)) {
+                            written = Err(e);
+                            return;
+                        }
+                    }
+                    history.push(st);
+                    if let Some(b) = &bar {
+                        if st.step % 50 == 0 {
+                            b.set_position((1000.0 * st.time / end) as u64);
+                            b.set_message(format!(
+                                "step {} t = {:.3e} s  Fc = {:.3e} N  Fn = {:.3e} N",
+                                st.step, st.time, st.tool_force.x, st.tool_force.y
+                            ));
+                        }
+                    }
+                }
+                Err(e) => {
+                    failure = Some(e);
+                    break;
+                }
+            }
         }
-    }
-    snapshot(&mut solver, &mut dir, &mut pvd_entries, &mut store)?;
+    });
+    written?;
+    snapshot(solver.as_mut(), &mut dir, &mut pvd_entries, &mut store)?;
     csv.flush().map_err(io_err(&csv_path))?;
     drop(csv);
     if let Some(st) = store.take() {

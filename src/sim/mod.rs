@@ -111,4 +111,10 @@ pub trait Solver {
     fn model(&self) -> &Model;
     /// Name of the back end and device, for reports.
     fn backend_name(&self) -> String;
+    /// Run `steps` — a loop over [`Solver::step`] and whatever it does between steps — where
+    /// this back end's steps start cheapest. The CPU back end runs it on a worker of its thread
+    /// pool, so that each step starts in place instead of being handed to the pool and waited
+    /// for (a hand-over a step, as long as a small run's whole step: docs/perf.md); the GPU
+    /// back end runs it in place. The same threads do the same work either way.
+    fn stepping(&mut self, steps: &mut (dyn FnMut(&mut dyn Solver) + Send));
 }

@@ -189,23 +189,28 @@ pub fn take_run_error() -> Option<String> {
 
 /// Step until `end` (s), calling `each` after every step. A numerical fault stops the run and
 /// is kept for [`take_run_error`]; the steps done so far are returned.
+/// The loop runs on a worker of the solver's pool (`CpuSolver::stepping_in_pool`); the fault
+/// is kept on the caller's thread.
 pub fn step_until(
     solver: &mut CpuSolver,
     end: f64,
-    mut each: impl FnMut(&mut CpuSolver, &StepStats),
+    mut each: impl FnMut(&mut CpuSolver, &StepStats) + Send,
 ) -> Vec<StepStats> {
-    let mut out = Vec::new();
-    while solver.time() < end {
-        match solver.step() {
-            Ok(st) => {
-                each(solver, &st);
-                out.push(st);
-            }
-            Err(e) => {
-                set_run_error(e.to_string());
-                break;
+    let (out, fault) = solver.stepping_in_pool(|solver| {
+        let mut out = Vec::new();
+        while solver.time() < end {
+            match solver.step() {
+                Ok(st) => {
+                    each(solver, &st);
+                    out.push(st);
+                }
+                Err(e) => return (out, Some(e.to_string())),
             }
         }
+        (out, None)
+    });
+    if let Some(message) = fault {
+        set_run_error(message);
     }
     out
 }

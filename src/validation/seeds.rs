@@ -7,7 +7,7 @@ use super::{Check, Mode, Size};
 use crate::io::plot::{write_particles, write_plot, ParticlePicture, Plot, Series, Style};
 use crate::run::{solver_from, Backend};
 use crate::sim::analysis::{chip_bands, dominant_period, resample, summarise, ChipBands, Summary};
-use crate::sim::{build_with_grain, Model, Particles, StepStats};
+use crate::sim::{build_with_grain, Model, Particles, Solver, StepStats};
 use rayon::prelude::*;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -98,22 +98,24 @@ fn run_one(spec: &RunSpec) -> Result<RunResult, String> {
     let mut pending: Vec<f64> = spec.snapshot_times.clone();
     pending.sort_by(f64::total_cmp);
     let mut error = None;
-    while solver.time() < end {
-        match solver.step() {
-            Ok(st) => {
-                let t = st.time;
-                history.push(st);
-                while pending.first().is_some_and(|&s| t >= s) {
-                    pending.remove(0);
-                    snapshots.push((t, solver.particles().clone()));
+    solver.stepping(&mut |solver: &mut dyn Solver| {
+        while solver.time() < end {
+            match solver.step() {
+                Ok(st) => {
+                    let t = st.time;
+                    history.push(st);
+                    while pending.first().is_some_and(|&s| t >= s) {
+                        pending.remove(0);
+                        snapshots.push((t, solver.particles().clone()));
+                    }
+                }
+                Err(e) => {
+                    error = Some(e.to_string());
+                    break;
                 }
             }
-            Err(e) => {
-                error = Some(e.to_string());
-                break;
-            }
         }
-    }
+    });
     let particles = solver.particles().clone();
     let model = solver.model().clone();
     let summary = summarise(&model, &history, &particles);

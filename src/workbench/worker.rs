@@ -13,7 +13,7 @@ use crate::io::Frame;
 use crate::scenario::LoadedScenario;
 use crate::sim::cpu::CpuSolver;
 use crate::sim::gpu::GpuSolver;
-use crate::sim::{build, Particles, SimError, Solver, StepStats};
+use crate::sim::{build, Particles, Solver, StepStats};
 use crate::workbench::fields::Field;
 use glam::{DVec3, Vec3};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -242,10 +242,6 @@ impl Stepper {
         }
     }
 
-    fn step(&mut self) -> Result<StepStats, SimError> {
-        self.solver().step()
-    }
-
     fn time(&mut self) -> f64 {
         self.solver().time()
     }
@@ -450,21 +446,36 @@ fn work(
                 let start = Instant::now();
                 let mut stats = Vec::new();
                 let mut finished = false;
-                for _ in 0..max {
-                    if !stats.is_empty() && start.elapsed().as_secs_f64() >= wall_s {
-                        break;
+                let mut fault = None;
+                // Where the back end's steps start cheapest (the CPU's: on a pool worker).
+                solver.solver().stepping(&mut |solver: &mut dyn Solver| {
+                    for _ in 0..max {
+                        if !stats.is_empty() && start.elapsed().as_secs_f64() >= wall_s {
+                            break;
+                        }
+                        if solver.time() >= end_time {
+                            finished = true;
+                            break;
+                        }
+                        let s = match solver.step() {
+                            Ok(s) => s,
+                            Err(e) => {
+                                fault = Some(e.to_string());
+                                return;
+                            }
+                        };
+                        stats.push(s);
+                        if s.time >= next_frame {
+                            next_frame =
+                                (s.time / frame_interval).floor() * frame_interval + frame_interval;
+                            let (t, step) = (solver.time(), solver.steps_done());
+                            let frame = Frame::from_particles(solver.particles(), t, step);
+                            let _ = tx.send(Report::Frame(Box::new(frame)));
+                        }
                     }
-                    if solver.time() >= end_time {
-                        finished = true;
-                        break;
-                    }
-                    let s = solver.step().map_err(|e| e.to_string())?;
-                    stats.push(s);
-                    if s.time >= next_frame {
-                        next_frame =
-                            (s.time / frame_interval).floor() * frame_interval + frame_interval;
-                        let _ = tx.send(Report::Frame(Box::new(solver.frame())));
-                    }
+                });
+                if let Some(e) = fault {
+                    return Err(e);
                 }
                 finished |= solver.time() >= end_time;
                 let display = solver.update_display(field.load(Ordering::Relaxed));

@@ -135,7 +135,8 @@ impl CpuSolver {
     /// global one when `solver.threads` is 0 — so that the step's parallel passes start from
     /// inside the pool: called from outside it, each pass would be handed to the pool and
     /// waited for, a hand-over per pass (about a dozen a step) instead of one per step. The
-    /// same threads do the same work either way.
+    /// same threads do the same work either way. Inside `f` the pool is taken out, so a step
+    /// run there (a loop of steps in [`CpuSolver::stepping_in_pool`]) starts in place.
     fn in_pool<R: Send>(&mut self, f: impl FnOnce(&mut Self) -> R + Send) -> R {
         match self.pool.take() {
             Some(pool) => {
@@ -147,6 +148,13 @@ impl CpuSolver {
             // hands `f` to the global pool and waits.
             None => rayon::scope(|_| f(self)),
         }
+    }
+
+    /// `f` (a loop of steps, with whatever it does between them) on a worker of the solver's
+    /// pool, each step starting in place there: [`Solver::stepping`] for a caller that holds
+    /// the CPU back end itself.
+    pub fn stepping_in_pool<R: Send>(&mut self, f: impl FnOnce(&mut Self) -> R + Send) -> R {
+        self.in_pool(f)
     }
 
     fn do_step(&mut self) -> Result<StepStats, SimError> {
@@ -450,6 +458,9 @@ impl Solver for CpuSolver {
             .map_or_else(rayon::current_num_threads, |p| p.current_num_threads());
         format!("cpu ({threads} threads)")
     }
+    fn stepping(&mut self, steps: &mut (dyn FnMut(&mut dyn Solver) + Send)) {
+        self.in_pool(|s| steps(s))
+    }
 }
 
 #[cfg(test)]
@@ -476,6 +487,44 @@ end_time = 1.0
         let s = crate::scenario::parse(text, "test", &sets).unwrap();
         let (p, m) = crate::sim::build(&s, std::path::Path::new(".")).unwrap();
         CpuSolver::new(m, p)
+    }
+
+    /// A loop of steps through `Solver::stepping` runs on a worker of the solver's pool (its
+    /// own at `solver.threads = 1`, the global one at 0) and gives the state of the same steps
+    /// taken one by one, bit for bit.
+    #[test]
+    fn stepping_runs_on_a_pool_worker_and_changes_no_bit() {
+        for threads in ["solver.threads=1", "solver.threads=0"] {
+            let spin = |s: &mut CpuSolver| {
+                let n = s.particles.len();
+                for i in 0..n {
+                    let x = s.particles.x[i];
+                    s.particles.v[i] = DVec3::new(-x.y, x.x, 0.0) * 1e5;
+                }
+            };
+            let mut a = block(&[threads]);
+            let mut b = block(&[threads]);
+            spin(&mut a);
+            spin(&mut b);
+            for _ in 0..20 {
+                a.step().unwrap();
+            }
+            let mut on_worker = Vec::new();
+            b.stepping(&mut |s: &mut dyn Solver| {
+                for _ in 0..20 {
+                    on_worker.push(rayon::current_thread_index().is_some());
+                    s.step().unwrap();
+                }
+            });
+            assert!(
+                on_worker.iter().all(|&w| w),
+                "{threads}: not on a pool worker"
+            );
+            assert_eq!(a.steps_done(), b.steps_done());
+            assert_eq!(a.particles.x, b.particles.x, "{threads}");
+            assert_eq!(a.particles.v, b.particles.v, "{threads}");
+            assert_eq!(a.particles.s, b.particles.s, "{threads}");
+        }
     }
 
     /// In a block pulled apart, an intact particle dilates while a failed one keeps at least

@@ -977,4 +977,7 @@ impl Solver for GpuSolver {
     fn backend_name(&self) -> String {
         format!("gpu ({})", self.adapter)
     }
+    fn stepping(&mut self, steps: &mut (dyn FnMut(&mut dyn Solver) + Send)) {
+        steps(self)
+    }
 }
