@@ -440,7 +440,8 @@ impl Runner<'_> {
     /// while the budget leaves the runs the refit and the held-out checks need
     /// (`STEP_SIGNAL`), and the larger one kept only where its change grew as a mechanism's
     /// does (`STEP_GROWN`), else the smaller (the effect saturates between them, and the larger
-    /// step's secant would misstate the slope at the base). `c.step` becomes the step kept.
+    /// step's secant would misstate the slope at the base). `c.step` becomes the step kept;
+    /// returned with its values is the kept batch's variant (`RunBatch::variant`).
     /// A chain lever (no runs of its own, no scatter in its column) is taken as it is.
     fn lever_with_signal(
         &mut self,
@@ -448,10 +449,11 @@ impl Runner<'_> {
         replicate: &Values,
         one_run: &BTreeMap<String, f64>,
         points: usize,
-    ) -> Result<Values, String> {
+    ) -> Result<(Values, String), String> {
         let mut v = self.lever(c, c.step, "step")?;
+        let mut kept = format!("{} step", c.id);
         if c.on_chain() {
-            return Ok(v);
+            return Ok((v, kept));
         }
         let reps = self.o.replicates.max(1);
         let reserve = reps * points * (3 + points);
@@ -502,8 +504,9 @@ impl Runner<'_> {
             }
             c.step = larger;
             v = w;
+            kept = format!("{} step{}", c.id, tries + 1);
         }
-        Ok(v)
+        Ok((v, kept))
     }
 
     /// A lever's batch at θ on the set's cuts.
@@ -832,9 +835,11 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
         );
     }
     let mut columns: Vec<(Candidate, Values)> = Vec::new();
+    let mut kept_batch = BTreeMap::new();
     let mut calibrated = calibrated;
     for c in calibrated.iter_mut().chain(cat.candidates.iter_mut()) {
-        let v = run.lever_with_signal(c, &replicate, &one_run, points)?;
+        let (v, kept) = run.lever_with_signal(c, &replicate, &one_run, points)?;
+        kept_batch.insert(c.id.clone(), kept);
         columns.push((c.clone(), v));
     }
     // A candidate whose batch lacks a whole cut (a run that failed) is left out of the
@@ -860,10 +865,11 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
         let why = format!(
             "its finite-difference batch failed at cut(s) {} (see {})",
             missing.join(", "),
+            // The batch kept for its column (a retake may have followed it).
             run.batches
                 .iter()
                 .rev()
-                .find(|b| b.variant.starts_with(&c.id))
+                .find(|b| kept_batch.get(&c.id) == Some(&b.variant))
                 .map_or(String::new(), |b| b.dir.clone())
         );
         run.notes.push(format!("{} left out: {why}", c.id));
