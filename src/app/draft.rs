@@ -127,11 +127,7 @@ impl Draft {
         m.law = law;
         let e = m.youngs_modulus;
         if matches!(law, Law::Bilinear | Law::CowperSymonds) && m.bilinear.is_none() {
-            m.bilinear = Some(Bilinear {
-                yield_stress: e / 500.0,
-                tangent_modulus: e / 50.0,
-                beta: 0.0,
-            });
+            m.bilinear = Some(Bilinear::new(e / 500.0, e / 50.0, 0.0));
         }
         if law == Law::CowperSymonds && m.cs.is_none() {
             m.cs = Some(DEFAULT_CS);
@@ -221,11 +217,9 @@ macro_rules! spec {
 }
 
 fn bil(s: &mut Scenario) -> &mut Bilinear {
-    s.material.bilinear.get_or_insert(Bilinear {
-        yield_stress: 100e6,
-        tangent_modulus: 0.0,
-        beta: 0.0,
-    })
+    s.material
+        .bilinear
+        .get_or_insert(Bilinear::new(100e6, 0.0, 0.0))
 }
 /// Cowper-Symonds constants a new rate law starts from.
 const DEFAULT_CS: CowperSymonds = CowperSymonds { p: 5.0, d: 40.0 };

@@ -260,6 +260,25 @@ pub fn cases() -> Vec<Case> {
             (0.05, 0.0),
             "the stated cutting speed 5 % below the truth's",
         ),
+        // Thermal softening (2026-12-21, appended so that the other cases keep their seeds):
+        // the truth's temperature on and its yield stress falling 2e-3 per kelvin above room
+        // temperature (Johnson-Cook's term with m = 1, a melting point 500 K above it).
+        case(
+            "thermal-softening",
+            Planted,
+            &[(
+                "thermal-softening",
+                &[
+                    "thermal.enabled=true",
+                    "material.bilinear.thermal_softening=2e-3",
+                ],
+            )],
+            &[],
+            "strong",
+            chain,
+            (0.0, 0.0),
+            "",
+        ),
     ]
 }
 
@@ -317,6 +336,7 @@ fn planted_theta(lever: &Lever, options: &[String]) -> Option<f64> {
         Lever::LogScale { key, base } => Some((value(key)? / base).ln()),
         Lever::Value { key } => value(key),
         Lever::FailureStrain => Some(1.0 / value("material.damage.failure_strain")?),
+        Lever::ThermalSoftening { .. } => value("material.bilinear.thermal_softening"),
         _ => None,
     }
 }

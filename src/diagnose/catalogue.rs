@@ -22,6 +22,9 @@ pub enum Lever {
     FailureStrain,
     /// Regularised brittle fracture with tensile strength 1/θ (θ in 1/Pa) and a fixed toughness.
     BrittleStrength { toughness: f64 },
+    /// Thermal softening of the bilinear / Cowper–Symonds yield stress with slope θ (1/K),
+    /// switching the temperature on where the scenario has it off (θ = 0: the scenario as it is).
+    ThermalSoftening { enable_thermal: bool },
     /// The dynamometer's inverse eigenfrequency 1/f_n = base + θ (s); a manifest without a
     /// dynamometer gets one with `damping` when θ > 0.
     SensorPeriod { base: f64, damping: f64 },
@@ -57,6 +60,13 @@ impl Candidate {
                 "material.damage.kind=\"failure-strain\"".into(),
                 format!("material.damage.failure_strain={:?}", 1.0 / theta),
             ],
+            Lever::ThermalSoftening { enable_thermal } if theta > 0.0 => {
+                let mut o = vec![format!("material.bilinear.thermal_softening={theta:?}")];
+                if *enable_thermal {
+                    o.push("thermal.enabled=true".into());
+                }
+                o
+            }
             Lever::BrittleStrength { toughness } if theta > 0.0 => vec![
                 "material.damage.kind=\"brittle\"".into(),
                 format!("material.damage.tensile_strength={:?}", 1.0 / theta),
@@ -441,14 +451,50 @@ pub fn candidates(s: &Scenario, scales: &SetScales, chain: &MeasurementChain) ->
         (0.0, 20.0 * step),
         Some("the stated chain is the fastest it can be: a slower one only"),
     ));
-    na.push((
-        "thermal-softening".into(),
-        if m.law == Law::JohnsonCook {
-            "the Johnson-Cook law already has its temperature term (m)".into()
-        } else {
-            "not built for the bilinear / Cowper-Symonds law (Johnson-Cook has it)".into()
-        },
-    ));
+    // Thermal softening.
+    match (m.law, m.bilinear.as_ref()) {
+        (Law::Bilinear | Law::CowperSymonds, Some(b)) if b.thermal_softening == 0.0 => {
+            // The temperature rise of unit plastic strain at the static yield stress, all of
+            // the work turned to heat at the Taylor-Quinney fraction, without conduction: the
+            // scale the step is sized by (the step softens the yield stress 5 % at that rise).
+            let cp =
+                crate::material::Props::eval(&m.specific_heat, s.workpiece.initial_temperature);
+            let rise = s.thermal.taylor_quinney.max(0.1) * b.yield_stress / (m.density * cp);
+            let step = 0.05 / rise;
+            c.push(cand(
+                "thermal-softening",
+                "thermal softening of the yield stress (Johnson-Cook's temperature term, m = 1)",
+                &format!(
+                    "material.bilinear.thermal_softening β (1/K) above {} K{}",
+                    b.softening_reference_temperature,
+                    if s.thermal.enabled {
+                        ""
+                    } else {
+                        "; the temperature switched on"
+                    }
+                ),
+                "1/K",
+                Lever::ThermalSoftening {
+                    enable_thermal: !s.thermal.enabled,
+                },
+                step,
+                (0.0, (1.0 / rise).min(0.1)),
+                Some("heat does not harden: the softening slope is not negative"),
+            ));
+        }
+        (Law::JohnsonCook, _) => na.push((
+            "thermal-softening".into(),
+            "the Johnson-Cook law already has its temperature term (m)".into(),
+        )),
+        (Law::Elastic, _) => na.push((
+            "thermal-softening".into(),
+            "the law is elastic: no yield stress to soften".into(),
+        )),
+        _ => na.push((
+            "thermal-softening".into(),
+            "the scenario already has thermal softening".into(),
+        )),
+    }
     Catalogue {
         calibrated: Vec::new(),
         candidates: c,

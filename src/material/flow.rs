@@ -15,6 +15,9 @@ pub enum FlowLaw {
         beta: f64,
         /// Cowper-Symonds (p, D); None: rate independent.
         cs: Option<(f64, f64)>,
+        /// Thermal softening (β, m, T_r): the yield stress times 1 − (β (T − T_r))^m above
+        /// T_r; None: temperature independent.
+        soft: Option<(f64, f64, f64)>,
     },
     /// Johnson-Cook (seed 001 eq. 8).
     JohnsonCook {
@@ -80,6 +83,11 @@ impl FlowLaw {
                     ep,
                     beta: b.beta,
                     cs,
+                    soft: (b.thermal_softening > 0.0).then_some((
+                        b.thermal_softening,
+                        b.softening_exponent,
+                        b.softening_reference_temperature,
+                    )),
                 }
             }
             Law::JohnsonCook => {
@@ -107,7 +115,8 @@ impl FlowLaw {
                 ep,
                 beta,
                 cs,
-            } => cs_factor(cs, rate) * (sigma0 + beta * ep * eps_p),
+                soft,
+            } => soft_factor(soft, t) * cs_factor(cs, rate) * (sigma0 + beta * ep * eps_p),
             FlowLaw::JohnsonCook {
                 a,
                 b,
@@ -164,8 +173,10 @@ impl FlowLaw {
         }
         let (d_eps, h_kin) = match *self {
             FlowLaw::Elastic => unreachable!(),
-            FlowLaw::Bilinear { ep, beta, cs, .. } => {
-                let r = cs_factor(cs, rate);
+            FlowLaw::Bilinear {
+                ep, beta, cs, soft, ..
+            } => {
+                let r = cs_factor(cs, rate) * soft_factor(soft, t);
                 let h_kin = (1.0 - beta) * ep;
                 let h_iso = r * beta * ep;
                 ((q - sy_now) / (3.0 * g + h_kin + h_iso), h_kin)
@@ -218,6 +229,18 @@ impl FlowLaw {
     }
 }
 
+/// Thermal softening factor 1 − (β (T − T_r))^m above T_r, 1 below, never negative: Johnson &
+/// Cook's (1983) temperature term with β = 1/(T_m − T_r); 1 without softening.
+fn soft_factor(soft: Option<(f64, f64, f64)>, t: f64) -> f64 {
+    match soft {
+        Some((beta, m, t_ref)) if t > t_ref => {
+            let ts = (beta * (t - t_ref)).min(1.0);
+            (1.0 - ts.powf(m)).max(0.0)
+        }
+        _ => 1.0,
+    }
+}
+
 /// Cowper-Symonds factor 1 + (rate/D)^(1/p), 1 without the rate law.
 fn cs_factor(cs: Option<(f64, f64)>, rate: f64) -> f64 {
     match cs {
@@ -243,12 +266,21 @@ mod tests {
                 ep: 1e8,
                 beta: 1.0,
                 cs: None,
+                soft: None,
             },
             FlowLaw::Bilinear {
                 sigma0: 70e6,
                 ep: 1e8,
                 beta: 0.0,
                 cs: Some((7.0, 1140.0)),
+                soft: None,
+            },
+            FlowLaw::Bilinear {
+                sigma0: 70e6,
+                ep: 1e8,
+                beta: 0.5,
+                cs: Some((7.0, 1140.0)),
+                soft: Some((1.0 / 1400.0, 0.8, 293.15)),
             },
             FlowLaw::JohnsonCook {
                 a: 896e6,
@@ -284,6 +316,53 @@ mod tests {
         }
     }
 
+    /// The bilinear law's thermal softening is Johnson–Cook's temperature term: with
+    /// β = 1/(T_m − T_r) a perfectly plastic bilinear law yields where a Johnson–Cook law with
+    /// A = σ₀ and no hardening or rate term does, at every temperature; below T_r it is the
+    /// law without softening bit for bit, and from T_r + 1/β on the yield stress is 0.
+    #[test]
+    fn thermal_softening_is_johnson_cooks_temperature_term() {
+        let (t_ref, t_melt, m) = (293.15, 1693.15, 0.8);
+        let soft = FlowLaw::Bilinear {
+            sigma0: 300e6,
+            ep: 0.0,
+            beta: 1.0,
+            cs: None,
+            soft: Some((1.0 / (t_melt - t_ref), m, t_ref)),
+        };
+        let plain = FlowLaw::Bilinear {
+            sigma0: 300e6,
+            ep: 0.0,
+            beta: 1.0,
+            cs: None,
+            soft: None,
+        };
+        let jc = FlowLaw::JohnsonCook {
+            a: 300e6,
+            b: 0.0,
+            n: 1.0,
+            c: 0.0,
+            m,
+            eps0: 1.0,
+            t_ref,
+            t_melt,
+        };
+        for t in [200.0, 293.15, 400.0, 800.0, 1200.0, 1600.0] {
+            let (a, b) = (soft.yield_stress(0.1, 1e6, t), jc.yield_stress(0.1, 1e6, t));
+            assert!(
+                (a - b).abs() <= 1e-12 * b.max(1.0),
+                "T = {t} K: {a} Pa against {b} Pa"
+            );
+        }
+        assert_eq!(
+            soft.yield_stress(0.1, 1e6, 250.0),
+            plain.yield_stress(0.1, 1e6, 250.0)
+        );
+        assert!(soft.yield_stress(0.1, 1e6, 800.0) < 0.8 * plain.yield_stress(0.1, 1e6, 800.0));
+        assert_eq!(soft.yield_stress(0.1, 1e6, t_melt), 0.0);
+        assert_eq!(soft.yield_stress(0.1, 1e6, t_melt + 500.0), 0.0);
+    }
+
     #[test]
     fn elastic_state_is_untouched() {
         let law = FlowLaw::Bilinear {
@@ -291,6 +370,7 @@ mod tests {
             ep: 0.0,
             beta: 0.0,
             cs: None,
+            soft: None,
         };
         let s = uniaxial_dev(10e6);
         let r = law.radial_return(

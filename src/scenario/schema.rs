@@ -241,6 +241,41 @@ pub struct Bilinear {
     /// Hardening parameter: 0 kinematic, 1 isotropic.
     #[serde(default)]
     pub beta: f64,
+    /// Thermal softening slope β (1/K): the yield stress times 1 − (β (T − T_r))^m above T_r,
+    /// Johnson & Cook's (1983) temperature term with β = 1/(T_m − T_r). 0: none (needs
+    /// `thermal.enabled` for the temperature to change).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub thermal_softening: f64,
+    /// The softening's exponent m (-); 1: linear in temperature.
+    #[serde(default = "one", skip_serializing_if = "is_one")]
+    pub softening_exponent: f64,
+    /// The softening's reference temperature T_r (K), below which the yield stress is whole.
+    #[serde(default = "default_tref", skip_serializing_if = "is_room")]
+    pub softening_reference_temperature: f64,
+}
+
+impl Bilinear {
+    /// A bilinear law without thermal softening.
+    pub fn new(yield_stress: f64, tangent_modulus: f64, beta: f64) -> Self {
+        Self {
+            yield_stress,
+            tangent_modulus,
+            beta,
+            thermal_softening: 0.0,
+            softening_exponent: 1.0,
+            softening_reference_temperature: default_tref(),
+        }
+    }
+}
+
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
+}
+fn is_one(v: &f64) -> bool {
+    *v == 1.0
+}
+fn is_room(v: &f64) -> bool {
+    *v == default_tref()
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]

@@ -142,6 +142,31 @@ pub fn validate(s: &Scenario, file: &str) -> Result<(), ScenarioError> {
                 (true, false),
             )?;
             c.range("material.bilinear.beta", b.beta, 0.0, 1.0, "", (true, true))?;
+            // At the bound the yield stress is gone 10 K above the reference temperature.
+            c.range(
+                "material.bilinear.thermal_softening",
+                b.thermal_softening,
+                0.0,
+                0.1,
+                "1/K",
+                (true, true),
+            )?;
+            c.range(
+                "material.bilinear.softening_exponent",
+                b.softening_exponent,
+                0.0,
+                10.0,
+                "",
+                (false, true),
+            )?;
+            c.range(
+                "material.bilinear.softening_reference_temperature",
+                b.softening_reference_temperature,
+                0.0,
+                1e4,
+                "K",
+                (false, true),
+            )?;
             if m.law == Law::CowperSymonds {
                 let cs = m.cs.as_ref().ok_or_else(|| {
                     c.fail(

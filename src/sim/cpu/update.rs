@@ -194,3 +194,56 @@ impl CpuSolver {
             .sum::<f64>()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use crate::sim::cpu::CpuSolver;
+    use crate::sim::Solver;
+
+    /// A coarse silk cut of `steps` steps with `extra` overrides: the solver and the mean
+    /// cutting force over the last half.
+    fn cut(extra: &[&str], steps: usize) -> (CpuSolver, f64) {
+        let mut sets: Vec<String> = [
+            "workpiece.spacing=1e-6",
+            "kinematics.start_gap=0.0",
+            "solver.threads=1",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+        sets.extend(extra.iter().map(|s| s.to_string()));
+        let l = crate::scenario::load("silk-orthogonal", &sets).unwrap();
+        let (p, m) = crate::sim::build(&l.scenario, &l.base_dir).unwrap();
+        let mut s = CpuSolver::new(m, p);
+        let fx: Vec<f64> = (0..steps).map(|_| s.step().unwrap().tool_force.x).collect();
+        let half = &fx[steps / 2..];
+        (s, half.iter().sum::<f64>() / half.len() as f64)
+    }
+
+    /// The diagnosis's thermal-softening lever: at a slope of 0 the cut with its temperature on
+    /// is the plain cut bit for bit (nothing mechanical reads the temperature of this law), the
+    /// chip heats, and a slope that halves the yield stress some 150 K above room temperature
+    /// lowers the cutting force.
+    #[test]
+    fn thermal_softening_at_zero_is_the_plain_cut_and_softening_lowers_the_force() {
+        let steps = 3000;
+        let (plain, f_plain) = cut(&[], steps);
+        let (warm, f_warm) = cut(&["thermal.enabled=true"], steps);
+        assert_eq!(f_plain, f_warm);
+        assert_eq!(plain.particles.x, warm.particles.x);
+        assert_eq!(plain.particles.s, warm.particles.s);
+        let hottest = warm.particles.temp.iter().cloned().fold(0.0, f64::max);
+        assert!(hottest > 330.0, "the chip did not heat: {hottest} K");
+        let (_, f_soft) = cut(
+            &[
+                "thermal.enabled=true",
+                "material.bilinear.thermal_softening=3.3e-3",
+            ],
+            steps,
+        );
+        assert!(
+            f_soft < 0.95 * f_plain,
+            "softening did not lower the cutting force: {f_soft} N against {f_plain} N"
+        );
+    }
+}

@@ -196,6 +196,12 @@ impl GpuSolver {
         let origin = lo;
         let mat = &model.material;
         let (g, kb) = mat.moduli(s.workpiece.initial_temperature);
+        if let FlowLaw::Bilinear { soft: Some(_), .. } = mat.flow {
+            return Err(unsupported(
+                "material.bilinear.thermal_softening",
+                "thermal softening of the bilinear / Cowper-Symonds law",
+            ));
+        }
         let (law, f5, f6a, f7, f8, has_cs) = match mat.flow {
             FlowLaw::Elastic => (0, [0.0; 4], [0.0, 0.0], [0.0; 4], [0.0; 4], 0),
             FlowLaw::Bilinear {
@@ -203,6 +209,7 @@ impl GpuSolver {
                 ep,
                 beta,
                 cs,
+                soft: _,
             } => (
                 1,
                 [sigma0 as f32, ep as f32, beta as f32, 0.0],
