@@ -95,30 +95,13 @@ impl CpuSolver {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sim::Solver;
 
-    /// A coarse silk cut, `steps` steps: the solver and the mean cutting force over the last half.
+    /// A coarse silk cut at μ = 0.1 with `extra`, `steps` steps: the solver and the mean
+    /// cutting force over the last half.
     fn cut(extra: &[&str], steps: usize) -> (CpuSolver, f64) {
-        let mut sets: Vec<String> = [
-            "workpiece.spacing=1e-6",
-            "kinematics.start_gap=0.0",
-            "contact.friction=0.1",
-            "solver.threads=1",
-        ]
-        .iter()
-        .map(|s| s.to_string())
-        .collect();
-        sets.extend(extra.iter().map(|s| s.to_string()));
-        let l = crate::scenario::load("silk-orthogonal", &sets).unwrap();
-        let (p, m) = crate::sim::build(&l.scenario, &l.base_dir).unwrap();
-        let mut s = CpuSolver::new(m, p);
-        let mut fx = Vec::new();
-        for _ in 0..steps {
-            fx.push(s.step().unwrap().tool_force.x);
-        }
-        let half = &fx[steps / 2..];
-        let mean = half.iter().sum::<f64>() / half.len() as f64;
-        (s, mean)
+        let mut sets = vec!["contact.friction=0.1"];
+        sets.extend_from_slice(extra);
+        crate::sim::cpu::coarse_silk_cut(&sets, steps)
     }
 
     #[test]

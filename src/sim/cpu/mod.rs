@@ -463,6 +463,28 @@ impl Solver for CpuSolver {
     }
 }
 
+/// A coarse silk cut for the unit tests: 1 µm spacing, the tool at the block from the start,
+/// one thread, `sets` on top, `steps` steps; the solver and the mean cutting force (N) over
+/// the last half.
+#[cfg(test)]
+pub(crate) fn coarse_silk_cut(sets: &[&str], steps: usize) -> (CpuSolver, f64) {
+    let mut all: Vec<String> = [
+        "workpiece.spacing=1e-6",
+        "kinematics.start_gap=0.0",
+        "solver.threads=1",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    all.extend(sets.iter().map(|s| s.to_string()));
+    let l = crate::scenario::load("silk-orthogonal", &all).unwrap();
+    let (p, m) = crate::sim::build(&l.scenario, &l.base_dir).unwrap();
+    let mut s = CpuSolver::new(m, p);
+    let fx: Vec<f64> = (0..steps).map(|_| s.step().unwrap().tool_force.x).collect();
+    let half = &fx[steps / 2..];
+    (s, half.iter().sum::<f64>() / half.len() as f64)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

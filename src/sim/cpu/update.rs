@@ -197,28 +197,7 @@ impl CpuSolver {
 
 #[cfg(test)]
 mod tests {
-    use crate::sim::cpu::CpuSolver;
-    use crate::sim::Solver;
-
-    /// A coarse silk cut of `steps` steps with `extra` overrides: the solver and the mean
-    /// cutting force over the last half.
-    fn cut(extra: &[&str], steps: usize) -> (CpuSolver, f64) {
-        let mut sets: Vec<String> = [
-            "workpiece.spacing=1e-6",
-            "kinematics.start_gap=0.0",
-            "solver.threads=1",
-        ]
-        .iter()
-        .map(|s| s.to_string())
-        .collect();
-        sets.extend(extra.iter().map(|s| s.to_string()));
-        let l = crate::scenario::load("silk-orthogonal", &sets).unwrap();
-        let (p, m) = crate::sim::build(&l.scenario, &l.base_dir).unwrap();
-        let mut s = CpuSolver::new(m, p);
-        let fx: Vec<f64> = (0..steps).map(|_| s.step().unwrap().tool_force.x).collect();
-        let half = &fx[steps / 2..];
-        (s, half.iter().sum::<f64>() / half.len() as f64)
-    }
+    use crate::sim::cpu::coarse_silk_cut as cut;
 
     /// The diagnosis's thermal-softening lever: at a slope of 0 the cut with its temperature on
     /// is the plain cut bit for bit (nothing mechanical reads the temperature of this law), the
