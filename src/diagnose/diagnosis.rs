@@ -130,6 +130,10 @@ pub struct Scored {
     pub explained: f64,
     pub theta_linear: f64,
     pub signature: f64,
+    /// The share of its signature the recalibration leaves (`rank::Score::signature_left`;
+    /// absent from verdict.json files written before 2026-12-21).
+    #[serde(default)]
+    pub signature_left: f64,
 }
 
 /// A fitted parameter.
@@ -730,6 +734,7 @@ fn scored(cands: &[Candidate], s: &rank::Score) -> Scored {
         explained: s.explained,
         theta_linear: s.theta,
         signature: s.signature,
+        signature_left: s.signature_left,
     }
 }
 
@@ -1144,6 +1149,47 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
                 s.signature * cat.candidates[s.index].step.abs()
             ));
         }
+    }
+    // Candidates the conditions show (at least one noise level per step before projection)
+    // but cannot tell from the recalibration: most of their signature is its.
+    let aliased: Vec<String> = ranking
+        .scores
+        .iter()
+        .filter(|s| {
+            let step = cat.candidates[s.index].step.abs();
+            let raw = if s.signature_left > 0.0 {
+                s.signature / s.signature_left
+            } else {
+                0.0
+            };
+            s.signature_left < rank::ALIASED && raw * step >= 1.0
+        })
+        .map(|s| {
+            format!(
+                "{} ({:.0} % left)",
+                cat.candidates[s.index].id,
+                100.0 * s.signature_left
+            )
+        })
+        .collect();
+    if !aliased.is_empty() {
+        run.notes.push(format!(
+            "{}: on these conditions most of the signature is what recalibrating {} (and the \
+             discretisation's shape) does (under {:.0} % of it left once that is projected out): \
+             these cuts cannot tell them from a recalibration, whatever the verdict; cuts over a \
+             wider range of the conditions they depend on would",
+            aliased.join(", "),
+            if calibrated.is_empty() {
+                "nothing".to_string()
+            } else {
+                calibrated
+                    .iter()
+                    .map(|c| c.id.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            },
+            100.0 * rank::ALIASED
+        ));
     }
     // The levers to refit: the calibrated ones and the verdict's mechanisms. The fit is
     // confirmed by a run; with one mechanism, what that run leaves is tested for a second.

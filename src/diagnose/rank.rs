@@ -52,7 +52,16 @@ pub struct Score {
     pub theta: f64,
     /// |s⊥| (how strongly the conditions show the mechanism at unit θ, in σ).
     pub signature: f64,
+    /// |s⊥| / |s|: the part of its signature that the columns projected out (the
+    /// recalibration, the discretisation's shape, the included candidates) cannot take; near 0
+    /// the conditions cannot tell the mechanism from them. 0 for a signature of zero length.
+    pub signature_left: f64,
 }
+
+/// Below this share of its signature left after projection (RMS; under 9 % of its power) a
+/// candidate is reported as one the conditions cannot tell from the recalibration. A round
+/// number, set before any benchmark was read with it.
+pub const ALIASED: f64 = 0.3;
 
 /// v with the span of the columns of `n` taken out (least squares through the SVD, so that
 /// collinear calibrated columns do no harm).
@@ -126,6 +135,7 @@ pub fn scores(p: &Problem, included: &[usize]) -> Vec<Score> {
         .zip(&projected)
         .map(|(&j, s)| {
             let ss = s.norm_squared();
+            let raw = p.candidates.column(j).norm();
             let sr = s.dot(&r);
             let theta = if ss > 0.0 { sr / ss } else { 0.0 };
             let forbidden = p.non_negative[j] && theta < 0.0;
@@ -152,6 +162,7 @@ pub fn scores(p: &Problem, included: &[usize]) -> Vec<Score> {
                 explained: if left > 0.0 { score / left } else { 0.0 },
                 theta: if forbidden { 0.0 } else { theta },
                 signature: ss.sqrt(),
+                signature_left: if raw > 0.0 { ss.sqrt() / raw } else { 0.0 },
             }
         })
         .collect()
@@ -442,6 +453,40 @@ mod tests {
             non_negative: nonneg,
             noise_dof: f64::INFINITY,
         }
+    }
+
+    /// A candidate's signature left by the recalibration: all of one orthogonal to it, none
+    /// of one parallel to it, and of one in between the share its sine says.
+    #[test]
+    fn the_signature_left_is_the_part_the_recalibration_cannot_take() {
+        let level = vec![1.0; 4];
+        let slope = vec![-1.5, -0.5, 0.5, 1.5];
+        let mixed: Vec<f64> = (0..4).map(|i| 5.0 * level[i] + slope[i]).collect();
+        let p = problem(
+            vec![0.1, -0.2, 0.3, 0.0],
+            vec![level.clone()],
+            vec![
+                slope.clone(),
+                level.iter().map(|x| 2.0 * x).collect(),
+                mixed,
+            ],
+            vec![false; 3],
+        );
+        let s = scores(&p, &[]);
+        assert!(
+            (s[0].signature_left - 1.0).abs() < 1e-12,
+            "{}",
+            s[0].signature_left
+        );
+        assert!(s[1].signature_left < 1e-12, "{}", s[1].signature_left);
+        // |slope| = √5, |5·level| = 10, orthogonal: sin = √5 / √105.
+        let expect = (5.0f64 / 105.0).sqrt();
+        assert!(
+            (s[2].signature_left - expect).abs() < 1e-12,
+            "{}",
+            s[2].signature_left
+        );
+        assert!(s[2].signature_left < ALIASED);
     }
 
     /// A pattern along the conditions that a level shift cannot absorb is named; the same

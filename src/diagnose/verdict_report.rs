@@ -159,6 +159,7 @@ pub fn write_diagnosis(
                 format!("{:.0} %", 100.0 * s.explained),
                 format!("{:.3e} {}", s.theta_linear, s.candidate.unit),
                 format!("{:.2}", s.signature * s.candidate.step.abs()),
+                format!("{:.0} %", 100.0 * s.signature_left),
             ]
         })
         .collect();
@@ -171,6 +172,7 @@ pub fn write_diagnosis(
         "share of misfit",
         "linear θ",
         "|signature| per step (σ)",
+        "signature left by recalibration",
     ];
     let fitted: Vec<Vec<String>> = d
         .fitted
