@@ -1157,11 +1157,7 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
         .iter()
         .filter(|s| {
             let step = cat.candidates[s.index].step.abs();
-            let raw = if s.signature_left > 0.0 {
-                s.signature / s.signature_left
-            } else {
-                0.0
-            };
+            let raw = ranked.candidates.column(s.index).norm();
             s.signature_left < rank::ALIASED && raw * step >= 1.0
         })
         .map(|s| {

@@ -131,13 +131,14 @@ impl CpuSolver {
         crate::sim::timestep::stable_dt(&self.model, &self.particles)
     }
 
-    /// Run `f` (a whole step) on a worker thread of the solver's pool — its own, or rayon's
-    /// global one when `solver.threads` is 0 — so that the step's parallel passes start from
-    /// inside the pool: called from outside it, each pass would be handed to the pool and
-    /// waited for, a hand-over per pass (about a dozen a step) instead of one per step. The
-    /// same threads do the same work either way. Inside `f` the pool is taken out, so a step
-    /// run there (a loop of steps in [`CpuSolver::stepping_in_pool`]) starts in place.
-    fn in_pool<R: Send>(&mut self, f: impl FnOnce(&mut Self) -> R + Send) -> R {
+    /// Run `f` — one step, or a loop of steps with whatever it does between them
+    /// ([`Solver::stepping`] for a caller that holds the CPU back end itself) — on a worker
+    /// thread of the solver's pool: its own, or rayon's global one when `solver.threads` is 0.
+    /// The step's parallel passes then start from inside the pool: called from outside it,
+    /// each pass would be handed to the pool and waited for, a hand-over per pass (about a
+    /// dozen a step). Inside `f` the pool is taken out, so a step run there starts in place (no
+    /// hand-over per step either). The same threads do the same work either way.
+    pub fn stepping_in_pool<R: Send>(&mut self, f: impl FnOnce(&mut Self) -> R + Send) -> R {
         match self.pool.take() {
             Some(pool) => {
                 let r = pool.install(|| f(self));
@@ -148,13 +149,6 @@ impl CpuSolver {
             // hands `f` to the global pool and waits.
             None => rayon::scope(|_| f(self)),
         }
-    }
-
-    /// `f` (a loop of steps, with whatever it does between them) on a worker of the solver's
-    /// pool, each step starting in place there: [`Solver::stepping`] for a caller that holds
-    /// the CPU back end itself.
-    pub fn stepping_in_pool<R: Send>(&mut self, f: impl FnOnce(&mut Self) -> R + Send) -> R {
-        self.in_pool(f)
     }
 
     fn do_step(&mut self) -> Result<StepStats, SimError> {
@@ -434,7 +428,7 @@ impl CpuSolver {
 
 impl Solver for CpuSolver {
     fn step(&mut self) -> Result<StepStats, SimError> {
-        self.in_pool(|s| s.do_step())
+        self.stepping_in_pool(|s| s.do_step())
     }
     fn time(&self) -> f64 {
         self.time
@@ -459,7 +453,7 @@ impl Solver for CpuSolver {
         format!("cpu ({threads} threads)")
     }
     fn stepping(&mut self, steps: &mut (dyn FnMut(&mut dyn Solver) + Send)) {
-        self.in_pool(|s| steps(s))
+        self.stepping_in_pool(|s| steps(s))
     }
 }
 
