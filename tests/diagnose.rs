@@ -90,9 +90,11 @@ fn case(root: &Path, name: &str, planted: &[(&str, &[&str])], seed: u64) -> Diag
         swarf::diagnose::bench::conditions(),
         &observables,
         Backend::Local { jobs: 2 },
+        None,
     )
 }
 
+#[allow(clippy::too_many_arguments)]
 fn case_on(
     root: &Path,
     name: &str,
@@ -101,6 +103,7 @@ fn case_on(
     conditions: Vec<BTreeMap<String, f64>>,
     observables: &[&str],
     backend: Backend,
+    lab: Option<synth::Lab>,
 ) -> Diagnosis {
     let mut truth: Vec<String> = TRUTH.iter().map(|s| s.to_string()).collect();
     for (_, o) in planted {
@@ -123,6 +126,7 @@ fn case_on(
         drift: 0.002,
         crosstalk: 0.0,
         stated_conditions: None,
+        lab,
         seed,
     };
     let set_dir = root.join(name).join("set");
@@ -221,6 +225,28 @@ fn planted_cases_and_a_null_at_a_small_size() {
         let d = case(&root, id, &p, 11 + k as u64);
         results.push((id.to_string(), d));
     }
+    // The null as a laboratory records it (the benchmark's laboratory files: one force file
+    // per cut, each condition twice, tare and drift in every file, no stated uncertainty):
+    // reduced on reading, judged by the replicates' scatter, still nothing missing.
+    let lab = case_on(
+        &root,
+        "null-lab-files",
+        &[],
+        11,
+        swarf::diagnose::bench::conditions(),
+        &["mean_cutting_force", "mean_normal_force"],
+        Backend::Local { jobs: 2 },
+        Some(swarf::diagnose::bench::LAB),
+    );
+    assert_eq!(lab.rows.len(), 24, "twelve cuts, two forces each");
+    assert!(
+        lab.noise
+            .iter()
+            .all(|n| n.source == swarf::diagnose::compare::NoiseSource::Replicates),
+        "{:?}",
+        lab.noise
+    );
+    assert_eq!(lab.verdict_ids, vec!["nothing-missing"], "{}", lab.sentence);
     eprintln!("| case | verdict | held-out before (σ RMS) | after |");
     for (id, d) in &results {
         eprintln!(
@@ -305,6 +331,7 @@ fn two_cuts_are_ambiguous_and_an_extra_cut_that_decides_is_found() {
         conditions,
         &["mean_cutting_force"],
         Backend::Slurm(swarf::batch::SlurmOptions::default()),
+        None,
     );
     // Submitted as job arrays: the truth's batch and the diagnosis's (base, finite differences,
     // refits, extra cuts) each hold the ids of the jobs that ran them.

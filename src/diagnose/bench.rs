@@ -48,6 +48,12 @@ pub struct Case {
     /// cut_length_before (a sequence of cuts with one tool); empty: none stated.
     pub cut_lengths: Vec<f64>,
     pub confounder: String,
+    /// Recorded as a laboratory records (`synth::Lab`): a dynamometer file per cut, each
+    /// condition cut twice, no reduced values and no stated uncertainty.
+    pub lab: bool,
+    /// The case whose truth runs this one's recordings are made from (the same truth
+    /// recorded another way); None: its own.
+    pub truth_of: Option<String>,
 }
 
 /// The diagnosis's base numerics (coarse) and the truth's (another, finer resolution). The
@@ -65,6 +71,22 @@ pub const TRUTH_SETS: [&str; 3] = [
     "contact.friction_decay_speed=4.0",
 ];
 pub const SCENARIO: &str = "silk-orthogonal";
+
+/// How the laboratory-format cases are recorded: each condition twice, 50 kHz files of 20 ms
+/// quiet, 60 ms of cut and 20 ms quiet, a tare of 5 % and a drift of 2 % of the mean force
+/// across a file (one standard deviation each), sample noise of 3 % through a 1.8 kHz amplifier
+/// the manifest states as 2 kHz.
+pub const LAB: synth::Lab = synth::Lab {
+    replicates: 2,
+    sampling_rate: 50_000.0,
+    quiet: 0.02,
+    cut: 0.06,
+    tare: 0.05,
+    in_file_drift: 0.02,
+    sample_noise: 0.03,
+    real_cutoff: 1800.0,
+    stated_cutoff: 2000.0,
+};
 
 #[allow(clippy::too_many_arguments)]
 fn case(
@@ -94,6 +116,8 @@ fn case(
         crosstalk,
         cut_lengths: Vec::new(),
         confounder: confounder.into(),
+        lab: false,
+        truth_of: None,
     }
 }
 
@@ -102,7 +126,7 @@ fn case(
 pub fn cases() -> Vec<Case> {
     use Kind::*;
     let chain = (1.03, 0.005, 0.002, 0.02);
-    vec![
+    let mut all = vec![
         case("null-1", Null, &[], &[], "-", chain, (0.0, 0.0), ""),
         case(
             "edge-radius-strong",
@@ -279,7 +303,33 @@ pub fn cases() -> Vec<Case> {
             (0.0, 0.0),
             "",
         ),
-    ]
+    ];
+    // Recorded as a laboratory records (2026-12-22, appended): a dynamometer file per cut, each
+    // condition twice, reduced by the diagnosis's reading of the set (tare, drift, steady
+    // mean, the replicates' scatter as the noise). Each shares the truth runs of its twin above.
+    for (twin, name) in [
+        ("null-1", "null-lab-files"),
+        (
+            "strain-hardening-strong",
+            "strain-hardening-strong-lab-files",
+        ),
+    ] {
+        let mut c = all
+            .iter()
+            .find(|c| c.name == twin)
+            .expect("the twin case")
+            .clone();
+        c.name = name.into();
+        c.lab = true;
+        c.truth_of = Some(twin.into());
+        c.confounder = if c.confounder.is_empty() {
+            "laboratory files: tare, drift across each file, amplifier 1.8 kHz stated 2 kHz".into()
+        } else {
+            format!("{}; laboratory files", c.confounder)
+        };
+        all.push(c);
+    }
+    all
 }
 
 /// What `swarf diagnose bench` is asked to do.
@@ -452,6 +502,7 @@ fn generate(case: &Case, k: usize, o: &BenchOptions) -> Result<PathBuf, String> 
         drift: case.drift,
         crosstalk: case.crosstalk,
         stated_conditions: Some(stated),
+        lab: case.lab.then_some(LAB),
         seed: 1000 + k as u64,
     };
     let set_dir = o.out.join("cases").join(&case.name).join("set");
@@ -460,7 +511,9 @@ fn generate(case: &Case, k: usize, o: &BenchOptions) -> Result<PathBuf, String> 
         &plan,
         &set_dir,
         &key,
-        &o.out.join("truth").join(&case.name),
+        &o.out
+            .join("truth")
+            .join(case.truth_of.as_ref().unwrap_or(&case.name)),
         &o.backend,
         &o.exe,
         o.quiet,

@@ -758,7 +758,7 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
         o,
         gap,
         batches: Vec::new(),
-        notes: Vec::new(),
+        notes: set.series_notes(),
         made: 0,
     };
     // The points each batch needs: the distinct conditions of the cuts, or the design's grid.

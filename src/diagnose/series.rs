@@ -32,6 +32,9 @@
 use biquad::{Biquad, Coefficients, DirectForm2Transposed, ToHertz, Type};
 use statrs::distribution::{ChiSquared, ContinuousCDF, Normal};
 
+pub use crate::recording::signal::engaged_span;
+use crate::recording::signal::{autocovariance_raw, engaged, engaged_recording, mean, noise_of};
+
 /// Equal windows the engagement is split into.
 pub const WINDOWS: usize = 5;
 
@@ -116,68 +119,12 @@ fn sample_at(t: &[f64], y: &[f64], x: f64) -> f64 {
     y[k - 1] + w * (y[k] - y[k - 1])
 }
 
-/// A recording's first tenth (at least four samples): before any engagement if the file
-/// starts before the cut.
-fn head(y: &[f64]) -> &[f64] {
-    &y[..(y.len() / 10).max(4).min(y.len())]
-}
-
-fn median(v: &[f64]) -> Option<f64> {
-    let mut h = v.to_vec();
-    h.sort_by(f64::total_cmp);
-    h.get(h.len() / 2).copied()
-}
-
-/// A recording's baseline: the median of its head.
-fn baseline(y: &[f64]) -> Option<f64> {
-    median(head(y))
-}
-
-/// The noise of a recording's head, robustly: 1.4826 times the median absolute deviation
-/// (the standard deviation of Gaussian noise; a spike or two do not move it).
-fn head_spread(y: &[f64]) -> f64 {
-    let h = head(y);
-    median(h)
-        .and_then(|m| median(&h.iter().map(|v| (v - m).abs()).collect::<Vec<_>>()))
-        .map_or(0.0, |mad| 1.4826 * mad)
-}
-
-/// The engaged part of a recording: where its excursion from the baseline exceeds a tenth of
-/// the largest and five times the head's noise (so that a noise sample before the entry is
-/// not taken for it).
-fn engaged_recording(y: &[f64]) -> Option<(usize, usize)> {
-    engaged(y, baseline(y)?, 5.0 * head_spread(y))
-}
-
-/// How long a recording shows the tool engaged (s): from the first to the last sample whose
-/// excursion from the baseline exceeds a tenth of the largest.
-pub fn engaged_span(t: &[f64], y: &[f64]) -> Option<f64> {
-    let (a, b) = engaged_recording(y)?;
-    Some(t[b] - t[a])
-}
-
 /// The (lag, correlation) of largest |correlation|.
 fn strongest(lags: &[(i64, f64)]) -> (i64, f64) {
     *lags
         .iter()
         .max_by(|a, b| a.1.abs().total_cmp(&b.1.abs()))
         .expect("at least one lag")
-}
-
-/// The first and last index where |y - base| exceeds a tenth of its largest excursion and
-/// `floor`.
-fn engaged(y: &[f64], base: f64, floor: f64) -> Option<(usize, usize)> {
-    let peak = y.iter().map(|v| (v - base).abs()).fold(0.0, f64::max);
-    if peak <= 0.0 {
-        return None;
-    }
-    let threshold = (0.1 * peak).max(floor);
-    let on = |v: &f64| (v - base).abs() > threshold;
-    Some((y.iter().position(on)?, y.iter().rposition(on)?))
-}
-
-fn mean(v: &[f64]) -> f64 {
-    v.iter().sum::<f64>() / v.len().max(1) as f64
 }
 
 /// The autocovariance of `v` about its mean at lags 0..=`lags`, Bartlett-tapered (the
@@ -187,35 +134,6 @@ fn autocovariance(v: &[f64], lags: usize) -> Vec<f64> {
         .into_iter()
         .enumerate()
         .map(|(k, c)| c * (1.0 - k as f64 / (lags as f64 + 1.0)))
-        .collect()
-}
-
-/// Standard deviation and integrated autocorrelation time (samples) of the quiet samples `v`:
-/// tau = 1 + 2 sum of the autocorrelations up to the smallest window M >= 5 tau(M) (Sokal's
-/// automatic window: Sokal 1997, Monte Carlo methods in statistical mechanics, Sec. 3), at
-/// least one. Untapered: the taper that suits the band powers biases tau low.
-fn noise_of(v: &[f64]) -> (f64, f64) {
-    let c = autocovariance_raw(v, v.len() / 2);
-    if c.is_empty() || c[0] <= 0.0 {
-        return (0.0, 1.0);
-    }
-    let mut tau = 1.0;
-    for (m, ck) in c.iter().enumerate().skip(1) {
-        tau += 2.0 * ck / c[0];
-        if m as f64 >= 5.0 * tau {
-            break;
-        }
-    }
-    (c[0].sqrt(), tau.max(1.0))
-}
-
-/// The autocovariance of `v` about its mean at lags 0..=`lags` (divided by n).
-fn autocovariance_raw(v: &[f64], lags: usize) -> Vec<f64> {
-    let m = mean(v);
-    let d: Vec<f64> = v.iter().map(|x| x - m).collect();
-    let n = d.len() as f64;
-    (0..=lags.min(d.len().saturating_sub(1)))
-        .map(|k| d.iter().zip(&d[k..]).map(|(a, b)| a * b).sum::<f64>() / n)
         .collect()
 }
 

@@ -388,7 +388,7 @@ pub fn run(
     if !vary.is_empty() && along.is_none() {
         return Err("with --vary give --along AXIS: the measured observable (or condition) the simulated values are interpolated in, e.g. residual_depth".into());
     }
-    let mut notes = Vec::new();
+    let mut notes = set.series_notes();
     let (keys, points, of_cut, common) = plan(set, vary)?;
     let unmapped: std::collections::BTreeSet<&String> = set
         .cuts
@@ -557,6 +557,8 @@ pub fn run(
             manifest: set.manifest.clone(),
             cuts: sim_cuts.into_iter().map(|(_, c)| c).collect(),
             path: sweep.dir.clone(),
+            derived: Vec::new(),
+            notes: Vec::new(),
         };
         super::compare::pairs_between(set, &simulated, along)?
     };

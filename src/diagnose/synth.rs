@@ -40,7 +40,33 @@ pub struct Plan {
     /// The conditions the manifest states, when they differ from those the truth ran at (an
     /// error of the stated cutting speed); None: the truth's.
     pub stated_conditions: Option<Vec<BTreeMap<String, f64>>>,
+    /// Recorded as a laboratory records: one dynamometer file per cut (see [`Lab`]) instead of
+    /// a table of reduced values; None: the table.
+    pub lab: Option<Lab>,
     pub seed: u64,
+}
+
+/// A laboratory's recording of the cuts: each condition cut `replicates` times (all conditions
+/// once, then again), each cut one force file of both channels sampled at `sampling_rate`:
+/// quiet for `quiet` s, the cut for `cut` s (the recorded level, rising over half a millisecond),
+/// quiet again; a tare (the amplifier's zero, not reset) and a drift across the file, each
+/// normal with the given standard deviation relative to the observable's mean; sample noise of
+/// `sample_noise` relative to the mean through the real amplifier (a Butterworth of order 2 at
+/// `real_cutoff` Hz, where the manifest states `stated_cutoff`). The dynamometer's normal channel
+/// is written with the opposite sign (its z axis points into the workpiece), as the manifest
+/// says. The cut-to-cut scatter is the plan's `noise`, each file's level drawn apart; the manifest
+/// states no uncertainty.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct Lab {
+    pub replicates: usize,
+    pub sampling_rate: f64,
+    pub quiet: f64,
+    pub cut: f64,
+    pub tare: f64,
+    pub in_file_drift: f64,
+    pub sample_noise: f64,
+    pub real_cutoff: f64,
+    pub stated_cutoff: f64,
 }
 
 fn normal(rng: &mut StdRng) -> f64 {
@@ -58,6 +84,207 @@ fn summary_force(summary: &toml::Table, observable: &str) -> Option<f64> {
         _ => return None,
     };
     summary.get(key).and_then(|v| v.as_float())
+}
+
+/// The unit a condition is written in.
+fn unit_of(name: &str) -> &'static str {
+    match name {
+        "depth_of_cut" | "edge_radius" | "cut_length_before" => "m",
+        "cutting_speed" => "m/s",
+        _ => "-",
+    }
+}
+
+/// The levels the real chain records of cut `i` (in the order recorded) whose truth values
+/// are `v`: the gain, the cross-talk, the offset, the drift from cut to cut and the noise
+/// (drawn from `rng`, one draw per observable, in their order).
+fn recorded_levels(plan: &Plan, v: &[f64], means: &[f64], i: usize, rng: &mut StdRng) -> Vec<f64> {
+    let cutting = plan
+        .observables
+        .iter()
+        .position(|o| o.contains("cutting_force") && !o.contains("specific"));
+    v.iter()
+        .enumerate()
+        .map(|(k, x)| {
+            let m = means[k];
+            let talk = match cutting {
+                Some(j) if plan.observables[k].contains("normal_force") => plan.crosstalk * v[j],
+                _ => 0.0,
+            };
+            plan.gain * (x + talk)
+                + plan.offset * m
+                + plan.drift * m * i as f64
+                + plan.noise * x.abs() * normal(rng)
+        })
+        .collect()
+}
+
+/// The set as a table of reduced values with the stated uncertainty; the manifest's path.
+fn write_table(
+    plan: &Plan,
+    names: &[String],
+    values: &[Vec<f64>],
+    means: &[f64],
+    stated: &[BTreeMap<String, f64>],
+    rng: &mut StdRng,
+    set_dir: &Path,
+) -> Result<PathBuf, String> {
+    let mut csv = String::from("cut");
+    for c in names {
+        csv += &format!(",{c}");
+    }
+    for o in &plan.observables {
+        csv += &format!(",{o}_N");
+    }
+    csv += "\n";
+    for (i, (v, c)) in values.iter().zip(stated).enumerate() {
+        csv += &format!("cut-{i:02}");
+        for name in names {
+            let x = c
+                .get(name)
+                .ok_or_else(|| format!("synthetic set {}: cut {i} states no {name}", plan.name))?;
+            csv += &format!(",{x:e}");
+        }
+        for recorded in recorded_levels(plan, v, means, i, rng) {
+            csv += &format!(",{recorded:e}");
+        }
+        csv += "\n";
+    }
+    let mut toml = format!(
+        "# Synthetic recording set (swarf diagnose's generator; its answer key is kept apart).\n\
+         name = \"{}\"\ndescription = \"synthetic cuts of {}\"\n\n[chain]\nsampling_rate = 250000.0\n\
+         reduction = {{ kind = \"steady-mean\", after = 0.0 }}\n\n[reduced]\nfile = \"table.csv\"\n\
+         cut_column = \"cut\"\nconditions = [\n",
+        plan.name, plan.scenario
+    );
+    for c in names {
+        toml += &format!(
+            "  {{ name = \"{c}\", column = \"{c}\", unit = \"{}\" }},\n",
+            unit_of(c)
+        );
+    }
+    toml += "]\nobservables = [\n";
+    for (k, o) in plan.observables.iter().enumerate() {
+        toml += &format!(
+            "  {{ name = \"{o}\", column = \"{o}_N\", unit = \"N\", uncertainty = {:e} }},\n",
+            plan.stated * means[k]
+        );
+    }
+    toml += "]\n";
+    let manifest = set_dir.join("recording.toml");
+    crate::io::RunDir::write_atomic(&set_dir.join("table.csv"), csv.as_bytes())
+        .map_err(|e| format!("{}: {e}", set_dir.display()))?;
+    crate::io::RunDir::write_atomic(&manifest, toml.as_bytes())
+        .map_err(|e| format!("{}: {e}", manifest.display()))?;
+    Ok(manifest)
+}
+
+/// The set as a laboratory records it ([`Lab`]): a force file per cut, the manifest naming
+/// each with its conditions and channels, no reduced values and no stated uncertainty.
+#[allow(clippy::too_many_arguments)]
+fn write_lab(
+    plan: &Plan,
+    lab: &Lab,
+    names: &[String],
+    values: &[Vec<f64>],
+    means: &[f64],
+    stated: &[BTreeMap<String, f64>],
+    rng: &mut StdRng,
+    set_dir: &Path,
+) -> Result<PathBuf, String> {
+    use crate::recording::chain::{FilterKind, LowPass, MeasurementChain, Reduction};
+    let (ic, inn) = (
+        plan.observables
+            .iter()
+            .position(|o| o == "mean_cutting_force"),
+        plan.observables
+            .iter()
+            .position(|o| o == "mean_normal_force"),
+    );
+    let (Some(ic), Some(inn)) = (ic, inn) else {
+        return Err(format!(
+            "synthetic set {}: a laboratory's files hold mean_cutting_force and mean_normal_force",
+            plan.name
+        ));
+    };
+    let real = MeasurementChain {
+        dynamometer: None,
+        amplifier: Some(LowPass {
+            kind: FilterKind::Butterworth,
+            order: 2,
+            cutoff: lab.real_cutoff,
+        }),
+        sampling_rate: lab.sampling_rate,
+        reduction: Reduction::SteadyMean { after: 0.005 },
+    };
+    let total = 2.0 * lab.quiet + lab.cut;
+    let n = (total * lab.sampling_rate) as usize;
+    let t: Vec<f64> = (0..n).map(|i| i as f64 / lab.sampling_rate).collect();
+    let ramp = 5e-4;
+    let on = |x: f64| {
+        ((x - lab.quiet) / ramp).clamp(0.0, 1.0)
+            * ((lab.quiet + lab.cut - x) / ramp).clamp(0.0, 1.0)
+    };
+    let mut toml = format!(
+        "# Synthetic recording set (swarf diagnose's generator; its answer key is kept apart),\n\
+         # recorded as a laboratory records: one dynamometer file per cut.\n\
+         name = \"{}\"\ndescription = \"synthetic cuts of {}, each condition cut {} times\"\n\n\
+         [chain]\nsampling_rate = {:?}\nreduction = {{ kind = \"steady-mean\", after = 0.005 }}\n\n\
+         [chain.amplifier]\nkind = \"butterworth\"\norder = 2\ncutoff = {:?}\n",
+        plan.name, plan.scenario, lab.replicates, lab.sampling_rate, lab.stated_cutoff
+    );
+    let per = values.len();
+    for r in 0..lab.replicates {
+        for (i, (v, c)) in values.iter().zip(stated).enumerate() {
+            let j = r * per + i;
+            let level = recorded_levels(plan, v, means, j, rng);
+            let mut channel = |k: usize| -> Result<Vec<f64>, String> {
+                let m = means[k];
+                let (tare, drift) = (
+                    lab.tare * m * normal(rng),
+                    lab.in_file_drift * m * normal(rng) / total,
+                );
+                let f: Vec<f64> = t
+                    .iter()
+                    .map(|&x| level[k] * on(x) + lab.sample_noise * m * normal(rng))
+                    .collect();
+                let (_, y) = real.record(&t, &f)?;
+                Ok(y.iter()
+                    .zip(&t)
+                    .map(|(y, x)| y + tare + drift * x)
+                    .collect())
+            };
+            let (fc, fnn) = (channel(ic)?, channel(inn)?);
+            let mut csv = String::from("time_ms,Fx_N,Fz_N\n");
+            for ((x, a), b) in t.iter().zip(&fc).zip(&fnn) {
+                csv += &format!("{:.5},{a:.6e},{:.6e}\n", x * 1e3, -b);
+            }
+            let file = format!("cut-{j:02}.csv");
+            crate::io::RunDir::write_atomic(&set_dir.join(&file), csv.as_bytes())
+                .map_err(|e| format!("{}: {e}", set_dir.display()))?;
+            let conds: Vec<String> = names
+                .iter()
+                .map(|name| {
+                    c.get(name)
+                        .map(|x| format!("{name} = \"{x:e} {}\"", unit_of(name)))
+                        .ok_or_else(|| {
+                            format!("synthetic set {}: cut {i} states no {name}", plan.name)
+                        })
+                })
+                .collect::<Result<_, _>>()?;
+            toml += &format!(
+                "\n[[cuts]]\nid = \"cut-{j:02}\"\nconditions = {{ {} }}\nseries = {{ file = \"{file}\", \
+                 time_column = \"time_ms\", time_unit = \"ms\", channels = [\
+                 {{ column = \"Fx_N\", quantity = \"cutting_force\", unit = \"N\" }}, \
+                 {{ column = \"Fz_N\", quantity = \"normal_force\", unit = \"N\", sign = -1 }}] }}\n",
+                conds.join(", ")
+            );
+        }
+    }
+    let manifest = set_dir.join("recording.toml");
+    crate::io::RunDir::write_atomic(&manifest, toml.as_bytes())
+        .map_err(|e| format!("{}: {e}", manifest.display()))?;
+    Ok(manifest)
 }
 
 /// Run the truth and write the set into `set_dir` (recording.toml, table.csv) and the answer key
@@ -144,14 +371,6 @@ pub fn generate(
     let means: Vec<f64> = (0..plan.observables.len())
         .map(|k| values.iter().map(|v| v[k].abs()).sum::<f64>() / n)
         .collect();
-    let mut csv = String::from("cut");
-    for c in &names {
-        csv += &format!(",{c}");
-    }
-    for o in &plan.observables {
-        csv += &format!(",{o}_N");
-    }
-    csv += "\n";
     let stated = plan.stated_conditions.as_ref().unwrap_or(&plan.conditions);
     if stated.len() != plan.conditions.len() {
         return Err(format!(
@@ -161,64 +380,13 @@ pub fn generate(
             plan.conditions.len()
         ));
     }
-    let cutting = plan
-        .observables
-        .iter()
-        .position(|o| o.contains("cutting_force") && !o.contains("specific"));
-    for (i, (v, c)) in values.iter().zip(stated).enumerate() {
-        csv += &format!("cut-{i:02}");
-        for name in &names {
-            let x = c
-                .get(name)
-                .ok_or_else(|| format!("synthetic set {}: cut {i} states no {name}", plan.name))?;
-            csv += &format!(",{x:e}");
-        }
-        for (k, x) in v.iter().enumerate() {
-            let m = means[k];
-            let talk = match cutting {
-                Some(j) if plan.observables[k].contains("normal_force") => plan.crosstalk * v[j],
-                _ => 0.0,
-            };
-            let recorded = plan.gain * (x + talk)
-                + plan.offset * m
-                + plan.drift * m * i as f64
-                + plan.noise * x.abs() * normal(&mut rng);
-            csv += &format!(",{recorded:e}");
-        }
-        csv += "\n";
-    }
     std::fs::create_dir_all(set_dir).map_err(|e| format!("{}: {e}", set_dir.display()))?;
-    let unit_of = |name: &str| match name {
-        "depth_of_cut" | "edge_radius" | "cut_length_before" => "m",
-        "cutting_speed" => "m/s",
-        _ => "-",
+    let manifest = match &plan.lab {
+        None => write_table(plan, &names, &values, &means, stated, &mut rng, set_dir)?,
+        Some(lab) => write_lab(
+            plan, lab, &names, &values, &means, stated, &mut rng, set_dir,
+        )?,
     };
-    let mut toml = format!(
-        "# Synthetic recording set (swarf diagnose's generator; its answer key is kept apart).\n\
-         name = \"{}\"\ndescription = \"synthetic cuts of {}\"\n\n[chain]\nsampling_rate = 250000.0\n\
-         reduction = {{ kind = \"steady-mean\", after = 0.0 }}\n\n[reduced]\nfile = \"table.csv\"\n\
-         cut_column = \"cut\"\nconditions = [\n",
-        plan.name, plan.scenario
-    );
-    for c in &names {
-        toml += &format!(
-            "  {{ name = \"{c}\", column = \"{c}\", unit = \"{}\" }},\n",
-            unit_of(c)
-        );
-    }
-    toml += "]\nobservables = [\n";
-    for (k, o) in plan.observables.iter().enumerate() {
-        toml += &format!(
-            "  {{ name = \"{o}\", column = \"{o}_N\", unit = \"N\", uncertainty = {:e} }},\n",
-            plan.stated * means[k]
-        );
-    }
-    toml += "]\n";
-    let manifest = set_dir.join("recording.toml");
-    crate::io::RunDir::write_atomic(&set_dir.join("table.csv"), csv.as_bytes())
-        .map_err(|e| format!("{}: {e}", set_dir.display()))?;
-    crate::io::RunDir::write_atomic(&manifest, toml.as_bytes())
-        .map_err(|e| format!("{}: {e}", manifest.display()))?;
     if let Some(p) = key_path.parent() {
         std::fs::create_dir_all(p).map_err(|e| format!("{}: {e}", p.display()))?;
     }
@@ -226,4 +394,98 @@ pub fn generate(
     crate::io::RunDir::write_atomic(key_path, key.as_bytes())
         .map_err(|e| format!("{}: {e}", key_path.display()))?;
     Ok(manifest)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::recording::set::RecordingSet;
+
+    /// The laboratory's files, read back by the recording set's reader: every cut reduced to
+    /// its recorded level within its own standard error (tare, drift across the file and the
+    /// filtered noise taken out), the replicates leaving their error to the replicates' scatter.
+    #[test]
+    fn a_laboratorys_files_read_back_to_the_levels_recorded() {
+        let dir = crate::io::scratch_dir::ScratchDir::new("synth-lab");
+        let conditions: Vec<BTreeMap<String, f64>> = [(3.0, 2e-6), (9.0, 4e-6)]
+            .iter()
+            .map(|&(v, d)| {
+                BTreeMap::from([
+                    ("cutting_speed".to_string(), v),
+                    ("depth_of_cut".to_string(), d),
+                ])
+            })
+            .collect();
+        let plan = Plan {
+            name: "lab".into(),
+            scenario: "silk-orthogonal".into(),
+            truth_sets: Vec::new(),
+            planted: Vec::new(),
+            conditions: conditions.clone(),
+            observables: vec!["mean_cutting_force".into(), "mean_normal_force".into()],
+            noise: 0.0,
+            stated: 0.02,
+            gain: 1.03,
+            offset: 0.005,
+            drift: 0.002,
+            crosstalk: 0.0,
+            stated_conditions: None,
+            lab: Some(Lab {
+                replicates: 2,
+                sampling_rate: 50_000.0,
+                quiet: 0.02,
+                cut: 0.06,
+                tare: 0.05,
+                in_file_drift: 0.02,
+                sample_noise: 0.03,
+                real_cutoff: 1800.0,
+                stated_cutoff: 2000.0,
+            }),
+            seed: 5,
+        };
+        let values = vec![vec![1.0e-3, 0.2e-3], vec![2.5e-3, 0.3e-3]];
+        let means = [1.75e-3, 0.25e-3];
+        let names = vec!["cutting_speed".to_string(), "depth_of_cut".to_string()];
+        let mut rng = StdRng::seed_from_u64(plan.seed);
+        let lab = plan.lab.clone().unwrap();
+        let manifest = write_lab(
+            &plan,
+            &lab,
+            &names,
+            &values,
+            &means,
+            &conditions,
+            &mut rng,
+            &dir,
+        )
+        .unwrap();
+        let set = RecordingSet::read(&manifest).unwrap();
+        assert_eq!(set.cuts.len(), 4, "{}", set.describe());
+        assert!(set.notes.is_empty(), "{:?}", set.notes);
+        for (j, cut) in set.cuts.iter().enumerate() {
+            let v = &values[j % 2];
+            for (k, name) in ["mean_cutting_force", "mean_normal_force"]
+                .iter()
+                .enumerate()
+            {
+                let level = 1.03 * v[k] + 0.005 * means[k] + 0.002 * means[k] * j as f64;
+                let m = cut.observables[*name];
+                assert_eq!(m.sigma, None, "replicates leave the error to their scatter");
+                let d = set
+                    .derived
+                    .iter()
+                    .find(|d| d.cut == cut.id && d.observable == *name)
+                    .unwrap();
+                assert!(
+                    (m.value - level).abs() < 4.0 * d.reduced.sigma,
+                    "{} {name}: {} against {level} ± {}",
+                    cut.id,
+                    m.value,
+                    d.reduced.sigma
+                );
+                // The within-file error is small against the level: under 1 %.
+                assert!(d.reduced.sigma < 0.01 * level, "{}", d.reduced.sigma);
+            }
+        }
+    }
 }

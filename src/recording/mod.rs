@@ -6,7 +6,9 @@
 //! swarf's own `steps.csv` is such a file.
 
 pub mod chain;
+pub mod reduce;
 pub mod set;
+pub mod signal;
 
 use std::path::Path;
 

@@ -159,6 +159,22 @@ pub struct RecordingSet {
     pub manifest: Manifest,
     pub cuts: Vec<Cut>,
     pub path: PathBuf,
+    /// The observables reduced from the cuts' series where the set gave no value of its own
+    /// (`recording::reduce`), in the cuts' order.
+    pub derived: Vec<Derived>,
+    /// What could not be reduced from a series, and why.
+    pub notes: Vec<String>,
+}
+
+/// An observable of a cut reduced from its recorded series.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Derived {
+    pub cut: String,
+    pub observable: String,
+    pub reduced: super::reduce::SeriesReduced,
+    /// Whether its standard error is stated with it (no replicate cut in the set), or left to
+    /// the replicates' scatter.
+    pub stated: bool,
 }
 
 /// SI factor of a unit, with its dimension, for the units a recording uses.
@@ -166,15 +182,15 @@ pub fn unit_factor(unit: &str) -> Option<(f64, &'static str)> {
     Some(match unit.trim() {
         "N" => (1.0, "force"),
         "mN" => (1e-3, "force"),
-        "uN" | "µN" => (1e-6, "force"),
+        "uN" | "µN" | "μN" => (1e-6, "force"),
         "kN" => (1e3, "force"),
         "m" => (1.0, "length"),
         "mm" => (1e-3, "length"),
-        "um" | "µm" => (1e-6, "length"),
+        "um" | "µm" | "μm" => (1e-6, "length"),
         "nm" => (1e-9, "length"),
         "s" => (1.0, "time"),
         "ms" => (1e-3, "time"),
-        "us" | "µs" => (1e-6, "time"),
+        "us" | "µs" | "μs" => (1e-6, "time"),
         "Pa" => (1.0, "stress"),
         "kPa" => (1e3, "stress"),
         "MPa" | "N/mm2" | "uN/um2" => (1e6, "stress"),
@@ -269,14 +285,48 @@ fn finite(at: &str, name: &str, v: f64) -> Result<f64, String> {
 }
 
 /// Split a data line into cells: commas, or whitespace when the file has no comma.
-fn cells(line: &str, commas: bool) -> Vec<String> {
-    if commas {
-        line.split(',')
-            .map(|c| c.trim().trim_matches('"').to_string())
-            .collect()
-    } else {
-        line.split_whitespace().map(|c| c.to_string()).collect()
+/// How a table's cells are separated, from its header line: tabs, semicolons (a spreadsheet's
+/// export where the decimal separator is a comma), commas, or runs of spaces.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Delimiter {
+    Tab,
+    Semicolon,
+    Comma,
+    Whitespace,
+}
+
+impl Delimiter {
+    fn of(head: &str) -> Delimiter {
+        if head.contains('\t') {
+            Delimiter::Tab
+        } else if head.contains(';') {
+            Delimiter::Semicolon
+        } else if head.contains(',') {
+            Delimiter::Comma
+        } else {
+            Delimiter::Whitespace
+        }
     }
+}
+
+fn cells(line: &str, d: Delimiter) -> Vec<String> {
+    let clean = |c: &str| c.trim().trim_matches('"').trim().to_string();
+    match d {
+        Delimiter::Tab => line.split('\t').map(clean).collect(),
+        Delimiter::Semicolon => line.split(';').map(clean).collect(),
+        Delimiter::Comma => line.split(',').map(clean).collect(),
+        Delimiter::Whitespace => line.split_whitespace().map(clean).collect(),
+    }
+}
+
+/// A cell as a number: with any delimiter but the comma, a decimal comma is read as a point
+/// ("0,25" in a semicolon- or tab-separated export).
+fn parse_number(cell: &str, d: Delimiter) -> Option<f64> {
+    cell.parse::<f64>().ok().or_else(|| {
+        (d != Delimiter::Comma && cell.contains(','))
+            .then(|| cell.replacen(',', ".", 1).parse::<f64>().ok())
+            .flatten()
+    })
 }
 
 /// A table file: header and rows, `#` comments skipped; the line number of each row.
@@ -284,10 +334,23 @@ struct Table {
     file: String,
     header: Vec<String>,
     rows: Vec<(usize, Vec<String>)>,
+    delimiter: Delimiter,
 }
 
 impl Table {
+    /// A table whose header is its first line that is not a comment.
     fn read(path: &Path) -> Result<Table, String> {
+        Self::read_with(path, false)
+    }
+
+    /// A table of numbers only (a force series), whose header is the last line before the first
+    /// row of numbers: an instrument's export with lines of settings above its column names
+    /// (sampling rate, channel ranges, date) is read without editing.
+    fn read_numeric(path: &Path) -> Result<Table, String> {
+        Self::read_with(path, true)
+    }
+
+    fn read_with(path: &Path, preamble: bool) -> Result<Table, String> {
         let file = path.display().to_string();
         let size = std::fs::metadata(path)
             .map_err(|e| format!("{file}: cannot read: {e}"))?
@@ -299,17 +362,39 @@ impl Table {
         }
         let text =
             std::fs::read_to_string(path).map_err(|e| format!("{file}: cannot read: {e}"))?;
-        let mut lines = text
+        let lines: Vec<(usize, &str)> = text
             .lines()
             .enumerate()
-            .filter(|(_, l)| !l.trim().is_empty() && !l.trim_start().starts_with('#'));
+            .filter(|(_, l)| !l.trim().is_empty() && !l.trim_start().starts_with('#'))
+            .collect();
+        let numeric = |l: &str| {
+            let d = Delimiter::of(l);
+            let c = cells(l, d);
+            c.len() >= 2 && c.iter().all(|x| parse_number(x, d).is_some())
+        };
+        let at = if preamble {
+            match lines.iter().position(|(_, l)| numeric(l)) {
+                Some(0) => {
+                    return Err(format!(
+                        "{file}: the first line is numbers: a header naming the columns is needed"
+                    ))
+                }
+                Some(k) => k - 1,
+                None => return Err(format!("{file}: no row of numbers")),
+            }
+        } else {
+            0
+        };
         let (_, head) = lines
-            .next()
+            .get(at)
+            .copied()
             .ok_or_else(|| format!("{file}: no header line (only comments or empty)"))?;
-        let commas = head.contains(',');
-        let header = cells(head, commas);
-        let rows: Vec<(usize, Vec<String>)> =
-            lines.map(|(i, l)| (i + 1, cells(l, commas))).collect();
+        let delimiter = Delimiter::of(head);
+        let header = cells(head, delimiter);
+        let rows: Vec<(usize, Vec<String>)> = lines[at + 1..]
+            .iter()
+            .map(|(i, l)| (i + 1, cells(l, delimiter)))
+            .collect();
         for (line, r) in &rows {
             if r.len() != header.len() {
                 return Err(format!(
@@ -319,7 +404,12 @@ impl Table {
                 ));
             }
         }
-        Ok(Table { file, header, rows })
+        Ok(Table {
+            file,
+            header,
+            rows,
+            delimiter,
+        })
     }
 
     fn index(&self, column: &str, field: &str) -> Result<usize, String> {
@@ -333,8 +423,8 @@ impl Table {
     }
 
     fn number(&self, line: usize, cell: &str, column: &str) -> Result<f64, String> {
-        match cell.parse::<f64>() {
-            Ok(v) if v.is_finite() => Ok(v),
+        match parse_number(cell, self.delimiter) {
+            Some(v) if v.is_finite() => Ok(v),
             _ => Err(format!(
                 "{}, line {line}, column `{column}`: `{cell}` is not a finite number",
                 self.file
@@ -392,6 +482,8 @@ impl RecordingSet {
             series: None,
         };
         let mut cuts: Vec<Cut> = Vec::new();
+        // Each cut's marked steady part (s), by cut id.
+        let mut steady: BTreeMap<String, [f64; 2]> = BTreeMap::new();
         if let Some(r) = &manifest.reduced {
             let t = Table::read(&dir.join(&r.file))?;
             let ic = t.index(&r.cut_column, "reduced.cut_column")?;
@@ -479,7 +571,11 @@ impl RecordingSet {
                 }
             }
             if let Some(s) = &e.series {
-                cuts[pos].series = Some(read_series(&at, dir, s)?);
+                let (series, window) = read_series(&at, dir, s)?;
+                cuts[pos].series = Some(series);
+                if let Some(w) = window {
+                    steady.insert(e.id.clone(), w);
+                }
             }
         }
         if cuts.is_empty() {
@@ -487,11 +583,38 @@ impl RecordingSet {
                 "{file}: the set has no cut (give a [reduced] table or [[cuts]])"
             ));
         }
+        let (derived, notes) = derive_from_series(&manifest.chain, &mut cuts, &steady);
         Ok(RecordingSet {
             manifest,
             cuts,
             path: path.to_path_buf(),
+            derived,
+            notes,
         })
+    }
+
+    /// What was reduced from the cuts' series and what could not be, in sentences for a
+    /// report's notes.
+    pub fn series_notes(&self) -> Vec<String> {
+        let mut out = Vec::new();
+        if !self.derived.is_empty() {
+            let stated = self.derived.iter().filter(|d| d.stated).count();
+            out.push(format!(
+                "{} value(s) reduced from the cuts' recorded series ({}; tare and drift from the \
+                 quiet parts before and after, docs/recordings.md): {} with the series' own \
+                 standard error, {} left to the replicates' scatter",
+                self.derived.len(),
+                self.derived
+                    .iter()
+                    .map(|d| format!("{} {}", d.cut, d.observable))
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                stated,
+                self.derived.len() - stated
+            ));
+        }
+        out.extend(self.notes.iter().cloned());
+        out
     }
 
     /// The set as a person reads it: conditions and observables with units.
@@ -545,6 +668,33 @@ impl RecordingSet {
                 if let Some(s) = o.sigma {
                     line += &format!(" ± {}", with_unit(k, s));
                 }
+                if let Some(d) = self
+                    .derived
+                    .iter()
+                    .find(|d| d.cut == cut.id && &d.observable == k)
+                {
+                    let r = &d.reduced;
+                    line += &format!(
+                        " (from the series: {:.4}–{:.4} s, baseline {}{}{})",
+                        r.window.0,
+                        r.window.1,
+                        match r.baseline {
+                            super::reduce::BaselineKind::BeforeAndAfter => "before and after",
+                            super::reduce::BaselineKind::Before => "before",
+                            super::reduce::BaselineKind::None => "none (taken as tared)",
+                        },
+                        if r.drift != 0.0 {
+                            format!(", drift {}/s", with_unit(k, r.drift))
+                        } else {
+                            String::new()
+                        },
+                        if d.stated {
+                            ""
+                        } else {
+                            ", error left to the replicates"
+                        }
+                    );
+                }
             }
             if let Some((t, ch)) = &cut.series {
                 line += &format!(
@@ -555,6 +705,9 @@ impl RecordingSet {
                 );
             }
             let _ = writeln!(out, "{line}");
+        }
+        for n in &self.notes {
+            let _ = writeln!(out, "  note: {n}");
         }
         out
     }
@@ -571,8 +724,83 @@ pub fn with_unit(name: &str, v: f64) -> String {
     }
 }
 
-fn read_series(at: &str, dir: &Path, s: &Series) -> Result<ForceSeries, String> {
-    let t = Table::read(&dir.join(&s.file))?;
+/// The reduced observable a series channel gives under `reduction`: `peak_<quantity>` or
+/// `mean_<quantity>`; the passive force is not compared (the runs do not give it).
+fn derived_name(reduction: &super::chain::Reduction, quantity: &str) -> Option<String> {
+    if !["cutting_force", "normal_force"].contains(&quantity) {
+        return None;
+    }
+    Some(match reduction {
+        super::chain::Reduction::Peak => format!("peak_{quantity}"),
+        _ => format!("mean_{quantity}"),
+    })
+}
+
+/// Each cut's series reduced (`recording::reduce`) to the observable the chain's reduction
+/// names, where the set gives no value of that observable for the cut. A cut with a replicate
+/// (another cut of the same conditions and labels) states no uncertainty with it: the
+/// replicates' scatter, which holds the cut-to-cut variation, is its noise.
+fn derive_from_series(
+    chain: &MeasurementChain,
+    cuts: &mut [Cut],
+    steady: &BTreeMap<String, [f64; 2]>,
+) -> (Vec<Derived>, Vec<String>) {
+    let same = |a: &Cut, b: &Cut| {
+        a.labels == b.labels
+            && a.conditions.len() == b.conditions.len()
+            && a.conditions
+                .iter()
+                .zip(&b.conditions)
+                .all(|((ka, va), (kb, vb))| ka == kb && va.to_bits() == vb.to_bits())
+    };
+    let replicated: Vec<bool> = (0..cuts.len())
+        .map(|i| (0..cuts.len()).any(|j| j != i && same(&cuts[i], &cuts[j])))
+        .collect();
+    let (mut derived, mut notes) = (Vec::new(), Vec::new());
+    for (cut, replicated) in cuts.iter_mut().zip(replicated) {
+        let Some((t, channels)) = &cut.series else {
+            continue;
+        };
+        for (quantity, y) in channels {
+            let Some(name) = derived_name(&chain.reduction, quantity) else {
+                continue;
+            };
+            if cut.observables.contains_key(&name) {
+                continue;
+            }
+            match super::reduce::reduce_series(t, y, chain, steady.get(&cut.id).copied()) {
+                Ok(r) => {
+                    cut.observables.insert(
+                        name.clone(),
+                        Measured {
+                            value: r.value,
+                            sigma: (!replicated).then_some(r.sigma),
+                        },
+                    );
+                    derived.push(Derived {
+                        cut: cut.id.clone(),
+                        observable: name,
+                        reduced: r,
+                        stated: !replicated,
+                    });
+                }
+                Err(e) => notes.push(format!(
+                    "cut `{}`, {quantity}: not reduced to {name}: {e}",
+                    cut.id
+                )),
+            }
+        }
+    }
+    (derived, notes)
+}
+
+/// A series file read to SI, with the cut's marked steady part (s) if it has one.
+fn read_series(
+    at: &str,
+    dir: &Path,
+    s: &Series,
+) -> Result<(ForceSeries, Option<[f64; 2]>), String> {
+    let t = Table::read_numeric(&dir.join(&s.file))?;
     let ft = unit_of(
         &format!("{at}.series.time_unit"),
         &s.time_unit,
@@ -619,7 +847,22 @@ fn read_series(at: &str, dir: &Path, s: &Series) -> Result<ForceSeries, String> 
             t.file
         ));
     }
-    Ok((time, out))
+    let window = match s.steady {
+        Some([a, b]) => {
+            let (a, b) = (a * ft, b * ft);
+            if !(a.is_finite() && b.is_finite() && b > a) {
+                return Err(format!(
+                    "{at}.series.steady = [{}, {}] {}: the end must follow the start",
+                    a / ft,
+                    b / ft,
+                    s.time_unit
+                ));
+            }
+            Some([a, b])
+        }
+        None => None,
+    };
+    Ok(((time, out), window))
 }
 
 #[cfg(test)]
@@ -701,6 +944,185 @@ series = { file = "s2.txt", time_column = "t", time_unit = "ms", channels = [{ c
         let back = toml::to_string(&s.manifest).unwrap();
         let p2 = write(p.parent().unwrap(), "again.toml", &back);
         assert_eq!(RecordingSet::read(&p2).unwrap().cuts, s.cuts);
+    }
+
+    /// A laboratory's series-only set: each cut a dynamometer file (quiet, the cut, quiet) with
+    /// a tare and a drift, reduced on reading to its steady mean with a standard error; the two
+    /// cuts at one condition are replicates and leave their error to the replicates' scatter.
+    #[test]
+    fn a_series_only_set_is_reduced_to_steady_means_like_a_laboratorys() {
+        let dir = crate::io::scratch_dir::ScratchDir::new("set-series-only");
+        let file = |name: &str, force: f64, tare: f64, phase: f64| {
+            let mut text = String::from("time_ms,Fx_N,Fz_N\n");
+            for i in 0..6000 {
+                let t = i as f64 * 0.02; // ms, 50 kHz
+                let on = ((t - 30.0) / 0.5).clamp(0.0, 1.0) * ((90.0 - t) / 0.5).clamp(0.0, 1.0);
+                // Deterministic "noise": incommensurate tones of 1 % of the force.
+                let n = 0.01 * force * ((1.7 * i as f64 + phase).sin() + (0.37 * i as f64).cos());
+                let drift = 0.002 * t; // N per ms
+                text += &format!(
+                    "{t},{},{}\n",
+                    force * on + tare + drift + n,
+                    -(0.4 * force * on + tare + n)
+                );
+            }
+            write(&dir, name, &text);
+        };
+        file("a.csv", 1.0, 0.05, 0.0);
+        file("b.csv", 1.1, -0.02, 1.0);
+        file("c.csv", 2.0, 0.1, 2.0);
+        let flat: String = (0..100).map(|i| format!("{i},0.1,0.1\n")).collect();
+        write(&dir, "flat.csv", &format!("time_ms,Fx_N,Fz_N\n{flat}"));
+        let chans = r#"channels = [{ column = "Fx_N", quantity = "cutting_force", unit = "N" },
+            { column = "Fz_N", quantity = "normal_force", unit = "N", sign = -1 }]"#;
+        let manifest = format!(
+            r#"name = "lab"
+[chain]
+sampling_rate = 50000.0
+reduction = {{ kind = "steady-mean", after = 0.005 }}
+[chain.amplifier]
+order = 2
+cutoff = 2000.0
+[conditions]
+cutting_speed = "3 m/s"
+[[cuts]]
+id = "a"
+conditions = {{ depth_of_cut = "2 um" }}
+series = {{ file = "a.csv", time_column = "time_ms", time_unit = "ms", {chans} }}
+[[cuts]]
+id = "b"
+conditions = {{ depth_of_cut = "2 um" }}
+series = {{ file = "b.csv", time_column = "time_ms", time_unit = "ms", {chans} }}
+[[cuts]]
+id = "c"
+conditions = {{ depth_of_cut = "4 um" }}
+series = {{ file = "c.csv", time_column = "time_ms", time_unit = "ms", steady = [40.0, 80.0], {chans} }}
+[[cuts]]
+id = "flat"
+conditions = {{ depth_of_cut = "3 um" }}
+series = {{ file = "flat.csv", time_column = "time_ms", time_unit = "ms", {chans} }}
+"#
+        );
+        let p = write(&dir, "set.toml", &manifest);
+        let s = RecordingSet::read(&p).unwrap();
+        let obs = |id: &str, name: &str| {
+            s.cuts
+                .iter()
+                .find(|c| c.id == id)
+                .unwrap()
+                .observables
+                .get(name)
+                .copied()
+        };
+        for (id, force) in [("a", 1.0), ("b", 1.1), ("c", 2.0)] {
+            let fc = obs(id, "mean_cutting_force").unwrap();
+            let fnn = obs(id, "mean_normal_force").unwrap();
+            // Tare and drift taken out: within 0.5 % of the force.
+            assert!((fc.value - force).abs() < 5e-3 * force, "{id}: {fc:?}");
+            assert!(
+                (fnn.value - 0.4 * force).abs() < 5e-3 * force,
+                "{id}: {fnn:?}"
+            );
+        }
+        // a and b are replicates: their error is left to the replicates' scatter.
+        assert_eq!(obs("a", "mean_cutting_force").unwrap().sigma, None);
+        assert_eq!(obs("b", "mean_normal_force").unwrap().sigma, None);
+        let sc = obs("c", "mean_cutting_force").unwrap().sigma.unwrap();
+        assert!(sc > 0.0 && sc < 0.01, "{sc}");
+        let dc = s.derived.iter().find(|d| d.cut == "c").unwrap();
+        assert!(
+            (dc.reduced.window.0 - 0.040).abs() < 1e-4,
+            "{:?}",
+            dc.reduced.window
+        );
+        let da = s
+            .derived
+            .iter()
+            .find(|d| d.cut == "a" && d.observable == "mean_cutting_force")
+            .unwrap();
+        assert_eq!(
+            da.reduced.baseline,
+            super::super::reduce::BaselineKind::BeforeAndAfter
+        );
+        assert!(
+            (da.reduced.drift - 2.0).abs() < 0.1,
+            "drift {} N/s",
+            da.reduced.drift
+        );
+        // The flat file cannot be reduced: said, and the cut keeps no value.
+        assert!(obs("flat", "mean_cutting_force").is_none());
+        assert!(
+            s.notes
+                .iter()
+                .any(|n| n.contains("cut `flat`") && n.contains("steady = [start, end]")),
+            "{:?}",
+            s.notes
+        );
+        let text = s.describe();
+        assert!(
+            text.contains("from the series")
+                && text.contains("error left to the replicates")
+                && text.contains("note: cut `flat`"),
+            "{text}"
+        );
+    }
+
+    /// An instrument's export as it comes: lines of settings above the column names, tabs
+    /// between cells, names with spaces and brackets, decimal commas, the micro sign's Greek
+    /// twin in a condition.
+    #[test]
+    fn an_instruments_export_with_settings_tabs_and_decimal_commas_reads() {
+        let dir = crate::io::scratch_dir::ScratchDir::new("set-export");
+        let mut text = String::from(
+            "Export of measurement\tcut 7\nSampling rate:\t50000 Hz\nDate:\t2026-12-20\nTime [s]\tFx [N]\tFz [N]\n",
+        );
+        let mut state = 0x9e37_79b9_7f4a_7c15_u64;
+        for i in 0..5000 {
+            let t = i as f64 / 50_000.0;
+            let on = ((t - 0.03) / 5e-4).clamp(0.0, 1.0) * ((0.07 - t) / 5e-4).clamp(0.0, 1.0);
+            // Uniform noise of ±0.002 N (xorshift).
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            let n = 0.004 * ((state >> 11) as f64 / (1u64 << 53) as f64 - 0.5);
+            let cell = |v: f64| format!("{v:.6}").replace('.', ",");
+            text += &format!(
+                "{}\t{}\t{}\n",
+                cell(t),
+                cell(1.5 * on + n),
+                cell(-0.5 * on - n)
+            );
+        }
+        write(&dir, "cut7.txt", &text);
+        let p = write(
+            &dir,
+            "set.toml",
+            r#"name = "export"
+[chain]
+sampling_rate = 50000.0
+reduction = { kind = "steady-mean", after = 0.002 }
+[[cuts]]
+id = "7"
+conditions = { depth_of_cut = "3 μm", cutting_speed = "180 m/min" }
+series = { file = "cut7.txt", time_column = "Time [s]", time_unit = "s", channels = [
+  { column = "Fx [N]", quantity = "cutting_force", unit = "N" },
+  { column = "Fz [N]", quantity = "normal_force", unit = "N", sign = -1 }] }
+"#,
+        );
+        let s = RecordingSet::read(&p).unwrap();
+        let c = &s.cuts[0];
+        assert!((c.conditions["depth_of_cut"] - 3e-6).abs() < 1e-15);
+        assert!((c.conditions["cutting_speed"] - 3.0).abs() < 1e-12);
+        let (t, ch) = c.series.as_ref().unwrap();
+        assert_eq!(t.len(), 5000);
+        assert!((t[1] - 2e-5).abs() < 1e-12, "{}", t[1]);
+        assert!((ch["normal_force"][2500] - 0.5).abs() < 0.01);
+        assert!(
+            (c.observables["mean_cutting_force"].value - 1.5).abs() < 0.005,
+            "{}",
+            s.describe()
+        );
+        assert!((c.observables["mean_normal_force"].value - 0.5).abs() < 0.005);
     }
 
     #[test]
