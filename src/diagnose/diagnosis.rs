@@ -725,6 +725,34 @@ fn groups(set: &RecordingSet, vary_mode: bool) -> Vec<Vec<String>> {
     g.into_iter().map(|(_, v)| v).collect()
 }
 
+/// A note where the measured forces are an order of magnitude or more from the simulated ones
+/// (median ratio over 10 or under 0.1): most often the set's forces are for another width of cut
+/// than the plane-strain scenario's.
+fn scale_note(pairs: &[Pair], width: Option<f64>) -> Option<String> {
+    let mut ratios: Vec<f64> = pairs
+        .iter()
+        .filter(|p| p.observable.ends_with("force") && !p.observable.contains("specific"))
+        .filter(|p| p.simulated.abs() > 0.0)
+        .map(|p| p.measured / p.simulated)
+        .collect();
+    if ratios.is_empty() {
+        return None;
+    }
+    ratios.sort_by(f64::total_cmp);
+    let r = ratios[ratios.len() / 2];
+    (!(0.1..=10.0).contains(&r)).then(|| {
+        format!(
+            "the measured forces are {r:.3} times the simulated ones (median): check that the set \
+             states its width of cut (`width_of_cut`, the width the scenario's forces are for{}) \
+             and the forces' unit",
+            width.map_or(String::new(), |w| format!(
+                ": workpiece.width = {:.4} mm here",
+                w * 1e3
+            ))
+        )
+    })
+}
+
 fn scored(cands: &[Candidate], s: &rank::Score) -> Scored {
     Scored {
         candidate: cands[s.index].clone(),
@@ -908,6 +936,9 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
     };
     // Noise: the measurement's (stated, replicates, trend scatter) and the simulation's.
     let pairs: Vec<Pair> = keys.iter().map(|k| pair_of(k).clone()).collect();
+    if let Some(note) = scale_note(&pairs, scenario.workpiece.width) {
+        run.notes.push(note);
+    }
     // Located along the depth of cut (µm) where every cut states one, else the raw condition.
     let by_depth = o.vary.is_empty()
         && set
@@ -1626,6 +1657,24 @@ mod tests {
         v.iter()
             .map(|(c, x)| ((c.to_string(), "f".to_string()), *x))
             .collect()
+    }
+
+    #[test]
+    fn forces_a_thousand_times_the_runs_get_a_note_on_the_width_of_cut() {
+        let pair = |m: f64, s: f64| Pair {
+            cut: "c".into(),
+            observable: "mean_cutting_force".into(),
+            condition: 1.0,
+            simulated: s,
+            measured: m,
+            stated_sigma: None,
+        };
+        let note = scale_note(&[pair(0.8, 1.3e-3), pair(1.1, 1.6e-3)], Some(1.6e-6)).unwrap();
+        assert!(
+            note.contains("width_of_cut") && note.contains("0.0016 mm"),
+            "{note}"
+        );
+        assert!(scale_note(&[pair(1.4e-3, 1.3e-3)], Some(1.6e-6)).is_none());
     }
 
     #[test]

@@ -16,6 +16,11 @@ use std::path::Path;
 /// Recording conditions and the scenario keys they set (SI in both).
 const CONDITION_KEYS: &[(&str, &str)] = &[
     ("depth_of_cut", "kinematics.depth_of_cut"),
+    // Orthogonal cutting's name for the depth of cut.
+    ("uncut_chip_thickness", "kinematics.depth_of_cut"),
+    // The width of cut a plane-strain run's forces are reported for (a laboratory's forces are
+    // for its own: 1 mm of a 1 mm wide workpiece, not the scenario's slab).
+    ("width_of_cut", "workpiece.width"),
     ("cutting_speed", "kinematics.cutting_speed"),
     ("edge_radius", "tool.edge_radius"),
     ("cut_length_before", "kinematics.cut_length_before"),
