@@ -127,6 +127,7 @@ fn case_on(
         crosstalk: 0.0,
         stated_conditions: None,
         lab,
+        truth_of: None,
         seed,
     };
     let set_dir = root.join(name).join("set");

@@ -503,6 +503,7 @@ fn generate(case: &Case, k: usize, o: &BenchOptions) -> Result<PathBuf, String> 
         crosstalk: case.crosstalk,
         stated_conditions: Some(stated),
         lab: case.lab.then_some(LAB),
+        truth_of: case.truth_of.clone(),
         seed: 1000 + k as u64,
     };
     let set_dir = o.out.join("cases").join(&case.name).join("set");

@@ -359,12 +359,15 @@ impl Runner<'_> {
         let mut sets = self.o.sets.clone();
         sets.extend_from_slice(extra);
         // The batch's folder is named by what decides its runs (scenario, overrides, the cuts'
-        // conditions, the design), so that any diagnosis sharing the cache reuses it.
-        let conditions: Vec<String> = set
-            .cuts
-            .iter()
-            .map(|c| format!("{:?}", c.conditions))
-            .collect();
+        // distinct conditions in the order they first appear, the design), so that any
+        // diagnosis sharing the cache reuses it — a set with replicate cuts too.
+        let mut conditions: Vec<String> = Vec::new();
+        for c in &set.cuts {
+            let c = format!("{:?}", c.conditions);
+            if !conditions.contains(&c) {
+                conditions.push(c);
+            }
+        }
         let vary: Vec<String> = self
             .o
             .vary

@@ -43,6 +43,9 @@ pub struct Plan {
     /// Recorded as a laboratory records: one dynamometer file per cut (see [`Lab`]) instead of
     /// a table of reduced values; None: the table.
     pub lab: Option<Lab>,
+    /// The name the truth's batch goes by, where two sets are recorded from one truth (its
+    /// runs made once); None: the set's own name.
+    pub truth_of: Option<String>,
     pub seed: u64,
 }
 
@@ -329,7 +332,10 @@ pub fn generate(
         work,
         &plan.scenario,
         &plan.truth_sets,
-        &format!("truth of synthetic set {}", plan.name),
+        &format!(
+            "truth of synthetic set {}",
+            plan.truth_of.as_deref().unwrap_or(&plan.name)
+        ),
         &keys,
         points,
         &[],
@@ -441,6 +447,7 @@ mod tests {
                 real_cutoff: 1800.0,
                 stated_cutoff: 2000.0,
             }),
+            truth_of: None,
             seed: 5,
         };
         let values = vec![vec![1.0e-3, 0.2e-3], vec![2.5e-3, 0.3e-3]];
