@@ -54,6 +54,21 @@ pub fn length(m: f64) -> String {
     length_with(m, sig3)
 }
 
+/// A force in newtons with the unit a person would use for it: µN below 1 mN, mN below 1 N,
+/// N above (three significant digits).
+pub fn force(n: f64) -> String {
+    let a = n.abs();
+    if a == 0.0 {
+        "0 N".into()
+    } else if a < 1e-3 {
+        format!("{} µN", sig3(n * 1e6))
+    } else if a < 1.0 {
+        format!("{} mN", sig3(n * 1e3))
+    } else {
+        format!("{} N", sig3(n))
+    }
+}
+
 /// A round length (a scale bar's) without trailing zeros: `5 µm`, `200 nm`.
 pub fn round_length(m: f64) -> String {
     length_with(m, tick)
@@ -121,6 +136,9 @@ mod tests {
     fn suffixes_scale_and_junk_is_refused() {
         let u = [("um", 1e-6), ("m", 1.0)];
         assert_eq!(number_with_unit("3um", &u), Some(3e-6));
+        assert_eq!(force(1.0936e-3), "1.09 mN");
+        assert_eq!(force(1.169e-4), "117 µN");
+        assert_eq!(force(-2.5), "-2.50 N");
         assert_eq!(number_with_unit(" 2 m", &u), Some(2.0));
         assert_eq!(number_with_unit("5", &u), Some(5.0));
         assert_eq!(number_with_unit("deep", &u), None);

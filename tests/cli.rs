@@ -809,7 +809,7 @@ fn recording_check_prints_the_seed_sets_and_refuses_a_broken_one() {
         "{out}"
     );
     assert!(
-        out.contains("cut 20:") && out.contains("peak_normal_force = 2.3500 N"),
+        out.contains("cut 20:") && out.contains("peak_normal_force = 2.35 N"),
         "{out}"
     );
     let o = swarf(

@@ -33,6 +33,11 @@ pub struct Pair {
     pub measured: f64,
     /// Stated standard uncertainty of the measurement, if the set has one.
     pub stated_sigma: Option<f64>,
+    /// The cut's known conditions as text: cuts are replicates where these and the condition
+    /// agree (a set at two speeds and three depths, compared along the depth, has no
+    /// replicates unless a speed and depth were cut twice). Empty: the condition alone.
+    #[serde(default)]
+    pub group: String,
 }
 
 /// One test in the family: an observable's offset or trend, or one cut's residual.
@@ -133,23 +138,23 @@ pub fn trend_scatter(x: &[f64], y: &[f64]) -> Option<f64> {
 /// Replicate scatter: the pooled standard deviation of groups of cuts at the same condition
 /// (within 1e-9 relative), if at least one group has two or more.
 pub fn replicate_scatter(x: &[f64], y: &[f64]) -> Option<f64> {
-    replicate_scatter_dof(x, y).map(|(s, _)| s)
+    replicate_scatter_dof(x, &vec![""; x.len()], y).map(|(s, _)| s)
 }
 
-/// The replicate scatter and its degrees of freedom.
-fn replicate_scatter_dof(x: &[f64], y: &[f64]) -> Option<(f64, usize)> {
-    let mut groups: Vec<(f64, Vec<f64>)> = Vec::new();
-    for (&xi, &yi) in x.iter().zip(y) {
-        match groups
-            .iter_mut()
-            .find(|(g, _)| (g - xi).abs() <= 1e-9 * g.abs().max(xi.abs()).max(1e-300))
-        {
-            Some((_, v)) => v.push(yi),
-            None => groups.push((xi, vec![yi])),
+/// The replicate scatter and its degrees of freedom; cuts are replicates where their condition
+/// `x` and their `group` (the cut's known conditions) agree.
+fn replicate_scatter_dof(x: &[f64], group: &[&str], y: &[f64]) -> Option<(f64, usize)> {
+    let mut groups: Vec<(f64, &str, Vec<f64>)> = Vec::new();
+    for ((&xi, &gi), &yi) in x.iter().zip(group).zip(y) {
+        match groups.iter_mut().find(|(g, k, _)| {
+            *k == gi && (g - xi).abs() <= 1e-9 * g.abs().max(xi.abs()).max(1e-300)
+        }) {
+            Some((_, _, v)) => v.push(yi),
+            None => groups.push((xi, gi, vec![yi])),
         }
     }
     let (mut ss, mut dof) = (0.0, 0usize);
-    for (_, v) in &groups {
+    for (_, _, v) in &groups {
         if v.len() >= 2 {
             let m = v.iter().sum::<f64>() / v.len() as f64;
             ss += v.iter().map(|y| (y - m).powi(2)).sum::<f64>();
@@ -192,7 +197,11 @@ pub fn locate_with(
                 .sum::<f64>()
                 / ps.len() as f64;
             (s.sqrt(), NoiseSource::Stated, f64::INFINITY)
-        } else if let Some((s, dof)) = replicate_scatter_dof(&x, &y) {
+        } else if let Some((s, dof)) = replicate_scatter_dof(
+            &x,
+            &ps.iter().map(|p| p.group.as_str()).collect::<Vec<_>>(),
+            &y,
+        ) {
             (s, NoiseSource::Replicates, dof as f64)
         } else if let Some(s) = trend_scatter(&x, &y) {
             // n - 2 residuals about the trend, correlated by their shared neighbours.
@@ -357,6 +366,11 @@ fn describe(s: &ObservableSummary, condition: &str, unit: &str) -> String {
     t
 }
 
+/// A cut's known conditions and labels as text, for [`Pair::group`].
+pub fn conditions_key(c: &crate::recording::set::Cut) -> String {
+    format!("{:?} {:?}", c.conditions, c.labels)
+}
+
 /// A cut's value of `axis`: a numeric condition, or else a measured observable.
 fn axis_value(c: &crate::recording::set::Cut, axis: &str) -> Option<f64> {
     c.conditions
@@ -461,6 +475,7 @@ pub fn pairs_between(
                 simulated: sim,
                 measured: meas.value,
                 stated_sigma: meas.sigma,
+                group: conditions_key(m),
             });
         }
     }
@@ -497,6 +512,7 @@ mod tests {
                 simulated: truth_fn + planted(d),
                 measured: truth_fn + 0.01 * noise(&mut s),
                 stated_sigma: None,
+                group: String::new(),
             });
             out.push(Pair {
                 cut: format!("{i}"),
@@ -505,9 +521,40 @@ mod tests {
                 simulated: truth_fc,
                 measured: truth_fc + 0.01 * noise(&mut s),
                 stated_sigma: None,
+                group: String::new(),
             });
         }
         out
+    }
+
+    /// Two speeds at each depth, each cut twice, compared along the depth: the replicates are
+    /// the cuts of one speed and depth, not every cut at a depth (which would count the speed's
+    /// effect as noise).
+    #[test]
+    fn replicates_are_cuts_of_every_same_condition_not_of_the_axis_alone() {
+        let mut pairs = Vec::new();
+        for (k, (speed, depth)) in [(3.0, 2.0), (9.0, 2.0), (3.0, 4.0), (9.0, 4.0)]
+            .iter()
+            .enumerate()
+        {
+            for r in 0..2 {
+                let f = depth * (1.0 + 0.1 * speed) + if r == 0 { 0.01 } else { -0.01 };
+                pairs.push(Pair {
+                    cut: format!("{k}-{r}"),
+                    observable: "mean_cutting_force".into(),
+                    condition: *depth,
+                    simulated: f,
+                    measured: f,
+                    stated_sigma: None,
+                    group: format!("v = {speed}"),
+                });
+            }
+        }
+        let l = locate(&pairs, 0.05, "depth of cut", "µm");
+        let o = &l.observables[0];
+        assert_eq!(o.noise_source, NoiseSource::Replicates);
+        // Each pair differs by 0.02: the pooled sd is 0.02/sqrt 2.
+        assert!((o.noise - 0.02 / 2f64.sqrt()).abs() < 1e-12, "{}", o.noise);
     }
 
     #[test]
@@ -522,6 +569,7 @@ mod tests {
                 simulated: sim,
                 measured: meas,
                 stated_sigma: None,
+                group: String::new(),
             })
             .collect();
         let l = locate(&pairs, 0.05, "depth_of_cut", "m");

@@ -1671,6 +1671,7 @@ mod tests {
             simulated: s,
             measured: m,
             stated_sigma: None,
+            group: String::new(),
         };
         let note = scale_note(&[pair(0.8, 1.3e-3), pair(1.1, 1.6e-3)], Some(1.6e-6)).unwrap();
         assert!(

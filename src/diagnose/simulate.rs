@@ -553,6 +553,7 @@ pub fn run(
                     simulated: s.value,
                     measured: m.value,
                     stated_sigma: m.sigma,
+                    group: super::compare::conditions_key(cut),
                 });
             }
         }

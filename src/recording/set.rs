@@ -716,7 +716,7 @@ impl RecordingSet {
 /// A value printed in the unit a person expects for its dimension.
 pub fn with_unit(name: &str, v: f64) -> String {
     match dimension_of(name) {
-        Some("force") => format!("{:.4} N", v),
+        Some("force") => crate::units::force(v),
         Some("length") => format!("{:.4} um", v * 1e6),
         Some("stress") => format!("{:.1} MPa", v / 1e6),
         Some("speed") => format!("{} m/s", v),
@@ -937,7 +937,7 @@ series = { file = "s2.txt", time_column = "t", time_unit = "ms", channels = [{ c
         assert!((ch["normal_force"][2] - 0.41).abs() < 1e-12);
         let text = s.describe();
         assert!(
-            text.contains("depth_of_cut = unknown") && text.contains("0.1290 N"),
+            text.contains("depth_of_cut = unknown") && text.contains("129 mN"),
             "{text}"
         );
         // Round trip: the manifest written back reads to the same set.
