@@ -189,7 +189,7 @@ fn write_lab(
     plan: &Plan,
     lab: &Lab,
     names: &[String],
-    values: &[Vec<f64>],
+    replicas: &[Vec<Vec<f64>>],
     means: &[f64],
     stated: &[BTreeMap<String, f64>],
     rng: &mut StdRng,
@@ -236,8 +236,9 @@ fn write_lab(
          [chain.amplifier]\nkind = \"butterworth\"\norder = 2\ncutoff = {:?}\n",
         plan.name, plan.scenario, lab.replicates, lab.sampling_rate, lab.stated_cutoff
     );
-    let per = values.len();
+    let per = stated.len();
     for r in 0..lab.replicates {
+        let values = replicas.get(r).unwrap_or(&replicas[0]);
         for (i, (v, c)) in values.iter().zip(stated).enumerate() {
             let j = r * per + i;
             let level = recorded_levels(plan, v, means, j, rng);
@@ -290,6 +291,66 @@ fn write_lab(
     Ok(manifest)
 }
 
+/// The truth's runs at the plan's points with `sets` (resumable in `work`), and each run's
+/// observables in the plan's order.
+#[allow(clippy::too_many_arguments)]
+fn truth_values(
+    plan: &Plan,
+    sets: &[String],
+    keys: &[String],
+    points: Vec<Point>,
+    work: &Path,
+    backend: &Backend,
+    exe: &Path,
+    quiet: bool,
+) -> Result<Vec<Vec<f64>>, String> {
+    let sweep = Sweep::open(
+        work,
+        &plan.scenario,
+        sets,
+        &format!(
+            "truth of synthetic set {}",
+            plan.truth_of.as_deref().unwrap_or(&plan.name)
+        ),
+        keys,
+        points,
+        &[],
+    )
+    .map_err(|e| e.to_string())?;
+    batch::run(&sweep, backend, exe, false, quiet).map_err(|e| e.to_string())?;
+    let mut values: Vec<Vec<f64>> = Vec::new();
+    for i in 0..sweep.len() {
+        match sweep.state(i) {
+            PointState::Done(_) => {}
+            PointState::Failed(w) | PointState::Invalid(w) => {
+                return Err(format!(
+                    "synthetic set {}: truth run {i} did not complete: {w}",
+                    plan.name
+                ))
+            }
+            s => {
+                return Err(format!(
+                    "synthetic set {}: truth run {i} did not complete ({})",
+                    plan.name,
+                    s.word()
+                ))
+            }
+        }
+        let path = sweep.run_dir(i).join("summary.toml");
+        let s: toml::Table = std::fs::read_to_string(&path)
+            .map_err(|e| format!("{}: {e}", path.display()))?
+            .parse()
+            .map_err(|e| format!("{}: {e}", path.display()))?;
+        values.push(
+            plan.observables
+                .iter()
+                .map(|o| summary_force(&s, o).ok_or_else(|| format!("{}: no {o}", path.display())))
+                .collect::<Result<_, _>>()?,
+        );
+    }
+    Ok(values)
+}
+
 /// Run the truth and write the set into `set_dir` (recording.toml, table.csv) and the answer key
 /// to `key_path`. `work` holds the truth's batch (resumable).
 pub fn generate(
@@ -328,49 +389,48 @@ pub fn generate(
                 .collect(),
         })
         .collect();
-    let sweep = Sweep::open(
-        work,
-        &plan.scenario,
+    let values = truth_values(
+        plan,
         &plan.truth_sets,
-        &format!(
-            "truth of synthetic set {}",
-            plan.truth_of.as_deref().unwrap_or(&plan.name)
-        ),
         &keys,
-        points,
-        &[],
-    )
-    .map_err(|e| e.to_string())?;
-    batch::run(&sweep, backend, exe, false, quiet).map_err(|e| e.to_string())?;
-    let mut values: Vec<Vec<f64>> = Vec::new();
-    for i in 0..sweep.len() {
-        match sweep.state(i) {
-            PointState::Done(_) => {}
-            PointState::Failed(w) | PointState::Invalid(w) => {
-                return Err(format!(
-                    "synthetic set {}: truth run {i} did not complete: {w}",
-                    plan.name
-                ))
-            }
-            s => {
-                return Err(format!(
-                    "synthetic set {}: truth run {i} did not complete ({})",
-                    plan.name,
-                    s.word()
-                ))
-            }
+        points.clone(),
+        work,
+        backend,
+        exe,
+        quiet,
+    )?;
+    // A laboratory's replicate cut is another realisation of the process: its own truth runs,
+    // the tool's start moved by 1e-6 of the gap per replicate (the runs' chaotic scatter, as
+    // the diagnosis's own replicate batch), beside the first's folder.
+    let mut replicas = vec![values.clone()];
+    if let Some(lab) = &plan.lab {
+        let truth = crate::scenario::load(&plan.scenario, &plan.truth_sets)
+            .map_err(|e| format!("synthetic set {}: {e}", plan.name))?
+            .scenario;
+        let gap = truth
+            .kinematics
+            .start_gap
+            .unwrap_or(truth.workpiece.spacing);
+        for k in 1..lab.replicates {
+            let mut sets = plan.truth_sets.clone();
+            sets.push(format!(
+                "kinematics.start_gap={:?}",
+                gap * (1.0 + 1e-6 * k as f64)
+            ));
+            let name = work
+                .file_name()
+                .map_or_else(|| "truth".into(), |n| n.to_string_lossy().to_string());
+            replicas.push(truth_values(
+                plan,
+                &sets,
+                &keys,
+                points.clone(),
+                &work.with_file_name(format!("{name}-replicate-{k}")),
+                backend,
+                exe,
+                quiet,
+            )?);
         }
-        let path = sweep.run_dir(i).join("summary.toml");
-        let s: toml::Table = std::fs::read_to_string(&path)
-            .map_err(|e| format!("{}: {e}", path.display()))?
-            .parse()
-            .map_err(|e| format!("{}: {e}", path.display()))?;
-        values.push(
-            plan.observables
-                .iter()
-                .map(|o| summary_force(&s, o).ok_or_else(|| format!("{}: no {o}", path.display())))
-                .collect::<Result<_, _>>()?,
-        );
     }
     let mut rng = StdRng::seed_from_u64(plan.seed);
     let n = values.len() as f64;
@@ -390,7 +450,7 @@ pub fn generate(
     let manifest = match &plan.lab {
         None => write_table(plan, &names, &values, &means, stated, &mut rng, set_dir)?,
         Some(lab) => write_lab(
-            plan, lab, &names, &values, &means, stated, &mut rng, set_dir,
+            plan, lab, &names, &replicas, &means, stated, &mut rng, set_dir,
         )?,
     };
     if let Some(p) = key_path.parent() {
@@ -459,7 +519,7 @@ mod tests {
             &plan,
             &lab,
             &names,
-            &values,
+            std::slice::from_ref(&values),
             &means,
             &conditions,
             &mut rng,
