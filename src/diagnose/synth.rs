@@ -496,17 +496,7 @@ mod tests {
             drift: 0.002,
             crosstalk: 0.0,
             stated_conditions: None,
-            lab: Some(Lab {
-                replicates: 2,
-                sampling_rate: 50_000.0,
-                quiet: 0.02,
-                cut: 0.06,
-                tare: 0.05,
-                in_file_drift: 0.02,
-                sample_noise: 0.03,
-                real_cutoff: 1800.0,
-                stated_cutoff: 2000.0,
-            }),
+            lab: Some(crate::diagnose::bench::LAB),
             truth_of: None,
             seed: 5,
         };
