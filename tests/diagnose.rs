@@ -167,7 +167,13 @@ fn case_on(
     assert_eq!(back.sentence, d.sentence);
     assert_eq!(back.verdict, d.verdict);
     assert_eq!(back.rows.len(), d.rows.len());
-    assert_eq!(back.noise_dof, d.noise_dof);
+    // JSON keeps a float to its shortest decimal form, which can read back one ulp away.
+    assert!(
+        (back.noise_dof - d.noise_dof).abs() <= 1e-12 * d.noise_dof.abs(),
+        "{} against {}",
+        back.noise_dof,
+        d.noise_dof
+    );
     eprintln!("{name}: {} | {:?}", d.sentence, d.verdict_ids);
     for s in &d.ranked {
         eprintln!(
