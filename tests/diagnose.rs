@@ -268,6 +268,21 @@ fn planted_cases_and_a_null_at_a_small_size() {
             table
         );
     }
+    // The two cuts of a condition are compared with the same runs: they count as one value
+    // (six conditions, two forces: twelve), so the misfit's degrees of freedom after
+    // recalibration are fewer than twelve, not the 24 rows' less the fitted columns.
+    assert!(
+        lab.dof_recalibrated < 12,
+        "degrees of freedom {} from 24 rows: the replicates were weighed as independent",
+        lab.dof_recalibrated
+    );
+    assert!(
+        lab.notes
+            .iter()
+            .any(|n| n.starts_with("12 compared values are replicates")),
+        "{:?}",
+        lab.notes
+    );
     eprintln!("null as laboratory files: {}", lab.sentence);
     eprintln!("| case | verdict | held-out before (σ RMS) | after |");
     for (id, d) in &results {

@@ -6,6 +6,7 @@
 
 use super::catalogue::{self, Candidate, SetScales};
 use super::compare::{self, NoiseSource, Pair};
+use super::pooling::{self, Pooling};
 use super::rank::{self, Problem, Ranking, Verdict};
 use super::refit::{self, Bounds, Fit};
 use super::simulate;
@@ -421,7 +422,10 @@ impl Runner<'_> {
         {
             self.made += sim.sweep.len();
         }
-        for n in sim.notes {
+        // What the set's own series said is in the diagnosis's notes once (from the start),
+        // not again for every batch that compares with it.
+        let said = set.series_notes();
+        for n in sim.notes.into_iter().filter(|n| !said.contains(n)) {
             let n = format!("{variant}: {n}");
             if !self.notes.contains(&n) {
                 self.notes.push(n);
@@ -994,6 +998,9 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
     // The ranking's noise per value: the discretisation's part mostly a discrepancy of known
     // shape (`DISCRETISATION_SHAPE_NOISE`).
     let mut rank_sigma = Vec::new();
+    // Per row, the noise that is its cut's own and the noise it shares with its replicates
+    // (the same runs): the simulation's scatter and the discretisation's error.
+    let (mut own, mut shared, mut rank_shared) = (Vec::new(), Vec::new(), Vec::new());
     for k in &keys {
         let p = pair_of(k);
         let n = noise.iter().find(|n| n.observable == k.1).expect("noise");
@@ -1012,6 +1019,12 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
         };
         let sigma = quadrature(n.discretisation);
         rank_sigma.push(quadrature(DISCRETISATION_SHAPE_NOISE * n.discretisation));
+        own.push(meas.hypot(n.process));
+        shared.push(n.simulation.hypot(n.discretisation));
+        rank_shared.push(
+            n.simulation
+                .hypot(DISCRETISATION_SHAPE_NOISE * n.discretisation),
+        );
         rows.push(Row {
             cut: k.0.clone(),
             observable: k.1.clone(),
@@ -1035,19 +1048,47 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
             ));
         }
     }
+    // Replicate cuts share one simulated value: each group of them is compared through its
+    // weighted mean, once (`pooling`), in the refit's noise and in the ranking's.
+    let members: Vec<pooling::Member> = keys
+        .iter()
+        .map(|k| {
+            let p = pair_of(k);
+            pooling::Member {
+                observable: &p.observable,
+                conditions: &p.group,
+                condition: p.condition,
+            }
+        })
+        .collect();
+    let sigmas: Vec<f64> = rows.iter().map(|r| r.sigma).collect();
+    let pool = Pooling::new(&members, &own, &shared, &sigmas);
+    let rank_pool = Pooling::new(&members, &own, &rank_shared, &rank_sigma);
+    let replicated = pool.len() - pool.values();
+    if replicated > 0 {
+        run.notes.push(format!(
+            "{} compared values are replicates of others (the same conditions cut again, \
+             compared with the same runs): each group of them is weighed once, through its \
+             weighted mean, so that the runs' scatter and the discretisation's error they \
+             share count once; {} independent values",
+            replicated,
+            pool.values()
+        ));
+    }
     // The linear problem: residuals and standardised columns per unit θ. A simulation lever's
     // column starts from the replicate (so that its scatter is not shared with the residual,
     // which starts from the base run); a chain lever's from the base (the same runs).
     let nrow = rows.len();
-    let r = DVector::from_fn(nrow, |i, _| {
-        (rows[i].measured - rows[i].base) / rows[i].sigma
-    });
-    let column = |c: &Candidate, v: &Values, sigma: &dyn Fn(usize) -> f64| -> DVector<f64> {
-        DVector::from_fn(nrow, |i, _| {
-            let k = &keys[i];
-            let origin = if c.on_chain() { base[k] } else { replicate[k] };
-            (v[k] - origin) / (c.step * sigma(i))
-        })
+    let r = pool.standardised(|i| rows[i].measured - rows[i].base);
+    let column = |c: &Candidate, v: &Values, pool: &Pooling| -> DVector<f64> {
+        pool.standardised_per(
+            |i| {
+                let k = &keys[i];
+                let origin = if c.on_chain() { base[k] } else { replicate[k] };
+                v[k] - origin
+            },
+            c.step,
+        )
     };
     let matrix = |cols: Vec<DVector<f64>>| {
         if cols.is_empty() {
@@ -1056,18 +1097,16 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
             DMatrix::from_columns(&cols)
         }
     };
-    let row_sigma = |i: usize| rows[i].sigma;
-    let ranked_sigma = |i: usize| rank_sigma[i];
     let cal_m = matrix(
         columns[..ncal]
             .iter()
-            .map(|(c, v)| column(c, v, &row_sigma))
+            .map(|(c, v)| column(c, v, &pool))
             .collect(),
     );
     let cand_m = matrix(
         columns[ncal..]
             .iter()
-            .map(|(c, v)| column(c, v, &row_sigma))
+            .map(|(c, v)| column(c, v, &pool))
             .collect(),
     );
     // The ranking's problem: standardised by the ranking's noise, the discretisation's
@@ -1076,10 +1115,10 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
         noise
             .iter()
             .map(|n| {
-                DVector::from_fn(nrow, |i, _| {
+                rank_pool.standardised(|i| {
                     let k = &keys[i];
                     if k.1 == n.observable {
-                        (resolution[k] - base[k]) / rank_sigma[i]
+                        resolution[k] - base[k]
                     } else {
                         0.0
                     }
@@ -1104,19 +1143,17 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
     let rank_cal = matrix(
         columns[..ncal]
             .iter()
-            .map(|(c, v)| column(c, v, &ranked_sigma))
+            .map(|(c, v)| column(c, v, &rank_pool))
             .chain(disc_cols)
             .collect(),
     );
     let rank_cand = matrix(
         columns[ncal..]
             .iter()
-            .map(|(c, v)| column(c, v, &ranked_sigma))
+            .map(|(c, v)| column(c, v, &rank_pool))
             .collect(),
     );
-    let rank_r = DVector::from_fn(nrow, |i, _| {
-        (rows[i].measured - rows[i].base) / rank_sigma[i]
-    });
+    let rank_r = rank_pool.standardised(|i| rows[i].measured - rows[i].base);
     // The noise level's degrees of freedom (Welch-Satterthwaite over its parts: a stated
     // uncertainty is known, the trend or replicate scatter has the dof locate gave it, and
     // the runs' scatter and the discretisation error have one per compared value); the
@@ -1125,11 +1162,14 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
         noise
             .iter()
             .map(|n| {
-                let m = keys.iter().filter(|k| k.1 == n.observable).count().max(1) as f64;
+                let (rows_of, values_of) = rank_pool.rows_and_values(|i| keys[i].1 == n.observable);
+                let m = rows_of.max(1) as f64;
                 let meas_dof = match n.source {
                     NoiseSource::Stated => f64::INFINITY,
                     NoiseSource::Unknown => f64::INFINITY,
-                    NoiseSource::Replicates | NoiseSource::TrendScatter => (m - 2.0).max(1.0),
+                    // The pooled scatter within the groups of replicates.
+                    NoiseSource::Replicates => ((rows_of - values_of) as f64).max(1.0),
+                    NoiseSource::TrendScatter => (m - 2.0).max(1.0),
                 };
                 let meas = if n.source == NoiseSource::Unknown {
                     0.0
@@ -1164,6 +1204,7 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
         candidates: cand_m.clone(),
         non_negative: non_negative.clone(),
         noise_dof,
+        values: pool.values(),
     };
     let ranked = Problem {
         r: rank_r,
@@ -1171,6 +1212,7 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
         candidates: rank_cand,
         non_negative,
         noise_dof: dof_with(DISCRETISATION_SHAPE_NOISE),
+        values: rank_pool.values(),
     };
     let ranking: Ranking = rank::rank(&ranked);
     for s in &ranking.scores {
@@ -1229,7 +1271,11 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
         Verdict::Ambiguous { a, .. } => vec![*a],
         _ => Vec::new(),
     };
-    let origin: Vec<(f64, f64)> = rows.iter().map(|r| (r.base, r.sigma)).collect();
+    let origin: Vec<(f64, f64)> = rows
+        .iter()
+        .enumerate()
+        .map(|(i, r)| (r.base, pool.scale(i)))
+        .collect();
     let emulated = |rows_idx: &[usize], theta: &[f64], jm: &DMatrix<f64>| -> Vec<f64> {
         let t = DVector::from_column_slice(theta);
         let d = jm * t;
@@ -1254,7 +1300,7 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
             })
             .collect();
         let steps: Vec<f64> = fit_levers.iter().map(|c| c.step.abs()).collect();
-        let mut full: Fit = refit::fit(&j, &r, &bounds, &steps);
+        let mut full: Fit = refit::fit(&j, &r, pool.values(), &bounds, &steps);
         let mut train_emulated = emulated(&all, &full.theta, &j);
         // Confirm the fit by simulation.
         let (overrides, fit_set) = combined(&fit_levers, &full.theta, set);
@@ -1273,10 +1319,8 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
             let confirmed: Option<Vec<f64>> = rows.iter().map(|r| r.fitted).collect();
             if let (Some(y1), true) = (confirmed, run.made + reps * points <= o.budget) {
                 let chi = |y: &[f64]| -> f64 {
-                    rows.iter()
-                        .zip(y)
-                        .map(|(r, v)| ((r.measured - v) / r.sigma).powi(2))
-                        .sum()
+                    pool.standardised(|i| rows[i].measured - y[i])
+                        .norm_squared()
                 };
                 let dth = DVector::from_iterator(
                     steps.len(),
@@ -1288,13 +1332,13 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
                     for (k, st) in steps.iter().enumerate() {
                         js.column_mut(k).scale_mut(*st);
                     }
-                    let dy = DVector::from_fn(nrow, |i, _| (y1[i] - rows[i].base) / rows[i].sigma);
+                    let dy = pool.standardised(|i| y1[i] - rows[i].base);
                     let js2 = &js + (&dy - &js * &dth) * dth.transpose() / nn;
                     let mut j2 = js2.clone();
                     for (k, st) in steps.iter().enumerate() {
                         j2.column_mut(k).scale_mut(1.0 / st);
                     }
-                    let f2 = refit::fit(&j2, &r, &bounds, &steps);
+                    let f2 = refit::fit(&j2, &r, pool.values(), &bounds, &steps);
                     let (ov2, set2) = combined(&fit_levers, &f2.theta, set);
                     let tag = format!("fit-{}-secant", winners.len());
                     let (v2, _) = run.batch(&tag, &tag, &ov2, &set2)?;
@@ -1347,11 +1391,12 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
             second_stage = false;
             let a = winners[0];
             // In the ranking's noise, the discretisation's directions projected out.
-            let r2 = DVector::from_fn(nrow, |i, _| {
-                (rows[i].measured - rows[i].fitted.unwrap_or(rows[i].base)) / rank_sigma[i]
-            });
+            let r2 = rank_pool
+                .standardised(|i| rows[i].measured - rows[i].fitted.unwrap_or(rows[i].base));
             let left = rank::project_out(&disc_m, &r2).norm_squared();
-            let dof = nrow.saturating_sub(fit_levers.len() + disc_m.ncols());
+            let dof = rank_pool
+                .values()
+                .saturating_sub(fit_levers.len() + disc_m.ncols());
             if rank::chi2_p(left, dof, ranked.noise_dof) < rank::ALPHA {
                 let p2 = Problem {
                     r: r2,
@@ -1399,18 +1444,19 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
         for g in &gs {
             let train: Vec<usize> = (0..nrow).filter(|&i| !g.contains(&rows[i].cut)).collect();
             let test: Vec<usize> = (0..nrow).filter(|&i| g.contains(&rows[i].cut)).collect();
-            if test.is_empty() || train.len() <= bounds.len() {
+            if test.is_empty() || pool.values_in(&train) <= bounds.len() {
                 continue;
             }
             let sub = |m: &DMatrix<f64>| {
                 DMatrix::from_fn(train.len(), m.ncols(), |a, b| m[(train[a], b)])
             };
             let rt = DVector::from_fn(train.len(), |a, _| r[train[a]]);
-            let f = refit::fit(&sub(&j), &rt, &bounds, &steps);
+            let train_values = pool.values_in(&train);
+            let f = refit::fit(&sub(&j), &rt, train_values, &bounds, &steps);
             let pred = emulated(&test, &f.theta, &j);
             // Recalibration alone, for comparison.
             let cal_bounds = &bounds[..ncal];
-            let fc = refit::fit(&sub(&cal_m), &rt, cal_bounds, &steps[..ncal]);
+            let fc = refit::fit(&sub(&cal_m), &rt, train_values, cal_bounds, &steps[..ncal]);
             let pred_cal = emulated(&test, &fc.theta, &cal_m);
             for (a, &i) in test.iter().enumerate() {
                 rows[i].held_out = Some(pred[a]);

@@ -34,6 +34,9 @@ pub struct Problem {
     /// it is known, e.g. stated; finite when part of it is estimated from runs or scatter).
     /// The tests are then F tests: χ²/k against F(k, noise_dof).
     pub noise_dof: f64,
+    /// The independent values among the rows: fewer than the rows where replicates share one
+    /// simulated value ([`super::pooling`]).
+    pub values: usize,
 }
 
 /// One candidate's score.
@@ -98,7 +101,7 @@ pub fn remaining(p: &Problem, included: &[usize]) -> (f64, usize) {
     } else {
         n.clone().svd(false, false).rank(1e-10)
     };
-    (r.norm_squared(), p.r.len().saturating_sub(rank))
+    (r.norm_squared(), p.values.saturating_sub(rank))
 }
 
 /// p of a χ² with `dof` degrees of freedom being at least `x`, when the noise it is measured
@@ -452,6 +455,7 @@ mod tests {
             candidates: col(&cand),
             non_negative: nonneg,
             noise_dof: f64::INFINITY,
+            values: n,
         }
     }
 

@@ -109,7 +109,15 @@ pub struct Fit {
 /// Fit θ minimising |J θ − r|² within `bounds`, from θ = 0 (the base run). `scale` is each
 /// parameter's natural size (its finite-difference step): the fit runs in θ / scale, so that
 /// the transformation's start off a bound is the same small fraction of a step for all.
-pub fn fit(j: &DMatrix<f64>, r: &DVector<f64>, bounds: &[Bounds], scale: &[f64]) -> Fit {
+/// `values`: the independent values among the rows (the groups of replicates,
+/// [`super::pooling`]), for the residual's degrees of freedom.
+pub fn fit(
+    j: &DMatrix<f64>,
+    r: &DVector<f64>,
+    values: usize,
+    bounds: &[Bounds],
+    scale: &[f64],
+) -> Fit {
     let mut js = j.clone();
     for (k, s) in scale.iter().enumerate() {
         js.column_mut(k).scale_mut(*s);
@@ -148,9 +156,8 @@ pub fn fit(j: &DMatrix<f64>, r: &DVector<f64>, bounds: &[Bounds], scale: &[f64])
     let theta = DVector::from_iterator(phi.len(), phi.iter().zip(scale).map(|(p, s)| p * s));
     let resid = j * &theta - r;
     let chi2 = resid.norm_squared();
-    let n = r.len();
     let p = bounds.len();
-    let dof = n.saturating_sub(p);
+    let dof = values.min(r.len()).saturating_sub(p);
     let s2 = if dof > 0 {
         (chi2 / dof as f64).max(1.0)
     } else {
@@ -206,7 +213,7 @@ mod tests {
             },
             Bounds { lo: 0.0, hi: 10.0 },
         ];
-        let f = fit(&j, &r, &free, &[1.0, 1.0]);
+        let f = fit(&j, &r, n, &free, &[1.0, 1.0]);
         assert!((f.theta[0] - 0.5).abs() < 0.05, "{:?}", f.theta);
         assert!((f.theta[1] - 0.25).abs() < 0.01, "{:?}", f.theta);
         // Standardised residuals (σ = 1): the slope's half-width is t(0.975, 10) / √Σ(x − x̄)².
@@ -218,7 +225,7 @@ mod tests {
         );
         // The slope forced to the other sign: it stops at its bound 0.
         let r = DVector::from_fn(n, |i, _| 0.5 - 0.25 * i as f64 + noise(i));
-        let f = fit(&j, &r, &free, &[1.0, 1.0]);
+        let f = fit(&j, &r, n, &free, &[1.0, 1.0]);
         assert!(f.theta[1].abs() < 1e-3, "{:?}", f.theta);
         assert!(f.half_width[1].is_nan());
     }
