@@ -566,6 +566,9 @@ fn replica_scatter(
 ) -> (f64, f64) {
     let mut ss = 0.0;
     let mut dof = 0usize;
+    // Replicate cuts are compared with the same runs: their values are one estimate, counted
+    // once.
+    let mut seen: Vec<Vec<u64>> = Vec::new();
     for k in keys {
         let x: Vec<f64> = base
             .iter()
@@ -575,6 +578,11 @@ fn replica_scatter(
         if x.len() < 2 {
             continue;
         }
+        let bits: Vec<u64> = x.iter().map(|v| v.to_bits()).collect();
+        if seen.contains(&bits) {
+            continue;
+        }
+        seen.push(bits);
         let m = x.iter().sum::<f64>() / x.len() as f64;
         ss += x.iter().map(|v| (v - m) * (v - m)).sum::<f64>();
         dof += x.len() - 1;
@@ -1156,8 +1164,9 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
     let rank_r = rank_pool.standardised(|i| rows[i].measured - rows[i].base);
     // The noise level's degrees of freedom (Welch-Satterthwaite over its parts: a stated
     // uncertainty is known, the trend or replicate scatter has the dof locate gave it, and
-    // the runs' scatter and the discretisation error have one per compared value); the
-    // smallest over the observables.
+    // the runs' scatter and the discretisation error have one per independent compared
+    // value); the smallest over the observables (conservative: a statistic drawing on several
+    // has at least as many).
     let dof_with = |disc_share: f64| {
         noise
             .iter()
@@ -1179,7 +1188,7 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
                 let parts = [
                     (meas, meas_dof),
                     (n.chaos(), n.simulation_dof.max(1.0)),
-                    (disc_share * n.discretisation, m),
+                    (disc_share * n.discretisation, values_of.max(1) as f64),
                 ];
                 let total: f64 = parts.iter().map(|(s, _)| s * s).sum();
                 let denom: f64 = parts
