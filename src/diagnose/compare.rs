@@ -141,14 +141,21 @@ pub fn replicate_scatter(x: &[f64], y: &[f64]) -> Option<f64> {
     replicate_scatter_dof(x, &vec![""; x.len()], y).map(|(s, _)| s)
 }
 
+/// Whether two condition values are one (within 1e-9 relative): with the same known
+/// conditions, their cuts are replicates.
+pub fn same_condition(a: f64, b: f64) -> bool {
+    (a - b).abs() <= 1e-9 * a.abs().max(b.abs()).max(1e-300)
+}
+
 /// The replicate scatter and its degrees of freedom; cuts are replicates where their condition
 /// `x` and their `group` (the cut's known conditions) agree.
 fn replicate_scatter_dof(x: &[f64], group: &[&str], y: &[f64]) -> Option<(f64, usize)> {
     let mut groups: Vec<(f64, &str, Vec<f64>)> = Vec::new();
     for ((&xi, &gi), &yi) in x.iter().zip(group).zip(y) {
-        match groups.iter_mut().find(|(g, k, _)| {
-            *k == gi && (g - xi).abs() <= 1e-9 * g.abs().max(xi.abs()).max(1e-300)
-        }) {
+        match groups
+            .iter_mut()
+            .find(|(g, k, _)| *k == gi && same_condition(*g, xi))
+        {
             Some((_, _, v)) => v.push(yi),
             None => groups.push((xi, gi, vec![yi])),
         }

@@ -346,7 +346,7 @@ impl Runner<'_> {
         let sc = crate::scenario::load(&self.o.scenario, &sets)
             .map_err(|e| format!("{}: {e}", self.o.scenario))?
             .scenario;
-        Ok(sc.kinematics.start_gap.unwrap_or(sc.workpiece.spacing))
+        Ok(sc.start_gap())
     }
 
     /// One run per point of a batch (no replicas).
@@ -791,10 +791,7 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
         .map_err(|e| format!("{}: {e}", o.scenario))?
         .scenario;
     // The start gap the replicas' tool starts are shifted from.
-    let gap = scenario
-        .kinematics
-        .start_gap
-        .unwrap_or(scenario.workpiece.spacing);
+    let gap = scenario.start_gap();
     let reps = o.replicates.max(1);
     let mut run = Runner {
         set,

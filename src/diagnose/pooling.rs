@@ -30,7 +30,8 @@ pub struct Pooling {
 }
 
 /// What makes rows replicates: the same observable, the same known conditions (a cut's
-/// conditions and labels as text) and the same condition value.
+/// conditions and labels as text) and the same condition value, by the rule the replicate
+/// scatter uses (`compare::same_condition`).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Member<'a> {
     pub observable: &'a str,
@@ -42,8 +43,7 @@ impl<'a> Member<'a> {
     fn same(&self, o: &Member) -> bool {
         self.observable == o.observable
             && self.conditions == o.conditions
-            && (self.condition - o.condition).abs()
-                <= 1e-9 * self.condition.abs().max(o.condition.abs()).max(1e-300)
+            && super::compare::same_condition(self.condition, o.condition)
     }
 }
 

@@ -407,10 +407,7 @@ pub fn generate(
         let truth = crate::scenario::load(&plan.scenario, &plan.truth_sets)
             .map_err(|e| format!("synthetic set {}: {e}", plan.name))?
             .scenario;
-        let gap = truth
-            .kinematics
-            .start_gap
-            .unwrap_or(truth.workpiece.spacing);
+        let gap = truth.start_gap();
         for k in 1..lab.replicates {
             let mut sets = plan.truth_sets.clone();
             sets.push(format!(

@@ -33,6 +33,14 @@ pub struct Scenario {
     pub output: Output,
 }
 
+impl Scenario {
+    /// The gap between the tool and the workpiece at t = 0 (m): `kinematics.start_gap`, else
+    /// one spacing.
+    pub fn start_gap(&self) -> f64 {
+        self.kinematics.start_gap.unwrap_or(self.workpiece.spacing)
+    }
+}
+
 fn default_name() -> String {
     "scenario".into()
 }

@@ -843,7 +843,7 @@ fn check_tool_meets_workpiece(c: &Checker, t: &Tool, s: &Scenario) -> Result<(),
     if t.kind != ToolKind::Box {
         // The gap is between the workpiece's surface (half a spacing past its last
         // particles) and the tool's leading point.
-        let gap = k.start_gap.unwrap_or(dx);
+        let gap = s.start_gap();
         if !bodies_move && travel <= gap {
             return Err(c.fail(
                 "kinematics.start_gap",

@@ -172,7 +172,7 @@ pub fn build_with_grain(
                 DVec3::ZERO
             } else {
                 let (mlo, mhi) = mesh.bounds();
-                let gap = s.kinematics.start_gap.unwrap_or(dx);
+                let gap = s.start_gap();
                 let y = surface_y - doc - mlo.y;
                 // A mesh tool (a measured grain, an STL) is placed by its footprint, the part
                 // of it the top particles can touch (below their centres plus the contact
