@@ -300,6 +300,26 @@ fn planted_cases_and_a_null_at_a_small_size() {
         "{}",
         null.sentence
     );
+    // "Nothing missing" says how large a change these cuts would have shown, per candidate.
+    assert!(
+        null.notes
+            .iter()
+            .any(|n| n.starts_with("nothing missing holds for what these cuts can show")),
+        "{:?}",
+        null.notes
+    );
+    for s in &null.ranked {
+        // θ_d |s⊥| is the sum of two quantiles: about 3.6 at eight tests with known noise,
+        // more with an estimated one.
+        let q = s.detectable * s.signature;
+        assert!(
+            s.signature == 0.0 || (2.0..8.0).contains(&q),
+            "{}: smallest detectable {} at |s⊥| {} per unit",
+            s.candidate.id,
+            s.detectable,
+            s.signature
+        );
+    }
     let edge = &results[1].1;
     assert!(
         edge.ranked
@@ -497,6 +517,13 @@ fn the_benchmark_runs_and_scores_a_null_and_a_planted_case(root: &Path) {
     assert_eq!(cases[0]["right"], true);
     assert_eq!(cases[1]["planted"][0], "edge-radius");
     assert!(cases[1]["error"].is_null(), "{}", cases[1]);
+    assert!(
+        cases[1]["planted_over_detectable"]
+            .as_f64()
+            .is_some_and(|r| r > 0.0),
+        "{}",
+        cases[1]
+    );
     let s = &json["summary"];
     assert_eq!(s["nulls"], 1);
     assert_eq!(s["false_alarms"], 0);

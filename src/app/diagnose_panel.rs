@@ -338,7 +338,13 @@ fn result_ui(ui: &mut egui::Ui, dir: &Path, d: &Diagnosis) {
         .default_open(true)
         .show(ui, |ui| {
             egui::Grid::new("ranked").striped(true).show(ui, |ui| {
-                for h in ["candidate", "score", "p (Bonferroni)", "share of misfit"] {
+                for h in [
+                    "candidate",
+                    "score",
+                    "p (Bonferroni)",
+                    "share of misfit",
+                    "smallest detectable (80 % power)",
+                ] {
                     ui.strong(h);
                 }
                 ui.end_row();
@@ -347,6 +353,7 @@ fn result_ui(ui: &mut egui::Ui, dir: &Path, d: &Diagnosis) {
                     ui.label(format!("{:.2}", s.score));
                     ui.label(format!("{:.2e}", s.p_adjusted));
                     ui.label(format!("{:.0} %", 100.0 * s.explained));
+                    ui.label(s.detectable_text());
                     ui.end_row();
                 }
             });

@@ -366,6 +366,10 @@ pub struct Scored {
     pub top1: bool,
     /// (fitted θ, its 95 % half-width, planted θ) of the planted mechanism, when fitted.
     pub recovery: Option<(f64, f64, f64)>,
+    /// |planted θ| over the smallest θ the diagnosis's ranking would detect with 80 % power
+    /// (`rank::Score::detectable`, linearised) for the first planted mechanism: below 1 the
+    /// planted change is smaller than these cuts can show; 0 where they cannot show it.
+    pub planted_over_detectable: Option<f64>,
     pub held_out_before: Option<f64>,
     pub held_out_after: Option<f64>,
     pub runs: usize,
@@ -431,6 +435,15 @@ pub fn score(case: &Case, d: &Diagnosis) -> Scored {
             .lever;
         Some((f.theta, f.half_width_95, planted_theta(lever, options)?))
     });
+    let planted_over_detectable = case.planted.first().and_then(|(id, options)| {
+        let s = d.ranked.iter().find(|s| &s.candidate.id == id)?;
+        let planted = planted_theta(&s.candidate.lever, options)?.abs();
+        Some(if s.detectable.is_finite() {
+            planted / s.detectable
+        } else {
+            0.0
+        })
+    });
     Scored {
         case: case.name.clone(),
         kind: case.kind,
@@ -443,6 +456,7 @@ pub fn score(case: &Case, d: &Diagnosis) -> Scored {
         right,
         top1,
         recovery,
+        planted_over_detectable,
         held_out_before: d.held_out_before.map(|e| e.rms_sigma),
         held_out_after: d.held_out_after.map(|e| e.rms_sigma),
         runs: d.runs_made,
@@ -577,6 +591,7 @@ pub fn run(o: &BenchOptions) -> Result<Vec<Scored>, String> {
                 right: false,
                 top1: false,
                 recovery: None,
+                planted_over_detectable: None,
                 held_out_before: None,
                 held_out_after: None,
                 runs: 0,
@@ -599,9 +614,18 @@ pub struct Summary {
     pub detected: usize,
     pub top1: usize,
     pub right: usize,
+    /// Planted cases whose planted change is at least the smallest the cuts can show
+    /// (`Scored::planted_over_detectable` ≥ 1), and how many of them were detected.
+    pub showable: usize,
+    pub showable_detected: usize,
     /// Median over the cases with both of held-out error after / before.
     pub median_held_out_ratio: Option<f64>,
     pub seconds: f64,
+}
+
+/// The planted change is at least the smallest these cuts would show.
+fn showable(c: &Scored) -> bool {
+    c.planted_over_detectable.is_some_and(|r| r >= 1.0)
 }
 
 pub fn summary(s: &[Scored]) -> Summary {
@@ -634,6 +658,8 @@ pub fn summary(s: &[Scored]) -> Summary {
             .filter(|c| c.kind == Kind::Planted && c.top1)
             .count(),
         right: s.iter().filter(|c| c.right).count(),
+        showable: planted.iter().filter(|c| showable(c)).count(),
+        showable_detected: planted.iter().filter(|c| showable(c) && c.detected).count(),
         median_held_out_ratio: median,
         seconds: s.iter().map(|c| c.seconds).sum(),
     }
@@ -658,6 +684,7 @@ fn write(out: &Path, s: &[Scored]) -> Result<(), String> {
          offset, drift, noise per case (bench.json).\n\n\
          | score | value | goal |\n|---|---|---|\n\
          | detection (planted cases) | {} | - |\n\
+         | detection where the planted change is at least the smallest the cuts show (80 % power, linearised) | {} | - |\n\
          | false alarms (nulls) | {} | ≤ 5 % |\n\
          | top-1 (single planted mechanism) | {} | ≥ 90 % |\n\
          | right as the issue counts it (all cases) | {} | - |\n\
@@ -666,6 +693,7 @@ fn write(out: &Path, s: &[Scored]) -> Result<(), String> {
         TRUTH_SETS.join(" "),
         DIAGNOSIS_SETS.join(" "),
         pct(sum.detected, sum.planted),
+        pct(sum.showable_detected, sum.showable),
         pct(sum.false_alarms, sum.nulls),
         pct(sum.top1, single),
         pct(sum.right, sum.cases),
@@ -673,10 +701,10 @@ fn write(out: &Path, s: &[Scored]) -> Result<(), String> {
             .map_or("-".into(), |r| format!("{r:.2}")),
         sum.seconds
     );
-    md += "| case | planted | strength | confounder | verdict | right | fitted θ ± 95 % (planted) | held out before → after (σ RMS) | runs | s |\n|---|---|---|---|---|---|---|---|---|---|\n";
+    md += "| case | planted | strength | confounder | verdict | right | planted / smallest detectable | fitted θ ± 95 % (planted) | held out before → after (σ RMS) | runs | s |\n|---|---|---|---|---|---|---|---|---|---|---|\n";
     for c in s {
         md += &format!(
-            "| {} | {} | {} | {} | {} {} | {} | {} | {} | {} | {:.0} |\n",
+            "| {} | {} | {} | {} | {} {} | {} | {} | {} | {} | {} | {:.0} |\n",
             c.case,
             if c.planted.is_empty() {
                 "-".into()
@@ -696,6 +724,8 @@ fn write(out: &Path, s: &[Scored]) -> Result<(), String> {
                 format!("({})", c.verdict.join(", "))
             },
             if c.right { "yes" } else { "no" },
+            c.planted_over_detectable
+                .map_or("-".into(), |r| format!("{r:.2}")),
             c.recovery.map_or("-".into(), |(t, h, p)| format!(
                 "{t:.3e} ± {h:.1e} ({p:.3e})"
             )),
@@ -707,7 +737,7 @@ fn write(out: &Path, s: &[Scored]) -> Result<(), String> {
             c.seconds
         );
         if let Some(e) = &c.error {
-            md += &format!("|  | failed: {e} |||||||||\n");
+            md += &format!("|  | failed: {e} ||||||||||\n");
         }
     }
     crate::io::RunDir::write_atomic(&out.join("bench.md"), md.as_bytes())

@@ -135,6 +135,30 @@ pub struct Scored {
     /// absent from verdict.json files written before 2026-12-21).
     #[serde(default)]
     pub signature_left: f64,
+    /// The smallest |θ| these conditions would show with 80 % power at the ranking's level,
+    /// linearised (`rank::Score::detectable`; infinite where they cannot show it, and in
+    /// verdict.json files written before 2026-12-22).
+    #[serde(default = "infinite", deserialize_with = "null_is_infinite")]
+    pub detectable: f64,
+}
+
+impl Scored {
+    /// A candidate's smallest detectable θ as the ranking table shows it: the value with its
+    /// unit, marked where it lies beyond what the lever allows, or "none" where the conditions
+    /// cannot show it.
+    pub fn detectable_text(&self) -> String {
+        let (s, c) = (self, &self.candidate);
+        if !s.detectable.is_finite() {
+            return "none on these cuts".into();
+        }
+        let reach = c.bounds.0.abs().max(c.bounds.1.abs());
+        let beyond = if s.detectable > reach {
+            " (beyond its bounds)"
+        } else {
+            ""
+        };
+        format!("{:.3e} {}{beyond}", s.detectable, c.unit)
+    }
 }
 
 /// A fitted parameter.
@@ -147,6 +171,10 @@ pub struct Fitted {
     #[serde(deserialize_with = "null_is_infinite")]
     pub half_width_95: f64,
     pub overrides: Vec<String>,
+}
+
+fn infinite() -> f64 {
+    f64::INFINITY
 }
 
 /// JSON has no infinity: serde_json writes a non-finite number as null, read back here as
@@ -778,6 +806,7 @@ fn scored(cands: &[Candidate], s: &rank::Score) -> Scored {
         theta_linear: s.theta,
         signature: s.signature,
         signature_left: s.signature_left,
+        detectable: s.detectable,
     }
 }
 
@@ -1267,6 +1296,27 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
                     .join(", ")
             },
             100.0 * rank::ALIASED
+        ));
+    }
+    // "Nothing missing" is only as strong as the cuts: say what they would have shown.
+    if ranking.verdict == Verdict::NothingMissing {
+        let shown: Vec<String> = ranking
+            .scores
+            .iter()
+            .map(|s| {
+                let c = &cat.candidates[s.index];
+                if s.detectable.is_finite() {
+                    format!("{} |θ| ≥ {:.2e} {}", c.id, s.detectable, c.unit)
+                } else {
+                    format!("{} not at all", c.id)
+                }
+            })
+            .collect();
+        run.notes.push(format!(
+            "nothing missing holds for what these cuts can show: with 80 % power at the \
+             ranking's level (linearised, the recalibration and the discretisation's shape \
+             projected out) they would show {}; anything smaller may be there",
+            shown.join(", ")
         ));
     }
     // The levers to refit: the calibrated ones and the verdict's mechanisms. The fit is

@@ -8,7 +8,7 @@
 //! leading signatures.
 
 use nalgebra::{DMatrix, DVector};
-use statrs::distribution::{ChiSquared, ContinuousCDF, FisherSnedecor};
+use statrs::distribution::{ChiSquared, ContinuousCDF, FisherSnedecor, Normal, StudentsT};
 
 /// Significance level of the verdict's tests (family-wise over the catalogue, Bonferroni).
 pub const ALPHA: f64 = 0.05;
@@ -20,6 +20,8 @@ pub const DECISIVE: f64 = 2.0;
 /// A mechanism "explains" the mismatch when it takes at least this share of the χ² left after
 /// recalibration.
 pub const EXPLAINS: f64 = 0.5;
+/// The power at which [`Score::detectable`] is stated: the conventional 80 % (Cohen 1988).
+pub const POWER: f64 = 0.8;
 
 /// The linearised problem: standardised residuals r = (measured − simulated) / σ and the
 /// standardised sensitivity columns of the calibrated parameters and of the candidates.
@@ -59,6 +61,11 @@ pub struct Score {
     /// recalibration, the discretisation's shape, the included candidates) cannot take; near 0
     /// the conditions cannot tell the mechanism from them. 0 for a signature of zero length.
     pub signature_left: f64,
+    /// The smallest |θ| (θ units) that this score test detects with probability [`POWER`] at
+    /// the ranking's level (α over the effective number of tests, one-sided where the sign is
+    /// fixed), on the linearised problem and its noise: [`detectable`]. Infinite when the
+    /// conditions cannot show the candidate (|s⊥| = 0).
+    pub detectable: f64,
 }
 
 /// Below this share of its signature left after projection (RMS; under 9 % of its power) a
@@ -166,9 +173,33 @@ pub fn scores(p: &Problem, included: &[usize]) -> Vec<Score> {
                 theta: if forbidden { 0.0 } else { theta },
                 signature: ss.sqrt(),
                 signature_left: if raw > 0.0 { ss.sqrt() / raw } else { 0.0 },
+                detectable: detectable(ss.sqrt(), ALPHA / m, p.non_negative[j], p.noise_dof, POWER),
             }
         })
         .collect()
+}
+
+/// The smallest |θ| a score test with projected signature length `signature` (σ per unit θ)
+/// detects with probability `power` at level `alpha` (one-sided when `one_sided`), the noise
+/// having `noise_dof` degrees of freedom: under θ the statistic's root is θ|s⊥| plus a unit
+/// noise (the score test's local power, Cox & Hinkley 1974 §9.3), so
+/// θ_d = (q_{1−α'} + q_{power}) / |s⊥| with α' = α (one-sided) or α/2, and q the quantiles
+/// of Student's t with the noise's degrees of freedom (the normal's when it is known): the
+/// textbook approximation for a t test's power (it neglects the far tail and the
+/// non-centrality's spread; exact for known noise up to the far tail).
+pub fn detectable(signature: f64, alpha: f64, one_sided: bool, noise_dof: f64, power: f64) -> f64 {
+    if signature <= 0.0 || !signature.is_finite() {
+        return f64::INFINITY;
+    }
+    let a = if one_sided { alpha } else { 0.5 * alpha };
+    let q = |p: f64| {
+        if noise_dof.is_finite() && noise_dof < 1e6 {
+            StudentsT::new(0.0, 1.0, noise_dof.max(1.0)).map_or(f64::NAN, |t| t.inverse_cdf(p))
+        } else {
+            Normal::new(0.0, 1.0).map_or(f64::NAN, |n| n.inverse_cdf(p))
+        }
+    };
+    (q(1.0 - a) + q(power)) / signature
 }
 
 /// The effective number of tests among score tests whose statistics are correlated as their
@@ -618,5 +649,74 @@ mod tests {
         let (left, dof) = remaining(&p, &[0]);
         assert!(chi2_p(left, dof, p.noise_dof) < ALPHA);
         assert!(second_mechanism(&p, 0).is_none());
+    }
+
+    /// The stated smallest detectable θ is detected at the stated power: 2 000 noise draws
+    /// (known unit noise) with θ = θ_d planted along one candidate of two, a level calibrated
+    /// away; the share significant after Bonferroni is 0.8 within its sampling error (±0.03 is
+    /// 3.4 standard errors), and half the θ_d is detected far less often. Two-sided and one-sided.
+    #[test]
+    fn the_smallest_detectable_change_is_detected_at_the_stated_power() {
+        use rand::{Rng, SeedableRng};
+        let n = 10;
+        let level = vec![1.0; n];
+        let a: Vec<f64> = (0..n).map(|i| 0.3 * (i as f64 - 4.5)).collect();
+        let b: Vec<f64> = (0..n)
+            .map(|i| if i % 2 == 0 { 0.4 } else { -0.4 })
+            .collect();
+        let mut rng = rand::rngs::StdRng::seed_from_u64(7);
+        // Box-Muller: the vendored rand has no normal distribution.
+        let mut gauss = move || {
+            let (u, v): (f64, f64) = (rng.gen_range(1e-12..1.0), rng.gen_range(0.0..1.0));
+            (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
+        };
+        for one_sided in [false, true] {
+            let base = problem(
+                vec![0.0; n],
+                vec![level.clone()],
+                vec![a.clone(), b.clone()],
+                vec![one_sided, false],
+            );
+            let theta_d = scores(&base, &[])
+                .into_iter()
+                .find(|s| s.index == 0)
+                .unwrap()
+                .detectable;
+            assert!(theta_d.is_finite() && theta_d > 0.0, "{theta_d}");
+            let share = |theta: f64, gauss: &mut dyn FnMut() -> f64| {
+                let draws = 2000;
+                let hits = (0..draws)
+                    .filter(|_| {
+                        let r: Vec<f64> = a.iter().map(|x| theta * x + gauss()).collect();
+                        let p = problem(
+                            r,
+                            vec![level.clone()],
+                            vec![a.clone(), b.clone()],
+                            vec![one_sided, false],
+                        );
+                        scores(&p, &[])
+                            .iter()
+                            .any(|s| s.index == 0 && s.p_adjusted < ALPHA)
+                    })
+                    .count();
+                hits as f64 / draws as f64
+            };
+            let at = share(theta_d, &mut gauss);
+            assert!(
+                (at - POWER).abs() < 0.03,
+                "one-sided {one_sided}: power {at} at θ_d {theta_d}"
+            );
+            let half = share(0.5 * theta_d, &mut gauss);
+            assert!(
+                half < 0.45,
+                "one-sided {one_sided}: power {half} at θ_d / 2"
+            );
+        }
+        // No signature, nothing detectable; an estimated noise asks for more.
+        assert!(detectable(0.0, ALPHA, false, f64::INFINITY, POWER).is_infinite());
+        assert!(
+            detectable(1.0, ALPHA, false, 8.0, POWER)
+                > detectable(1.0, ALPHA, false, f64::INFINITY, POWER)
+        );
     }
 }

@@ -160,6 +160,7 @@ pub fn write_diagnosis(
                 format!("{:.3e} {}", s.theta_linear, s.candidate.unit),
                 format!("{:.2}", s.signature * s.candidate.step.abs()),
                 format!("{:.0} %", 100.0 * s.signature_left),
+                s.detectable_text(),
             ]
         })
         .collect();
@@ -173,6 +174,7 @@ pub fn write_diagnosis(
         "linear θ",
         "|signature| per step (σ)",
         "signature left by recalibration",
+        "smallest detectable θ (80 % power)",
     ];
     let fitted: Vec<Vec<String>> = d
         .fitted
