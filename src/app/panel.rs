@@ -162,12 +162,14 @@ fn run_section(ui: &mut egui::Ui, w: &mut WorkbenchParams, actions: &mut Vec<Act
         crate::units::sig3(end * 1e6),
         pb.step
     ));
+    // Two lines: a rate's digits must not decide whether the line wraps (the panel below would
+    // move with every change of the frame rate).
     ui.label(format!(
-        "{:.0} steps/s, {} µs simulated per wall second, UI {:.0} frames/s",
+        "{:.0} steps/s, {} µs simulated per wall second",
         pb.steps_per_s,
         crate::units::sig3(pb.sim_per_wall * 1e6),
-        pb.fps
     ));
+    ui.label(format!("UI {:.0} frames/s", pb.fps));
     if let Some(eta) = time_to_end(pb, end) {
         ui.label(format!(
             "end of the cut in about {}",

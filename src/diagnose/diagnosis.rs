@@ -136,9 +136,9 @@ pub struct Scored {
     #[serde(default)]
     pub signature_left: f64,
     /// The smallest |θ| these conditions would show with 80 % power at the ranking's level,
-    /// linearised (`rank::Score::detectable`; infinite where they cannot show it, and in
-    /// verdict.json files written before 2026-12-22).
-    #[serde(default = "infinite", deserialize_with = "null_is_infinite")]
+    /// linearised (`rank::Score::detectable`; infinite where they cannot show it; NaN, shown
+    /// as "-", when read from a verdict.json written before 2026-12-22, which has none).
+    #[serde(default = "not_recorded", deserialize_with = "null_is_infinite")]
     pub detectable: f64,
 }
 
@@ -148,6 +148,9 @@ impl Scored {
     /// cannot show it.
     pub fn detectable_text(&self) -> String {
         let (s, c) = (self, &self.candidate);
+        if s.detectable.is_nan() {
+            return "-".into();
+        }
         if !s.detectable.is_finite() {
             return "none on these cuts".into();
         }
@@ -173,8 +176,8 @@ pub struct Fitted {
     pub overrides: Vec<String>,
 }
 
-fn infinite() -> f64 {
-    f64::INFINITY
+fn not_recorded() -> f64 {
+    f64::NAN
 }
 
 /// JSON has no infinity: serde_json writes a non-finite number as null, read back here as
