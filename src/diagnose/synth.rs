@@ -237,8 +237,16 @@ fn write_lab(
         plan.name, plan.scenario, lab.replicates, lab.sampling_rate, lab.stated_cutoff
     );
     let per = stated.len();
-    for r in 0..lab.replicates {
-        let values = replicas.get(r).unwrap_or(&replicas[0]);
+    // Each replicate cut is a realisation of its own: one missing is a fault, not a copy.
+    if replicas.len() != lab.replicates {
+        return Err(format!(
+            "synthetic set {}: {} truth realisation(s) for {} replicate cuts of each condition",
+            plan.name,
+            replicas.len(),
+            lab.replicates
+        ));
+    }
+    for (r, values) in replicas.iter().enumerate() {
         for (i, (v, c)) in values.iter().zip(stated).enumerate() {
             let j = r * per + i;
             let level = recorded_levels(plan, v, means, j, rng);
@@ -498,6 +506,8 @@ mod tests {
             seed: 5,
         };
         let values = vec![vec![1.0e-3, 0.2e-3], vec![2.5e-3, 0.3e-3]];
+        // The replicate cuts' own realisation of the process, a little apart.
+        let again = vec![vec![1.02e-3, 0.21e-3], vec![2.46e-3, 0.29e-3]];
         let means = [1.75e-3, 0.25e-3];
         let names = vec!["cutting_speed".to_string(), "depth_of_cut".to_string()];
         let mut rng = StdRng::seed_from_u64(plan.seed);
@@ -506,18 +516,34 @@ mod tests {
             &plan,
             &lab,
             &names,
-            std::slice::from_ref(&values),
+            &[values.clone(), again.clone()],
             &means,
             &conditions,
             &mut rng,
             &dir,
         )
         .unwrap();
+        // A replicate cut without a realisation of its own is refused, not copied.
+        let one = write_lab(
+            &plan,
+            &lab,
+            &names,
+            std::slice::from_ref(&values),
+            &means,
+            &conditions,
+            &mut StdRng::seed_from_u64(plan.seed),
+            &dir.join("one"),
+        );
+        assert!(
+            one.as_ref()
+                .is_err_and(|e| e.contains("1 truth realisation(s) for 2 replicate cuts")),
+            "{one:?}"
+        );
         let set = RecordingSet::read(&manifest).unwrap();
         assert_eq!(set.cuts.len(), 4, "{}", set.describe());
         assert!(set.notes.is_empty(), "{:?}", set.notes);
         for (j, cut) in set.cuts.iter().enumerate() {
-            let v = &values[j % 2];
+            let v = if j < 2 { &values[j] } else { &again[j - 2] };
             for (k, name) in ["mean_cutting_force", "mean_normal_force"]
                 .iter()
                 .enumerate()
