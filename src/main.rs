@@ -1077,7 +1077,8 @@ enum DiagnoseCommand {
         /// Folder of the diagnoses' batches (shared by the cases); default OUT/cache.
         #[arg(long)]
         cache: Option<PathBuf>,
-        /// Most simulation runs per case's diagnosis, per replica.
+        /// Most simulation runs per case's diagnosis, per replica, for six conditions (a case
+        /// with more conditions gets as many per condition).
         #[arg(long, default_value_t = 200)]
         budget: usize,
         /// Chaotic replicas averaged in every batch of every diagnosis.

@@ -47,6 +47,9 @@ pub struct Case {
     /// Cut length before each cut (m), in the order recorded, stated as the condition
     /// cut_length_before (a sequence of cuts with one tool); empty: none stated.
     pub cut_lengths: Vec<f64>,
+    /// The conditions cut (each once, or `LAB.replicates` times as laboratory files):
+    /// [`conditions`] but for the wider design's cases ([`wide_conditions`]).
+    pub conditions: Vec<BTreeMap<String, f64>>,
     pub confounder: String,
     /// Recorded as a laboratory records (`synth::Lab`): a dynamometer file per cut, each
     /// condition cut twice, no reduced values and no stated uncertainty.
@@ -115,6 +118,7 @@ fn case(
         speed_error,
         crosstalk,
         cut_lengths: Vec::new(),
+        conditions: conditions(),
         confounder: confounder.into(),
         lab: false,
         truth_of: None,
@@ -329,6 +333,31 @@ pub fn cases() -> Vec<Case> {
         };
         all.push(c);
     }
+    // The same truths cut at fifteen conditions instead of six (2026-12-22, appended): three
+    // speeds × five depths over the same ranges, as a laboratory studying the effect would
+    // record them. A planted change's signature grows about as √n with the cuts at a fixed
+    // pattern, so a weak case below what six cuts show may come within reach; each keeps its
+    // twin's planted options and chain, with truth runs of its own (other conditions).
+    for twin in [
+        "null-1",
+        "edge-radius-strong",
+        "edge-radius-weak",
+        "strain-hardening-strong",
+    ] {
+        let mut c = all
+            .iter()
+            .find(|c| c.name == twin)
+            .expect("the twin case")
+            .clone();
+        c.name = format!("{twin}-wide");
+        c.conditions = wide_conditions();
+        c.confounder = if c.confounder.is_empty() {
+            "fifteen cuts (3, 6, 9 m/s × 2–4 µm)".into()
+        } else {
+            format!("{}; fifteen cuts", c.confounder)
+        };
+        all.push(c);
+    }
     all
 }
 
@@ -480,6 +509,20 @@ pub fn conditions() -> Vec<BTreeMap<String, f64>> {
     c
 }
 
+/// The wider design: three speeds × five depths over the ranges of [`conditions`].
+pub fn wide_conditions() -> Vec<BTreeMap<String, f64>> {
+    let mut c = Vec::new();
+    for speed in [3.0, 6.0, 9.0] {
+        for depth in [2.0e-6, 2.5e-6, 3.0e-6, 3.5e-6, 4.0e-6] {
+            c.push(BTreeMap::from([
+                ("cutting_speed".to_string(), speed),
+                ("depth_of_cut".to_string(), depth),
+            ]));
+        }
+    }
+    c
+}
+
 /// The set of a case: generated apart from the diagnosis, key in `keys`.
 fn generate(case: &Case, k: usize, o: &BenchOptions) -> Result<PathBuf, String> {
     let mut truth: Vec<String> = TRUTH_SETS.iter().map(|s| s.to_string()).collect();
@@ -487,7 +530,7 @@ fn generate(case: &Case, k: usize, o: &BenchOptions) -> Result<PathBuf, String> 
         truth.extend(opts.iter().cloned());
     }
     truth.extend(case.unlisted.iter().cloned());
-    let mut stated = conditions();
+    let mut stated = case.conditions.clone();
     for (c, l) in stated.iter_mut().zip(&case.cut_lengths) {
         c.insert("cut_length_before".into(), *l);
     }
@@ -563,7 +606,9 @@ pub fn run(o: &BenchOptions) -> Result<Vec<Scored>, String> {
                 vary: Vec::new(),
                 along: None,
                 calibrated: Vec::new(),
-                budget: o.budget,
+                // --budget is per six conditions (the benchmark's design): the wider design's
+                // cases get as much per condition.
+                budget: o.budget * case.conditions.len().max(6) / 6,
                 replicates: o.replicates,
                 resolution_check: true,
                 out: dir.clone(),
@@ -742,4 +787,36 @@ fn write(out: &Path, s: &[Scored]) -> Result<(), String> {
     }
     crate::io::RunDir::write_atomic(&out.join("bench.md"), md.as_bytes())
         .map_err(|e| format!("{}: {e}", out.display()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The case list is what issue 18 asks of it: at least a quarter nulls, an out-of-catalogue
+    /// case and one with two mechanisms, each name once; the wider design's cases are their
+    /// twins at fifteen conditions, and every other case keeps the six it was scored on.
+    #[test]
+    fn the_cases_hold_nulls_an_unlisted_effect_two_mechanisms_and_the_wider_design() {
+        let all = cases();
+        let nulls = all.iter().filter(|c| c.kind == Kind::Null).count();
+        assert!(4 * nulls >= all.len(), "{nulls} nulls of {}", all.len());
+        assert!(all.iter().any(|c| c.kind == Kind::OutOfCatalogue));
+        assert!(all.iter().any(|c| c.kind == Kind::TwoMechanisms));
+        let mut names: Vec<&str> = all.iter().map(|c| c.name.as_str()).collect();
+        names.sort_unstable();
+        names.dedup();
+        assert_eq!(names.len(), all.len(), "a name twice");
+        for c in &all {
+            match c.name.strip_suffix("-wide") {
+                Some(twin) => {
+                    let t = all.iter().find(|t| t.name == twin).expect("its twin");
+                    assert_eq!(c.conditions.len(), 15, "{}", c.name);
+                    assert_eq!(c.planted, t.planted, "{}", c.name);
+                    assert_eq!((c.gain, c.noise), (t.gain, t.noise), "{}", c.name);
+                }
+                None => assert_eq!(c.conditions, conditions(), "{}", c.name),
+            }
+        }
+    }
 }
