@@ -318,19 +318,15 @@ pub fn cases() -> Vec<Case> {
             "strain-hardening-strong-lab-files",
         ),
     ] {
-        let mut c = all
-            .iter()
-            .find(|c| c.name == twin)
-            .expect("the twin case")
-            .clone();
-        c.name = name.into();
+        let mut c = twin_of(
+            &all,
+            twin,
+            name,
+            "laboratory files: tare, drift across each file, amplifier 1.8 kHz stated 2 kHz",
+            "laboratory files",
+        );
         c.lab = true;
         c.truth_of = Some(twin.into());
-        c.confounder = if c.confounder.is_empty() {
-            "laboratory files: tare, drift across each file, amplifier 1.8 kHz stated 2 kHz".into()
-        } else {
-            format!("{}; laboratory files", c.confounder)
-        };
         all.push(c);
     }
     // The same truths cut at fifteen conditions instead of six (2026-12-22, appended): three
@@ -344,18 +340,14 @@ pub fn cases() -> Vec<Case> {
         "edge-radius-weak",
         "strain-hardening-strong",
     ] {
-        let mut c = all
-            .iter()
-            .find(|c| c.name == twin)
-            .expect("the twin case")
-            .clone();
-        c.name = format!("{twin}-wide");
+        let mut c = twin_of(
+            &all,
+            twin,
+            &format!("{twin}-wide"),
+            "fifteen cuts (3, 6, 9 m/s × 2–4 µm)",
+            "fifteen cuts",
+        );
         c.conditions = wide_conditions();
-        c.confounder = if c.confounder.is_empty() {
-            "fifteen cuts (3, 6, 9 m/s × 2–4 µm)".into()
-        } else {
-            format!("{}; fifteen cuts", c.confounder)
-        };
         all.push(c);
     }
     all
@@ -506,6 +498,23 @@ pub fn conditions() -> Vec<BTreeMap<String, f64>> {
             ]));
         }
     }
+    c
+}
+
+/// A copy of case `twin` named `name`, its confounder `alone` (if it had none) or its own
+/// followed by `added`.
+fn twin_of(all: &[Case], twin: &str, name: &str, alone: &str, added: &str) -> Case {
+    let mut c = all
+        .iter()
+        .find(|c| c.name == twin)
+        .expect("the twin case")
+        .clone();
+    c.name = name.into();
+    c.confounder = if c.confounder.is_empty() {
+        alone.into()
+    } else {
+        format!("{}; {added}", c.confounder)
+    };
     c
 }
 
