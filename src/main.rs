@@ -647,6 +647,7 @@ fn main() -> ExitCode {
                     cache,
                     budget,
                     replicates,
+                    no_real_data,
                     runs,
                 }),
             ..
@@ -655,6 +656,7 @@ fn main() -> ExitCode {
             out,
             cache,
             (budget, replicates as usize),
+            !no_real_data,
             &runs,
         )),
         Some(Command::Diagnose {
@@ -1084,6 +1086,10 @@ enum DiagnoseCommand {
         /// Chaotic replicas averaged in every batch of every diagnosis.
         #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..=16))]
         replicates: u64,
+        /// Leave out the shipped real sets (seed 000's silk cuts diagnosed, seed 001's Table 1
+        /// compared), which a full run (no --cases) reports beside the benchmark.
+        #[arg(long)]
+        no_real_data: bool,
         /// Where the runs go (the truth runs and every diagnosis's batches).
         #[command(flatten)]
         runs: swarf::batch::cli::BackendArgs,
@@ -1095,6 +1101,7 @@ fn diagnose_bench(
     out: PathBuf,
     cache: Option<PathBuf>,
     (budget, replicates): (usize, usize),
+    real_data: bool,
     runs: &swarf::batch::cli::BackendArgs,
 ) -> Result<(), String> {
     use swarf::diagnose::bench;
@@ -1111,6 +1118,8 @@ fn diagnose_bench(
         backend,
         exe: std::env::current_exe().map_err(|e| e.to_string())?,
         quiet: false,
+        // A partial run (--cases) is a quick look: the real sets go with the whole benchmark.
+        real_data: real_data && cases.is_none(),
     };
     let scored = bench::run(&o)?;
     let s = bench::summary(&scored);

@@ -367,6 +367,8 @@ pub struct BenchOptions {
     pub backend: Backend,
     pub exe: PathBuf,
     pub quiet: bool,
+    /// Also run the shipped real sets beside the cases (`diagnose::real`) and report them.
+    pub real_data: bool,
 }
 
 /// One case's score.
@@ -518,6 +520,39 @@ fn twin_of(all: &[Case], twin: &str, name: &str, alone: &str, added: &str) -> Ca
     c
 }
 
+/// The report's section on the real sets (empty when they were not run).
+fn real_section(real: &[super::real::Real]) -> String {
+    if real.is_empty() {
+        return String::new();
+    }
+    let mut md = String::from(
+        "\n## Real data beside the benchmark\n\nNothing planted, no answer key: what the \
+         diagnosis (or, for the 3-D set, the comparison) says on the shipped sets.\n\n\
+         | set | run | verdict / located mismatch | fitted (fitted, not predicted) | training error before → after (σ RMS) | runs | s |\n\
+         |---|---|---|---|---|---|---|\n",
+    );
+    for r in real {
+        md += &format!(
+            "| {} | {} | {} | {} | {} | {} | {:.0} |\n",
+            r.set,
+            r.what,
+            r.error
+                .as_ref()
+                .map_or(r.sentence.clone(), |e| format!("failed: {e}")),
+            if r.fitted.is_empty() {
+                "-".into()
+            } else {
+                r.fitted.join("; ")
+            },
+            r.training
+                .map_or("-".into(), |(b, a)| format!("{b:.2} → {a:.2}")),
+            r.runs,
+            r.seconds
+        );
+    }
+    md
+}
+
 /// The wider design: three speeds × five depths over the ranges of [`conditions`].
 pub fn wide_conditions() -> Vec<BTreeMap<String, f64>> {
     let mut c = Vec::new();
@@ -609,24 +644,16 @@ pub fn run(o: &BenchOptions) -> Result<Vec<Scored>, String> {
         let result = generate(case, k, o).and_then(|manifest| {
             let set = RecordingSet::read(&manifest)?;
             let dir = o.out.join("cases").join(&case.name).join("diagnosis");
-            let opts = diagnosis::Options {
-                scenario: SCENARIO.into(),
-                sets: DIAGNOSIS_SETS.iter().map(|s| s.to_string()).collect(),
-                vary: Vec::new(),
-                along: None,
-                calibrated: Vec::new(),
+            let opts = diagnosis::Options::plain(
+                SCENARIO,
+                &DIAGNOSIS_SETS,
+                (dir.clone(), o.cache.clone()),
                 // --budget is per six conditions (the benchmark's design): the wider design's
                 // cases get as much per condition.
-                budget: o.budget * case.conditions.len().max(6) / 6,
-                replicates: o.replicates,
-                resolution_check: true,
-                out: dir.clone(),
-                cache: o.cache.clone(),
-                backend: o.backend.clone(),
-                exe: o.exe.clone(),
-                quiet: o.quiet,
-                progress: None,
-            };
+                (o.budget * case.conditions.len().max(6) / 6, o.replicates),
+                (o.backend.clone(), o.exe.clone()),
+                o.quiet,
+            );
             let d = diagnosis::diagnose(&set, &opts)?;
             super::verdict_report::write_along(&dir, &d, None)?;
             Ok(d)
@@ -654,7 +681,23 @@ pub fn run(o: &BenchOptions) -> Result<Vec<Scored>, String> {
             },
         });
     }
-    write(&o.out, &scored)?;
+    let real = if o.real_data {
+        if !o.quiet {
+            println!("bench: the real sets (seed 000's silk cuts, seed 001's Table 1)");
+        }
+        super::real::run(&super::real::RealOptions {
+            out: o.out.join("real"),
+            cache: o.cache.clone(),
+            budget: o.budget,
+            replicates: o.replicates,
+            backend: o.backend.clone(),
+            exe: o.exe.clone(),
+            quiet: o.quiet,
+        })
+    } else {
+        Vec::new()
+    };
+    write(&o.out, &scored, &real)?;
     Ok(scored)
 }
 
@@ -719,10 +762,12 @@ pub fn summary(s: &[Scored]) -> Summary {
     }
 }
 
-fn write(out: &Path, s: &[Scored]) -> Result<(), String> {
+fn write(out: &Path, s: &[Scored], real: &[super::real::Real]) -> Result<(), String> {
     let sum = summary(s);
-    let json = serde_json::to_string_pretty(&serde_json::json!({ "summary": sum, "cases": s }))
-        .map_err(|e| e.to_string())?;
+    let json = serde_json::to_string_pretty(
+        &serde_json::json!({ "summary": sum, "cases": s, "real": real }),
+    )
+    .map_err(|e| e.to_string())?;
     crate::io::RunDir::write_atomic(&out.join("bench.json"), json.as_bytes())
         .map_err(|e| format!("{}: {e}", out.display()))?;
     let pct = |a: usize, b: usize| {
@@ -794,6 +839,7 @@ fn write(out: &Path, s: &[Scored]) -> Result<(), String> {
             md += &format!("|  | failed: {e} ||||||||||\n");
         }
     }
+    md += &real_section(real);
     crate::io::RunDir::write_atomic(&out.join("bench.md"), md.as_bytes())
         .map_err(|e| format!("{}: {e}", out.display()))
 }

@@ -69,6 +69,37 @@ pub struct Options {
     pub progress: Option<std::sync::mpsc::Sender<Progress>>,
 }
 
+impl Options {
+    /// A plain diagnosis of `scenario` with `sets`: nothing varied, the flow law's yield stress
+    /// calibrated, the resolution check on, one replica, `budget` runs, the report in `out` and
+    /// the batches in `cache`, no progress channel.
+    pub fn plain(
+        scenario: &str,
+        sets: &[&str],
+        (out, cache): (PathBuf, PathBuf),
+        (budget, replicates): (usize, usize),
+        (backend, exe): (Backend, PathBuf),
+        quiet: bool,
+    ) -> Self {
+        Options {
+            scenario: scenario.into(),
+            sets: sets.iter().map(|s| s.to_string()).collect(),
+            vary: Vec::new(),
+            along: None,
+            calibrated: Vec::new(),
+            budget,
+            replicates,
+            resolution_check: true,
+            out,
+            cache,
+            backend,
+            exe,
+            quiet,
+            progress: None,
+        }
+    }
+}
+
 /// A batch started: its name and the runs made before it, against the budget.
 #[derive(Debug, Clone)]
 pub struct Progress {

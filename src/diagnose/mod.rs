@@ -9,6 +9,7 @@ pub mod deciding_cut;
 pub mod diagnosis;
 pub mod pooling;
 pub mod rank;
+pub mod real;
 pub mod refit;
 pub mod report;
 pub mod series;

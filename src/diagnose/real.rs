@@ -1,0 +1,220 @@
+//! The shipped real recording sets, run beside the blinded benchmark so that its report shows
+//! what the diagnosis says on data nobody planted anything in (issue 18, "Real data"): seed 000's
+//! silk cuts diagnosed against the built-in silk scenario, and seed 001's Table 1 compared with
+//! the fast-size grain scratches shipped as a simulated set (a 3-D diagnosis of it takes hours
+//! here). The sets are built into the binary, as the built-in scenarios are, and written out
+//! beside the report before they are read.
+
+use super::comparison::{self, Against};
+use super::diagnosis::{self, Diagnosis};
+use crate::batch::Backend;
+use crate::recording::set::RecordingSet;
+use std::path::{Path, PathBuf};
+
+/// A set's files: (name, text).
+type Files = &'static [(&'static str, &'static str)];
+
+const SEED000_SILK: Files = &[
+    (
+        "recording.toml",
+        include_str!("../../assets/recordings/seed000-silk/recording.toml"),
+    ),
+    (
+        "silk.csv",
+        include_str!("../../assets/recordings/seed000-silk/silk.csv"),
+    ),
+];
+const SEED001_TABLE1: Files = &[
+    (
+        "recording.toml",
+        include_str!("../../assets/recordings/seed001-table1/recording.toml"),
+    ),
+    (
+        "table1.csv",
+        include_str!("../../assets/recordings/seed001-table1/table1.csv"),
+    ),
+];
+const SEED001_FAST_RUNS: Files = &[
+    (
+        "recording.toml",
+        include_str!("../../assets/recordings/seed001-fast-runs/recording.toml"),
+    ),
+    (
+        "runs.csv",
+        include_str!("../../assets/recordings/seed001-fast-runs/runs.csv"),
+    ),
+];
+
+/// The silk diagnosis's numerics: docs/diagnosis.md's command (0.7 µm: the set's 1.5 µm cut is
+/// two spacings deep there).
+pub const SILK_SETS: [&str; 2] = ["workpiece.spacing=0.7e-6", "kinematics.travel=8e-6"];
+
+/// How the real sets' runs are made.
+pub struct RealOptions {
+    pub out: PathBuf,
+    pub cache: PathBuf,
+    pub budget: usize,
+    pub replicates: usize,
+    pub backend: Backend,
+    pub exe: PathBuf,
+    pub quiet: bool,
+}
+
+/// What one real set gave.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct Real {
+    pub set: String,
+    /// What was run, with its command-line equivalent.
+    pub what: String,
+    /// The verdict's or the located mismatch's sentence.
+    pub sentence: String,
+    /// Fitted parameters ("id = θ ± half-width unit"), fitted to this set.
+    pub fitted: Vec<String>,
+    /// Training error before and after the refit (σ RMS).
+    pub training: Option<(f64, f64)>,
+    pub runs: usize,
+    pub seconds: f64,
+    pub error: Option<String>,
+}
+
+fn write_set(files: Files, dir: &Path) -> Result<PathBuf, String> {
+    std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    for (name, text) in files {
+        crate::io::RunDir::write_atomic(&dir.join(name), text.as_bytes())
+            .map_err(|e| format!("{}: {e}", dir.join(name).display()))?;
+    }
+    Ok(dir.join("recording.toml"))
+}
+
+fn silk(o: &RealOptions) -> Result<(Diagnosis, PathBuf), String> {
+    let root = o.out.join("seed000-silk");
+    let set = RecordingSet::read(&write_set(SEED000_SILK, &root.join("set"))?)?;
+    let dir = root.join("diagnosis");
+    let d = diagnosis::diagnose(
+        &set,
+        &diagnosis::Options::plain(
+            "silk-orthogonal",
+            &SILK_SETS,
+            (dir.clone(), o.cache.clone()),
+            (o.budget, o.replicates),
+            (o.backend.clone(), o.exe.clone()),
+            o.quiet,
+        ),
+    )?;
+    super::verdict_report::write_along(&dir, &d, None)?;
+    Ok((d, dir))
+}
+
+fn table1(o: &RealOptions) -> Result<(String, PathBuf), String> {
+    let root = o.out.join("seed001-table1");
+    let m = RecordingSet::read(&write_set(SEED001_TABLE1, &root.join("set"))?)?;
+    let sim = write_set(SEED001_FAST_RUNS, &root.join("simulated"))?;
+    let c = comparison::run(
+        &m,
+        &Against::Simulated(sim),
+        Some("peak_cutting_force"),
+        0.05,
+    )?;
+    let dir = root.join("compare");
+    c.write_report(&dir, &m.manifest.name)?;
+    Ok((c.located.sentence.clone(), dir))
+}
+
+/// Run both real sets; a failure is reported in its row, not raised.
+pub fn run(o: &RealOptions) -> Vec<Real> {
+    let mut rows = Vec::new();
+    let t = std::time::Instant::now();
+    rows.push(match silk(o) {
+        Ok((d, dir)) => Real {
+            set: "seed 000's silk cuts (2 cuts)".into(),
+            what: format!(
+                "`swarf diagnose --scenario silk-orthogonal --recording \
+                 assets/recordings/seed000-silk/recording.toml --set {}` ({})",
+                SILK_SETS.join(" --set "),
+                dir.display()
+            ),
+            sentence: d.sentence.clone(),
+            fitted: d
+                .fitted
+                .iter()
+                .map(|f| {
+                    format!(
+                        "{} ({}) = {:.4e} ± {:.2e} {}",
+                        f.id, f.parameter, f.theta, f.half_width_95, f.unit
+                    )
+                })
+                .collect(),
+            training: d
+                .training_after
+                .map(|a| (d.training_before.rms_sigma, a.rms_sigma)),
+            runs: d.runs_made,
+            seconds: t.elapsed().as_secs_f64(),
+            error: None,
+        },
+        Err(e) => failed("seed 000's silk cuts", t.elapsed().as_secs_f64(), e),
+    });
+    let t = std::time::Instant::now();
+    rows.push(match table1(o) {
+        Ok((sentence, dir)) => Real {
+            set: "seed 001's Table 1 (20 scratches)".into(),
+            what: format!(
+                "compared, not diagnosed (**predicted**: the built-in silicon and the fixture \
+                 grain, nothing tuned to Table 1): `swarf compare --recording \
+                 assets/recordings/seed001-table1/recording.toml --simulated \
+                 assets/recordings/seed001-fast-runs/recording.toml --along peak_cutting_force` \
+                 ({}); a 3-D diagnosis of it (issue 17) is hours of runs at 20–50 min each here",
+                dir.display()
+            ),
+            sentence,
+            fitted: Vec::new(),
+            training: None,
+            runs: 0,
+            seconds: t.elapsed().as_secs_f64(),
+            error: None,
+        },
+        Err(e) => failed("seed 001's Table 1", t.elapsed().as_secs_f64(), e),
+    });
+    rows
+}
+
+fn failed(set: &str, seconds: f64, e: String) -> Real {
+    Real {
+        set: set.into(),
+        what: "failed".into(),
+        sentence: String::new(),
+        fitted: Vec::new(),
+        training: None,
+        runs: 0,
+        seconds,
+        error: Some(e),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    /// The built-in copies of the shipped sets read as the files do, and Table 1's comparison
+    /// with the fast-size runs (no run needed) says the normal force is simulated higher.
+    #[test]
+    fn the_built_in_real_sets_read_and_table_1_is_compared() {
+        let dir = crate::io::scratch_dir::ScratchDir::new("real-sets");
+        for files in [super::SEED000_SILK, super::SEED001_TABLE1] {
+            let path = super::write_set(files, &dir.join(files[1].0)).unwrap();
+            crate::recording::set::RecordingSet::read(&path).unwrap();
+        }
+        let o = super::RealOptions {
+            out: dir.to_path_buf(),
+            cache: dir.join("cache"),
+            budget: 0,
+            replicates: 1,
+            backend: crate::batch::Backend::Local { jobs: 1 },
+            exe: std::path::PathBuf::from("swarf"),
+            quiet: true,
+        };
+        let (sentence, report) = super::table1(&o).unwrap();
+        assert!(
+            sentence.contains("peak_normal_force is simulated higher than measured"),
+            "{sentence}"
+        );
+        assert!(report.join("report.md").is_file());
+    }
+}
