@@ -491,16 +491,22 @@ pub fn score(case: &Case, d: &Diagnosis) -> Scored {
 /// The six depth/speed conditions of every case (two speeds × three depths; the planted
 /// cases of `tests/diagnose.rs` use them too, and so share the benchmark's batches).
 pub fn conditions() -> Vec<BTreeMap<String, f64>> {
-    let mut c = Vec::new();
-    for speed in [3.0, 9.0] {
-        for depth in [2.0e-6, 3.0e-6, 4.0e-6] {
-            c.push(BTreeMap::from([
-                ("cutting_speed".to_string(), speed),
-                ("depth_of_cut".to_string(), depth),
-            ]));
-        }
-    }
-    c
+    grid(&[3.0, 9.0], &[2.0e-6, 3.0e-6, 4.0e-6])
+}
+
+/// Every speed (m/s) at every depth of cut (m), speed by speed.
+fn grid(speeds: &[f64], depths: &[f64]) -> Vec<BTreeMap<String, f64>> {
+    speeds
+        .iter()
+        .flat_map(|&speed| {
+            depths.iter().map(move |&depth| {
+                BTreeMap::from([
+                    ("cutting_speed".to_string(), speed),
+                    ("depth_of_cut".to_string(), depth),
+                ])
+            })
+        })
+        .collect()
 }
 
 /// A copy of case `twin` named `name`, its confounder `alone` (if it had none) or its own
@@ -555,16 +561,7 @@ fn real_section(real: &[super::real::Real]) -> String {
 
 /// The wider design: three speeds × five depths over the ranges of [`conditions`].
 pub fn wide_conditions() -> Vec<BTreeMap<String, f64>> {
-    let mut c = Vec::new();
-    for speed in [3.0, 6.0, 9.0] {
-        for depth in [2.0e-6, 2.5e-6, 3.0e-6, 3.5e-6, 4.0e-6] {
-            c.push(BTreeMap::from([
-                ("cutting_speed".to_string(), speed),
-                ("depth_of_cut".to_string(), depth),
-            ]));
-        }
-    }
-    c
+    grid(&[3.0, 6.0, 9.0], &[2.0e-6, 2.5e-6, 3.0e-6, 3.5e-6, 4.0e-6])
 }
 
 /// The set of a case: generated apart from the diagnosis, key in `keys`.

@@ -71,8 +71,8 @@ pub struct Options {
 
 impl Options {
     /// A plain diagnosis of `scenario` with `sets`: nothing varied, the flow law's yield stress
-    /// calibrated, the resolution check on, one replica, `budget` runs, the report in `out` and
-    /// the batches in `cache`, no progress channel.
+    /// calibrated, the resolution check on, `budget` runs of `replicates` replicas each, the
+    /// report in `out` and the batches in `cache`, no progress channel.
     pub fn plain(
         scenario: &str,
         sets: &[&str],
