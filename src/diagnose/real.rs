@@ -49,6 +49,17 @@ const SEED001_FAST_RUNS: Files = &[
 /// two spacings deep there).
 pub const SILK_SETS: [&str; 2] = ["workpiece.spacing=0.7e-6", "kinematics.travel=8e-6"];
 
+/// Seed 000's round-nose tool (its Sec. 2.1: R_c = 0.2 mm; the set's provenance).
+pub const SILK_NOSE_RADIUS: f64 = 0.2e-3;
+/// Seed 000's simulated cutting speed (its Sec. 3: five times the experiment's).
+pub const SILK_SEED_SPEED: f64 = 6.75;
+/// Depths of the force-against-depth runs the strip model integrates (m), down to two
+/// spacings of `NOSE_SETS` (the scenario check's least), up to the deepest measured cut.
+pub const SILK_STRIP_DEPTHS: [f64; 4] = [0.7e-6, 1.0e-6, 1.5e-6, 2.0e-6];
+/// The section study's numerics: half the diagnosis's spacing, so that the force against depth
+/// reaches 0.7 µm at one resolution.
+pub const NOSE_SETS: [&str; 2] = ["workpiece.spacing=0.35e-6", "kinematics.travel=8e-6"];
+
 /// How the real sets' runs are made.
 pub struct RealOptions {
     pub out: PathBuf,
@@ -105,6 +116,47 @@ fn silk(o: &RealOptions) -> Result<(Diagnosis, PathBuf), String> {
     Ok((d, dir))
 }
 
+/// What the comparison itself contributes to seed 000's shortfall (issue 17): the round-nose
+/// section against the plane-strain cut, and the paper's simulated speed against the
+/// experiment's, from the built-in silk scenario at the diagnosis's numerics.
+fn silk_comparison(o: &RealOptions) -> Result<(String, usize), String> {
+    let root = o.out.join("seed000-silk");
+    let set = RecordingSet::read(&write_set(SEED000_SILK, &root.join("set"))?)?;
+    let mut measured = Vec::new();
+    let mut speeds = Vec::new();
+    for c in &set.cuts {
+        let (Some(d), Some(v), Some(fs)) = (
+            c.conditions.get("depth_of_cut"),
+            c.conditions.get("cutting_speed"),
+            c.observables.get("specific_cutting_force"),
+        ) else {
+            continue;
+        };
+        measured.push((*d, fs.value));
+        speeds.push(*v);
+    }
+    measured.sort_by(|a, b| b.0.total_cmp(&a.0));
+    let lab_speed = *speeds
+        .first()
+        .ok_or("seed 000's set has no cut with a speed, depth and specific cutting force")?;
+    if speeds.iter().any(|v| *v != lab_speed) {
+        return Err("seed 000's cuts are at more than one speed".into());
+    }
+    let study = super::nose_study::NoseStudy {
+        scenario: "silk-orthogonal".into(),
+        sets: NOSE_SETS.iter().map(|s| s.to_string()).collect(),
+        radius: SILK_NOSE_RADIUS,
+        lab_speed,
+        other_speed: SILK_SEED_SPEED,
+        strip_depths: SILK_STRIP_DEPTHS.to_vec(),
+        measured,
+    };
+    let dir = o.cache.join("seed000-nose-study");
+    let r = study.run(&dir, &o.backend, &o.exe, o.quiet)?;
+    r.write(&root)?;
+    Ok((r.sentence(), r.runs))
+}
+
 fn table1(o: &RealOptions) -> Result<(String, PathBuf), String> {
     let root = o.out.join("seed001-table1");
     let m = RecordingSet::read(&write_set(SEED001_TABLE1, &root.join("set"))?)?;
@@ -152,6 +204,37 @@ pub fn run(o: &RealOptions) -> Vec<Real> {
             error: None,
         },
         Err(e) => failed("seed 000's silk cuts", t.elapsed().as_secs_f64(), e),
+    });
+    let t = std::time::Instant::now();
+    rows.push(match silk_comparison(o) {
+        Ok((sentence, runs)) => Real {
+            set: "seed 000: what the comparison itself contributes".into(),
+            what: format!(
+                "**predicted** (the built-in silk scenario, nothing tuned to the measured values): \
+                 plane-strain cuts (--set {}) at {} µm and the set's speed, the round-nose section (R {} mm) \
+                 by the strip model on their force against depth, and the measured depths at \
+                 {SILK_SEED_SPEED} m/s, seed 000's simulated speed (`diagnose::nose_study`; \
+                 seed000-silk/nose-study.json)",
+                NOSE_SETS.join(" --set "),
+                SILK_STRIP_DEPTHS
+                    .iter()
+                    .map(|d| format!("{}", d * 1e6))
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                SILK_NOSE_RADIUS * 1e3
+            ),
+            sentence,
+            fitted: Vec::new(),
+            training: None,
+            runs,
+            seconds: t.elapsed().as_secs_f64(),
+            error: None,
+        },
+        Err(e) => failed(
+            "seed 000: what the comparison itself contributes",
+            t.elapsed().as_secs_f64(),
+            e,
+        ),
     });
     let t = std::time::Instant::now();
     rows.push(match table1(o) {

@@ -1,6 +1,7 @@
 //! Rigid tools: triangle meshes with signed-distance queries, parametric shapes, mesh import.
 
 mod mesh;
+pub mod nose_section;
 mod parametric;
 mod stl;
 
