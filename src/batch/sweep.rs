@@ -185,6 +185,16 @@ impl Sweep {
         self.dir.join("runs").join(format!("{i:04}"))
     }
 
+    /// The point's `summary.toml` (a finished run's results), read and parsed; the error
+    /// names the file.
+    pub fn summary(&self, i: usize) -> Result<toml::Table, String> {
+        let path = self.run_dir(i).join("summary.toml");
+        std::fs::read_to_string(&path)
+            .map_err(|e| format!("{}: {e}", path.display()))?
+            .parse()
+            .map_err(|e| format!("{}: {e}", path.display()))
+    }
+
     pub fn args_path(&self, i: usize) -> PathBuf {
         self.dir.join("points").join(format!("{i:04}.args"))
     }

@@ -153,10 +153,7 @@ impl NoseStudy {
                 }
             }
             let path = sweep.run_dir(i).join("summary.toml");
-            let summary: toml::Table = std::fs::read_to_string(&path)
-                .map_err(|e| format!("{}: {e}", path.display()))?
-                .parse()
-                .map_err(|e| format!("{}: {e}", path.display()))?;
+            let summary = sweep.summary(i)?;
             match summary
                 .get("specific_cutting_force")
                 .and_then(|x| x.as_float())

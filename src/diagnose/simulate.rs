@@ -434,11 +434,7 @@ pub fn run(
             runs.push(None);
             continue;
         }
-        let path = sweep.run_dir(i).join("summary.toml");
-        let summary: toml::Table = std::fs::read_to_string(&path)
-            .map_err(|e| format!("{}: {e}", path.display()))?
-            .parse()
-            .map_err(|e| format!("{}: {e}", path.display()))?;
+        let summary = sweep.summary(i)?;
         let conditions = sweep.points[i]
             .values
             .iter()

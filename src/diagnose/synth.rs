@@ -345,10 +345,7 @@ fn truth_values(
             }
         }
         let path = sweep.run_dir(i).join("summary.toml");
-        let s: toml::Table = std::fs::read_to_string(&path)
-            .map_err(|e| format!("{}: {e}", path.display()))?
-            .parse()
-            .map_err(|e| format!("{}: {e}", path.display()))?;
+        let s = sweep.summary(i)?;
         values.push(
             plan.observables
                 .iter()
