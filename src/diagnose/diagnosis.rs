@@ -715,7 +715,7 @@ fn mean_of(replicas: &[Values]) -> Values {
 }
 
 /// FNV-1a, 64 bit (Fowler, Noll & Vo): a stable name for a batch's folder.
-fn fnv1a(bytes: &[u8]) -> u64 {
+pub(crate) fn fnv1a(bytes: &[u8]) -> u64 {
     bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, b| {
         (h ^ u64::from(*b)).wrapping_mul(0x0100_0000_01b3)
     })

@@ -151,7 +151,12 @@ fn silk_comparison(o: &RealOptions) -> Result<(String, usize), String> {
         strip_depths: SILK_STRIP_DEPTHS.to_vec(),
         measured,
     };
-    let dir = o.cache.join("seed000-nose-study");
+    // Named by what decides its runs, so that a cache from other numerics is not taken for it.
+    let what = format!("{study:?}");
+    let dir = o.cache.join(format!(
+        "seed000-nose-study-{:016x}",
+        super::diagnosis::fnv1a(what.as_bytes())
+    ));
     let r = study.run(&dir, &o.backend, &o.exe, o.quiet)?;
     r.write(&root)?;
     Ok((r.sentence(), r.runs))
