@@ -14,7 +14,7 @@ fn the_section_study_runs_and_reads_its_batch() {
     let _ = std::fs::remove_dir_all(&dir);
     let nose = RoundNose { radius: 0.2e-3 };
     let (a, b) = (0.3, 400e6);
-    let lever = |d: f64| 2.0 * nose.half_chord(d) / nose.area(d);
+    let lever = |d: f64| nose.offset_weight(d);
     let measured: Vec<(f64, f64)> = [3e-6, 4e-6]
         .iter()
         .map(|&d| (d, b + a * lever(d)))

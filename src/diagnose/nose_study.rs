@@ -103,11 +103,11 @@ impl NoseStudy {
         if self.measured.is_empty() {
             return Err("no measured specific cutting force to compare with".into());
         }
+        let nose = RoundNose {
+            radius: self.radius,
+        };
         for &(d, _) in self.measured.iter() {
-            RoundNose {
-                radius: self.radius,
-            }
-            .force(d, |t| t)?;
+            nose.check(d)?;
         }
         Ok(())
     }
@@ -152,16 +152,15 @@ impl NoseStudy {
                     continue;
                 }
             }
-            let path = sweep.run_dir(i).join("summary.toml");
-            let summary = sweep.summary(i)?;
-            match summary
+            match sweep
+                .summary(i)?
                 .get("specific_cutting_force")
                 .and_then(|x| x.as_float())
             {
                 Some(fs) if fs.is_finite() => done.push((v, d, fs)),
                 _ => notes.push(format!(
                     "{}: no specific_cutting_force (left out)",
-                    path.display()
+                    sweep.run_dir(i).display()
                 )),
             }
         }
@@ -181,34 +180,21 @@ impl NoseStudy {
             radius: self.radius,
         };
         // What the section adds to a plane-strain F_s at d: a (2c/A − 1/d).
-        let lever = |d: f64| 2.0 * nose.half_chord(d) / nose.area(d) - 1.0 / d;
-        let t95 = if line.dof > 0 {
+        let lever = |d: f64| nose.offset_weight(d) - 1.0 / d;
+        let t95 = {
             use statrs::distribution::{ContinuousCDF, StudentsT};
             StudentsT::new(0.0, 1.0, line.dof as f64)
                 .map_err(|e| e.to_string())?
                 .inverse_cdf(0.975)
-        } else {
-            f64::INFINITY
         };
-        // The measured trend read the same way: F_s = b + a 2c/A through the measured depths.
-        let measured_line = if self.measured.len() >= 2 {
-            let pts: Vec<(f64, f64)> = self
-                .measured
-                .iter()
-                .map(|&(d, fs)| (2.0 * nose.half_chord(d) / nose.area(d), fs))
-                .collect();
-            if pts.len() >= 3 {
-                LinearForce::fit(&pts).ok().map(|l| (l.slope, l.offset))
-            } else {
-                let ((x0, y0), (x1, y1)) = (pts[0], pts[1]);
-                (x1 != x0).then(|| {
-                    let a = (y1 - y0) / (x1 - x0);
-                    (a, y0 - a * x0)
-                })
-            }
-        } else {
-            None
-        };
+        // The measured trend read the same way: F_s = b + a 2c/A through the measured depths
+        // (None with fewer than two depths): its slope is the measured offset a.
+        let pts: Vec<(f64, f64)> = self
+            .measured
+            .iter()
+            .map(|&(d, fs)| (nose.offset_weight(d), fs))
+            .collect();
+        let measured_offset = LinearForce::line(&pts).ok().map(|(_, a)| a);
         let mut rows = Vec::new();
         for &(d, measured) in &self.measured {
             let Some(plane) = at(self.lab_speed, d) else {
@@ -225,7 +211,7 @@ impl NoseStudy {
                 section_gain: line.offset * lever(d),
                 section_gain_95: t95 * line.offset_se * lever(d).abs(),
                 other_speed: at(self.other_speed, d),
-                measured_plane: measured_line.map(|(a, _)| measured - a * lever(d)),
+                measured_plane: measured_offset.map(|a| measured - a * lever(d)),
             });
         }
         Ok(NoseReport {
@@ -237,7 +223,7 @@ impl NoseStudy {
             offset_95: t95 * line.offset_se,
             slope: line.slope,
             line_runs: line_points.len(),
-            measured_offset: measured_line.map(|(a, _)| a),
+            measured_offset,
             rows,
             runs: done.len(),
             notes,

@@ -34,15 +34,13 @@ pub struct LinearForce {
     pub dof: usize,
 }
 
-impl LinearForce {
-    /// Force per unit width at depth t (N/m).
-    pub fn at(&self, t: f64) -> f64 {
-        self.offset + self.slope * t
-    }
+/// A least-squares problem solved: design matrix, observations and (offset, slope).
+type Solved = (DMatrix<f64>, DVector<f64>, DVector<f64>);
 
-    /// Least squares through (depth m, force per width N/m), at least three runs at two or more
-    /// depths (the standard errors need a residual).
-    pub fn fit(points: &[(f64, f64)]) -> Result<LinearForce, String> {
+impl LinearForce {
+    /// The least-squares line through (x, y) points, at least `least` of them at two or more
+    /// x: its design matrix, y and (offset, slope).
+    fn solve(points: &[(f64, f64)], least: usize) -> Result<Solved, String> {
         let n = points.len();
         let distinct = points
             .iter()
@@ -53,9 +51,9 @@ impl LinearForce {
                 }
                 v
             });
-        if n < 3 || distinct.len() < 2 {
+        if n < least || distinct.len() < 2 {
             return Err(format!(
-                "the force against depth needs at least 3 runs at 2 or more depths (got {n} at {})",
+                "the force against depth needs at least {least} runs at 2 or more depths (got {n} at {})",
                 distinct.len()
             ));
         }
@@ -64,15 +62,23 @@ impl LinearForce {
         }
         let a = DMatrix::from_fn(n, 2, |i, j| if j == 0 { 1.0 } else { points[i].0 });
         let y = DVector::from_iterator(n, points.iter().map(|p| p.1));
-        let svd = a.clone().svd(true, true);
-        let beta = svd.solve(&y, 1e-14)?;
-        let resid = &y - &a * &beta;
-        let dof = n - 2;
-        let s2 = if dof > 0 {
-            resid.norm_squared() / dof as f64
-        } else {
-            0.0
-        };
+        let beta = a.clone().svd(true, true).solve(&y, 1e-14)?;
+        Ok((a, y, beta))
+    }
+
+    /// (offset, slope) of the least-squares line through two or more points at two or more x
+    /// (no standard errors: two points leave no residual).
+    pub fn line(points: &[(f64, f64)]) -> Result<(f64, f64), String> {
+        let (_, _, beta) = Self::solve(points, 2)?;
+        Ok((beta[0], beta[1]))
+    }
+
+    /// Least squares through (depth m, force per width N/m), at least three runs at two or more
+    /// depths (the standard errors need a residual).
+    pub fn fit(points: &[(f64, f64)]) -> Result<LinearForce, String> {
+        let (a, y, beta) = Self::solve(points, 3)?;
+        let dof = points.len() - 2;
+        let s2 = (&y - &a * &beta).norm_squared() / dof as f64;
         let cov = (a.transpose() * &a)
             .try_inverse()
             .ok_or("the depths do not determine a line")?
@@ -88,7 +94,8 @@ impl LinearForce {
 }
 
 impl RoundNose {
-    fn check(&self, depth: f64) -> Result<(), String> {
+    /// The radius positive and `depth` in (0, radius); the message names what is wrong.
+    pub fn check(&self, depth: f64) -> Result<(), String> {
         if !(self.radius.is_finite() && self.radius > 0.0) {
             return Err(format!(
                 "nose radius {} m: must be positive and finite",
@@ -112,6 +119,12 @@ impl RoundNose {
     /// The section's height (the local depth of cut) at `x` across the chord (m).
     pub fn height(&self, depth: f64, x: f64) -> f64 {
         ((self.radius * self.radius - x * x).max(0.0).sqrt() - (self.radius - depth)).max(0.0)
+    }
+
+    /// 2c/A_c (1/m): the section's specific cutting force per unit offset of the plane-strain
+    /// force per width (f = a + b t gives F_s = b + a 2c/A_c).
+    pub fn offset_weight(&self, depth: f64) -> f64 {
+        2.0 * self.half_chord(depth) / self.area(depth)
     }
 
     /// The segment's area (m²), exactly.
@@ -176,7 +189,7 @@ mod tests {
             assert!((fs / b - 1.0).abs() < 1e-9, "d {d}: {fs}");
             let a = 0.4; // N/m
             let fs = nose.specific_force(d, |t| a + b * t).unwrap();
-            let exact = b + 2.0 * a * nose.half_chord(d) / area;
+            let exact = b + a * nose.offset_weight(d);
             assert!((fs / exact - 1.0).abs() < 1e-9, "d {d}: {fs} vs {exact}");
             // ... which is b + 1.5 a / d for d << R.
             assert!(
