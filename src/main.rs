@@ -210,9 +210,14 @@ enum Command {
         #[command(flatten)]
         runs: swarf::batch::cli::BackendArgs,
         /// With --scenario: run over these values of a condition the set does not know
-        /// (KEY=V1,V2,..., repeatable) and compare --along a measured observable.
+        /// (KEY=V1,V2,..., repeatable; an array in brackets is one value) and compare --along a
+        /// measured observable.
         #[arg(long = "vary", value_name = "KEY=VALUES")]
         vary: Vec<String>,
+        /// The --vary keys' values taken together (the n-th run takes the n-th value of each,
+        /// e.g. a depth of cut with the block deep enough for it) instead of every combination.
+        #[arg(long)]
+        together: bool,
         /// Compare along a condition or a measured observable (e.g. residual_depth) by
         /// interpolating the simulated values; default: match cuts by id.
         #[arg(long)]
@@ -264,6 +269,10 @@ enum Command {
         /// compare --along a measured observable (as swarf compare).
         #[arg(long = "vary", value_name = "KEY=VALUES")]
         vary: Vec<String>,
+        /// The --vary keys' values taken together (the n-th run takes the n-th value of each)
+        /// instead of every combination (as swarf compare).
+        #[arg(long)]
+        together: bool,
         #[arg(long)]
         along: Option<String>,
         /// Leave out the run at 0.8 of the spacing whose difference from the base counts as
@@ -627,13 +636,14 @@ fn main() -> ExitCode {
             set,
             runs,
             vary,
+            together,
             along,
             fdr,
             json,
         }) => finish(compare(
             &recording,
             simulated.as_deref(),
-            scenario.map(|s| (s, set, runs, vary)),
+            scenario.map(|s| (s, set, runs, (vary, together))),
             report,
             along.as_deref(),
             fdr,
@@ -671,6 +681,7 @@ fn main() -> ExitCode {
             calibrated,
             runs,
             vary,
+            together,
             along,
             no_resolution_check,
         }) => finish(match (scenario, recording) {
@@ -683,7 +694,7 @@ fn main() -> ExitCode {
             cache,
             calibrated,
             &runs,
-            (vary, along),
+            (vary, together, along),
             !no_resolution_check,
             ),
             _ => Err("swarf diagnose needs --scenario S and --recording MANIFEST (or the subcommand bench)".into()),
@@ -974,12 +985,13 @@ fn bench_ui(_: &str, _: &[String], _: (u32, bool, bool, bool), _: &str) -> Resul
     Err(NO_WORKBENCH.into())
 }
 
-/// `compare --scenario`: the scenario, overrides, back end, jobs, the design of unknown conditions.
+/// `compare --scenario`: the scenario, overrides, back end and jobs, and the design of unknown
+/// conditions (`--vary` texts, `--together`).
 type ScenarioCompare = (
     String,
     Vec<String>,
     swarf::batch::cli::BackendArgs,
-    Vec<String>,
+    (Vec<String>, bool),
 );
 
 fn compare(
@@ -997,11 +1009,8 @@ fn compare(
     let mut report_dir = report.clone();
     let against = match (simulated, scenario) {
         (Some(simulated), _) => Against::Simulated(simulated.to_path_buf()),
-        (None, Some((spec, set, runs, vary))) => {
-            let vary = vary
-                .iter()
-                .map(|v| swarf::batch::Vary::parse(v))
-                .collect::<Result<Vec<_>, _>>()?;
+        (None, Some((spec, set, runs, (vary, together)))) => {
+            let vary = swarf::batch::VaryDesign::parse(&vary, together)?;
             let dir = report.unwrap_or_else(|| {
                 PathBuf::from("out").join(format!("compare-{}", m.manifest.name))
             });
@@ -1149,15 +1158,12 @@ fn diagnose(
     cache: Option<PathBuf>,
     calibrated: Vec<String>,
     runs: &swarf::batch::cli::BackendArgs,
-    (vary, along): (Vec<String>, Option<String>),
+    (vary, together, along): (Vec<String>, bool, Option<String>),
     resolution_check: bool,
 ) -> Result<(), String> {
     use swarf::diagnose::diagnosis;
     let m = swarf::recording::set::RecordingSet::read(recording)?;
-    let vary = vary
-        .iter()
-        .map(|v| swarf::batch::Vary::parse(v))
-        .collect::<Result<Vec<_>, _>>()?;
+    let vary = swarf::batch::VaryDesign::parse(&vary, together)?;
     if !vary.is_empty() && along.is_none() {
         return Err("with --vary give --along AXIS (e.g. residual_depth)".into());
     }

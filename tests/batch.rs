@@ -145,6 +145,61 @@ fn a_local_sweep_runs_every_point_and_resumes_only_what_is_missing() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// `--design zip`: the n-th value of every key together (a depth of cut with its own block),
+/// an array value kept whole; unequal lists refused.
+#[test]
+fn a_zip_sweep_takes_the_listed_values_together() {
+    let dir = scratch("zip");
+    let run = |dir: &Path, sizes: &str| {
+        Command::new(env!("CARGO_BIN_EXE_swarf"))
+            .args([
+                "sweep",
+                "silk-orthogonal",
+                "--design",
+                "zip",
+                "--vary",
+                "kinematics.depth_of_cut=2e-6,3e-6",
+                "--vary",
+                sizes,
+                "--quiet",
+                "--out",
+            ])
+            .arg(dir)
+            .args(COARSE)
+            .output()
+            .unwrap()
+    };
+    let o = run(
+        &dir,
+        "workpiece.size=[20e-6, 8e-6, 0.0], [24e-6, 9.6e-6, 0.0]",
+    );
+    assert!(o.status.success(), "{}", text(&o));
+    let rows = table(&dir);
+    assert_eq!(rows.len(), 3, "two points, not a grid of four: {rows:?}");
+    assert_eq!(state_column(&rows), ["done"; 2]);
+    for (i, (depth, size)) in [(2e-6, [20e-6, 8e-6]), (3e-6, [24e-6, 9.6e-6])]
+        .into_iter()
+        .enumerate()
+    {
+        let used =
+            std::fs::read_to_string(dir.join(format!("runs/{i:04}/scenario-used.toml"))).unwrap();
+        let used: toml::Value = toml::from_str(&used).unwrap();
+        let got = used["kinematics"]["depth_of_cut"].as_float().unwrap();
+        let block: Vec<f64> = used["workpiece"]["size"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_float().unwrap())
+            .collect();
+        assert_eq!(got, depth, "point {i}");
+        assert_eq!(&block[..2], &size, "point {i}");
+    }
+    let o = run(&scratch("zip-bad"), "workpiece.size=[20e-6, 8e-6, 0.0]");
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(text(&o).contains("1 value(s)"), "{}", text(&o));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 #[test]
 fn a_point_that_cannot_run_is_a_row_with_its_reason_and_the_rest_goes_on() {
     let dir = scratch("invalid");

@@ -1297,6 +1297,53 @@ fn compare_along_an_observable_where_the_depth_is_unknown() {
         (-0.38..=-0.28).contains(&rel),
         "mean relative residual {rel}"
     );
+    // The depth with its block, taken together (`--together`; here the scenario's own block at
+    // both depths, so the same two runs and the same answer; a grid would make four).
+    let o = swarf(
+        &[
+            &[
+                "compare",
+                "--recording",
+                "m.toml",
+                "--scenario",
+                "silk-orthogonal",
+                "--vary",
+                "kinematics.depth_of_cut=2e-6,3e-6",
+                "--vary",
+                "workpiece.size=[24e-6, 9.6e-6, 0.0], [24e-6, 9.6e-6, 0.0]",
+                "--together",
+                "--along",
+                "peak_cutting_force",
+            ][..],
+            &COARSE,
+            &["--report", d.join("together").to_str().unwrap()],
+        ]
+        .concat(),
+        &d,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let results = std::fs::read_to_string(d.join("together/runs/results.csv")).unwrap();
+    assert_eq!(results.lines().count(), 3, "two runs: {results}");
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("together/compare.json")).unwrap())
+            .unwrap();
+    assert_eq!(
+        json["located"]["observables"][0]["mean_relative"].as_f64(),
+        Some(rel)
+    );
+    let o = swarf(
+        &[
+            "compare",
+            "--recording",
+            "m.toml",
+            "--scenario",
+            "silk-orthogonal",
+            "--together",
+        ],
+        &d,
+    );
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("--together"), "{}", stderr(&o));
     std::fs::remove_dir_all(&d).unwrap();
 }
 

@@ -146,7 +146,7 @@ fn case_on(
     let o = Options {
         scenario: SCENARIO.into(),
         sets: COARSE.iter().map(|s| s.to_string()).collect(),
-        vary: Vec::new(),
+        vary: swarf::batch::VaryDesign::default(),
         along: None,
         calibrated: Vec::new(),
         budget: 200,

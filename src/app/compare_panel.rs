@@ -204,10 +204,14 @@ impl CompareState {
             .collect::<Result<Vec<_>, _>>()
             .map_err(|e| format!("vary: {e}"))?;
         let along = Some(self.along.trim().to_string()).filter(|a| !a.is_empty());
+        let vary = crate::batch::VaryDesign {
+            varies: vary,
+            together: false,
+        };
         let runs = if vary.is_empty() {
             set.cuts.len()
         } else {
-            crate::batch::design::points(&crate::batch::DesignKind::Grid, &vary)?.len()
+            vary.points()?.len()
         };
         let against = Against::Scenario(Box::new(ScenarioRuns {
             scenario,

@@ -116,7 +116,7 @@ impl DiagnoseState {
         let o = diagnosis::Options {
             scenario,
             sets: Vec::new(),
-            vary: Vec::new(),
+            vary: crate::batch::VaryDesign::default(),
             along: None,
             calibrated: Vec::new(),
             budget: self.budget,

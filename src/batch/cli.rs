@@ -32,7 +32,8 @@ pub struct SweepRequest {
     /// A key and its values, KEY=V1,V2,... (grid) or KEY=LO:HI (lhs); repeatable.
     #[arg(long = "vary", value_name = "KEY=VALUES")]
     pub vary: Vec<String>,
-    /// grid (default), list FILE (a CSV: header of keys, one row per point), or lhs N.
+    /// grid (default), zip (the n-th value of every --vary together), list FILE (a CSV: header
+    /// of keys, one row per point), or lhs N.
     #[arg(long, num_args = 1..=2, value_names = ["KIND", "ARG"])]
     pub design: Vec<String>,
     /// Seed of the Latin hypercube.

@@ -1,12 +1,14 @@
-//! What a sweep varies and the points it runs: a full grid of listed values, a list of points
-//! from a CSV file, or a Latin hypercube over ranges (McKay, Beckman & Conover 1979).
+//! What a sweep varies and the points it runs: a full grid of listed values, listed values
+//! taken together (the n-th of each key in the n-th run), a list of points from a CSV file, or
+//! a Latin hypercube over ranges (McKay, Beckman & Conover 1979).
 
 use rand::rngs::StdRng;
 use rand::seq::SliceRandom;
 use rand::{Rng, SeedableRng};
 use std::path::Path;
 
-/// One `--vary KEY=...`: listed values (`5,7,10`) or a range for a Latin hypercube (`5:10`).
+/// One `--vary KEY=...`: listed values (`5,7,10`; an array value in brackets, `[1, 2],[3, 4]`)
+/// or a range for a Latin hypercube (`5:10`).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Vary {
     pub key: String,
@@ -24,6 +26,9 @@ pub enum VaryValues {
 pub enum DesignKind {
     /// Every combination of the listed values, the first `--vary` slowest.
     Grid,
+    /// The listed values taken together: the n-th run takes the n-th value of every key
+    /// (e.g. a depth of cut with the block deep enough for it).
+    Zip,
     /// One point per row of a CSV file whose header names the keys.
     List(std::path::PathBuf),
     /// `n` points, each range cut into n equal strata and each stratum used once per key.
@@ -40,6 +45,7 @@ impl DesignKind {
             .as_slice()
         {
             [] | ["grid"] => Ok(DesignKind::Grid),
+            ["zip"] => Ok(DesignKind::Zip),
             ["list", file] => Ok(DesignKind::List(file.into())),
             ["lhs", n] => {
                 let n: usize = n.parse().map_err(|_| {
@@ -51,7 +57,7 @@ impl DesignKind {
                 Ok(DesignKind::Lhs { n, seed })
             }
             other => Err(format!(
-                "--design {}: allowed are `grid`, `list FILE` and `lhs N`",
+                "--design {}: allowed are `grid`, `zip`, `list FILE` and `lhs N`",
                 other.join(" ")
             )),
         }
@@ -61,6 +67,7 @@ impl DesignKind {
     pub fn describe(&self) -> String {
         match self {
             DesignKind::Grid => "grid".into(),
+            DesignKind::Zip => "zip (the listed values taken together)".into(),
             DesignKind::List(f) => format!("list {}", f.display()),
             DesignKind::Lhs { n, seed } => format!("lhs {n} (seed {seed})"),
         }
@@ -111,7 +118,7 @@ impl Vary {
                 });
             }
         }
-        let values: Vec<String> = rest.split(',').map(|v| v.trim().to_string()).collect();
+        let values = split_values(rest).map_err(|e| format!("--vary {text}: {e}"))?;
         if values.iter().any(String::is_empty) {
             return Err(format!("--vary {text}: an empty value in the list"));
         }
@@ -119,6 +126,92 @@ impl Vary {
             key,
             values: VaryValues::List(values),
         })
+    }
+}
+
+/// A value list split at the commas outside brackets and quotes, each value trimmed: an array
+/// such as `[28e-6, 3e-6, 20e-6]` is one value.
+fn split_values(text: &str) -> Result<Vec<String>, String> {
+    let (mut out, mut cur) = (Vec::new(), String::new());
+    let (mut depth, mut quote) = (0usize, None::<char>);
+    for ch in text.chars() {
+        match (quote, ch) {
+            (Some(q), c) if c == q => quote = None,
+            (Some(_), _) => {}
+            (None, '"' | '\'') => quote = Some(ch),
+            (None, '[' | '{') => depth += 1,
+            (None, ']' | '}') => {
+                depth = depth
+                    .checked_sub(1)
+                    .ok_or_else(|| format!("a `{ch}` without its opening bracket"))?
+            }
+            (None, ',') if depth == 0 => {
+                out.push(cur.trim().to_string());
+                cur.clear();
+                continue;
+            }
+            _ => {}
+        }
+        cur.push(ch);
+    }
+    if depth > 0 || quote.is_some() {
+        return Err("a bracket or quote is not closed".into());
+    }
+    out.push(cur.trim().to_string());
+    Ok(out)
+}
+
+/// The conditions a comparison or a diagnosis runs over that its recording set does not know
+/// (`--vary`, `--together`): every combination of the listed values, or the values taken
+/// together.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct VaryDesign {
+    pub varies: Vec<Vary>,
+    /// The n-th value of every key in the n-th run (`DesignKind::Zip`) instead of a grid.
+    pub together: bool,
+}
+
+impl VaryDesign {
+    /// From the `--vary` texts and `--together`.
+    pub fn parse(texts: &[String], together: bool) -> Result<Self, String> {
+        let varies = texts
+            .iter()
+            .map(|t| Vary::parse(t))
+            .collect::<Result<Vec<_>, _>>()?;
+        if together && varies.is_empty() {
+            return Err("--together takes the --vary values together: give --vary".into());
+        }
+        Ok(VaryDesign { varies, together })
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.varies.is_empty()
+    }
+
+    pub fn kind(&self) -> DesignKind {
+        if self.together {
+            DesignKind::Zip
+        } else {
+            DesignKind::Grid
+        }
+    }
+
+    pub fn points(&self) -> Result<Vec<Point>, String> {
+        points(&self.kind(), &self.varies)
+    }
+
+    /// In words, as a cache key and in reports: `KEY=values` each, and how they combine.
+    pub fn describe(&self) -> String {
+        let list: Vec<String> = self
+            .varies
+            .iter()
+            .map(|v| format!("{}={:?}", v.key, v.values))
+            .collect();
+        if self.together {
+            format!("{list:?} together")
+        } else {
+            format!("{list:?}")
+        }
     }
 }
 
@@ -140,6 +233,7 @@ pub fn points(kind: &DesignKind, varies: &[Vary]) -> Result<Vec<Point>, String> 
     }
     match kind {
         DesignKind::Grid => grid(varies),
+        DesignKind::Zip => zip(varies),
         DesignKind::List(file) => {
             if !varies.is_empty() {
                 return Err(format!(
@@ -183,6 +277,37 @@ fn grid(varies: &[Vary]) -> Result<Vec<Point>, String> {
         ));
     }
     Ok(points)
+}
+
+fn zip(varies: &[Vary]) -> Result<Vec<Point>, String> {
+    let mut lists = Vec::new();
+    for v in varies {
+        let VaryValues::List(values) = &v.values else {
+            return Err(format!(
+                "--vary {}: a range LO:HI is for --design lhs N; values taken together are listed",
+                v.key
+            ));
+        };
+        lists.push((v.key.as_str(), values));
+    }
+    let Some(&(first, values)) = lists.first() else {
+        return Err("values taken together need at least one --vary KEY=V1,V2,...".into());
+    };
+    let n = values.len();
+    if let Some((k, other)) = lists.iter().find(|(_, l)| l.len() != n) {
+        return Err(format!(
+            "--vary {k}: {} value(s), but {first} has {n}; values taken together need as many for every key",
+            other.len()
+        ));
+    }
+    Ok((0..n)
+        .map(|i| Point {
+            values: lists
+                .iter()
+                .map(|(k, l)| (k.to_string(), l[i].clone()))
+                .collect(),
+        })
+        .collect())
 }
 
 fn lhs(varies: &[Vary], n: usize, seed: u64) -> Result<Vec<Point>, String> {
@@ -278,6 +403,35 @@ mod tests {
     }
 
     #[test]
+    fn values_taken_together_pair_the_nth_of_each_key_arrays_kept_whole() {
+        let v = [
+            vary("kinematics.depth_of_cut=2e-7,1e-6"),
+            vary("workpiece.size=[28e-6, 3e-6, 20e-6], [28e-6, 4e-6, 39e-6]"),
+        ];
+        let p = points(&DesignKind::Zip, &v).unwrap();
+        assert_eq!(p.len(), 2);
+        assert_eq!(
+            p[1].overrides(),
+            [
+                "kinematics.depth_of_cut=1e-6",
+                "workpiece.size=[28e-6, 4e-6, 39e-6]"
+            ]
+        );
+        // The same lists as a grid: every depth with every block.
+        assert_eq!(points(&DesignKind::Grid, &v).unwrap().len(), 4);
+        let e = points(&DesignKind::Zip, &[v[0].clone(), vary("a.b=1,2,3")]).unwrap_err();
+        assert!(e.contains("3 value(s)") && e.contains("has 2"), "{e}");
+        assert_eq!(
+            vary("tool.name=\"a,b\",c").values,
+            VaryValues::List(vec!["\"a,b\"".into(), "c".into()])
+        );
+        assert_eq!(
+            DesignKind::parse(&["zip".into()], 0).unwrap(),
+            DesignKind::Zip
+        );
+    }
+
+    #[test]
     fn a_latin_hypercube_uses_every_stratum_once_and_is_reproducible() {
         let v = [vary("a.b=0:1"), vary("c.d=10:20")];
         let kind = DesignKind::Lhs { n: 8, seed: 3 };
@@ -307,6 +461,8 @@ mod tests {
             "a.b=1,,2",
             "a..b=1",
             "a.b=5:1",
+            "a.b=[1, 2",
+            "a.b=1],2",
         ] {
             assert!(Vary::parse(bad).is_err(), "{bad}");
         }

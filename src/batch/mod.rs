@@ -11,7 +11,7 @@ pub mod slurm;
 pub mod sweep;
 pub mod table;
 
-pub use design::{DesignKind, Point, Vary};
+pub use design::{DesignKind, Point, Vary, VaryDesign};
 pub use slurm::SlurmOptions;
 pub use sweep::{PointState, Sweep, SweepError};
 

@@ -6,7 +6,7 @@
 
 use super::compare::{self, Located, Pair};
 use super::series::{self, SeriesComparison};
-use crate::batch::{Backend, Vary};
+use crate::batch::{Backend, VaryDesign};
 use crate::recording::set::RecordingSet;
 use std::path::{Path, PathBuf};
 
@@ -17,7 +17,7 @@ pub struct ScenarioRuns {
     /// Overrides for every run (KEY=VALUE).
     pub sets: Vec<String>,
     /// A design of conditions the set does not know (then `along` is needed).
-    pub vary: Vec<Vary>,
+    pub vary: VaryDesign,
     pub backend: Backend,
     /// The swarf executable the runs are processes of.
     pub exe: PathBuf,

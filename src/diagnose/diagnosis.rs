@@ -10,7 +10,7 @@ use super::pooling::{self, Pooling};
 use super::rank::{self, Problem, Ranking, Verdict};
 use super::refit::{self, Bounds, Fit};
 use super::simulate;
-use crate::batch::{Backend, PointState, Vary};
+use crate::batch::{Backend, PointState, VaryDesign};
 use crate::recording::set::RecordingSet;
 use nalgebra::{DMatrix, DVector};
 use std::collections::BTreeMap;
@@ -45,7 +45,7 @@ pub const STEP_GROWN: f64 = 2.0;
 pub struct Options {
     pub scenario: String,
     pub sets: Vec<String>,
-    pub vary: Vec<Vary>,
+    pub vary: VaryDesign,
     pub along: Option<String>,
     /// Scenario keys of the calibrated parameters; empty: the flow law's yield stress.
     pub calibrated: Vec<String>,
@@ -84,7 +84,7 @@ impl Options {
         Options {
             scenario: scenario.into(),
             sets: sets.iter().map(|s| s.to_string()).collect(),
-            vary: Vec::new(),
+            vary: VaryDesign::default(),
             along: None,
             calibrated: Vec::new(),
             budget,
@@ -431,13 +431,8 @@ impl Runner<'_> {
                 conditions.push(c);
             }
         }
-        let vary: Vec<String> = self
-            .o
-            .vary
-            .iter()
-            .map(|v| format!("{}={:?}", v.key, v.values))
-            .collect();
-        let what = format!("{}|{sets:?}|{conditions:?}|{vary:?}", self.o.scenario);
+        let vary = self.o.vary.describe();
+        let what = format!("{}|{sets:?}|{conditions:?}|{vary}", self.o.scenario);
         let out = self
             .o
             .cache
@@ -740,7 +735,7 @@ fn combined(
 }
 
 /// The set's scales for sizing the catalogue's steps.
-fn scales(set: &RecordingSet, vary: &[Vary], base_dir: &Path) -> SetScales {
+fn scales(set: &RecordingSet, vary: &VaryDesign, base_dir: &Path) -> SetScales {
     let cond = |name: &str| -> Vec<f64> {
         set.cuts
             .iter()
@@ -748,7 +743,7 @@ fn scales(set: &RecordingSet, vary: &[Vary], base_dir: &Path) -> SetScales {
             .collect()
     };
     let mut depths = cond("depth_of_cut");
-    for v in vary {
+    for v in &vary.varies {
         if v.key == "kinematics.depth_of_cut" {
             match &v.values {
                 crate::batch::design::VaryValues::List(l) => {
@@ -868,7 +863,7 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
     let points = if o.vary.is_empty() {
         groups(set, false).len()
     } else {
-        crate::batch::design::points(&crate::batch::DesignKind::Grid, &o.vary)?.len()
+        o.vary.points()?.len()
     }
     .max(1);
     let cal_count = if o.calibrated.is_empty() {

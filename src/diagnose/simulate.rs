@@ -5,7 +5,7 @@
 //! pair the simulated observables with the measured ones for `compare::locate`.
 
 use super::compare::Pair;
-use crate::batch::{self, Backend, Point, PointState, Sweep, Vary};
+use crate::batch::{self, Backend, Point, PointState, Sweep, VaryDesign};
 use crate::recording::chain::{
     engagement_history, steady_force_curve, Engagement, EngagementShape, Reduction,
 };
@@ -295,12 +295,12 @@ pub fn one_cut(set: &RecordingSet, cut: &Cut, depth: f64, summary: &toml::Table)
 /// point (None with `vary`).
 type Plan = (Vec<String>, Vec<Point>, Vec<Option<usize>>, Vec<String>);
 
-fn plan(set: &RecordingSet, vary: &[Vary]) -> Result<Plan, String> {
+fn plan(set: &RecordingSet, vary: &VaryDesign) -> Result<Plan, String> {
     let name = set.path.display();
     let mut common = Vec::new();
     if !vary.is_empty() {
         // The design names the conditions; the set's shared known ones are applied to all.
-        let varied: Vec<&str> = vary.iter().map(|v| v.key.as_str()).collect();
+        let varied: Vec<&str> = vary.varies.iter().map(|v| v.key.as_str()).collect();
         let mut shared: BTreeMap<&'static str, f64> = BTreeMap::new();
         for cut in &set.cuts {
             for (c, v) in &cut.conditions {
@@ -324,8 +324,8 @@ fn plan(set: &RecordingSet, vary: &[Vary]) -> Result<Plan, String> {
         for (k, v) in &shared {
             common.push(format!("{k}={v:?}"));
         }
-        let points = batch::design::points(&batch::DesignKind::Grid, vary)?;
-        let keys = vary.iter().map(|v| v.key.clone()).collect();
+        let points = vary.points()?;
+        let keys = vary.varies.iter().map(|v| v.key.clone()).collect();
         return Ok((keys, points, vec![None; set.cuts.len()], common));
     }
     let mut keys: Vec<String> = Vec::new();
@@ -383,7 +383,7 @@ pub fn run(
     set: &RecordingSet,
     scenario: &str,
     sets: &[String],
-    vary: &[Vary],
+    vary: &VaryDesign,
     along: Option<&str>,
     out: &Path,
     backend: &Backend,
