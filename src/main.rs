@@ -1120,13 +1120,15 @@ fn diagnose_bench(
     }
     let o = bench::BenchOptions {
         cases: cases.unwrap_or(bench::cases().len()),
-        cache: cache.unwrap_or_else(|| out.join("cache")),
+        runs: swarf::diagnose::diagnosis::Runs {
+            cache: cache.unwrap_or_else(|| out.join("cache")),
+            budget: budget * replicates,
+            replicates,
+            backend,
+            exe: std::env::current_exe().map_err(|e| e.to_string())?,
+            quiet: false,
+        },
         out: out.clone(),
-        budget: budget * replicates,
-        replicates,
-        backend,
-        exe: std::env::current_exe().map_err(|e| e.to_string())?,
-        quiet: false,
         // A partial run (--cases) is a quick look: the real sets go with the whole benchmark.
         real_data: real_data && cases.is_none(),
     };

@@ -11,7 +11,6 @@
 use super::catalogue::Lever;
 use super::diagnosis::{self, Diagnosis};
 use super::synth::{self, Plan};
-use crate::batch::Backend;
 use crate::recording::set::RecordingSet;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -357,16 +356,10 @@ pub fn cases() -> Vec<Case> {
 pub struct BenchOptions {
     pub cases: usize,
     pub out: PathBuf,
-    /// Where the diagnoses' batches live (shared between the cases: the base and
-    /// finite-difference batches are the same for all); usually OUT/cache.
-    pub cache: PathBuf,
-    /// Most runs per case's diagnosis (all replicas counted).
-    pub budget: usize,
-    /// Chaotic replicas each diagnosis averages in every batch.
-    pub replicates: usize,
-    pub backend: Backend,
-    pub exe: PathBuf,
-    pub quiet: bool,
+    /// The cases' runs: the cache is shared between them (the base and finite-difference
+    /// batches are the same for all; usually OUT/cache), the budget is per case's diagnosis
+    /// of six conditions.
+    pub runs: diagnosis::Runs,
     /// Also run the shipped real sets beside the cases (`diagnose::real`) and report them.
     pub real_data: bool,
 }
@@ -613,9 +606,9 @@ fn generate(case: &Case, k: usize, o: &BenchOptions) -> Result<PathBuf, String> 
         &o.out
             .join("truth")
             .join(case.truth_of.as_ref().unwrap_or(&case.name)),
-        &o.backend,
-        &o.exe,
-        o.quiet,
+        &o.runs.backend,
+        &o.runs.exe,
+        o.runs.quiet,
     )?;
     Ok(manifest)
 }
@@ -633,7 +626,7 @@ pub fn run(o: &BenchOptions) -> Result<Vec<Scored>, String> {
     }
     let mut scored = Vec::new();
     for (k, case) in all.iter().take(o.cases).enumerate() {
-        if !o.quiet {
+        if !o.runs.quiet {
             println!("bench: case {} of {}: {}", k + 1, o.cases, case.name);
         }
         let started = std::time::Instant::now();
@@ -641,16 +634,13 @@ pub fn run(o: &BenchOptions) -> Result<Vec<Scored>, String> {
         let result = generate(case, k, o).and_then(|manifest| {
             let set = RecordingSet::read(&manifest)?;
             let dir = o.out.join("cases").join(&case.name).join("diagnosis");
-            let opts = diagnosis::Options::plain(
-                SCENARIO,
-                &DIAGNOSIS_SETS,
-                (dir.clone(), o.cache.clone()),
-                // --budget is per six conditions (the benchmark's design): the wider design's
-                // cases get as much per condition.
-                (o.budget * case.conditions.len().max(6) / 6, o.replicates),
-                (o.backend.clone(), o.exe.clone()),
-                o.quiet,
-            );
+            // --budget is per six conditions (the benchmark's design): the wider design's
+            // cases get as much per condition.
+            let runs = diagnosis::Runs {
+                budget: o.runs.budget * case.conditions.len().max(6) / 6,
+                ..o.runs.clone()
+            };
+            let opts = diagnosis::Options::plain(SCENARIO, &DIAGNOSIS_SETS, dir.clone(), &runs);
             let d = diagnosis::diagnose(&set, &opts)?;
             super::verdict_report::write_along(&dir, &d, None)?;
             Ok(d)
@@ -679,18 +669,10 @@ pub fn run(o: &BenchOptions) -> Result<Vec<Scored>, String> {
         });
     }
     let real = if o.real_data {
-        if !o.quiet {
+        if !o.runs.quiet {
             println!("bench: the real sets (seed 000's silk cuts, seed 001's Table 1)");
         }
-        super::real::run(&super::real::RealOptions {
-            out: o.out.join("real"),
-            cache: o.cache.clone(),
-            budget: o.budget,
-            replicates: o.replicates,
-            backend: o.backend.clone(),
-            exe: o.exe.clone(),
-            quiet: o.quiet,
-        })
+        super::real::run(&o.out.join("real"), &o.runs)
     } else {
         Vec::new()
     };

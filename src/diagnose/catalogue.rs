@@ -118,6 +118,35 @@ pub struct SetScales {
     pub engagement_time: Option<f64>,
 }
 
+/// The brittle lever's step in 1/σ_t (1/Pa) where the spacing allows it: σ_t = 2 GPa.
+pub const BRITTLE_STEP: f64 = 1.0 / 2e9;
+
+/// The brittle lever's upper bound in 1/σ_t (1/Pa): σ_t = 0.2 GPa.
+pub const BRITTLE_WEAKEST: f64 = 1.0 / 2e8;
+
+/// The brittle lever's finite-difference step for this scenario: `BRITTLE_STEP`, or where the
+/// crack band at this spacing (the smoothing length) would snap back at that strength (a
+/// band needs w < 2 M G_f / σ_t², docs/physics.md), the strength at which the band is 0.8 of
+/// its limit width: σ_t = √(0.8 · 2 M G_f / w). A strong material's fracture cannot be
+/// represented at a coarse spacing, so the step there is a weaker one (and the scenario check
+/// would refuse the default step's every run).
+pub fn brittle_step(s: &Scenario) -> f64 {
+    let m = &s.material;
+    let band = crate::material::BrittleFracture {
+        tensile_strength: 1.0 / BRITTLE_STEP,
+        toughness: SILICON_TOUGHNESS,
+        residual_friction: 0.5,
+        band_width: s.solver.h_over_dx * s.workpiece.spacing,
+    };
+    let limit = band.max_band_width(m.youngs_modulus, m.poisson_ratio);
+    if !(limit.is_finite() && band.band_width > 0.0) {
+        return BRITTLE_STEP;
+    }
+    // The limit scales as 1/σ_t²: the strongest strength whose band is 0.8 of the limit.
+    let strongest = band.tensile_strength * (0.8 * limit / band.band_width).sqrt();
+    BRITTLE_STEP.max(1.0 / strongest)
+}
+
 /// Silicon's mode I toughness for the brittle lever (Pa m^0.5): 0.8 MPa m^0.5, within the
 /// 0.7-0.95 range of single-crystal silicon (Chen & Leipold 1980, Am. Ceram. Soc. Bull. 59, 469).
 pub const SILICON_TOUGHNESS: f64 = 0.8e6;
@@ -376,6 +405,7 @@ pub fn candidates(s: &Scenario, scales: &SetScales, chain: &MeasurementChain) ->
     // Damage and fracture.
     if m.damage == Damage::None {
         if m.law == Law::JohnsonCook && s.is_3d() || m.name.to_lowercase().contains("silicon") {
+            let step = brittle_step(s);
             c.push(cand(
                 "brittle-fracture",
                 "brittle fracture (regularised crack band)",
@@ -387,8 +417,8 @@ pub fn candidates(s: &Scenario, scales: &SetScales, chain: &MeasurementChain) ->
                 Lever::BrittleStrength {
                     toughness: SILICON_TOUGHNESS,
                 },
-                1.0 / 2e9,
-                (0.0, 1.0 / 2e8),
+                step,
+                (0.0, BRITTLE_WEAKEST.max(2.0 * step)),
                 Some("fracture only weakens: 1/σ_t is not negative"),
             ));
         } else {
@@ -499,5 +529,47 @@ pub fn candidates(s: &Scenario, scales: &SetScales, chain: &MeasurementChain) ->
         calibrated: Vec::new(),
         candidates: c,
         not_applicable: na,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The brittle lever's step is one the scenario check admits at every spacing: 2 GPa
+    /// where the band allows it, a weaker strength where the spacing is coarse.
+    #[test]
+    fn the_brittle_step_is_a_strength_the_spacing_can_represent() {
+        for (spacing, default_step) in [(0.1e-6, true), (0.3333e-6, false), (1e-6, false)] {
+            let set = [format!("workpiece.spacing={spacing:?}")];
+            let s = crate::scenario::load("silicon-scratch", &set)
+                .unwrap()
+                .scenario;
+            let step = brittle_step(&s);
+            assert_eq!(step == BRITTLE_STEP, default_step, "{spacing} m: {step}");
+            assert!(step >= BRITTLE_STEP && step < BRITTLE_WEAKEST, "{step}");
+            let lever = cand(
+                "b",
+                "",
+                "",
+                "1/Pa",
+                Lever::BrittleStrength {
+                    toughness: SILICON_TOUGHNESS,
+                },
+                step,
+                (0.0, 1.0),
+                None,
+            );
+            let mut on = set.to_vec();
+            on.extend(lever.overrides(step));
+            crate::scenario::load("silicon-scratch", &on)
+                .unwrap_or_else(|e| panic!("{spacing} m, 1/σ_t = {step:e}: {e}"));
+            // Just past the default step, the band check refuses it where the step moved.
+            if !default_step {
+                let mut too_strong = set.to_vec();
+                too_strong.extend(lever.overrides(0.9 * BRITTLE_STEP));
+                assert!(crate::scenario::load("silicon-scratch", &too_strong).is_err());
+            }
+        }
     }
 }

@@ -69,32 +69,39 @@ pub struct Options {
     pub progress: Option<std::sync::mpsc::Sender<Progress>>,
 }
 
+/// How a diagnosis's runs are made and kept, as the benchmark passes it to its cases and to the
+/// real sets beside them.
+#[derive(Debug, Clone)]
+pub struct Runs {
+    /// Where the batches live (shared, reused).
+    pub cache: PathBuf,
+    /// Most runs, all replicas counted.
+    pub budget: usize,
+    pub replicates: usize,
+    pub backend: Backend,
+    pub exe: PathBuf,
+    pub quiet: bool,
+}
+
 impl Options {
     /// A plain diagnosis of `scenario` with `sets`: nothing varied, the flow law's yield stress
-    /// calibrated, the resolution check on, `budget` runs of `replicates` replicas each, the
-    /// report in `out` and the batches in `cache`, no progress channel.
-    pub fn plain(
-        scenario: &str,
-        sets: &[&str],
-        (out, cache): (PathBuf, PathBuf),
-        (budget, replicates): (usize, usize),
-        (backend, exe): (Backend, PathBuf),
-        quiet: bool,
-    ) -> Self {
+    /// calibrated, the resolution check on, the report in `out`, the runs as `runs` says, no
+    /// progress channel.
+    pub fn plain(scenario: &str, sets: &[&str], out: PathBuf, runs: &Runs) -> Self {
         Options {
             scenario: scenario.into(),
             sets: sets.iter().map(|s| s.to_string()).collect(),
             vary: VaryDesign::default(),
             along: None,
             calibrated: Vec::new(),
-            budget,
-            replicates,
+            budget: runs.budget,
+            replicates: runs.replicates,
             resolution_check: true,
             out,
-            cache,
-            backend,
-            exe,
-            quiet,
+            cache: runs.cache.clone(),
+            backend: runs.backend.clone(),
+            exe: runs.exe.clone(),
+            quiet: runs.quiet,
             progress: None,
         }
     }

@@ -6,8 +6,7 @@
 //! beside the report before they are read.
 
 use super::comparison::{self, Against};
-use super::diagnosis::{self, Diagnosis};
-use crate::batch::Backend;
+use super::diagnosis::{self, Diagnosis, Runs};
 use crate::recording::set::RecordingSet;
 use std::path::{Path, PathBuf};
 
@@ -60,17 +59,6 @@ pub const SILK_STRIP_DEPTHS: [f64; 4] = [0.7e-6, 1.0e-6, 1.5e-6, 2.0e-6];
 /// reaches 0.7 µm at one resolution.
 pub const NOSE_SETS: [&str; 2] = ["workpiece.spacing=0.35e-6", "kinematics.travel=8e-6"];
 
-/// How the real sets' runs are made.
-pub struct RealOptions {
-    pub out: PathBuf,
-    pub cache: PathBuf,
-    pub budget: usize,
-    pub replicates: usize,
-    pub backend: Backend,
-    pub exe: PathBuf,
-    pub quiet: bool,
-}
-
 /// What one real set gave.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct Real {
@@ -97,20 +85,13 @@ fn write_set(files: Files, dir: &Path) -> Result<PathBuf, String> {
     Ok(dir.join("recording.toml"))
 }
 
-fn silk(o: &RealOptions) -> Result<(Diagnosis, PathBuf), String> {
-    let root = o.out.join("seed000-silk");
+fn silk(out: &Path, o: &Runs) -> Result<(Diagnosis, PathBuf), String> {
+    let root = out.join("seed000-silk");
     let set = RecordingSet::read(&write_set(SEED000_SILK, &root.join("set"))?)?;
     let dir = root.join("diagnosis");
     let d = diagnosis::diagnose(
         &set,
-        &diagnosis::Options::plain(
-            "silk-orthogonal",
-            &SILK_SETS,
-            (dir.clone(), o.cache.clone()),
-            (o.budget, o.replicates),
-            (o.backend.clone(), o.exe.clone()),
-            o.quiet,
-        ),
+        &diagnosis::Options::plain("silk-orthogonal", &SILK_SETS, dir.clone(), o),
     )?;
     super::verdict_report::write_along(&dir, &d, None)?;
     Ok((d, dir))
@@ -119,8 +100,8 @@ fn silk(o: &RealOptions) -> Result<(Diagnosis, PathBuf), String> {
 /// What the comparison itself contributes to seed 000's shortfall (issue 17): the round-nose
 /// section against the plane-strain cut, and the paper's simulated speed against the
 /// experiment's, from the built-in silk scenario at the diagnosis's numerics.
-fn silk_comparison(o: &RealOptions) -> Result<(String, usize), String> {
-    let root = o.out.join("seed000-silk");
+fn silk_comparison(out: &Path, o: &Runs) -> Result<(String, usize), String> {
+    let root = out.join("seed000-silk");
     let set = RecordingSet::read(&write_set(SEED000_SILK, &root.join("set"))?)?;
     let mut measured = Vec::new();
     let mut speeds = Vec::new();
@@ -162,8 +143,8 @@ fn silk_comparison(o: &RealOptions) -> Result<(String, usize), String> {
     Ok((r.sentence(), r.runs))
 }
 
-fn table1(o: &RealOptions) -> Result<(String, PathBuf), String> {
-    let root = o.out.join("seed001-table1");
+fn table1(out: &Path) -> Result<(String, PathBuf), String> {
+    let root = out.join("seed001-table1");
     let m = RecordingSet::read(&write_set(SEED001_TABLE1, &root.join("set"))?)?;
     let sim = write_set(SEED001_FAST_RUNS, &root.join("simulated"))?;
     let c = comparison::run(
@@ -178,10 +159,10 @@ fn table1(o: &RealOptions) -> Result<(String, PathBuf), String> {
 }
 
 /// Run both real sets; a failure is reported in its row, not raised.
-pub fn run(o: &RealOptions) -> Vec<Real> {
+pub fn run(out: &Path, o: &Runs) -> Vec<Real> {
     let mut rows = Vec::new();
     let t = std::time::Instant::now();
-    rows.push(match silk(o) {
+    rows.push(match silk(out, o) {
         Ok((d, dir)) => Real {
             set: "seed 000's silk cuts (2 cuts)".into(),
             what: format!(
@@ -211,7 +192,7 @@ pub fn run(o: &RealOptions) -> Vec<Real> {
         Err(e) => failed("seed 000's silk cuts", t.elapsed().as_secs_f64(), e),
     });
     let t = std::time::Instant::now();
-    rows.push(match silk_comparison(o) {
+    rows.push(match silk_comparison(out, o) {
         Ok((sentence, runs)) => Real {
             set: "seed 000: what the comparison itself contributes".into(),
             what: format!(
@@ -242,7 +223,7 @@ pub fn run(o: &RealOptions) -> Vec<Real> {
         ),
     });
     let t = std::time::Instant::now();
-    rows.push(match table1(o) {
+    rows.push(match table1(out) {
         Ok((sentence, dir)) => Real {
             set: "seed 001's Table 1 (20 scratches)".into(),
             what: format!(
@@ -289,16 +270,7 @@ mod tests {
             let path = super::write_set(files, &dir.join(files[1].0)).unwrap();
             crate::recording::set::RecordingSet::read(&path).unwrap();
         }
-        let o = super::RealOptions {
-            out: dir.to_path_buf(),
-            cache: dir.join("cache"),
-            budget: 0,
-            replicates: 1,
-            backend: crate::batch::Backend::Local { jobs: 1 },
-            exe: std::path::PathBuf::from("swarf"),
-            quiet: true,
-        };
-        let (sentence, report) = super::table1(&o).unwrap();
+        let (sentence, report) = super::table1(&dir).unwrap();
         assert!(
             sentence.contains("peak_normal_force is simulated higher than measured"),
             "{sentence}"
