@@ -1244,25 +1244,28 @@ fn compare_along_an_observable_where_the_depth_is_unknown() {
          { name = \"peak_normal_force\", column = \"fn_mN\", unit = \"mN\", uncertainty_column = \"fn_sd\" }]\n",
     )
     .unwrap();
-    // Without a design of the unknown depth, the compare says what to give.
-    let o = swarf(
-        &[
+    // Without a design of the unknown depth (or with --together and nothing to take
+    // together), the compare says what to give.
+    for (extra, says) in [
+        (None, "--vary kinematics.depth_of_cut"),
+        (Some("--together"), "--together"),
+    ] {
+        let mut args = vec![
             "compare",
             "--recording",
             "m.toml",
             "--scenario",
             "silk-orthogonal",
-        ],
-        &d,
-    );
-    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
-    assert!(
-        stderr(&o).contains("--vary kinematics.depth_of_cut"),
-        "{}",
-        stderr(&o)
-    );
-    let o = swarf(
-        &[
+        ];
+        args.extend(extra);
+        let o = swarf(&args, &d);
+        assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+        assert!(stderr(&o).contains(says), "{}", stderr(&o));
+    }
+    // The depth ladder along the cutting force, with `extra` design flags, into `report`.
+    let along = |extra: &[&str], report: &str| {
+        let report = d.join(report);
+        let args = [
             &[
                 "compare",
                 "--recording",
@@ -1274,12 +1277,14 @@ fn compare_along_an_observable_where_the_depth_is_unknown() {
                 "--along",
                 "peak_cutting_force",
             ][..],
+            extra,
             &COARSE,
-            &["--report", d.join("report").to_str().unwrap()],
+            &["--report", report.to_str().unwrap()],
         ]
-        .concat(),
-        &d,
-    );
+        .concat();
+        swarf(&args, &d)
+    };
+    let o = along(&[], "report");
     let out = String::from_utf8_lossy(&o.stdout).to_string();
     assert!(o.status.success(), "{out}{}", stderr(&o));
     assert!(out.contains("3 pairs"), "{out}");
@@ -1299,27 +1304,13 @@ fn compare_along_an_observable_where_the_depth_is_unknown() {
     );
     // The depth with its block, taken together (`--together`; here the scenario's own block at
     // both depths, so the same two runs and the same answer; a grid would make four).
-    let o = swarf(
+    let o = along(
         &[
-            &[
-                "compare",
-                "--recording",
-                "m.toml",
-                "--scenario",
-                "silk-orthogonal",
-                "--vary",
-                "kinematics.depth_of_cut=2e-6,3e-6",
-                "--vary",
-                "workpiece.size=[24e-6, 9.6e-6, 0.0], [24e-6, 9.6e-6, 0.0]",
-                "--together",
-                "--along",
-                "peak_cutting_force",
-            ][..],
-            &COARSE,
-            &["--report", d.join("together").to_str().unwrap()],
-        ]
-        .concat(),
-        &d,
+            "--vary",
+            "workpiece.size=[24e-6, 9.6e-6, 0.0], [24e-6, 9.6e-6, 0.0]",
+            "--together",
+        ],
+        "together",
     );
     assert!(o.status.success(), "{}", stderr(&o));
     let results = std::fs::read_to_string(d.join("together/runs/results.csv")).unwrap();
@@ -1331,19 +1322,6 @@ fn compare_along_an_observable_where_the_depth_is_unknown() {
         json["located"]["observables"][0]["mean_relative"].as_f64(),
         Some(rel)
     );
-    let o = swarf(
-        &[
-            "compare",
-            "--recording",
-            "m.toml",
-            "--scenario",
-            "silk-orthogonal",
-            "--together",
-        ],
-        &d,
-    );
-    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
-    assert!(stderr(&o).contains("--together"), "{}", stderr(&o));
     std::fs::remove_dir_all(&d).unwrap();
 }
 

@@ -300,14 +300,23 @@ fn zip(varies: &[Vary]) -> Result<Vec<Point>, String> {
             other.len()
         ));
     }
-    Ok((0..n)
+    let columns: Vec<(String, Vec<String>)> = lists
+        .into_iter()
+        .map(|(k, l)| (k.to_string(), l.clone()))
+        .collect();
+    Ok(rows(&columns, n))
+}
+
+/// Point i takes the i-th value of every column.
+fn rows(columns: &[(String, Vec<String>)], n: usize) -> Vec<Point> {
+    (0..n)
         .map(|i| Point {
-            values: lists
+            values: columns
                 .iter()
-                .map(|(k, l)| (k.to_string(), l[i].clone()))
+                .map(|(k, c)| (k.clone(), c[i].clone()))
                 .collect(),
         })
-        .collect())
+        .collect()
 }
 
 fn lhs(varies: &[Vary], n: usize, seed: u64) -> Result<Vec<Point>, String> {
@@ -334,14 +343,7 @@ fn lhs(varies: &[Vary], n: usize, seed: u64) -> Result<Vec<Point>, String> {
             .collect();
         columns.push((v.key.clone(), col));
     }
-    Ok((0..n)
-        .map(|i| Point {
-            values: columns
-                .iter()
-                .map(|(k, c)| (k.clone(), c[i].clone()))
-                .collect(),
-        })
-        .collect())
+    Ok(rows(&columns, n))
 }
 
 /// A CSV design: header = keys, one row per point, values as TOML text.
