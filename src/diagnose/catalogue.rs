@@ -547,7 +547,7 @@ mod tests {
                 .scenario;
             let step = brittle_step(&s);
             assert_eq!(step == BRITTLE_STEP, default_step, "{spacing} m: {step}");
-            assert!(step >= BRITTLE_STEP && step < BRITTLE_WEAKEST, "{step}");
+            assert!((BRITTLE_STEP..BRITTLE_WEAKEST).contains(&step), "{step}");
             let lever = cand(
                 "b",
                 "",
