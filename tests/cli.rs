@@ -831,6 +831,52 @@ fn recording_check_prints_the_seed_sets_and_refuses_a_broken_one() {
     assert_clean_failure(&o, &["table1.csv", "line 19", "normal_force_N", "`n/a`"]);
 }
 
+/// Runs whose cutting forces all lie below the measured ones leave nothing to compare along the
+/// cutting force: the compare says so and what to widen (as a Table 1 comparison with runs that
+/// fracture through, 2026-12-22), with exit status 2.
+#[test]
+fn a_compare_with_every_cut_outside_the_runs_range_says_what_to_widen() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let d = scratch("compare-outside");
+    std::fs::write(
+        d.join("runs.csv"),
+        "run,doc_nm,fn_N,fc_N\nd200,200,0.065,0.018\nd1500,1500,0.025,0.015\n",
+    )
+    .unwrap();
+    std::fs::write(
+        d.join("runs.toml"),
+        "name = \"low\"\n[chain]\nsampling_rate = 211640.0\nreduction = { kind = \"peak\" }\n\
+         [reduced]\nfile = \"runs.csv\"\ncut_column = \"run\"\n\
+         conditions = [{ name = \"depth_of_cut\", column = \"doc_nm\", unit = \"nm\" }]\n\
+         observables = [{ name = \"peak_normal_force\", column = \"fn_N\", unit = \"N\" },\n\
+         { name = \"peak_cutting_force\", column = \"fc_N\", unit = \"N\" }]\n",
+    )
+    .unwrap();
+    let table1 = root.join("assets/recordings/seed001-table1/recording.toml");
+    let o = swarf(
+        &[
+            "compare",
+            "--recording",
+            table1.to_str().unwrap(),
+            "--simulated",
+            "runs.toml",
+            "--along",
+            "peak_cutting_force",
+        ],
+        &d,
+    );
+    assert_clean_failure(
+        &o,
+        &[
+            "no observable could be compared",
+            "outside the simulated range along peak_cutting_force",
+            "widen the design",
+        ],
+    );
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
 /// A near-normal deviate of unit variance (a sum of twelve uniforms from a linear congruential
 /// generator): test data that every platform reproduces.
 fn near_normal(seed: &mut u64) -> f64 {

@@ -111,12 +111,21 @@ pub fn run(
         }
     };
     if pairs.is_empty() && series_found.is_empty() {
+        let mut why = notes.clone();
+        if let (true, Some(axis)) = (outside > 0, along) {
+            why.insert(
+                0,
+                format!(
+                    "{outside} measured value(s) lie outside the simulated range along {axis}                      (none inside it): widen the design (--vary) or the simulated set so that                      the runs span the measured {axis}"
+                ),
+            );
+        }
         return Err(format!(
             "no observable could be compared{}",
-            if notes.is_empty() {
+            if why.is_empty() {
                 String::new()
             } else {
-                format!(": {}", notes.join("; "))
+                format!(": {}", why.join("; "))
             }
         ));
     }
