@@ -46,6 +46,8 @@ pub struct CompareState {
     /// A design of a condition the set does not know (KEY=V1,V2,...) and the axis to compare
     /// along (a measured observable), as `swarf compare --vary --along` takes them.
     pub vary: String,
+    /// The vary keys' values taken together (`--together`) instead of every combination.
+    pub together: bool,
     pub along: String,
     job: Option<Job>,
     pub result: Option<(PathBuf, Comparison)>,
@@ -197,17 +199,15 @@ impl CompareState {
             return Err("a comparison is already running".into());
         }
         let scenario = super::diagnose_panel::scenario_spec(loaded, &out)?;
-        let vary = self
-            .vary
-            .split_whitespace()
-            .map(crate::batch::Vary::parse)
-            .collect::<Result<Vec<_>, _>>()
+        let texts: Vec<String> =
+            crate::batch::design::split_outside(&self.vary, char::is_whitespace)
+                .map_err(|e| format!("vary: {e}"))?
+                .into_iter()
+                .filter(|t| !t.is_empty())
+                .collect();
+        let vary = crate::batch::VaryDesign::parse(&texts, self.together)
             .map_err(|e| format!("vary: {e}"))?;
         let along = Some(self.along.trim().to_string()).filter(|a| !a.is_empty());
-        let vary = crate::batch::VaryDesign {
-            varies: vary,
-            together: false,
-        };
         let runs = if vary.is_empty() {
             set.cuts.len()
         } else {
@@ -361,6 +361,10 @@ pub fn window(
                     egui::TextEdit::singleline(&mut st.vary)
                         .hint_text("KEY=V1,V2,... (unknown conditions)")
                         .desired_width(200.0),
+                );
+                ui.checkbox(&mut st.together, "together").on_hover_text(
+                    "Take the vary keys' values together (the n-th run takes the n-th value \
+                     of each, e.g. a depth of cut with its block) instead of every combination",
                 );
                 ui.label("along");
                 ui.add(

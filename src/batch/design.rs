@@ -118,7 +118,8 @@ impl Vary {
                 });
             }
         }
-        let values = split_values(rest).map_err(|e| format!("--vary {text}: {e}"))?;
+        let values =
+            split_outside(rest, |c| c == ',').map_err(|e| format!("--vary {text}: {e}"))?;
         if values.iter().any(String::is_empty) {
             return Err(format!("--vary {text}: an empty value in the list"));
         }
@@ -129,9 +130,10 @@ impl Vary {
     }
 }
 
-/// A value list split at the commas outside brackets and quotes, each value trimmed: an array
-/// such as `[28e-6, 3e-6, 20e-6]` is one value.
-fn split_values(text: &str) -> Result<Vec<String>, String> {
+/// `text` split at the separators outside brackets and quotes, each part trimmed: with commas an
+/// array such as `[28e-6, 3e-6, 20e-6]` is one value of a list; with whitespace (the
+/// workbench's vary field) one `KEY=V1,V2` of several.
+pub fn split_outside(text: &str, is_sep: impl Fn(char) -> bool) -> Result<Vec<String>, String> {
     let (mut out, mut cur) = (Vec::new(), String::new());
     let (mut depth, mut quote) = (0usize, None::<char>);
     for ch in text.chars() {
@@ -145,7 +147,7 @@ fn split_values(text: &str) -> Result<Vec<String>, String> {
                     .checked_sub(1)
                     .ok_or_else(|| format!("a `{ch}` without its opening bracket"))?
             }
-            (None, ',') if depth == 0 => {
+            (None, c) if depth == 0 && is_sep(c) => {
                 out.push(cur.trim().to_string());
                 cur.clear();
                 continue;
@@ -431,6 +433,15 @@ mod tests {
             DesignKind::parse(&["zip".into()], 0).unwrap(),
             DesignKind::Zip
         );
+        let field =
+            "kinematics.depth_of_cut=2e-7,1e-6  workpiece.size=[28e-6, 3e-6, 20e-6],[1, 2, 3]";
+        let parts: Vec<String> = split_outside(field, char::is_whitespace)
+            .unwrap()
+            .into_iter()
+            .filter(|p| !p.is_empty())
+            .collect();
+        assert_eq!(parts.len(), 2, "{parts:?}");
+        assert_eq!(parts[1], "workpiece.size=[28e-6, 3e-6, 20e-6],[1, 2, 3]");
     }
 
     #[test]
