@@ -116,7 +116,9 @@ pub fn run(
             why.insert(
                 0,
                 format!(
-                    "{outside} measured value(s) lie outside the simulated range along {axis}                      (none inside it): widen the design (--vary) or the simulated set so that                      the runs span the measured {axis}"
+                    "{outside} measured value(s) lie outside the simulated range along {axis} \
+                     (none inside it): widen the design (--vary) or the simulated set so that \
+                     the runs span the measured {axis}"
                 ),
             );
         }
