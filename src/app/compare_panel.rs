@@ -199,13 +199,7 @@ impl CompareState {
             return Err("a comparison is already running".into());
         }
         let scenario = super::diagnose_panel::scenario_spec(loaded, &out)?;
-        let texts: Vec<String> =
-            crate::batch::design::split_outside(&self.vary, char::is_whitespace)
-                .map_err(|e| format!("vary: {e}"))?
-                .into_iter()
-                .filter(|t| !t.is_empty())
-                .collect();
-        let vary = crate::batch::VaryDesign::parse(&texts, self.together)
+        let vary = crate::batch::VaryDesign::from_field(&self.vary, self.together)
             .map_err(|e| format!("vary: {e}"))?;
         let along = Some(self.along.trim().to_string()).filter(|a| !a.is_empty());
         let runs = if vary.is_empty() {

@@ -133,7 +133,7 @@ impl Vary {
 /// `text` split at the separators outside brackets and quotes, each part trimmed: with commas an
 /// array such as `[28e-6, 3e-6, 20e-6]` is one value of a list; with whitespace (the
 /// workbench's vary field) one `KEY=V1,V2` of several.
-pub fn split_outside(text: &str, is_sep: impl Fn(char) -> bool) -> Result<Vec<String>, String> {
+fn split_outside(text: &str, is_sep: impl Fn(char) -> bool) -> Result<Vec<String>, String> {
     let (mut out, mut cur) = (Vec::new(), String::new());
     let (mut depth, mut quote) = (0usize, None::<char>);
     for ch in text.chars() {
@@ -174,6 +174,16 @@ pub struct VaryDesign {
 }
 
 impl VaryDesign {
+    /// From one line of `KEY=V1,V2` separated by spaces (the workbench's vary field; an array
+    /// value in brackets may hold spaces) and the together switch.
+    pub fn from_field(field: &str, together: bool) -> Result<Self, String> {
+        let texts: Vec<String> = split_outside(field, char::is_whitespace)?
+            .into_iter()
+            .filter(|t| !t.is_empty())
+            .collect();
+        Self::parse(&texts, together)
+    }
+
     /// From the `--vary` texts and `--together`.
     pub fn parse(texts: &[String], together: bool) -> Result<Self, String> {
         let varies = texts
@@ -282,7 +292,7 @@ fn grid(varies: &[Vary]) -> Result<Vec<Point>, String> {
 }
 
 fn zip(varies: &[Vary]) -> Result<Vec<Point>, String> {
-    let mut lists = Vec::new();
+    let mut columns: Vec<(String, Vec<String>)> = Vec::new();
     for v in varies {
         let VaryValues::List(values) = &v.values else {
             return Err(format!(
@@ -290,22 +300,18 @@ fn zip(varies: &[Vary]) -> Result<Vec<Point>, String> {
                 v.key
             ));
         };
-        lists.push((v.key.as_str(), values));
+        columns.push((v.key.clone(), values.clone()));
     }
-    let Some(&(first, values)) = lists.first() else {
+    let Some((first, values)) = columns.first() else {
         return Err("values taken together need at least one --vary KEY=V1,V2,...".into());
     };
     let n = values.len();
-    if let Some((k, other)) = lists.iter().find(|(_, l)| l.len() != n) {
+    if let Some((k, other)) = columns.iter().find(|(_, l)| l.len() != n) {
         return Err(format!(
             "--vary {k}: {} value(s), but {first} has {n}; values taken together need as many for every key",
             other.len()
         ));
     }
-    let columns: Vec<(String, Vec<String>)> = lists
-        .into_iter()
-        .map(|(k, l)| (k.to_string(), l.clone()))
-        .collect();
     Ok(rows(&columns, n))
 }
 
@@ -435,13 +441,13 @@ mod tests {
         );
         let field =
             "kinematics.depth_of_cut=2e-7,1e-6  workpiece.size=[28e-6, 3e-6, 20e-6],[1, 2, 3]";
-        let parts: Vec<String> = split_outside(field, char::is_whitespace)
-            .unwrap()
-            .into_iter()
-            .filter(|p| !p.is_empty())
-            .collect();
-        assert_eq!(parts.len(), 2, "{parts:?}");
-        assert_eq!(parts[1], "workpiece.size=[28e-6, 3e-6, 20e-6],[1, 2, 3]");
+        let d = VaryDesign::from_field(field, true).unwrap();
+        assert_eq!(d.varies.len(), 2, "{d:?}");
+        assert_eq!(
+            d.varies[1].values,
+            VaryValues::List(vec!["[28e-6, 3e-6, 20e-6]".into(), "[1, 2, 3]".into()])
+        );
+        assert_eq!(d.points().unwrap().len(), 2);
     }
 
     #[test]
