@@ -137,8 +137,8 @@ impl CpuSolver {
             .map(|i| ForceSide {
                 x: S::v(p.x[i]),
                 v: S::v(p.v[i]),
-                a: S::m(&(p.stress(i) * (1.0 / (p.rho[i] * p.rho[i])))),
-                r: S::m(&art[i]),
+                a: S::sym(&(p.stress(i) * (1.0 / (p.rho[i] * p.rho[i])))),
+                r: S::sym(&art[i]),
                 m: p.m[i],
                 vol: vol[i],
                 rho: p.rho[i],
@@ -165,7 +165,8 @@ impl CpuSolver {
                 let r2 = S::dot(xij, xij);
                 if correct {
                     // M_i gets V_j (x_j − x_i) ⊗ grad_i W_ij, M_j the same with V_i.
-                    let o = S::outer(xij, g);
+                    // Symmetric: grad_i W_ij is parallel to x_ij.
+                    let o = S::sym_outer(xij, g);
                     own.m -= o * sj.vol;
                     other.m -= o * si.vol;
                 }
@@ -173,7 +174,7 @@ impl CpuSolver {
                     // a_i = Σ_j m_j t_ij and a_j = −Σ_i m_i t_ij with
                     // t_ij = (A_i + A_j − Π_ij + f_ij (R_i + R_j)) grad_i W_ij, A = σ/ρ².
                     let vij = si.v - sj.v;
-                    let mut t = (si.a + sj.a) * g;
+                    let mut t = S::sym_mul(si.a + sj.a, g);
                     // Heating of both particles per unit mass of the other.
                     let mut de = 0.0;
                     let vx = S::dot(vij, xij);
@@ -192,7 +193,7 @@ impl CpuSolver {
                             Some(n) => int_power(ratio, n),
                             None => ratio.powf(n_exp),
                         };
-                        let rg = ((si.r + sj.r) * g) * f;
+                        let rg = S::sym_mul(si.r + sj.r, g) * f;
                         t += rg;
                         de -= 0.5 * S::dot(vij, rg);
                     }
@@ -230,9 +231,10 @@ impl CpuSolver {
             .for_each(|(i, ((((acc, heat), vh), minv), sum))| {
                 *acc = S::to_v3(sum.a);
                 *minv = if correct {
-                    let det = S::det(&sum.m);
+                    let m = S::sym_full(sum.m);
+                    let det = S::det(&m);
                     if det.is_finite() && det > 1e-3 {
-                        S::to_m3(S::inverse(&sum.m), 1.0)
+                        S::to_m3(S::inverse(&m), 1.0)
                     } else {
                         DMat3::IDENTITY
                     }
@@ -329,10 +331,10 @@ impl CpuSolver {
 struct ForceSide<S: Space> {
     x: S::V,
     v: S::V,
-    /// σ/ρ² (Pa m⁶/kg²).
-    a: S::M,
-    /// Gray et al.'s artificial stress R (same unit).
-    r: S::M,
+    /// σ/ρ² (Pa m⁶/kg²), symmetric.
+    a: S::Sym,
+    /// Gray et al.'s artificial stress R (same unit), symmetric.
+    r: S::Sym,
     m: f64,
     vol: f64,
     rho: f64,
@@ -352,8 +354,8 @@ struct ForceSums<S: Space> {
     de: f64,
     /// Conduction: ∇·(λ∇T) (W/m³).
     lap: f64,
-    /// The Randles–Libersky moment matrix.
-    m: S::M,
+    /// The Randles–Libersky moment matrix (symmetric).
+    m: S::Sym,
 }
 
 impl<S: Space> ForceSums<S> {
@@ -361,7 +363,7 @@ impl<S: Space> ForceSums<S> {
         a: S::ZERO_V,
         de: 0.0,
         lap: 0.0,
-        m: S::ZERO_M,
+        m: S::ZERO_SYM,
     };
 }
 

@@ -552,7 +552,10 @@ end_time = 1.0
         let (three, f3) = coarse_silk_cut(&[sets[0], "solver.threads=3"], 150);
         let n = one.particles.len();
         let block = one.nb.span.max(scatter::MIN_BLOCK);
-        assert!(n > 4 * block, "{n} particles in blocks of {block}: too few blocks");
+        assert!(
+            n > 4 * block,
+            "{n} particles in blocks of {block}: too few blocks"
+        );
         assert_eq!(three.backend_name(), "cpu (3 threads)");
         assert_eq!(f1.to_bits(), f3.to_bits());
         assert_eq!(one.particles.x, three.particles.x);
