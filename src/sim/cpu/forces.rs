@@ -1,7 +1,7 @@
 //! Neighbour loops: artificial stress, momentum and energy rates (with the correction matrices),
 //! heat conduction, velocity gradient and XSPH.
 
-use super::scatter::scatter_in_blocks;
+use super::scatter::pair_sums;
 use super::space::{Plane, Solid, Space};
 use super::CpuSolver;
 use crate::scenario::Conduction;
@@ -153,73 +153,65 @@ impl CpuSolver {
             })
             .collect();
         let mut sums = vec![ForceSums::<S>::ZERO; n];
-        scatter_in_blocks(&mut sums, nb.span, |i, base, win| {
-            let si = &side[i];
-            let mut own = win[i - base];
-            for k in nb.neighbours_of(i) {
-                let j = nb.j[k] as usize;
-                let sj = &side[j];
-                let other = &mut win[j - base];
-                let xij = si.x - sj.x;
-                let g = xij * nb.dw_r[k];
-                let r2 = S::dot(xij, xij);
-                if correct {
-                    // M_i gets V_j (x_j − x_i) ⊗ grad_i W_ij, M_j the same with V_i.
-                    // Symmetric: grad_i W_ij is parallel to x_ij.
-                    let o = S::sym_outer(xij, g);
-                    own.m -= o * sj.vol;
-                    other.m -= o * si.vol;
-                }
-                if mech {
-                    // a_i = Σ_j m_j t_ij and a_j = −Σ_i m_i t_ij with
-                    // t_ij = (A_i + A_j − Π_ij + f_ij (R_i + R_j)) grad_i W_ij, A = σ/ρ².
-                    let vij = si.v - sj.v;
-                    let mut t = S::sym_mul(si.a + sj.a, g);
-                    // Heating of both particles per unit mass of the other.
-                    let mut de = 0.0;
-                    let vx = S::dot(vij, xij);
-                    if vx < 0.0 {
-                        let mu = h * vx / (r2 + eta2);
-                        let c = 0.5 * (si.sound + sj.sound);
-                        let rho = 0.5 * (si.rho + sj.rho);
-                        let pi = (-alpha * c * mu + beta * mu * mu) / rho;
-                        // Π_ij enters as −Π_ij I, its heating as +Π v_ij·g / 2.
-                        t -= g * pi;
-                        de += 0.5 * pi * S::dot(vij, g);
-                    }
-                    if use_art && (si.has_art || sj.has_art) {
-                        let ratio = nb.w[k] * inv_w_dp;
-                        let f = match n_int {
-                            Some(n) => int_power(ratio, n),
-                            None => ratio.powf(n_exp),
-                        };
-                        let rg = S::sym_mul(si.r + sj.r, g) * f;
-                        t += rg;
-                        de -= 0.5 * S::dot(vij, rg);
-                    }
-                    own.a += t * sj.m;
-                    other.a -= t * si.m;
-                    own.de += de * sj.m;
-                    other.de += de * si.m;
-                }
-                if thermal {
-                    let dtemp = sj.temp - si.temp;
-                    // lap_i gets V_j q_ij, lap_j gets −V_i q_ij.
-                    let q = match conduction {
-                        Conduction::Brookshaw => {
-                            -(si.cond + sj.cond) * dtemp * S::dot(xij, g) / (r2 + eta2)
-                        }
-                        Conduction::Pse => {
-                            let kbar = 2.0 * si.cond * sj.cond / (si.cond + sj.cond);
-                            kbar * dtemp * pse * nb.w[k]
-                        }
-                        Conduction::None => 0.0,
-                    };
-                    own.lap += sj.vol * q;
-                    other.lap -= si.vol * q;
-                }
+        pair_sums(nb, &side, &mut sums, |k, si, sj, own, other| {
+            let xij = si.x - sj.x;
+            let g = xij * nb.dw_r[k];
+            let r2 = S::dot(xij, xij);
+            if correct {
+                // M_i gets V_j (x_j − x_i) ⊗ grad_i W_ij, M_j the same with V_i.
+                // Symmetric: grad_i W_ij is parallel to x_ij.
+                let o = S::sym_outer(xij, g);
+                own.m -= o * sj.vol;
+                other.m -= o * si.vol;
             }
-            win[i - base] = own;
+            if mech {
+                // a_i = Σ_j m_j t_ij and a_j = −Σ_i m_i t_ij with
+                // t_ij = (A_i + A_j − Π_ij + f_ij (R_i + R_j)) grad_i W_ij, A = σ/ρ².
+                let vij = si.v - sj.v;
+                let mut t = S::sym_mul(si.a + sj.a, g);
+                // Heating of both particles per unit mass of the other.
+                let mut de = 0.0;
+                let vx = S::dot(vij, xij);
+                if vx < 0.0 {
+                    let mu = h * vx / (r2 + eta2);
+                    let c = 0.5 * (si.sound + sj.sound);
+                    let rho = 0.5 * (si.rho + sj.rho);
+                    let pi = (-alpha * c * mu + beta * mu * mu) / rho;
+                    // Π_ij enters as −Π_ij I, its heating as +Π v_ij·g / 2.
+                    t -= g * pi;
+                    de += 0.5 * pi * S::dot(vij, g);
+                }
+                if use_art && (si.has_art || sj.has_art) {
+                    let ratio = nb.w[k] * inv_w_dp;
+                    let f = match n_int {
+                        Some(n) => int_power(ratio, n),
+                        None => ratio.powf(n_exp),
+                    };
+                    let rg = S::sym_mul(si.r + sj.r, g) * f;
+                    t += rg;
+                    de -= 0.5 * S::dot(vij, rg);
+                }
+                own.a += t * sj.m;
+                other.a -= t * si.m;
+                own.de += de * sj.m;
+                other.de += de * si.m;
+            }
+            if thermal {
+                let dtemp = sj.temp - si.temp;
+                // lap_i gets V_j q_ij, lap_j gets −V_i q_ij.
+                let q = match conduction {
+                    Conduction::Brookshaw => {
+                        -(si.cond + sj.cond) * dtemp * S::dot(xij, g) / (r2 + eta2)
+                    }
+                    Conduction::Pse => {
+                        let kbar = 2.0 * si.cond * sj.cond / (si.cond + sj.cond);
+                        kbar * dtemp * pse * nb.w[k]
+                    }
+                    Conduction::None => 0.0,
+                };
+                own.lap += sj.vol * q;
+                other.lap -= si.vol * q;
+            }
         });
         self.acc
             .par_iter_mut()
@@ -280,28 +272,20 @@ impl CpuSolver {
             })
             .collect();
         let mut sums = vec![GradientSums::<S>::ZERO; p.len()];
-        scatter_in_blocks(&mut sums, nb.span, |i, base, win| {
-            let si = &side[i];
-            let mut own = win[i - base];
-            for k in nb.neighbours_of(i) {
-                let j = nb.j[k] as usize;
-                let sj = &side[j];
-                let other = &mut win[j - base];
-                let vji = sj.v - si.v;
-                let grad = (si.x - sj.x) * nb.dw_r[k];
-                // (v_j − v_i) ⊗ grad_i W_ij is the same from both sides (two signs flip).
-                let o = S::outer(vji, grad);
-                own.g += o * sj.vol;
-                other.g += o * si.vol;
-                own.g_energy += o * sj.m;
-                other.g_energy += o * si.m;
-                if eps > 0.0 {
-                    let c = 2.0 * nb.w[k] / (si.rho + sj.rho);
-                    own.dv += vji * (c * sj.m);
-                    other.dv -= vji * (c * si.m);
-                }
+        pair_sums(nb, &side, &mut sums, |k, si, sj, own, other| {
+            let vji = sj.v - si.v;
+            let grad = (si.x - sj.x) * nb.dw_r[k];
+            // (v_j − v_i) ⊗ grad_i W_ij is the same from both sides (two signs flip).
+            let o = S::outer(vji, grad);
+            own.g += o * sj.vol;
+            other.g += o * si.vol;
+            own.g_energy += o * sj.m;
+            other.g_energy += o * si.m;
+            if eps > 0.0 {
+                let c = 2.0 * nb.w[k] / (si.rho + sj.rho);
+                own.dv += vji * (c * sj.m);
+                other.dv -= vji * (c * si.m);
             }
-            win[i - base] = own;
         });
         self.grad_v
             .par_iter_mut()
