@@ -2,6 +2,8 @@
 //! within the support plus a skin (Verlet 1967); each step filters it to the pairs inside the
 //! support and caches W and grad_i W per pair. The candidate list is rebuilt when a particle
 //! has moved more than half the skin since it was built, or when asked (after a re-sort).
+//! Each pair is kept once, in the list of its lower index (j > i): the pair loops evaluate it
+//! once and add its terms to both particles ([`super::cpu`]'s blocked scatter).
 
 use super::kernel::Kernel;
 use glam::{DVec3, IVec3};
@@ -10,7 +12,8 @@ use rayon::prelude::*;
 /// Skin of the Verlet list as a fraction of the smoothing length.
 pub const SKIN_OVER_H: f64 = 0.2;
 
-/// Neighbour lists in fixed-stride slots, with W and (dW/dr)/r cached per pair:
+/// Neighbour lists in fixed-stride slots, each pair once (in the list of i for j > i), with W
+/// and (dW/dr)/r cached per pair:
 /// grad_i W_ij = (x_i − x_j) (dW/dr)/r, formed where it is used from positions the pass has
 /// at hand (a scalar per pair moves a third of the memory a stored gradient would).
 #[derive(Debug, Default, Clone)]
@@ -21,6 +24,9 @@ pub struct Neighbours {
     pub w: Vec<f64>,
     /// (dW/dr)/r at the pair's distance.
     pub dw_r: Vec<f64>,
+    /// The largest j − i of a pair: a particle's partners all lie within this many places
+    /// after it (particles in cell order keep it to about one layer of cells).
+    pub span: usize,
     /// Verlet candidates (within support + skin at `x_built`), fixed stride.
     cand_stride: usize,
     cand_count: Vec<u32>,
@@ -33,7 +39,7 @@ pub struct Neighbours {
 
 #[derive(Debug, thiserror::Error)]
 pub enum NeighbourError {
-    #[error("a particle has more than {0} neighbours: the particles have clumped (unstable run) or h/dx is too large")]
+    #[error("a particle has more than {0} neighbours after it in cell order (about half its neighbours): the particles have clumped (unstable run) or h/dx is too large")]
     TooMany(usize),
     #[error("the particle cloud spans {0} cells: particles have left the domain")]
     DomainTooLarge(usize),
@@ -150,7 +156,14 @@ impl Neighbours {
         Ok(CellGrid::new(x, k.support(), k.dim == 3)?.sorted)
     }
 
-    /// Pairs within the support at positions `x`, with W and (dW/dr)/r. `dim` 2 ignores z.
+    /// Mean number of neighbours a particle has (each pair counts for both of its particles).
+    pub fn mean_neighbours(&self) -> f64 {
+        let pairs: f64 = self.count.iter().map(|&v| v as f64).sum();
+        2.0 * pairs / self.count.len().max(1) as f64
+    }
+
+    /// Pairs within the support at positions `x`, with W and (dW/dr)/r, each once (j > i).
+    /// `dim` 2 ignores z.
     pub fn build(&mut self, x: &[DVec3], k: &Kernel) -> Result<(), NeighbourError> {
         let n = x.len();
         let skin = SKIN_OVER_H * k.h;
@@ -160,7 +173,7 @@ impl Neighbours {
         let support2 = k.support() * k.support();
         let three = k.dim == 3;
         loop {
-            let stride = self.stride.max(if three { 96 } else { 40 });
+            let stride = self.stride.max(if three { 48 } else { 24 });
             self.stride = stride;
             self.count.resize(n, 0);
             self.j.resize(n * stride, 0);
@@ -196,6 +209,7 @@ impl Neighbours {
                     *cnt = m as u32;
                 });
             if !overflow.load(std::sync::atomic::Ordering::Relaxed) {
+                self.span = self.span_of_pairs();
                 return Ok(());
             }
             if stride * 2 > MAX_STRIDE {
@@ -205,6 +219,20 @@ impl Neighbours {
         }
     }
 
+    /// The largest j − i over the pairs (0 without pairs).
+    fn span_of_pairs(&self) -> usize {
+        let stride = self.stride;
+        self.count
+            .par_iter()
+            .enumerate()
+            .map(|(i, &c)| {
+                let js = &self.j[i * stride..i * stride + c as usize];
+                js.iter().map(|&j| j as usize - i).max().unwrap_or(0)
+            })
+            .max()
+            .unwrap_or(0)
+    }
+
     fn moved_more_than(&self, x: &[DVec3], limit: f64) -> bool {
         let l2 = limit * limit;
         x.par_iter()
@@ -212,7 +240,7 @@ impl Neighbours {
             .any(|(a, b)| (*a - *b).length_squared() > l2 || !a.is_finite())
     }
 
-    /// The Verlet list: every other particle within `reach` of each particle.
+    /// The Verlet list: every particle after i (j > i) within `reach` of particle i.
     fn build_candidates(
         &mut self,
         x: &[DVec3],
@@ -223,7 +251,7 @@ impl Neighbours {
         let grid = CellGrid::new(x, reach, three)?;
         let reach2 = reach * reach;
         loop {
-            let stride = self.cand_stride.max(if three { 128 } else { 48 });
+            let stride = self.cand_stride.max(if three { 64 } else { 24 });
             self.cand_stride = stride;
             self.cand_count.resize(n, 0);
             self.cand.resize(n * stride, 0);
@@ -237,7 +265,7 @@ impl Neighbours {
                     let mut m = 0usize;
                     grid.for_each_near(xi, |jj| {
                         let j = jj as usize;
-                        if j == i || (xi - x[j]).length_squared() >= reach2 {
+                        if j <= i || (xi - x[j]).length_squared() >= reach2 {
                             return true;
                         }
                         if m == stride {
@@ -286,13 +314,24 @@ mod tests {
         let k = Kernel::new(KernelKind::CubicSpline, 0.06, 3);
         let mut nb = Neighbours::default();
         nb.build(&x, &k).unwrap();
+        let mut span = 0;
         for i in 0..x.len() {
             let mut found: Vec<u32> = nb.j[nb.neighbours_of(i)].to_vec();
             found.sort();
-            let brute: Vec<u32> = (0..x.len() as u32)
-                .filter(|&j| j as usize != i && x[i].distance(x[j as usize]) < k.support())
+            let brute: Vec<u32> = (i as u32 + 1..x.len() as u32)
+                .filter(|&j| x[i].distance(x[j as usize]) < k.support())
                 .collect();
             assert_eq!(found, brute, "particle {i}");
+            span = brute.iter().fold(span, |s, &j| s.max(j as usize - i));
         }
+        assert_eq!(nb.span, span);
+        let all: usize = (0..x.len())
+            .map(|i| {
+                (0..x.len())
+                    .filter(|&j| j != i && x[i].distance(x[j]) < k.support())
+                    .count()
+            })
+            .sum();
+        assert_eq!(nb.mean_neighbours(), all as f64 / x.len() as f64);
     }
 }

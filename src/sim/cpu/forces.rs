@@ -1,6 +1,7 @@
 //! Neighbour loops: artificial stress, momentum and energy rates (with the correction matrices),
 //! heat conduction, velocity gradient and XSPH.
 
+use super::scatter::pair_sums;
 use super::space::{Plane, Solid, Space};
 use super::CpuSolver;
 use crate::scenario::Conduction;
@@ -88,9 +89,9 @@ impl CpuSolver {
     /// Momentum rate from sigma^n with artificial viscosity and artificial stress (Monaghan 1992;
     /// Gray et al. 2001), viscous heating, and the conduction term (Brookshaw 1985 or PSE).
     /// The same pair loop forms the Randles & Libersky (1996) correction
-    /// M_i = sum_j V_j (x_j - x_i) ⊗ grad_i W_ij, stored inverted, for the velocity gradient
-    /// (one walk over the pairs instead of two; the sums are the ones a separate pass made, bit
-    /// for bit: (x_j - x_i) V_j ⊗ (x_j - x_i)(−dW/dr)/r = −(x_ij V_j ⊗ grad_i W_ij) exactly).
+    /// M_i = sum_j V_j (x_j - x_i) ⊗ grad_i W_ij, stored inverted, for the velocity gradient.
+    /// Each pair is evaluated once and its terms added to both particles (momentum exchanged
+    /// as ±m t_ij, so it is conserved pair by pair), in blocks that fix the order of every sum.
     pub(super) fn forces(&mut self) {
         let n = self.particles.len();
         self.minv.resize(n, DMat3::IDENTITY);
@@ -126,97 +127,103 @@ impl CpuSolver {
         let use_art = sv.artificial_stress > 0.0;
         let correct = mech && sv.correction;
         let vol = &self.vol;
-        let has_art: Vec<bool> = art.par_iter().map(|a| *a != DMat3::ZERO).collect();
-        let art: Vec<S::M> = art.par_iter().map(S::m).collect();
-        let xs: Vec<S::V> = p.x.par_iter().map(|x| S::v(*x)).collect();
-        let vs: Vec<S::V> = p.v.par_iter().map(|v| S::v(*v)).collect();
         let inv_w_dp = 1.0 / self.w_dp;
         let pse = self.pse_factor;
-        let sound: Vec<f64> = (0..n)
+        let thermal = conduction != Conduction::None;
+        // What a pair reads of each particle, side by side in one array: a pair then touches
+        // one run of memory per row of cells instead of one per quantity.
+        let side: Vec<ForceSide<S>> = (0..n)
             .into_par_iter()
-            .map(|i| mat.wave_speed(p.temp[i]))
+            .map(|i| ForceSide {
+                x: S::v(p.x[i]),
+                v: S::v(p.v[i]),
+                a: S::sym(&(p.stress(i) * (1.0 / (p.rho[i] * p.rho[i])))),
+                r: S::sym(&art[i]),
+                m: p.m[i],
+                vol: vol[i],
+                rho: p.rho[i],
+                sound: mat.wave_speed(p.temp[i]),
+                temp: p.temp[i],
+                cond: if thermal {
+                    mat.conductivity_at(p.temp[i])
+                } else {
+                    0.0
+                },
+                has_art: art[i] != DMat3::ZERO,
+            })
             .collect();
-        let cond: Vec<f64> = if conduction != Conduction::None {
-            (0..n)
-                .into_par_iter()
-                .map(|i| mat.conductivity_at(p.temp[i]))
-                .collect()
-        } else {
-            Vec::new()
-        };
-        let sigma_over_rho2: Vec<S::M> = (0..n)
-            .into_par_iter()
-            .map(|i| S::m(&(p.stress(i) * (1.0 / (p.rho[i] * p.rho[i])))))
-            .collect();
+        let mut sums = vec![ForceSums::<S>::ZERO; n];
+        pair_sums(nb, &side, &mut sums, |k, si, sj, own, other| {
+            let xij = si.x - sj.x;
+            let g = xij * nb.dw_r[k];
+            let r2 = S::dot(xij, xij);
+            if correct {
+                // M_i gets V_j (x_j − x_i) ⊗ grad_i W_ij, M_j the same with V_i.
+                // Symmetric: grad_i W_ij is parallel to x_ij.
+                let o = S::sym_outer(xij, g);
+                own.m -= o * sj.vol;
+                other.m -= o * si.vol;
+            }
+            if mech {
+                // a_i = Σ_j m_j t_ij and a_j = −Σ_i m_i t_ij with
+                // t_ij = (A_i + A_j − Π_ij + f_ij (R_i + R_j)) grad_i W_ij, A = σ/ρ².
+                let vij = si.v - sj.v;
+                let mut t = S::sym_mul(si.a + sj.a, g);
+                // Heating of both particles per unit mass of the other.
+                let mut de = 0.0;
+                let vx = S::dot(vij, xij);
+                if vx < 0.0 {
+                    let mu = h * vx / (r2 + eta2);
+                    let c = 0.5 * (si.sound + sj.sound);
+                    let rho = 0.5 * (si.rho + sj.rho);
+                    let pi = (-alpha * c * mu + beta * mu * mu) / rho;
+                    // Π_ij enters as −Π_ij I, its heating as +Π v_ij·g / 2.
+                    t -= g * pi;
+                    de += 0.5 * pi * S::dot(vij, g);
+                }
+                if use_art && (si.has_art || sj.has_art) {
+                    let ratio = nb.w[k] * inv_w_dp;
+                    let f = match n_int {
+                        Some(n) => int_power(ratio, n),
+                        None => ratio.powf(n_exp),
+                    };
+                    let rg = S::sym_mul(si.r + sj.r, g) * f;
+                    t += rg;
+                    de -= 0.5 * S::dot(vij, rg);
+                }
+                own.a += t * sj.m;
+                other.a -= t * si.m;
+                own.de += de * sj.m;
+                other.de += de * si.m;
+            }
+            if thermal {
+                let dtemp = sj.temp - si.temp;
+                // lap_i gets V_j q_ij, lap_j gets −V_i q_ij.
+                let q = match conduction {
+                    Conduction::Brookshaw => {
+                        -(si.cond + sj.cond) * dtemp * S::dot(xij, g) / (r2 + eta2)
+                    }
+                    Conduction::Pse => {
+                        let kbar = 2.0 * si.cond * sj.cond / (si.cond + sj.cond);
+                        kbar * dtemp * pse * nb.w[k]
+                    }
+                    Conduction::None => 0.0,
+                };
+                own.lap += sj.vol * q;
+                other.lap -= si.vol * q;
+            }
+        });
         self.acc
             .par_iter_mut()
             .zip(self.heat.par_iter_mut())
             .zip(self.visc_heat.par_iter_mut())
             .zip(self.minv.par_iter_mut())
+            .zip(sums.par_iter())
             .enumerate()
-            .for_each(|(i, (((acc, heat), vh), minv))| {
-                let (xi, vi, ai) = (xs[i], vs[i], sigma_over_rho2[i]);
-                let art_i = has_art[i];
-                // a_i = sum_j m_j (A_i + A_j + Pi_ij + R_ij f_ij) grad_i W_ij with A = sigma/rho^2:
-                // the A_i term is A_i (sum_j m_j grad_i W_ij), applied once after the loop.
-                let mut mg = S::ZERO_V;
-                let mut a = S::ZERO_V;
-                let mut de = 0.0;
-                let mut lap = 0.0;
-                let mut m = S::ZERO_M;
-                for k in nb.neighbours_of(i) {
-                    let j = nb.j[k] as usize;
-                    let xij = xi - xs[j];
-                    let g = xij * nb.dw_r[k];
-                    let r2 = S::dot(xij, xij);
-                    if correct {
-                        m -= S::outer(xij * vol[j], g);
-                    }
-                    if mech {
-                        let mj = p.m[j];
-                        let vij = vi - vs[j];
-                        mg += g * mj;
-                        a += (sigma_over_rho2[j] * g) * mj;
-                        let vx = S::dot(vij, xij);
-                        if vx < 0.0 {
-                            let mu = h * vx / (r2 + eta2);
-                            let c = 0.5 * (sound[i] + sound[j]);
-                            let rho = 0.5 * (p.rho[i] + p.rho[j]);
-                            let pi = (-alpha * c * mu + beta * mu * mu) / rho;
-                            // Pi_ij enters as -Pi_ij I: a -= m_j Pi g, heating +m_j Pi v_ij.g / 2.
-                            let mpi = mj * pi;
-                            a -= g * mpi;
-                            de += 0.5 * mpi * S::dot(vij, g);
-                        }
-                        if use_art && (art_i || has_art[j]) {
-                            let ratio = nb.w[k] * inv_w_dp;
-                            let f = match n_int {
-                                Some(n) => int_power(ratio, n),
-                                None => ratio.powf(n_exp),
-                            };
-                            let rg = ((art[i] + art[j]) * g) * (f * mj);
-                            a += rg;
-                            de -= 0.5 * S::dot(vij, rg);
-                        }
-                    }
-                    if conduction != Conduction::None {
-                        let vj = vol[j];
-                        let dtemp = p.temp[j] - p.temp[i];
-                        lap += match conduction {
-                            Conduction::Brookshaw => {
-                                -vj * (cond[i] + cond[j]) * dtemp * S::dot(xij, g) / (r2 + eta2)
-                            }
-                            Conduction::Pse => {
-                                let kbar = 2.0 * cond[i] * cond[j] / (cond[i] + cond[j]);
-                                vj * kbar * dtemp * pse * nb.w[k]
-                            }
-                            Conduction::None => 0.0,
-                        };
-                    }
-                }
-                a += ai * mg;
-                *acc = S::to_v3(a);
+            .for_each(|(i, ((((acc, heat), vh), minv), sum))| {
+                *acc = S::to_v3(sum.a);
                 *minv = if correct {
+                    let m = S::sym_full(sum.m);
                     let det = S::det(&m);
                     if det.is_finite() && det > 1e-3 {
                         S::to_m3(S::inverse(&m), 1.0)
@@ -226,11 +233,11 @@ impl CpuSolver {
                 } else {
                     DMat3::IDENTITY
                 };
-                *vh = de;
+                *vh = sum.de;
                 *heat = if p.flags[i] & flags::FIX_T != 0 {
                     0.0
                 } else {
-                    lap / (p.rho[i] * mat.cp(p.temp[i]))
+                    sum.lap / (p.rho[i] * mat.cp(p.temp[i]))
                 };
             });
     }
@@ -253,43 +260,124 @@ impl CpuSolver {
         let nb = &self.nb;
         let minv = &self.minv;
         let eps = self.model.scenario.solver.xsph;
-        let vs: Vec<S::V> = p.v.par_iter().map(|v| S::v(*v)).collect();
-        let xs: Vec<S::V> = p.x.par_iter().map(|x| S::v(*x)).collect();
         let vol = &self.vol;
+        let side: Vec<GradientSide<S>> = (0..p.len())
+            .into_par_iter()
+            .map(|i| GradientSide {
+                x: S::v(p.x[i]),
+                v: S::v(p.v[i]),
+                m: p.m[i],
+                vol: vol[i],
+                rho: p.rho[i],
+            })
+            .collect();
+        let mut sums = vec![GradientSums::<S>::ZERO; p.len()];
+        pair_sums(nb, &side, &mut sums, |k, si, sj, own, other| {
+            let vji = sj.v - si.v;
+            let grad = (si.x - sj.x) * nb.dw_r[k];
+            // (v_j − v_i) ⊗ grad_i W_ij is the same from both sides (two signs flip).
+            let o = S::outer(vji, grad);
+            own.g += o * sj.vol;
+            other.g += o * si.vol;
+            own.g_energy += o * sj.m;
+            other.g_energy += o * si.m;
+            if eps > 0.0 {
+                let c = 2.0 * nb.w[k] / (si.rho + sj.rho);
+                own.dv += vji * (c * sj.m);
+                other.dv -= vji * (c * si.m);
+            }
+        });
         self.grad_v
             .par_iter_mut()
             .zip(self.grad_v_energy.par_iter_mut())
             .zip(self.xsph.par_iter_mut())
+            .zip(sums.par_iter())
             .enumerate()
-            .for_each(|(i, ((gv, ge), xsph))| {
-                let (vi, xi) = (vs[i], xs[i]);
-                let mut g = S::ZERO_M;
-                let mut g_energy = S::ZERO_M;
-                let mut dv = S::ZERO_V;
-                for k in nb.neighbours_of(i) {
-                    let j = nb.j[k] as usize;
-                    let vji = vs[j] - vi;
-                    let grad = (xi - xs[j]) * nb.dw_r[k];
-                    g += S::outer(vji * vol[j], grad);
-                    g_energy += S::outer(vji * p.m[j], grad);
-                    if eps > 0.0 {
-                        dv += vji * (2.0 * p.m[j] / (p.rho[i] + p.rho[j]) * nb.w[k]);
-                    }
-                }
+            .for_each(|(i, (((gv, ge), xsph), sum))| {
                 // At the penalty wall the velocity field is not smooth enough for the
                 // one-sided correction: it amplifies the contact jitter into spurious
                 // compression. Contact particles keep the plain SPH gradient.
                 *gv = if p.flags[i] & flags::CONTACT != 0 {
-                    S::to_m3(g, 0.0)
+                    S::to_m3(sum.g, 0.0)
                 } else {
-                    S::to_m3(g * S::m(&minv[i]), 0.0)
+                    S::to_m3(sum.g * S::m(&minv[i]), 0.0)
                 };
                 // The gradient the momentum equation is the dual of: stress power with it
                 // conserves total energy exactly in the semi-discrete equations.
-                *ge = S::to_m3(g_energy * (1.0 / p.rho[i]), 0.0);
-                *xsph = S::to_v3(dv * eps);
+                *ge = S::to_m3(sum.g_energy * (1.0 / p.rho[i]), 0.0);
+                *xsph = S::to_v3(sum.dv * eps);
             });
     }
+}
+
+/// What the force pass's pairs read of a particle.
+#[derive(Clone, Copy)]
+struct ForceSide<S: Space> {
+    x: S::V,
+    v: S::V,
+    /// σ/ρ² (Pa m⁶/kg²), symmetric.
+    a: S::Sym,
+    /// Gray et al.'s artificial stress R (same unit), symmetric.
+    r: S::Sym,
+    m: f64,
+    vol: f64,
+    rho: f64,
+    sound: f64,
+    temp: f64,
+    /// Conductivity (W/(m K)); 0 without conduction.
+    cond: f64,
+    has_art: bool,
+}
+
+/// A particle's sums over its pairs in the force pass.
+#[derive(Clone, Copy)]
+struct ForceSums<S: Space> {
+    /// Acceleration (m/s²).
+    a: S::V,
+    /// Viscous and artificial-stress heating (W/kg).
+    de: f64,
+    /// Conduction: ∇·(λ∇T) (W/m³).
+    lap: f64,
+    /// The Randles–Libersky moment matrix (symmetric).
+    m: S::Sym,
+}
+
+impl<S: Space> ForceSums<S> {
+    const ZERO: Self = ForceSums {
+        a: S::ZERO_V,
+        de: 0.0,
+        lap: 0.0,
+        m: S::ZERO_SYM,
+    };
+}
+
+/// What the velocity-gradient pass's pairs read of a particle.
+#[derive(Clone, Copy)]
+struct GradientSide<S: Space> {
+    x: S::V,
+    v: S::V,
+    m: f64,
+    vol: f64,
+    rho: f64,
+}
+
+/// A particle's sums over its pairs in the velocity-gradient pass.
+#[derive(Clone, Copy)]
+struct GradientSums<S: Space> {
+    /// Σ V_j (v_j − v_i) ⊗ grad_i W_ij (1/s, before the correction).
+    g: S::M,
+    /// Σ m_j (v_j − v_i) ⊗ grad_i W_ij (kg/(m³ s)).
+    g_energy: S::M,
+    /// XSPH's velocity difference (m/s, before ε).
+    dv: S::V,
+}
+
+impl<S: Space> GradientSums<S> {
+    const ZERO: Self = GradientSums {
+        g: S::ZERO_M,
+        g_energy: S::ZERO_M,
+        dv: S::ZERO_V,
+    };
 }
 
 #[cfg(test)]

@@ -13,6 +13,7 @@
 mod contact;
 mod forces;
 mod profile;
+mod scatter;
 mod space;
 mod update;
 
@@ -117,8 +118,7 @@ impl CpuSolver {
 
     /// Mean neighbour count of the last neighbour build.
     pub fn mean_neighbours(&self) -> f64 {
-        let c = &self.nb.count;
-        c.iter().map(|&v| v as f64).sum::<f64>() / c.len().max(1) as f64
+        self.nb.mean_neighbours()
     }
 
     /// Current time-step size (s).
@@ -541,6 +541,27 @@ end_time = 1.0
             assert_eq!(a.particles.v, b.particles.v, "{threads}");
             assert_eq!(a.particles.s, b.particles.s, "{threads}");
         }
+    }
+
+    /// Each pair evaluated once and scattered in blocks fixed by the neighbour list: a cut
+    /// of several blocks gives the same state, bit for bit, on one thread and on three.
+    #[test]
+    fn the_pair_loops_give_the_same_bits_at_any_thread_count() {
+        let sets = ["workpiece.spacing=0.35e-6"];
+        let (one, f1) = coarse_silk_cut(&sets, 150);
+        let (three, f3) = coarse_silk_cut(&[sets[0], "solver.threads=3"], 150);
+        let n = one.particles.len();
+        let block = one.nb.span.max(scatter::MIN_BLOCK);
+        assert!(
+            n > 4 * block,
+            "{n} particles in blocks of {block}: too few blocks"
+        );
+        assert_eq!(three.backend_name(), "cpu (3 threads)");
+        assert_eq!(f1.to_bits(), f3.to_bits());
+        assert_eq!(one.particles.x, three.particles.x);
+        assert_eq!(one.particles.v, three.particles.v);
+        assert_eq!(one.particles.s, three.particles.s);
+        assert_eq!(one.particles.e, three.particles.e);
     }
 
     /// In a block pulled apart, an intact particle dilates while a failed one keeps at least
