@@ -1378,6 +1378,7 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
     };
     let all: Vec<usize> = (0..nrow).collect();
     let mut second_stage = true;
+    let mut dropped: Option<usize> = None;
     let (full, fit_levers, j, bounds, steps, train_emulated, training_after) = loop {
         let fit_levers: Vec<&Candidate> = calibrated
             .iter()
@@ -1458,6 +1459,26 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
                  emulator's"
                     .into(),
             );
+        }
+        // So must the first: a mechanism whose score stood out but whose refit, confirmed by
+        // a run, puts "absent" (0) inside its 95 % interval (a Wald test on the refit) is not
+        // named. What is left is judged as if no candidate were significant: the misfit after
+        // recalibration alone decides between nothing missing and not in the catalogue. (A
+        // fit on a bound has no interval and stands.)
+        if winners.len() == 1 && second_stage && matches!(verdict, Verdict::Explained { .. }) {
+            let k = fit_levers.len() - 1;
+            let (t, h) = (full.theta[k], full.half_width[k]);
+            if !borne_out(t, h) {
+                let a = winners.pop().expect("one winner");
+                dropped = Some(a);
+                run.notes.push(format!(
+                    "{} scored, but its refit does not bear it out ({} = {t:.3e} ± {h:.2e}, \
+                     95 %, takes in its stated value): not named",
+                    cat.candidates[a].id, cat.candidates[a].id
+                ));
+                verdict = unnamed(&ranking, a);
+                continue;
+            }
         }
         // A second mechanism must be borne out by its refit: its parameter distinct from
         // "absent" (0) by its 95 % interval (a Wald test on the refit); if not, it is dropped
@@ -1626,7 +1647,7 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
         Verdict::NothingMissing => vec!["nothing-missing".into()],
         Verdict::Undetermined => vec!["undetermined".into()],
     };
-    let mut sentence = sentence(&ranking, &verdict, &cat.candidates, &fitted);
+    let mut sentence = sentence(&ranking, &verdict, &cat.candidates, &fitted, dropped);
     if matches!(verdict, Verdict::Ambiguous { .. }) {
         sentence += &deciding_sentence(&deciding_cuts);
     }
@@ -1700,7 +1721,38 @@ fn deciding_sentence(tried: &[super::deciding_cut::Proposal]) -> String {
     }
 }
 
-fn sentence(k: &Ranking, verdict: &Verdict, c: &[Candidate], fitted: &[Fitted]) -> String {
+/// A refit bears a mechanism out where "absent" (θ = 0, its stated value) lies outside the
+/// fitted strength's 95 % interval (a Wald test); a fit on a bound has no interval and stands.
+fn borne_out(theta: f64, half_width_95: f64) -> bool {
+    !half_width_95.is_finite() || theta.abs() > half_width_95
+}
+
+/// The verdict where the one mechanism the ranking named, `a`, is not borne out by its refit:
+/// as if no candidate were significant, the misfit after recalibration decides.
+fn unnamed(ranking: &Ranking, a: usize) -> Verdict {
+    if ranking.p_recalibrated < rank::ALPHA {
+        let explained = ranking
+            .scores
+            .iter()
+            .find(|s| s.index == a)
+            .map_or(0.0, |s| s.explained);
+        Verdict::NotInCatalogue {
+            best: Some(a),
+            explained,
+        }
+    } else {
+        Verdict::NothingMissing
+    }
+}
+
+/// `dropped`: the candidate the ranking named alone whose refit did not bear it out.
+fn sentence(
+    k: &Ranking,
+    verdict: &Verdict,
+    c: &[Candidate],
+    fitted: &[Fitted],
+    dropped: Option<usize>,
+) -> String {
     let of = |i: usize| {
         let s = k.scores.iter().find(|s| s.index == i);
         s.map_or(String::new(), |s| {
@@ -1759,8 +1811,15 @@ fn sentence(k: &Ranking, verdict: &Verdict, c: &[Candidate], fitted: &[Fitted]) 
         ),
         Verdict::NothingMissing => format!(
             "nothing missing: after recalibration the misfit is χ² = {:.1} on {} degrees of \
-             freedom (p = {:.2}), and no candidate is significant.",
-            k.chi2_recalibrated, k.dof_recalibrated, k.p_recalibrated
+             freedom (p = {:.2}), and {}.",
+            k.chi2_recalibrated,
+            k.dof_recalibrated,
+            k.p_recalibrated,
+            dropped.map_or("no candidate is significant".to_string(), |b| format!(
+                "the one candidate that scored, {} ({}), is not borne out by its refit",
+                c[b].name,
+                of(b)
+            ))
         ),
         Verdict::Undetermined => format!(
             "undetermined: the compared values leave no degree of freedom after recalibrating \
@@ -1770,6 +1829,11 @@ fn sentence(k: &Ranking, verdict: &Verdict, c: &[Candidate], fitted: &[Fitted]) 
         Verdict::NotInCatalogue { best, explained } => {
             let best_score = best.and_then(|b| k.scores.iter().find(|s| s.index == b));
             let tail = match (best, best_score) {
+                (Some(b), Some(_)) if dropped == Some(*b) => format!(
+                    "the one candidate that scored ({}, {}) is not borne out by its refit",
+                    c[*b].name,
+                    of(*b)
+                ),
                 (Some(b), Some(s)) if s.p_adjusted >= rank::ALPHA => format!(
                     "no candidate is significant (the best, {}, has p = {:.2e} after Bonferroni)",
                     c[*b].name, s.p_adjusted
@@ -1798,6 +1862,38 @@ mod tests {
         v.iter()
             .map(|(c, x)| ((c.to_string(), "f".to_string()), *x))
             .collect()
+    }
+
+    #[test]
+    fn a_mechanism_whose_refit_takes_in_absent_is_not_named() {
+        assert!(borne_out(2.0e-7, 1.4e-7));
+        assert!(borne_out(-2.0, 1.0));
+        assert!(!borne_out(-0.69, 1.78));
+        assert!(!borne_out(0.0, 0.0));
+        assert!(
+            borne_out(0.3, f64::INFINITY),
+            "on a bound: no interval, it stands"
+        );
+        let mut k = Ranking {
+            chi2_base: 20.0,
+            chi2_recalibrated: 18.5,
+            dof_recalibrated: 9,
+            p_recalibrated: 0.13,
+            scores: Vec::new(),
+            second: Vec::new(),
+            verdict: Verdict::Explained {
+                candidates: vec![3],
+            },
+        };
+        assert_eq!(unnamed(&k, 3), Verdict::NothingMissing);
+        k.p_recalibrated = 0.01;
+        assert_eq!(
+            unnamed(&k, 3),
+            Verdict::NotInCatalogue {
+                best: Some(3),
+                explained: 0.0
+            }
+        );
     }
 
     #[test]

@@ -592,12 +592,13 @@ pub const SEED000_FAST_FAILURE: [FastBand; 3] = [
         offset: 0.237,
         spread: 0.015,
     },
-    // Eight runs, k = 0..7 (2026-12-23): 354.3, 348.3, 351.7, 349.8, 365.5, 347.9, 348.0,
-    // 348.1 MPa (the first four alone had given a spread of 0.9 %). The pair-once loops
-    // (not on main; docs/validation.md) gave 335.7 to 366.4 MPa, a spread of 3.9 %.
+    // Sixteen runs, k = 0..7 with the pair loop of 8e5f38d (each pair visited from both
+    // sides) and with each pair evaluated once (2026-12-23): 354.3, 348.3, 351.7, 349.8,
+    // 365.5, 347.9, 348.0, 348.1 and 335.7, 341.3, 336.2, 350.1, 365.4, 366.4, 346.5,
+    // 353.0 MPa (the first four alone had given a spread of 0.9 %).
     FastBand {
-        offset: 0.153,
-        spread: 0.020,
+        offset: 0.149,
+        spread: 0.030,
     },
     // 304.1, 217.7, 244.1, 217.0 MPa.
     FastBand {
