@@ -368,8 +368,9 @@ fn planted_cases_and_a_null_at_a_small_size() {
 /// planted radius is large enough to be found whatever the rounding: at 1.0 µm it raised the
 /// 2 µm cutting force by 9 % against the runs' own scatter of about 5 %: the loops of 8e5f38d
 /// passed, the pair-once loops (another rounding) left χ² = 3.0 after recalibration (p = 0.19,
-/// "nothing missing"); at 1.5 µm χ² is 15.0 (p = 0.016 after Bonferroni) and, with the truth's tool start moved by
-/// another thousandth of a spacing, 13.2 (2026-12-23). (Planted rate hardening at two speeds,
+/// "nothing missing"); at 1.5 µm the candidates score 15.0 (p = 0.016 after Bonferroni) and,
+/// with the truth's tool start moved by another thousandth of a spacing, 13.2 (2026-12-23).
+/// (Planted rate hardening at two speeds,
 /// D = 60 1/s, did at 1 µm; at 0.8 µm its effect at 3 and 9 m/s is a yield stress's, χ² = 0.0
 /// after recalibration, and so is a speed-dependent friction's.) The truth runs and every batch
 /// of this diagnosis go through the Slurm back end (a real single-node Slurm, as

@@ -1486,7 +1486,8 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
         if winners.len() == 2 && !second_stage {
             let k = fit_levers.len() - 1;
             let (t, h) = (full.theta[k], full.half_width[k]);
-            if !(h.is_finite() && t.abs() > h) {
+            // Unlike the first, a second mechanism on a bound (no interval) is dropped too.
+            if !(h.is_finite() && borne_out(t, h)) {
                 let b = winners.pop().expect("two winners");
                 run.notes.push(format!(
                     "a second mechanism, {}, scored on what the first's refit left, but its own \
@@ -1764,6 +1765,13 @@ fn sentence(
             )
         })
     };
+    let not_borne_out = |b: usize| {
+        format!(
+            "the one candidate that scored, {} ({}), is not borne out by its refit",
+            c[b].name,
+            of(b)
+        )
+    };
     let fit = |id: &str| {
         fitted
             .iter()
@@ -1815,11 +1823,7 @@ fn sentence(
             k.chi2_recalibrated,
             k.dof_recalibrated,
             k.p_recalibrated,
-            dropped.map_or("no candidate is significant".to_string(), |b| format!(
-                "the one candidate that scored, {} ({}), is not borne out by its refit",
-                c[b].name,
-                of(b)
-            ))
+            dropped.map_or("no candidate is significant".to_string(), not_borne_out)
         ),
         Verdict::Undetermined => format!(
             "undetermined: the compared values leave no degree of freedom after recalibrating \
@@ -1829,11 +1833,7 @@ fn sentence(
         Verdict::NotInCatalogue { best, explained } => {
             let best_score = best.and_then(|b| k.scores.iter().find(|s| s.index == b));
             let tail = match (best, best_score) {
-                (Some(b), Some(_)) if dropped == Some(*b) => format!(
-                    "the one candidate that scored ({}, {}) is not borne out by its refit",
-                    c[*b].name,
-                    of(*b)
-                ),
+                (Some(b), Some(_)) if dropped == Some(*b) => not_borne_out(*b),
                 (Some(b), Some(s)) if s.p_adjusted >= rank::ALPHA => format!(
                     "no candidate is significant (the best, {}, has p = {:.2e} after Bonferroni)",
                     c[*b].name, s.p_adjusted
