@@ -1181,14 +1181,16 @@ fn diagnose(
         vary,
         along: along.clone(),
         calibrated,
-        budget: budget * replicates,
-        replicates,
         resolution_check,
-        cache: cache.unwrap_or_else(|| out.join("runs")),
+        runs: diagnosis::Runs {
+            cache: cache.unwrap_or_else(|| out.join("runs")),
+            budget: budget * replicates,
+            replicates,
+            backend,
+            exe: std::env::current_exe().map_err(|e| e.to_string())?,
+            quiet: false,
+        },
         out: out.clone(),
-        backend,
-        exe: std::env::current_exe().map_err(|e| e.to_string())?,
-        quiet: false,
         progress: None,
     };
     let d = diagnosis::diagnose(&m, &o)?;

@@ -149,14 +149,16 @@ fn case_on(
         vary: swarf::batch::VaryDesign::default(),
         along: None,
         calibrated: Vec::new(),
-        budget: 200,
-        replicates: 1,
         resolution_check: false,
         out: root.join(name).join("diagnosis"),
-        cache: root.join("cache"),
-        backend,
-        exe: exe(),
-        quiet: true,
+        runs: diagnosis::Runs {
+            cache: root.join("cache"),
+            budget: 200,
+            replicates: 1,
+            backend,
+            exe: exe(),
+            quiet: true,
+        },
         progress: None,
     };
     let d = diagnosis::diagnose(&set, &o).unwrap();
@@ -479,13 +481,16 @@ fn the_diagnosis_code_never_opens_an_answer_key() {
         dir.display()
     );
     let src = std::fs::read_to_string(dir.join("diagnosis.rs")).unwrap();
-    let start = src.find("pub struct Options {").unwrap();
-    let options = &src[start..start + src[start..].find("\n}").unwrap()];
-    for field in options
-        .lines()
-        .filter(|l| l.trim_start().starts_with("pub "))
-    {
-        assert!(!field.to_lowercase().contains("key"), "{field}");
+    // The options and the runs' settings they carry.
+    for head in ["pub struct Options {", "pub struct Runs {"] {
+        let start = src.find(head).unwrap();
+        let fields = &src[start..start + src[start..].find("\n}").unwrap()];
+        for field in fields
+            .lines()
+            .filter(|l| l.trim_start().starts_with("pub "))
+        {
+            assert!(!field.to_lowercase().contains("key"), "{head} {field}");
+        }
     }
 }
 

@@ -119,14 +119,16 @@ impl DiagnoseState {
             vary: crate::batch::VaryDesign::default(),
             along: None,
             calibrated: Vec::new(),
-            budget: self.budget,
-            replicates: 1,
             resolution_check: true,
-            cache: out.join("runs"),
+            runs: diagnosis::Runs {
+                cache: out.join("runs"),
+                budget: self.budget,
+                replicates: 1,
+                backend,
+                exe: std::env::current_exe().map_err(|e| e.to_string())?,
+                quiet: true,
+            },
             out: out.clone(),
-            backend,
-            exe: std::env::current_exe().map_err(|e| e.to_string())?,
-            quiet: true,
             progress: Some(tx),
         };
         std::thread::spawn(move || {

@@ -121,8 +121,9 @@ pub(super) fn search(
         .iter()
         .chain([&candidates[a], &candidates[b]])
         .collect();
-    let per_cut = run.o.replicates.max(1) * (1 + levers.iter().filter(|c| !c.on_chain()).count());
-    let affordable = run.o.budget.saturating_sub(run.made) / per_cut;
+    let per_cut =
+        run.o.runs.replicates.max(1) * (1 + levers.iter().filter(|c| !c.on_chain()).count());
+    let affordable = run.o.runs.budget.saturating_sub(run.made) / per_cut;
     if affordable == 0 {
         run.notes.push(format!(
             "the budget left no runs to look for the cut that would decide ({per_cut} per cut)"

@@ -49,34 +49,29 @@ pub struct Options {
     pub along: Option<String>,
     /// Scenario keys of the calibrated parameters; empty: the flow law's yield stress.
     pub calibrated: Vec<String>,
-    /// Most simulation runs to make (the design's are counted before any is made).
-    pub budget: usize,
-    /// Chaotic replicas averaged in every batch (1: one run per point). Each replica starts the
-    /// tool 10⁻⁶ of a spacing apart, so the runs' own scatter in a compared value falls as
-    /// 1/√replicates at replicates times the runs.
-    pub replicates: usize,
     /// Run the base also at 0.8 of the spacing and count the difference as noise (on by
     /// default; off only for data made with the diagnosis's own numerics).
     pub resolution_check: bool,
     pub out: PathBuf,
-    /// Where the batches live (shared between diagnoses: a batch is reused when its scenario,
-    /// overrides and conditions are the same); usually OUT/runs.
-    pub cache: PathBuf,
-    pub backend: Backend,
-    pub exe: PathBuf,
-    pub quiet: bool,
+    /// How the runs are made and kept: the cache, the budget, the replicas, the back end.
+    pub runs: Runs,
     /// Where progress goes (the workbench's worker thread), besides the console.
     pub progress: Option<std::sync::mpsc::Sender<Progress>>,
 }
 
-/// How a diagnosis's runs are made and kept, as the benchmark passes it to its cases and to the
-/// real sets beside them.
+/// How a diagnosis's runs are made and kept (a diagnosis's own, and what the benchmark passes to
+/// its cases and to the real sets beside them).
 #[derive(Debug, Clone)]
 pub struct Runs {
-    /// Where the batches live (shared, reused).
+    /// Where the batches live (shared between diagnoses: a batch is reused when its scenario,
+    /// overrides and conditions are the same); usually OUT/runs.
     pub cache: PathBuf,
-    /// Most runs, all replicas counted.
+    /// Most simulation runs to make, all replicas counted (the design's are counted before any
+    /// is made).
     pub budget: usize,
+    /// Chaotic replicas averaged in every batch (1: one run per point). Each replica starts the
+    /// tool 10⁻⁶ of a spacing apart, so the runs' own scatter in a compared value falls as
+    /// 1/√replicates at replicates times the runs.
     pub replicates: usize,
     pub backend: Backend,
     pub exe: PathBuf,
@@ -94,14 +89,9 @@ impl Options {
             vary: VaryDesign::default(),
             along: None,
             calibrated: Vec::new(),
-            budget: runs.budget,
-            replicates: runs.replicates,
             resolution_check: true,
             out,
-            cache: runs.cache.clone(),
-            backend: runs.backend.clone(),
-            exe: runs.exe.clone(),
-            quiet: runs.quiet,
+            runs: runs.clone(),
             progress: None,
         }
     }
@@ -364,7 +354,7 @@ impl Runner<'_> {
         set: &RecordingSet,
         first: usize,
     ) -> Result<(Vec<Values>, Vec<Pair>), String> {
-        let n = self.o.replicates.max(1);
+        let n = self.o.runs.replicates.max(1);
         let mut all = Vec::with_capacity(n);
         let mut pairs = Vec::new();
         // The batch's own start gap, read once (a scenario load) when some replica shifts it.
@@ -442,9 +432,10 @@ impl Runner<'_> {
         let what = format!("{}|{sets:?}|{conditions:?}|{vary}", self.o.scenario);
         let out = self
             .o
+            .runs
             .cache
             .join(format!("{dir}-{:016x}", fnv1a(what.as_bytes())));
-        if !self.o.quiet {
+        if !self.o.runs.quiet {
             println!("diagnose: {variant} ({})", extra.join(" "));
         }
         if let Some(p) = &self.o.progress {
@@ -452,7 +443,7 @@ impl Runner<'_> {
             let _ = p.send(Progress {
                 batch: variant.to_string(),
                 runs_made: self.made,
-                budget: self.o.budget,
+                budget: self.o.runs.budget,
             });
         }
         let sim = simulate::run(
@@ -462,9 +453,9 @@ impl Runner<'_> {
             &self.o.vary,
             self.o.along.as_deref(),
             &out,
-            &self.o.backend,
-            &self.o.exe,
-            self.o.quiet,
+            &self.o.runs.backend,
+            &self.o.runs.exe,
+            self.o.runs.quiet,
         )?;
         let failed: Vec<String> = (0..sim.sweep.len())
             .filter_map(|i| match sim.sweep.state(i) {
@@ -530,13 +521,13 @@ impl Runner<'_> {
         if c.on_chain() {
             return Ok((v, kept));
         }
-        let reps = self.o.replicates.max(1);
+        let reps = self.o.runs.replicates.max(1);
         let reserve = reps * points * (3 + points);
         let mut tries = 0;
         while let Some(z) = step_signal(&v, replicate, one_run, reps) {
             if z >= STEP_SIGNAL
                 || tries == STEP_RETAKES
-                || self.made + reps * points + reserve > self.o.budget
+                || self.made + reps * points + reserve > self.o.runs.budget
             {
                 break;
             }
@@ -849,7 +840,7 @@ fn scored(cands: &[Candidate], s: &rank::Score) -> Scored {
 /// Run the diagnosis.
 pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
     let started = std::time::Instant::now();
-    for d in [&o.out, &o.cache] {
+    for d in [&o.out, &o.runs.cache] {
         std::fs::create_dir_all(d).map_err(|e| format!("{}: cannot create: {e}", d.display()))?;
     }
     let scenario = crate::scenario::load(&o.scenario, &o.sets)
@@ -857,7 +848,7 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
         .scenario;
     // The start gap the replicas' tool starts are shifted from.
     let gap = scenario.start_gap();
-    let reps = o.replicates.max(1);
+    let reps = o.runs.replicates.max(1);
     let mut run = Runner {
         set,
         o,
@@ -881,7 +872,7 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
     // The least a diagnosis needs: base, replicate, resolution, the calibrated parameters' and
     // at least one candidate's batch, and a confirming run.
     // Budgets are counted per replica (each run of a batch is made `reps` times).
-    let per_replica = o.budget / reps;
+    let per_replica = o.runs.budget / reps;
     let least = points * (3 + cal_count + 1) + points;
     if least > per_replica {
         return Err(format!(
@@ -1398,7 +1389,7 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
         // Confirm the fit by simulation.
         let (overrides, fit_set) = combined(&fit_levers, &full.theta, set);
         let mut training_after = None;
-        if run.made + reps * points <= o.budget && !fit_levers.is_empty() {
+        if run.made + reps * points <= o.runs.budget && !fit_levers.is_empty() {
             let tag = format!("fit-{}", winners.len());
             let (v, _) = run.batch(&tag, &tag, &overrides, &fit_set)?;
             for (row, k) in rows.iter_mut().zip(&keys) {
@@ -1410,7 +1401,7 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
             // the finite-difference step and the fitted strength differ, and the mechanisms
             // are not linear.
             let confirmed: Option<Vec<f64>> = rows.iter().map(|r| r.fitted).collect();
-            if let (Some(y1), true) = (confirmed, run.made + reps * points <= o.budget) {
+            if let (Some(y1), true) = (confirmed, run.made + reps * points <= o.runs.budget) {
                 let chi = |y: &[f64]| -> f64 {
                     pool.standardised(|i| rows[i].measured - y[i])
                         .norm_squared()
@@ -1579,7 +1570,10 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
             held_any = true;
             // Confirm by a run at the held-out condition where the budget allows.
             let group_points = 1;
-            if !vary_mode && run.made + reps * group_points <= o.budget && !fit_levers.is_empty() {
+            if !vary_mode
+                && run.made + reps * group_points <= o.runs.budget
+                && !fit_levers.is_empty()
+            {
                 let mut subset = set.clone();
                 subset.cuts.retain(|c| g.contains(&c.id));
                 let (ov, subset) = combined(&fit_levers, &f.theta, &subset);
