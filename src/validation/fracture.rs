@@ -101,6 +101,10 @@ end_time = 1.0
 # The silicon scratches' setting: XSPH smears the opening of a crack over its neighbours (with
 # 0.5 the damaged band is 3-6 spacings wide, and the load 12-22 % lower at 0.5-0.35 um).
 xsph = 0.0
+# Wendland C2, not the cubic spline: with the cubic spline the tip of the pre-crack opens by
+# the tensile instability below 0.5 um before any damage (an elastic plate without fracture
+# carries at most 115 MPa at 0.35 um and then unloads; docs/validation.md).
+kernel = "wendland"
 "#,
         st = tensile_strength(),
     );
@@ -190,8 +194,9 @@ xsph = 0.0
 /// Peak far-field stress against LEFM within 15 % at each spacing (two at the fast size, three
 /// at the full), and the crack must have run (the load fell to half its peak): a plate whose
 /// damage spreads without a crack running has a peak too, which is then no fracture load. The
-/// load at which the first particle softened, the length the crack grew, the width of the band
-/// it damaged and the finest spacing's fracture stress over the coarsest's are reported.
+/// finest spacing's fracture stress over the coarsest's within 5 % (one spacing: reported). The
+/// load at which the first particle softened, the length the crack grew and the width of the
+/// band it damaged are reported.
 pub fn fracture(size: Size) -> Vec<Check> {
     let default: &[f64] = if size == Size::Fast {
         &[0.7e-6, 0.5e-6]
@@ -274,8 +279,13 @@ pub fn fracture(size: Size) -> Vec<Check> {
     c.measured = peaks[last] / peaks[0];
     c.expected = 1.0;
     c.unit = "";
-    c.tolerance = 0.0;
-    c.mode = Mode::Reported;
+    // Spacing-independent: within 5 % (the cubic spline's 0.5 over 0.7 um was 0.905).
+    c.tolerance = if last > 0 { 0.05 } else { 0.0 };
+    c.mode = if last > 0 {
+        Mode::Relative
+    } else {
+        Mode::Reported
+    };
     out.push(c);
     out
 }
