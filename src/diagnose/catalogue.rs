@@ -81,12 +81,17 @@ impl Candidate {
         matches!(self.lever, Lever::SensorPeriod { .. })
     }
 
-    /// The chain at θ (the set's own for the simulation's levers).
+    /// The chain at θ (the set's own for the simulation's levers). A sensor period so short
+    /// that its eigenfrequency reaches a quarter of the sampling rate leaves the chain as stated:
+    /// the sampled chain cannot hold a resonance at or above half the rate (the filter is
+    /// refused there), and one above a quarter settles within four samples, which no reduction
+    /// sees; so a fit or a power calculation near θ = 0 of a set whose manifest states no
+    /// dynamometer gets the stated chain, as θ = 0 does.
     pub fn chain(&self, base: &MeasurementChain, theta: f64) -> MeasurementChain {
         let mut c = base.clone();
         if let Lever::SensorPeriod { base: p0, damping } = self.lever {
             let period = p0 + theta;
-            if period > 0.0 {
+            if period > 0.0 && 1.0 / period < 0.25 * c.sampling_rate {
                 let damping = c.dynamometer.map_or(damping, |d| d.damping);
                 c.dynamometer = Some(Dynamometer {
                     eigenfrequency: 1.0 / period,
@@ -535,6 +540,45 @@ pub fn candidates(s: &Scenario, scales: &SetScales, chain: &MeasurementChain) ->
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The sensor lever on a chain that states no dynamometer: a period whose eigenfrequency
+    /// would reach a quarter of the sampling rate or more (θ near 0, as a fit may try) is the
+    /// stated chain, and it goes through the chain without an error; a longer one adds the
+    /// dynamometer at 1/θ.
+    #[test]
+    fn the_sensor_lever_near_zero_is_the_stated_chain() {
+        let base = MeasurementChain {
+            dynamometer: None,
+            amplifier: None,
+            sampling_rate: 250e3,
+            reduction: crate::recording::chain::Reduction::SteadyMean { after: 1e-4 },
+        };
+        let lever = cand(
+            "sensor-bandwidth",
+            "",
+            "",
+            "s",
+            Lever::SensorPeriod {
+                base: 0.0,
+                damping: 0.7,
+            },
+            4e-5,
+            (0.0, 8e-4),
+            None,
+        );
+        for theta in [0.0, 5.04e-7, 1.5e-5] {
+            let c = lever.chain(&base, theta);
+            assert!(c.dynamometer.is_none(), "θ = {theta} s: {:?}", c.dynamometer);
+        }
+        let t: Vec<f64> = (0..400).map(|k| k as f64 * 1e-5).collect();
+        let f = vec![1.0; t.len()];
+        let c = lever.chain(&base, 5.04e-7);
+        c.record(&t, &f).expect("the stated chain records");
+        let slow = lever.chain(&base, 4e-5);
+        let d = slow.dynamometer.expect("a dynamometer at 1/θ");
+        assert!((d.eigenfrequency - 25e3).abs() < 1e-6, "{}", d.eigenfrequency);
+        slow.record(&t, &f).expect("a 25 kHz sensor records at 250 kHz");
+    }
 
     /// The brittle lever's step is one the scenario check admits at every spacing: 2 GPa
     /// where the band allows it, a weaker strength where the spacing is coarse.
