@@ -568,7 +568,11 @@ mod tests {
         );
         for theta in [0.0, 5.04e-7, 1.5e-5] {
             let c = lever.chain(&base, theta);
-            assert!(c.dynamometer.is_none(), "θ = {theta} s: {:?}", c.dynamometer);
+            assert!(
+                c.dynamometer.is_none(),
+                "θ = {theta} s: {:?}",
+                c.dynamometer
+            );
         }
         let t: Vec<f64> = (0..400).map(|k| k as f64 * 1e-5).collect();
         let f = vec![1.0; t.len()];
@@ -576,8 +580,13 @@ mod tests {
         c.record(&t, &f).expect("the stated chain records");
         let slow = lever.chain(&base, 4e-5);
         let d = slow.dynamometer.expect("a dynamometer at 1/θ");
-        assert!((d.eigenfrequency - 25e3).abs() < 1e-6, "{}", d.eigenfrequency);
-        slow.record(&t, &f).expect("a 25 kHz sensor records at 250 kHz");
+        assert!(
+            (d.eigenfrequency - 25e3).abs() < 1e-6,
+            "{}",
+            d.eigenfrequency
+        );
+        slow.record(&t, &f)
+            .expect("a 25 kHz sensor records at 250 kHz");
     }
 
     /// The brittle lever's step is one the scenario check admits at every spacing: 2 GPa

@@ -1725,7 +1725,7 @@ fn borne_out(theta: f64, half_width_95: f64) -> bool {
 /// The verdict where the one mechanism the ranking named, `a`, is not borne out by its refit:
 /// as if no candidate were significant, the misfit after recalibration decides.
 fn unnamed(ranking: &Ranking, a: usize) -> Verdict {
-    if ranking.p_recalibrated < rank::ALPHA {
+    if ranking.p_recalibrated < rank::PATH_ALPHA {
         let explained = ranking
             .scores
             .iter()
@@ -1828,7 +1828,7 @@ fn sentence(
             let best_score = best.and_then(|b| k.scores.iter().find(|s| s.index == b));
             let tail = match (best, best_score) {
                 (Some(b), Some(_)) if dropped == Some(*b) => not_borne_out(*b),
-                (Some(b), Some(s)) if s.p_adjusted >= rank::ALPHA => format!(
+                (Some(b), Some(s)) if s.p_adjusted >= rank::PATH_ALPHA => format!(
                     "no candidate is significant (the best, {}, has p = {:.2e} after Bonferroni)",
                     c[*b].name, s.p_adjusted
                 ),

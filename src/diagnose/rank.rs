@@ -12,6 +12,12 @@ use statrs::distribution::{ChiSquared, ContinuousCDF, FisherSnedecor, Normal, St
 
 /// Significance level of the verdict's tests (family-wise over the catalogue, Bonferroni).
 pub const ALPHA: f64 = 0.05;
+/// The level of each of the two ways a verdict can raise an alarm on the first mechanism —
+/// a candidate's score (Bonferroni over the catalogue) and the misfit left after
+/// recalibration — half of [`ALPHA`] each (Bonferroni over the two), so that a set with
+/// nothing missing is called anything else at most `ALPHA` of the time. Since 2026-12-24
+/// (until then each at `ALPHA`, up to twice that over the two).
+pub const PATH_ALPHA: f64 = ALPHA / 2.0;
 /// Signatures more parallel than this (|cos| of the projected ones) cannot be told apart.
 pub const PARALLEL: f64 = 0.95;
 /// Score differences below this (2 ln of a likelihood ratio; "not worth more than a bare
@@ -173,7 +179,13 @@ pub fn scores(p: &Problem, included: &[usize]) -> Vec<Score> {
                 theta: if forbidden { 0.0 } else { theta },
                 signature: ss.sqrt(),
                 signature_left: if raw > 0.0 { ss.sqrt() / raw } else { 0.0 },
-                detectable: detectable(ss.sqrt(), ALPHA / m, p.non_negative[j], p.noise_dof, POWER),
+                detectable: detectable(
+                    ss.sqrt(),
+                    PATH_ALPHA / m,
+                    p.non_negative[j],
+                    p.noise_dof,
+                    POWER,
+                ),
             }
         })
         .collect()
@@ -382,12 +394,12 @@ pub fn rank(p: &Problem) -> Ranking {
             .total_cmp(&b.p_adjusted)
             .then(b.score.total_cmp(&a.score))
     });
-    let significant = |s: &Score| s.p_adjusted < ALPHA && s.score > 0.0;
+    let significant = |s: &Score| s.p_adjusted < PATH_ALPHA && s.score > 0.0;
     let mut second = Vec::new();
     let verdict = match sc.first() {
         _ if dof == 0 => Verdict::Undetermined,
         None => {
-            if p_rec < ALPHA {
+            if p_rec < PATH_ALPHA {
                 Verdict::NotInCatalogue {
                     best: None,
                     explained: 0.0,
@@ -397,7 +409,7 @@ pub fn rank(p: &Problem) -> Ranking {
             }
         }
         Some(best) if !significant(best) => {
-            if p_rec < ALPHA {
+            if p_rec < PATH_ALPHA {
                 Verdict::NotInCatalogue {
                     best: Some(best.index),
                     explained: best.explained,
@@ -631,6 +643,50 @@ mod tests {
         assert!(far.divergence > 10.0 * near.divergence);
     }
 
+    /// With nothing missing (the residual pure noise of the stated size) the verdict is
+    /// anything but "nothing missing" at most `ALPHA` of the time, over both of its ways to
+    /// raise an alarm (a candidate's score, the misfit after recalibration): 12 values, a
+    /// calibrated level, five candidates (two of them one-sided), 4000 draws.
+    #[test]
+    fn a_null_raises_an_alarm_at_most_alpha_of_the_time() {
+        use rand::{Rng, SeedableRng};
+        let n = 12;
+        let x = |i: usize| i as f64 / (n - 1) as f64;
+        let level = vec![1.0; n];
+        let cands: Vec<Vec<f64>> = vec![
+            (0..n).map(|i| x(i) - 0.5).collect(),
+            (0..n).map(|i| (x(i) - 0.5).powi(2)).collect(),
+            (0..n)
+                .map(|i| if i % 2 == 0 { 1.0 } else { -1.0 })
+                .collect(),
+            (0..n).map(|i| (6.0 * x(i)).sin()).collect(),
+            (0..n).map(|i| if i < n / 2 { 1.0 } else { 0.2 }).collect(),
+        ];
+        let mut rng = rand::rngs::StdRng::seed_from_u64(11);
+        let mut gauss = move || {
+            let (u, v): (f64, f64) = (rng.gen_range(1e-12..1.0), rng.gen_range(0.0..1.0));
+            (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
+        };
+        let draws = 4000;
+        let alarms = (0..draws)
+            .filter(|_| {
+                let r: Vec<f64> = (0..n).map(|_| gauss()).collect();
+                let p = problem(
+                    r,
+                    vec![level.clone()],
+                    cands.clone(),
+                    vec![true, false, true, false, false],
+                );
+                !matches!(rank(&p).verdict, Verdict::NothingMissing)
+            })
+            .count();
+        let share = alarms as f64 / draws as f64;
+        eprintln!("{alarms} alarms in {draws} nulls");
+        // The level plus three binomial standard errors of the share.
+        let bound = ALPHA + 3.0 * (ALPHA * (1.0 - ALPHA) / draws as f64).sqrt();
+        assert!(share <= bound, "{alarms} alarms in {draws} nulls: {share}");
+    }
+
     /// A misfit no candidate has the shape of leaves no candidate significant, or (the first
     /// taken) a significant remainder that no second one takes.
     #[test]
@@ -696,7 +752,7 @@ mod tests {
                         );
                         scores(&p, &[])
                             .iter()
-                            .any(|s| s.index == 0 && s.p_adjusted < ALPHA)
+                            .any(|s| s.index == 0 && s.p_adjusted < PATH_ALPHA)
                     })
                     .count();
                 hits as f64 / draws as f64
