@@ -71,7 +71,8 @@ fn ploughing_regime_runs_and_follows_the_edge_radius_trend() {
 }
 
 /// Regularised brittle fracture: a centre-cracked plate breaks within 15 % of the load linear
-/// elastic fracture mechanics predicts, at two spacings (0.7 and 0.5 um).
+/// elastic fracture mechanics predicts, at two spacings (0.7 and 0.5 um), the two loads within
+/// 5 % of each other (the Wendland kernel; docs/validation.md).
 #[test]
 fn a_centre_crack_runs_at_the_lefm_load_at_two_spacings() {
     assert_all(validation::fracture(Size::Fast));
