@@ -91,10 +91,11 @@ impl Candidate {
         let mut c = base.clone();
         if let Lever::SensorPeriod { base: p0, damping } = self.lever {
             let period = p0 + theta;
-            if period > 0.0 && 1.0 / period < 0.25 * c.sampling_rate {
+            let eigenfrequency = 1.0 / period;
+            if period > 0.0 && eigenfrequency < 0.25 * c.sampling_rate {
                 let damping = c.dynamometer.map_or(damping, |d| d.damping);
                 c.dynamometer = Some(Dynamometer {
-                    eigenfrequency: 1.0 / period,
+                    eigenfrequency,
                     damping,
                 });
             }

@@ -1725,18 +1725,14 @@ fn borne_out(theta: f64, half_width_95: f64) -> bool {
 /// The verdict where the one mechanism the ranking named, `a`, is not borne out by its refit:
 /// as if no candidate were significant, the misfit after recalibration decides.
 fn unnamed(ranking: &Ranking, a: usize) -> Verdict {
-    if ranking.p_recalibrated < rank::PATH_ALPHA {
-        let explained = ranking
-            .scores
-            .iter()
-            .find(|s| s.index == a)
-            .map_or(0.0, |s| s.explained);
-        Verdict::NotInCatalogue {
+    let best = ranking.scores.iter().find(|s| s.index == a);
+    match rank::misfit_decides(ranking.p_recalibrated, best) {
+        // The named one is the best even where its score was not kept.
+        Verdict::NotInCatalogue { explained, .. } => Verdict::NotInCatalogue {
             best: Some(a),
             explained,
-        }
-    } else {
-        Verdict::NothingMissing
+        },
+        v => v,
     }
 }
 

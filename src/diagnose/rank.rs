@@ -381,6 +381,19 @@ pub fn second_mechanism(p: &Problem, first: usize) -> Option<Score> {
         .filter(|s| s.p_adjusted < ALPHA && s.score > 0.0)
 }
 
+/// The verdict where no mechanism is named: the misfit after recalibration (its p) decides
+/// between "not in the catalogue", with the best candidate and its share, and "nothing missing".
+pub fn misfit_decides(p_recalibrated: f64, best: Option<&Score>) -> Verdict {
+    if p_recalibrated < PATH_ALPHA {
+        Verdict::NotInCatalogue {
+            best: best.map(|s| s.index),
+            explained: best.map_or(0.0, |s| s.explained),
+        }
+    } else {
+        Verdict::NothingMissing
+    }
+}
+
 /// Rank and decide on the first mechanism (a second one is looked for after the first is
 /// refitted: `second_mechanism`).
 pub fn rank(p: &Problem) -> Ranking {
@@ -398,26 +411,8 @@ pub fn rank(p: &Problem) -> Ranking {
     let mut second = Vec::new();
     let verdict = match sc.first() {
         _ if dof == 0 => Verdict::Undetermined,
-        None => {
-            if p_rec < PATH_ALPHA {
-                Verdict::NotInCatalogue {
-                    best: None,
-                    explained: 0.0,
-                }
-            } else {
-                Verdict::NothingMissing
-            }
-        }
-        Some(best) if !significant(best) => {
-            if p_rec < PATH_ALPHA {
-                Verdict::NotInCatalogue {
-                    best: Some(best.index),
-                    explained: best.explained,
-                }
-            } else {
-                Verdict::NothingMissing
-            }
-        }
+        None => misfit_decides(p_rec, None),
+        Some(best) if !significant(best) => misfit_decides(p_rec, Some(best)),
         Some(best) => {
             let a = best.index;
             // A rival whose signature the conditions cannot separate from the best's.

@@ -280,11 +280,10 @@ pub fn fracture(size: Size) -> Vec<Check> {
     c.expected = 1.0;
     c.unit = "";
     // Spacing-independent: within 5 % (the cubic spline's 0.5 over 0.7 um was 0.905).
-    c.tolerance = if last > 0 { 0.05 } else { 0.0 };
-    c.mode = if last > 0 {
-        Mode::Relative
+    (c.tolerance, c.mode) = if last > 0 {
+        (0.05, Mode::Relative)
     } else {
-        Mode::Reported
+        (0.0, Mode::Reported)
     };
     out.push(c);
     out
