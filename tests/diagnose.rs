@@ -169,6 +169,33 @@ fn case_on(
     assert_eq!(back.sentence, d.sentence);
     assert_eq!(back.verdict, d.verdict);
     assert_eq!(back.rows.len(), d.rows.len());
+    assert_eq!(back.margins, d.margins);
+    // The numbers that decided the verdict are kept with their levels: at least the misfit
+    // after recalibration and the best candidate's test, each near or not by its own rule.
+    assert!(
+        d.margins
+            .iter()
+            .any(|m| m.decision.contains("misfit after recalibration"))
+            && d.margins
+                .iter()
+                .any(|m| m.decision.contains("best candidate")),
+        "{:?}",
+        d.margins
+    );
+    for m in &d.margins {
+        let factor = match m.kind {
+            swarf::diagnose::margins::Kind::PValue => swarf::diagnose::margins::P_FACTOR,
+            swarf::diagnose::margins::Kind::Ratio => swarf::diagnose::margins::RATIO_FACTOR,
+        };
+        let near = m.value >= m.threshold / factor && m.value <= m.threshold * factor;
+        assert_eq!(m.near, near, "{m:?}");
+    }
+    let md = std::fs::read_to_string(o.out.join("report.md")).unwrap();
+    assert!(
+        md.contains("**How firm:** ")
+            && md.contains(&swarf::diagnose::margins::sentence(&d.margins)),
+        "the report says how firm the verdict is"
+    );
     // JSON keeps a float to its shortest decimal form, which can read back one ulp away.
     assert!(
         (back.noise_dof - d.noise_dof).abs() <= 1e-12 * d.noise_dof.abs(),
@@ -339,6 +366,14 @@ fn planted_cases_and_a_null_at_a_small_size() {
         edge.sentence
     );
     if named {
+        // Its refit's Wald test is among the deciding numbers.
+        assert!(
+            edge.margins
+                .iter()
+                .any(|m| m.decision.contains("bears edge-radius out") && m.passed),
+            "{:?}",
+            edge.margins
+        );
         // The refit, confirmed by a run, fits the training conditions better than the base.
         let before = edge.training_before.rms_sigma;
         let after = edge.training_after.expect("a confirming run").rms_sigma;

@@ -329,6 +329,15 @@ pub fn window(ctx: &egui::Context, st: &mut DiagnoseState, dialog_busy: bool) ->
 fn result_ui(ui: &mut egui::Ui, dir: &Path, d: &Diagnosis) {
     ui.label(egui::RichText::new(format!("{} with {}", d.set, d.scenario)).strong());
     ui.colored_label(verdict_colour(d), format!("Verdict: {}", d.sentence));
+    let firm = format!(
+        "How firm: {}",
+        crate::diagnose::margins::sentence(&d.margins)
+    );
+    if crate::diagnose::margins::any_near(&d.margins) {
+        ui.colored_label(ui.visuals().warn_fg_color, firm);
+    } else {
+        ui.label(firm);
+    }
     ui.label(format!("Located: {}", d.located));
     ui.label(format!(
         "report: {} ({} runs, {:.0} s)",

@@ -388,6 +388,9 @@ pub struct Scored {
     pub planted_over_detectable: Option<f64>,
     pub held_out_before: Option<f64>,
     pub held_out_after: Option<f64>,
+    /// Whether a number that decided the verdict sat near its threshold (`margins`).
+    #[serde(default)]
+    pub near_threshold: bool,
     pub runs: usize,
     pub seconds: f64,
     pub error: Option<String>,
@@ -475,6 +478,7 @@ pub fn score(case: &Case, d: &Diagnosis) -> Scored {
         planted_over_detectable,
         held_out_before: d.held_out_before.map(|e| e.rms_sigma),
         held_out_after: d.held_out_after.map(|e| e.rms_sigma),
+        near_threshold: super::margins::any_near(&d.margins),
         runs: d.runs_made,
         seconds: d.seconds,
         error: None,
@@ -662,6 +666,7 @@ pub fn run(o: &BenchOptions) -> Result<Vec<Scored>, String> {
                 planted_over_detectable: None,
                 held_out_before: None,
                 held_out_after: None,
+                near_threshold: false,
                 runs: 0,
                 seconds: started.elapsed().as_secs_f64(),
                 error: Some(e),
@@ -696,7 +701,22 @@ pub struct Summary {
     pub showable_detected: usize,
     /// Median over the cases with both of held-out error after / before.
     pub median_held_out_ratio: Option<f64>,
+    /// Verdicts with a deciding number near its threshold, and how many of them were right;
+    /// the same for the others (what the report's "how firm" line is worth).
+    #[serde(default)]
+    pub near: usize,
+    #[serde(default)]
+    pub near_right: usize,
+    #[serde(default)]
+    pub firm: usize,
+    #[serde(default)]
+    pub firm_right: usize,
     pub seconds: f64,
+}
+
+/// The case's diagnosis ran to a verdict (a failed one has no margins to count).
+fn scored_ok(c: &Scored) -> bool {
+    c.error.is_none()
 }
 
 /// The planted change is at least the smallest these cuts would show.
@@ -737,6 +757,22 @@ pub fn summary(s: &[Scored]) -> Summary {
         showable: planted.iter().filter(|c| showable(c)).count(),
         showable_detected: planted.iter().filter(|c| showable(c) && c.detected).count(),
         median_held_out_ratio: median,
+        near: s
+            .iter()
+            .filter(|c| scored_ok(c) && c.near_threshold)
+            .count(),
+        near_right: s
+            .iter()
+            .filter(|c| scored_ok(c) && c.near_threshold && c.right)
+            .count(),
+        firm: s
+            .iter()
+            .filter(|c| scored_ok(c) && !c.near_threshold)
+            .count(),
+        firm_right: s
+            .iter()
+            .filter(|c| scored_ok(c) && !c.near_threshold && c.right)
+            .count(),
         seconds: s.iter().map(|c| c.seconds).sum(),
     }
 }
@@ -767,6 +803,8 @@ fn write(out: &Path, s: &[Scored], real: &[super::real::Real]) -> Result<(), Str
          | top-1 (single planted mechanism) | {} | ≥ 90 % |\n\
          | right as the issue counts it (all cases) | {} | - |\n\
          | median held-out error after / before (planted) | {} | ≤ 0.5 |\n\
+         | right among the verdicts with no deciding number near its threshold (\"firm\") | {} | - |\n\
+         | right among the verdicts with one near its threshold (the report says so) | {} | - |\n\
          | time | {:.0} s | - |\n\n",
         TRUTH_SETS.join(" "),
         DIAGNOSIS_SETS.join(" "),
@@ -777,12 +815,14 @@ fn write(out: &Path, s: &[Scored], real: &[super::real::Real]) -> Result<(), Str
         pct(sum.right, sum.cases),
         sum.median_held_out_ratio
             .map_or("-".into(), |r| format!("{r:.2}")),
+        pct(sum.firm_right, sum.firm),
+        pct(sum.near_right, sum.near),
         sum.seconds
     );
-    md += "| case | planted | strength | confounder | verdict | right | planted / smallest detectable | fitted θ ± 95 % (planted) | held out before → after (σ RMS) | runs | s |\n|---|---|---|---|---|---|---|---|---|---|---|\n";
+    md += "| case | planted | strength | confounder | verdict | near a threshold | right | planted / smallest detectable | fitted θ ± 95 % (planted) | held out before → after (σ RMS) | runs | s |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n";
     for c in s {
         md += &format!(
-            "| {} | {} | {} | {} | {} {} | {} | {} | {} | {} | {} | {:.0} |\n",
+            "| {} | {} | {} | {} | {} {} | {} | {} | {} | {} | {} | {} | {:.0} |\n",
             c.case,
             if c.planted.is_empty() {
                 "-".into()
@@ -801,6 +841,7 @@ fn write(out: &Path, s: &[Scored], real: &[super::real::Real]) -> Result<(), Str
             } else {
                 format!("({})", c.verdict.join(", "))
             },
+            if c.near_threshold { "near" } else { "-" },
             if c.right { "yes" } else { "no" },
             c.planted_over_detectable
                 .map_or("-".into(), |r| format!("{r:.2}")),
@@ -815,7 +856,7 @@ fn write(out: &Path, s: &[Scored], real: &[super::real::Real]) -> Result<(), Str
             c.seconds
         );
         if let Some(e) = &c.error {
-            md += &format!("|  | failed: {e} ||||||||||\n");
+            md += &format!("|  | failed: {e} |||||||||||\n");
         }
     }
     md += &real_section(real);

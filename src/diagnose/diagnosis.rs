@@ -6,6 +6,7 @@
 
 use super::catalogue::{self, Candidate, SetScales};
 use super::compare::{self, NoiseSource, Pair};
+use super::margins::Margin;
 use super::pooling::{self, Pooling};
 use super::rank::{self, Problem, Ranking, Verdict};
 use super::refit::{self, Bounds, Fit};
@@ -40,6 +41,34 @@ pub const STEP_RETAKES: usize = 2;
 /// A retaken step is kept where its change's square above the scatter, z² − 1, grew at least
 /// this many times (a linear mechanism's grows `STEP_GROWTH`² = 9 times): twice.
 pub const STEP_GROWN: f64 = 2.0;
+
+/// Most secant refits after the first confirmed fit (each a batch of runs at the refitted
+/// parameters): enough for a lever whose response bends between its finite-difference step and
+/// the fitted strength (the edge radius, a saturating friction) to reach its fixed point, few
+/// enough to stay a small share of a diagnosis's runs. Set from that reading, not tuned on the
+/// benchmark.
+pub const SECANT_REFITS: usize = 3;
+/// A secant refit that moves every parameter by less than this share of its 95 % half-width
+/// ends the iteration: a further move would sit well inside the interval already stated.
+pub const SECANT_SETTLED: f64 = 0.25;
+
+/// Whether the refit `b` after `a` moved each parameter by less than `SECANT_SETTLED` of its
+/// interval (a parameter without an interval, on a bound, counts as settled where it did not
+/// move).
+fn settled(a: &Fit, b: &Fit) -> bool {
+    a.theta
+        .iter()
+        .zip(&b.theta)
+        .zip(&b.half_width)
+        .all(|((x, y), h)| {
+            let d = (y - x).abs();
+            if h.is_finite() && *h > 0.0 {
+                d < SECANT_SETTLED * h
+            } else {
+                d == 0.0
+            }
+        })
+}
 
 /// What a diagnosis is asked to do.
 pub struct Options {
@@ -308,6 +337,9 @@ pub struct Diagnosis {
     pub runs: Vec<RunBatch>,
     pub runs_made: usize,
     pub notes: Vec<String>,
+    /// The numbers that decided the verdict against their thresholds, and which sit near them.
+    #[serde(default)]
+    pub margins: Vec<Margin>,
     pub seconds: f64,
 }
 
@@ -1277,6 +1309,7 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
         values: rank_pool.values(),
     };
     let ranking: Ranking = rank::rank(&ranked);
+    let mut margins = ranking_margins(&ranking, &cat.candidates);
     for s in &ranking.scores {
         // The signature is per unit θ: measured at the lever's step, as the report shows it.
         if s.signature * cat.candidates[s.index].step.abs() < 0.5 {
@@ -1396,53 +1429,69 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
                 row.fitted = v.get(k).copied();
             }
             training_after = Some(errors(rows.iter().filter_map(|r| r.fitted.map(|f| (r, f)))));
-            // One secant (Broyden 1965, Math. Comp. 19, 577) update of the emulator with what
-            // the confirming run showed, a refit and its own confirming run, kept if better:
-            // the finite-difference step and the fitted strength differ, and the mechanisms
-            // are not linear.
-            let confirmed: Option<Vec<f64>> = rows.iter().map(|r| r.fitted).collect();
-            if let (Some(y1), true) = (confirmed, run.made + reps * points <= o.runs.budget) {
-                let chi = |y: &[f64]| -> f64 {
-                    pool.standardised(|i| rows[i].measured - y[i])
-                        .norm_squared()
-                };
+            // Secant (Broyden 1965, Math. Comp. 19, 577) updates of the emulator with what the
+            // latest confirming run showed, each followed by a refit and its own confirming run,
+            // kept while they fit better (the finite-difference step and the fitted strength
+            // differ, and the mechanisms are not linear): a quasi-Newton iteration on the
+            // simulations themselves, `SECANT_REFITS` at most, stopped once a refit moves no
+            // parameter by `SECANT_SETTLED` of its interval.
+            let mut confirmed: Option<Vec<f64>> = rows.iter().map(|r| r.fitted).collect();
+            let measured: Vec<f64> = rows.iter().map(|r| r.measured).collect();
+            let chi =
+                |y: &[f64]| -> f64 { pool.standardised(|i| measured[i] - y[i]).norm_squared() };
+            for round in 0..SECANT_REFITS {
+                let Some(y1) = confirmed.take() else { break };
+                if run.made + reps * points > o.runs.budget {
+                    break;
+                }
                 let dth = DVector::from_iterator(
                     steps.len(),
                     full.theta.iter().zip(&steps).map(|(t, s)| t / s),
                 );
                 let nn = dth.norm_squared();
-                if nn > 0.0 {
-                    let mut js = j.clone();
-                    for (k, st) in steps.iter().enumerate() {
-                        js.column_mut(k).scale_mut(*st);
-                    }
-                    let dy = pool.standardised(|i| y1[i] - rows[i].base);
-                    let js2 = &js + (&dy - &js * &dth) * dth.transpose() / nn;
-                    let mut j2 = js2.clone();
-                    for (k, st) in steps.iter().enumerate() {
-                        j2.column_mut(k).scale_mut(1.0 / st);
-                    }
-                    let f2 = refit::fit(&j2, &r, pool.values(), &bounds, &steps);
-                    let (ov2, set2) = combined(&fit_levers, &f2.theta, set);
-                    let tag = format!("fit-{}-secant", winners.len());
-                    let (v2, _) = run.batch(&tag, &tag, &ov2, &set2)?;
-                    let y2: Option<Vec<f64>> = keys.iter().map(|k| v2.get(k).copied()).collect();
-                    if let Some(y2) = y2.filter(|y2| chi(y2) < chi(&y1)) {
-                        for (row, v) in rows.iter_mut().zip(&y2) {
-                            row.fitted = Some(*v);
-                        }
-                        training_after =
-                            Some(errors(rows.iter().filter_map(|r| r.fitted.map(|f| (r, f)))));
-                        train_emulated = emulated(&all, &f2.theta, &j2);
-                        full = f2;
-                        j = j2;
-                    } else {
-                        run.notes.push(format!(
-                            "the secant refit ({}) did not fit better than the first; the first is kept",
-                            ov2.join(" ")
-                        ));
-                    }
+                if nn <= 0.0 {
+                    break;
                 }
+                let mut js = j.clone();
+                for (k, st) in steps.iter().enumerate() {
+                    js.column_mut(k).scale_mut(*st);
+                }
+                let dy = pool.standardised(|i| y1[i] - rows[i].base);
+                let js2 = &js + (&dy - &js * &dth) * dth.transpose() / nn;
+                let mut j2 = js2.clone();
+                for (k, st) in steps.iter().enumerate() {
+                    j2.column_mut(k).scale_mut(1.0 / st);
+                }
+                let f2 = refit::fit(&j2, &r, pool.values(), &bounds, &steps);
+                let (ov2, set2) = combined(&fit_levers, &f2.theta, set);
+                let tag = if round == 0 {
+                    format!("fit-{}-secant", winners.len())
+                } else {
+                    format!("fit-{}-secant-{}", winners.len(), round + 1)
+                };
+                let (v2, _) = run.batch(&tag, &tag, &ov2, &set2)?;
+                let y2: Option<Vec<f64>> = keys.iter().map(|k| v2.get(k).copied()).collect();
+                let Some(y2) = y2.filter(|y2| chi(y2) < chi(&y1)) else {
+                    run.notes.push(format!(
+                        "secant refit {} ({}) did not fit better than the fit before it, which \
+                         is kept",
+                        round + 1,
+                        ov2.join(" ")
+                    ));
+                    break;
+                };
+                for (row, v) in rows.iter_mut().zip(&y2) {
+                    row.fitted = Some(*v);
+                }
+                training_after = Some(errors(rows.iter().filter_map(|r| r.fitted.map(|f| (r, f)))));
+                train_emulated = emulated(&all, &f2.theta, &j2);
+                let settled = settled(&full, &f2);
+                full = f2;
+                j = j2;
+                if settled {
+                    break;
+                }
+                confirmed = Some(y2);
             }
         } else if !fit_levers.is_empty() {
             run.notes.push(
@@ -1459,6 +1508,7 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
         if winners.len() == 1 && second_stage && matches!(verdict, Verdict::Explained { .. }) {
             let k = fit_levers.len() - 1;
             let (t, h) = (full.theta[k], full.half_width[k]);
+            margins.extend(wald_margin(&cat.candidates[winners[0]].id, t, h));
             if !borne_out(t, h) {
                 let a = winners.pop().expect("one winner");
                 dropped = Some(a);
@@ -1477,6 +1527,7 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
         if winners.len() == 2 && !second_stage {
             let k = fit_levers.len() - 1;
             let (t, h) = (full.theta[k], full.half_width[k]);
+            margins.extend(wald_margin(&cat.candidates[winners[1]].id, t, h));
             // Unlike the first, a second mechanism on a bound (no interval) is dropped too.
             if !(h.is_finite() && borne_out(t, h)) {
                 let b = winners.pop().expect("two winners");
@@ -1517,6 +1568,16 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
                     }
                 }
                 let share = 1.0 - left / ranking.chi2_recalibrated.max(1e-300);
+                if matches!(verdict, Verdict::Explained { .. }) {
+                    margins.push(Margin::above(
+                        format!(
+                            "{} takes most of the misfit after its refit (its share)",
+                            cat.candidates[a].id
+                        ),
+                        share,
+                        rank::EXPLAINS,
+                    ));
+                }
                 if share < rank::EXPLAINS && matches!(verdict, Verdict::Explained { .. }) {
                     verdict = Verdict::NotInCatalogue {
                         best: Some(a),
@@ -1685,7 +1746,62 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
         runs: run.batches,
         runs_made: run.made,
         notes: run.notes,
+        margins,
         seconds: started.elapsed().as_secs_f64(),
+    })
+}
+
+/// The numbers the ranking decided on, against their levels: the best candidate's score test,
+/// the misfit after recalibration, and where a mechanism is named, its lead over the next
+/// significant one.
+fn ranking_margins(k: &Ranking, c: &[Candidate]) -> Vec<Margin> {
+    let mut m = Vec::new();
+    if let Some(best) = k.scores.first() {
+        m.push(Margin::p_value(
+            format!(
+                "the best candidate, {}, is significant (its score test, Bonferroni)",
+                c[best.index].id
+            ),
+            best.p_adjusted,
+            rank::PATH_ALPHA,
+        ));
+        if matches!(k.verdict, Verdict::Explained { .. }) {
+            let runner_up = k
+                .scores
+                .iter()
+                .skip(1)
+                .find(|s| s.p_adjusted < rank::PATH_ALPHA && s.score > 0.0);
+            if let Some(s) = runner_up {
+                m.push(Margin::above(
+                    format!(
+                        "{} leads {} decisively (the difference of their scores)",
+                        c[best.index].id, c[s.index].id
+                    ),
+                    best.score - s.score,
+                    rank::DECISIVE,
+                ));
+            }
+        }
+    }
+    if k.dof_recalibrated > 0 {
+        m.push(Margin::p_value(
+            "the misfit after recalibration is beyond the noise",
+            k.p_recalibrated,
+            rank::PATH_ALPHA,
+        ));
+    }
+    m
+}
+
+/// A refit's Wald test as a margin: |θ| over its 95 % half-width against 1 (none without an
+/// interval).
+fn wald_margin(id: &str, theta: f64, half_width_95: f64) -> Option<Margin> {
+    (half_width_95.is_finite() && half_width_95 > 0.0).then(|| {
+        Margin::above(
+            format!("the refit bears {id} out (|θ| over its 95 % half-width)"),
+            theta.abs() / half_width_95,
+            1.0,
+        )
     })
 }
 

@@ -7,6 +7,7 @@ pub mod compare;
 pub mod comparison;
 pub mod deciding_cut;
 pub mod diagnosis;
+pub mod margins;
 pub mod nose_study;
 pub mod pooling;
 pub mod rank;

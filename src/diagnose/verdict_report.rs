@@ -4,6 +4,7 @@
 //! `plots/` (per observable: measured, base, fitted and held-out predictions along the axis).
 
 use super::diagnosis::{Diagnosis, Errors};
+use super::margins;
 use super::report::{display_unit, html_escape, shown, write};
 use crate::io::plot::{write_plot, Plot, Series, Style};
 use std::path::Path;
@@ -327,12 +328,14 @@ pub fn write_diagnosis(
         condition's cuts in turn, fitted without them. Every figure below against the \
         measurements after the refit is fitted, not predicted, except the held-out rows.";
     let mut md = format!(
-        "# Diagnosis of `{}` with `{}`\n\n**Verdict:** {}\n\n**Located mismatch:** {}\n\n\
+        "# Diagnosis of `{}` with `{}`\n\n**Verdict:** {}\n\n**How firm:** {}\n\n\
+         **Located mismatch:** {}\n\n\
          χ² before anything is fitted: {:.1} on {} values; after recalibration: {:.1} on {} \
          degrees of freedom (p = {:.2e}).\n\n{method}\n\n",
         d.set,
         d.scenario,
         d.sentence,
+        margins::sentence(&d.margins),
         d.located,
         d.chi2_base,
         d.rows.len(),
@@ -411,12 +414,13 @@ pub fn write_diagnosis(
          td,th{{border:1px solid #bbb;padding:3px 8px;font-size:13px}}th{{background:#eee}}\
          .verdict{{font-size:1.2em;background:#eef6ee;padding:0.6em;border-left:4px solid #393}}</style></head><body>\
          <h1>Diagnosis of {} with {}</h1><p class=\"verdict\"><b>Verdict:</b> {}</p>\
-         <p><b>Located mismatch:</b> {}</p><p>χ² before anything is fitted: {:.1} on {} values; \
+         <p><b>How firm:</b> {}</p><p><b>Located mismatch:</b> {}</p><p>χ² before anything is fitted: {:.1} on {} values; \
          after recalibration: {:.1} on {} degrees of freedom (p = {:.2e}).</p><p>{}</p>",
         html_escape(&d.set),
         html_escape(&d.set),
         html_escape(&d.scenario),
         html_escape(&d.sentence),
+        html_escape(&margins::sentence(&d.margins)),
         html_escape(&d.located),
         d.chi2_base,
         d.rows.len(),
