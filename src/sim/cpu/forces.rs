@@ -143,17 +143,20 @@ impl CpuSolver {
                 vol: vol[i],
                 rho: p.rho[i],
                 sound: mat.wave_speed(p.temp[i]),
-                temp: p.temp[i],
-                cond: if thermal {
-                    mat.conductivity_at(p.temp[i])
-                } else {
-                    0.0
-                },
                 has_art: art[i] != DMat3::ZERO,
             })
             .collect();
+        // Temperature and conductivity (W/(m K)) apart: only conduction reads them.
+        let heat_side: Vec<[f64; 2]> = if thermal {
+            (0..n)
+                .into_par_iter()
+                .map(|i| [p.temp[i], mat.conductivity_at(p.temp[i])])
+                .collect()
+        } else {
+            Vec::new()
+        };
         let mut sums = vec![ForceSums::<S>::ZERO; n];
-        pair_sums(nb, &side, &mut sums, |k, si, sj, own, other| {
+        pair_sums(nb, &side, &mut sums, |k, i, j, si, sj, own, other| {
             let xij = si.x - sj.x;
             let g = xij * nb.dw_r[k];
             let r2 = S::dot(xij, xij);
@@ -197,14 +200,13 @@ impl CpuSolver {
                 other.de += de * si.m;
             }
             if thermal {
-                let dtemp = sj.temp - si.temp;
+                let ([ti, ci], [tj, cj]) = (heat_side[i], heat_side[j]);
+                let dtemp = tj - ti;
                 // lap_i gets V_j q_ij, lap_j gets −V_i q_ij.
                 let q = match conduction {
-                    Conduction::Brookshaw => {
-                        -(si.cond + sj.cond) * dtemp * S::dot(xij, g) / (r2 + eta2)
-                    }
+                    Conduction::Brookshaw => -(ci + cj) * dtemp * S::dot(xij, g) / (r2 + eta2),
                     Conduction::Pse => {
-                        let kbar = 2.0 * si.cond * sj.cond / (si.cond + sj.cond);
+                        let kbar = 2.0 * ci * cj / (ci + cj);
                         kbar * dtemp * pse * nb.w[k]
                     }
                     Conduction::None => 0.0,
@@ -268,11 +270,11 @@ impl CpuSolver {
                 v: S::v(p.v[i]),
                 m: p.m[i],
                 vol: vol[i],
-                rho: p.rho[i],
             })
             .collect();
+        let rho = &p.rho;
         let mut sums = vec![GradientSums::<S>::ZERO; p.len()];
-        pair_sums(nb, &side, &mut sums, |k, si, sj, own, other| {
+        pair_sums(nb, &side, &mut sums, |k, i, j, si, sj, own, other| {
             let vji = sj.v - si.v;
             let grad = (si.x - sj.x) * nb.dw_r[k];
             // (v_j − v_i) ⊗ grad_i W_ij is the same from both sides (two signs flip).
@@ -282,7 +284,7 @@ impl CpuSolver {
             own.g_energy += o * sj.m;
             other.g_energy += o * si.m;
             if eps > 0.0 {
-                let c = 2.0 * nb.w[k] / (si.rho + sj.rho);
+                let c = 2.0 * nb.w[k] / (rho[i] + rho[j]);
                 own.dv += vji * (c * sj.m);
                 other.dv -= vji * (c * si.m);
             }
@@ -310,8 +312,11 @@ impl CpuSolver {
     }
 }
 
-/// What the force pass's pairs read of a particle.
+/// What the force pass's pairs read of a particle: 192 bytes in 3-D, 128 in the plane,
+/// aligned to a cache line, so that a pair's reads of its other particle touch three (two)
+/// lines, not four.
 #[derive(Clone, Copy)]
+#[repr(align(64))]
 struct ForceSide<S: Space> {
     x: S::V,
     v: S::V,
@@ -323,14 +328,13 @@ struct ForceSide<S: Space> {
     vol: f64,
     rho: f64,
     sound: f64,
-    temp: f64,
-    /// Conductivity (W/(m K)); 0 without conduction.
-    cond: f64,
     has_art: bool,
 }
 
-/// A particle's sums over its pairs in the force pass.
+/// A particle's sums over its pairs in the force pass (88 bytes in 3-D padded to 96, so that
+/// the other particle's read-modify-write touches two cache lines, never three).
 #[derive(Clone, Copy)]
+#[repr(align(32))]
 struct ForceSums<S: Space> {
     /// Acceleration (m/s²).
     a: S::V,
@@ -351,18 +355,21 @@ impl<S: Space> ForceSums<S> {
     };
 }
 
-/// What the velocity-gradient pass's pairs read of a particle.
+/// What the velocity-gradient pass's pairs read of a particle: one cache line (the density,
+/// which only XSPH reads, apart).
 #[derive(Clone, Copy)]
+#[repr(align(64))]
 struct GradientSide<S: Space> {
     x: S::V,
     v: S::V,
     m: f64,
     vol: f64,
-    rho: f64,
 }
 
-/// A particle's sums over its pairs in the velocity-gradient pass.
+/// A particle's sums over its pairs in the velocity-gradient pass (168 bytes in 3-D padded to
+/// 192 and aligned to a line: three cache lines, never four).
 #[derive(Clone, Copy)]
+#[repr(align(64))]
 struct GradientSums<S: Space> {
     /// Σ V_j (v_j − v_i) ⊗ grad_i W_ij (1/s, before the correction).
     g: S::M,

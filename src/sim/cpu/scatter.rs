@@ -44,20 +44,21 @@ where
     }
 }
 
-/// Every pair of `nb` once: `pair(k, side_i, side_j, sums_i, sums_j)` for the pair in slot k
-/// of i's list, with what the pass reads of each particle (`side`) and the sums it adds to.
+/// Every pair of `nb` once: `pair(k, i, j, side_i, side_j, sums_i, sums_j)` for the pair
+/// (i, j) in slot k of i's list, with what the pass reads of each particle (`side`) and the
+/// sums it adds to.
 pub(super) fn pair_sums<P, T, F>(nb: &Neighbours, side: &[P], sums: &mut [T], pair: F)
 where
     P: Sync,
     T: Copy + Send,
-    F: Fn(usize, &P, &P, &mut T, &mut T) + Sync,
+    F: Fn(usize, usize, usize, &P, &P, &mut T, &mut T) + Sync,
 {
     scatter_in_blocks(sums, nb.span, |i, base, win| {
         let si = &side[i];
         let mut own = win[i - base];
         for k in nb.neighbours_of(i) {
             let j = nb.j[k] as usize;
-            pair(k, si, &side[j], &mut own, &mut win[j - base]);
+            pair(k, i, j, si, &side[j], &mut own, &mut win[j - base]);
         }
         win[i - base] = own;
     });
