@@ -106,7 +106,7 @@ pub fn sentence(margins: &[Margin]) -> String {
         .map(Margin::describe)
         .collect();
     if margins.is_empty() {
-        "no test decided this verdict.".into()
+        "no deciding number recorded (a verdict.json written before swarf kept them, 2026-12-24, or a set on which no test could be made).".into()
     } else if near.is_empty() {
         format!(
             "none of the {} numbers that decided this verdict sits near its threshold \
