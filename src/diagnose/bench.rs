@@ -714,11 +714,6 @@ pub struct Summary {
     pub seconds: f64,
 }
 
-/// The case's diagnosis ran to a verdict (a failed one has no margins to count).
-fn scored_ok(c: &Scored) -> bool {
-    c.error.is_none()
-}
-
 /// The planted change is at least the smallest these cuts would show.
 fn showable(c: &Scored) -> bool {
     c.planted_over_detectable.is_some_and(|r| r >= 1.0)
@@ -730,6 +725,12 @@ pub fn summary(s: &[Scored]) -> Summary {
         .iter()
         .filter(|c| matches!(c.kind, Kind::Planted | Kind::TwoMechanisms))
         .collect();
+    // Verdicts with a deciding number near its threshold and the others (a failed diagnosis
+    // has no verdict, so neither).
+    let (near, firm): (Vec<&Scored>, Vec<&Scored>) = s
+        .iter()
+        .filter(|c| c.error.is_none())
+        .partition(|c| c.near_threshold);
     let mut ratios: Vec<f64> = planted
         .iter()
         .filter_map(|c| Some(c.held_out_after? / c.held_out_before?))
@@ -757,22 +758,10 @@ pub fn summary(s: &[Scored]) -> Summary {
         showable: planted.iter().filter(|c| showable(c)).count(),
         showable_detected: planted.iter().filter(|c| showable(c) && c.detected).count(),
         median_held_out_ratio: median,
-        near: s
-            .iter()
-            .filter(|c| scored_ok(c) && c.near_threshold)
-            .count(),
-        near_right: s
-            .iter()
-            .filter(|c| scored_ok(c) && c.near_threshold && c.right)
-            .count(),
-        firm: s
-            .iter()
-            .filter(|c| scored_ok(c) && !c.near_threshold)
-            .count(),
-        firm_right: s
-            .iter()
-            .filter(|c| scored_ok(c) && !c.near_threshold && c.right)
-            .count(),
+        near: near.len(),
+        near_right: near.iter().filter(|c| c.right).count(),
+        firm: firm.len(),
+        firm_right: firm.iter().filter(|c| c.right).count(),
         seconds: s.iter().map(|c| c.seconds).sum(),
     }
 }

@@ -1766,12 +1766,7 @@ fn ranking_margins(k: &Ranking, c: &[Candidate]) -> Vec<Margin> {
             rank::PATH_ALPHA,
         ));
         if matches!(k.verdict, Verdict::Explained { .. }) {
-            let runner_up = k
-                .scores
-                .iter()
-                .skip(1)
-                .find(|s| s.p_adjusted < rank::PATH_ALPHA && s.score > 0.0);
-            if let Some(s) = runner_up {
+            if let Some(s) = k.scores.iter().skip(1).find(|s| rank::significant(s)) {
                 m.push(Margin::above(
                     format!(
                         "{} leads {} decisively (the difference of their scores)",

@@ -394,6 +394,12 @@ pub fn misfit_decides(p_recalibrated: f64, best: Option<&Score>) -> Verdict {
     }
 }
 
+/// A candidate's score test is significant: its Bonferroni p under the level of its way to an
+/// alarm, and its score positive.
+pub fn significant(s: &Score) -> bool {
+    s.p_adjusted < PATH_ALPHA && s.score > 0.0
+}
+
 /// Rank and decide on the first mechanism (a second one is looked for after the first is
 /// refitted: `second_mechanism`).
 pub fn rank(p: &Problem) -> Ranking {
@@ -407,7 +413,6 @@ pub fn rank(p: &Problem) -> Ranking {
             .total_cmp(&b.p_adjusted)
             .then(b.score.total_cmp(&a.score))
     });
-    let significant = |s: &Score| s.p_adjusted < PATH_ALPHA && s.score > 0.0;
     let mut second = Vec::new();
     let verdict = match sc.first() {
         _ if dof == 0 => Verdict::Undetermined,
