@@ -389,6 +389,23 @@ impl<S: Space> GradientSums<S> {
 
 #[cfg(test)]
 mod tests {
+    /// The sizes the layout's comments state: each pass's per-particle side and sums fill
+    /// whole cache lines (or an exact half), so that a pair's reads of its other particle
+    /// touch no more lines than the data needs.
+    #[test]
+    fn the_pair_loop_sides_and_sums_fill_whole_cache_lines() {
+        use super::super::space::{Plane, Solid};
+        use super::{ForceSide, ForceSums, GradientSide, GradientSums};
+        use std::mem::{align_of, size_of};
+        assert_eq!(size_of::<ForceSide<Solid>>(), 192);
+        assert_eq!(size_of::<ForceSide<Plane>>(), 128);
+        assert_eq!(size_of::<ForceSums<Solid>>(), 96);
+        assert_eq!(size_of::<GradientSide<Solid>>(), 64);
+        assert_eq!(size_of::<GradientSums<Solid>>(), 192);
+        assert_eq!(align_of::<ForceSide<Solid>>(), 64);
+        assert_eq!(align_of::<GradientSums<Plane>>(), 64);
+    }
+
     #[test]
     fn negative_definite_is_all_eigenvalues_negative() {
         use glam::{DMat3, DVec3};
