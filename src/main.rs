@@ -657,6 +657,7 @@ fn main() -> ExitCode {
                     cache,
                     budget,
                     replicates,
+                    realisations,
                     no_real_data,
                     runs,
                 }),
@@ -665,7 +666,7 @@ fn main() -> ExitCode {
             cases,
             out,
             cache,
-            (budget, replicates as usize),
+            (budget, replicates as usize, realisations as usize),
             !no_real_data,
             &runs,
         )),
@@ -1095,6 +1096,12 @@ enum DiagnoseCommand {
         /// Chaotic replicas averaged in every batch of every diagnosis.
         #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..=16))]
         replicates: u64,
+        /// Realisations of every case: each further one the same cases from another sample of
+        /// each truth (the tool's start moved) and another draw of the chain's noise, in
+        /// OUT/realisation-R; OUT/stability.md then says how often each verdict held, and the
+        /// scores pooled over all with 95 % intervals.
+        #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..=8))]
+        realisations: u64,
         /// Leave out the shipped real sets (seed 000's silk cuts diagnosed, seed 001's Table 1
         /// compared), which a full run (no --cases) reports beside the benchmark.
         #[arg(long)]
@@ -1109,7 +1116,7 @@ fn diagnose_bench(
     cases: Option<usize>,
     out: PathBuf,
     cache: Option<PathBuf>,
-    (budget, replicates): (usize, usize),
+    (budget, replicates, realisations): (usize, usize, usize),
     real_data: bool,
     runs: &swarf::batch::cli::BackendArgs,
 ) -> Result<(), String> {
@@ -1131,11 +1138,18 @@ fn diagnose_bench(
         out: out.clone(),
         // A partial run (--cases) is a quick look: the real sets go with the whole benchmark.
         real_data: real_data && cases.is_none(),
+        realisations,
     };
     let scored = bench::run(&o)?;
     let s = bench::summary(&scored);
+    if realisations > 1 {
+        println!(
+            "{realisations} realisations; how often each verdict held: {}",
+            out.join("stability.md").display()
+        );
+    }
     println!(
-        "{} cases, {:.0} s: detected {}/{} planted, false alarms {}/{} nulls, top-1 {}, right {}/{}; table: {}",
+        "{} diagnoses, {:.0} s: detected {}/{} planted, false alarms {}/{} nulls, top-1 {}, right {}/{}; table: {}",
         s.cases,
         s.seconds,
         s.detected,

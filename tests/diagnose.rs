@@ -129,6 +129,7 @@ fn case_on(
         lab,
         truth_of: None,
         seed,
+        realisation: 0,
     };
     let set_dir = root.join(name).join("set");
     let key = root.join("keys").join(format!("{name}.json"));
@@ -482,7 +483,7 @@ fn two_cuts_are_ambiguous_and_an_extra_cut_that_decides_is_found() {
 }
 
 /// The answer keys stay apart: no module of the diagnosis (everything in src/diagnose but the
-/// generator and the benchmark's scorer) refers to the generator, the benchmark or a key's
+/// generator and the benchmark's scorer, bench.rs and bench/) refers to the generator, the benchmark or a key's
 /// folder, and `diagnosis::Options` has no field that could carry one.
 #[test]
 fn the_diagnosis_code_never_opens_an_answer_key() {
@@ -492,6 +493,15 @@ fn the_diagnosis_code_never_opens_an_answer_key() {
         let path = e.unwrap().path();
         let name = path.file_name().unwrap().to_string_lossy().into_owned();
         if ["synth.rs", "bench.rs", "mod.rs"].contains(&name.as_str()) {
+            continue;
+        }
+        // The benchmark's scorer's own parts (src/diagnose/bench/) may read keys; no other
+        // folder is expected here.
+        if path.is_dir() {
+            assert_eq!(
+                name, "bench",
+                "a folder in src/diagnose other than bench/: {name}"
+            );
             continue;
         }
         let text = std::fs::read_to_string(&path).unwrap();

@@ -8,6 +8,8 @@
 //! After every case is diagnosed, the scorer reads the keys and the verdicts and writes
 //! `OUT/bench.md` and `OUT/bench.json`.
 
+mod stability;
+
 use super::catalogue::Lever;
 use super::diagnosis::{self, Diagnosis};
 use super::synth::{self, Plan};
@@ -362,6 +364,11 @@ pub struct BenchOptions {
     pub runs: diagnosis::Runs,
     /// Also run the shipped real sets beside the cases (`diagnose::real`) and report them.
     pub real_data: bool,
+    /// Realisations of every case (1: the benchmark as scored). Each further one is the same
+    /// cases again from another sample of each truth (`synth::Plan::realisation`) and another
+    /// draw of the chain's noise, in `OUT/realisation-R`; with two or more, `OUT/stability.md`
+    /// says how often each verdict held.
+    pub realisations: usize,
 }
 
 /// One case's score.
@@ -561,8 +568,24 @@ pub fn wide_conditions() -> Vec<BTreeMap<String, f64>> {
     grid(&[3.0, 6.0, 9.0], &[2.0e-6, 2.5e-6, 3.0e-6, 3.5e-6, 4.0e-6])
 }
 
-/// The set of a case: generated apart from the diagnosis, key in `keys`.
-fn generate(case: &Case, k: usize, o: &BenchOptions) -> Result<PathBuf, String> {
+/// The folder of realisation `r`: OUT for the first (the benchmark as scored), OUT/realisation-R
+/// for each further one.
+pub fn realisation_root(out: &Path, r: usize) -> PathBuf {
+    if r == 0 {
+        out.to_path_buf()
+    } else {
+        out.join(format!("realisation-{r}"))
+    }
+}
+
+/// The set of case `k` in realisation `r`: generated apart from the diagnosis, key in `keys`.
+fn generate(
+    case: &Case,
+    k: usize,
+    r: usize,
+    root: &Path,
+    o: &BenchOptions,
+) -> Result<PathBuf, String> {
     let mut truth: Vec<String> = TRUTH_SETS.iter().map(|s| s.to_string()).collect();
     for (_, opts) in &case.planted {
         truth.extend(opts.iter().cloned());
@@ -599,15 +622,17 @@ fn generate(case: &Case, k: usize, o: &BenchOptions) -> Result<PathBuf, String> 
         stated_conditions: Some(stated),
         lab: case.lab.then_some(LAB),
         truth_of: case.truth_of.clone(),
-        seed: 1000 + k as u64,
+        // Realisation 0 keeps the seeds the benchmark was first scored with.
+        seed: 1000 + k as u64 + 100 * r as u64,
+        realisation: r,
     };
-    let set_dir = o.out.join("cases").join(&case.name).join("set");
-    let key = o.out.join("keys").join(format!("{}.json", case.name));
+    let set_dir = root.join("cases").join(&case.name).join("set");
+    let key = root.join("keys").join(format!("{}.json", case.name));
     let manifest = synth::generate(
         &plan,
         &set_dir,
         &key,
-        &o.out
+        &root
             .join("truth")
             .join(case.truth_of.as_ref().unwrap_or(&case.name)),
         &o.runs.backend,
@@ -617,7 +642,9 @@ fn generate(case: &Case, k: usize, o: &BenchOptions) -> Result<PathBuf, String> 
     Ok(manifest)
 }
 
-/// Generate, diagnose and score the first `o.cases` cases.
+/// Generate, diagnose and score the first `o.cases` cases, in every realisation (realisation
+/// by realisation, each scored in its own folder as it ends); returns the scores of all
+/// realisations together (pooled).
 pub fn run(o: &BenchOptions) -> Result<Vec<Scored>, String> {
     let all = cases();
     if o.cases == 0 || o.cases > all.len() {
@@ -628,16 +655,56 @@ pub fn run(o: &BenchOptions) -> Result<Vec<Scored>, String> {
             all.len()
         ));
     }
-    let mut scored = Vec::new();
-    for (k, case) in all.iter().take(o.cases).enumerate() {
+    if o.realisations == 0 {
+        return Err("--realisations 0: allowed 1 or more (1: the benchmark as scored)".into());
+    }
+    let mut by_realisation: Vec<Vec<Scored>> = Vec::new();
+    for r in 0..o.realisations {
+        let root = realisation_root(&o.out, r);
+        let scored = run_realisation(&all[..o.cases], r, &root, o);
+        if r > 0 {
+            write(&root, &scored, &[])?;
+        }
+        by_realisation.push(scored);
+    }
+    let real = if o.real_data {
         if !o.runs.quiet {
-            println!("bench: case {} of {}: {}", k + 1, o.cases, case.name);
+            println!("bench: the real sets (seed 000's silk cuts, seed 001's Table 1)");
+        }
+        super::real::run(&o.out.join("real"), &o.runs)
+    } else {
+        Vec::new()
+    };
+    write(&o.out, &by_realisation[0], &real)?;
+    if o.realisations > 1 {
+        stability::write(&o.out, &by_realisation)?;
+    }
+    Ok(by_realisation.concat())
+}
+
+/// One realisation of the cases, each diagnosed and scored (a failed one scored as failed).
+fn run_realisation(cases: &[Case], r: usize, root: &Path, o: &BenchOptions) -> Vec<Scored> {
+    let mut scored = Vec::new();
+    for (k, case) in cases.iter().enumerate() {
+        if !o.runs.quiet {
+            if o.realisations > 1 {
+                println!(
+                    "bench: realisation {} of {}, case {} of {}: {}",
+                    r + 1,
+                    o.realisations,
+                    k + 1,
+                    cases.len(),
+                    case.name
+                );
+            } else {
+                println!("bench: case {} of {}: {}", k + 1, cases.len(), case.name);
+            }
         }
         let started = std::time::Instant::now();
         // The diagnosis sees the manifest and the base scenario, nothing of the case.
-        let result = generate(case, k, o).and_then(|manifest| {
+        let result = generate(case, k, r, root, o).and_then(|manifest| {
             let set = RecordingSet::read(&manifest)?;
-            let dir = o.out.join("cases").join(&case.name).join("diagnosis");
+            let dir = root.join("cases").join(&case.name).join("diagnosis");
             // --budget is per six conditions (the benchmark's design): the wider design's
             // cases get as much per condition.
             let runs = diagnosis::Runs {
@@ -673,16 +740,7 @@ pub fn run(o: &BenchOptions) -> Result<Vec<Scored>, String> {
             },
         });
     }
-    let real = if o.real_data {
-        if !o.runs.quiet {
-            println!("bench: the real sets (seed 000's silk cuts, seed 001's Table 1)");
-        }
-        super::real::run(&o.out.join("real"), &o.runs)
-    } else {
-        Vec::new()
-    };
-    write(&o.out, &scored, &real)?;
-    Ok(scored)
+    scored
 }
 
 /// The overall scores.

@@ -47,6 +47,26 @@ pub struct Plan {
     /// runs made once); None: the set's own name.
     pub truth_of: Option<String>,
     pub seed: u64,
+    /// Which realisation of the truth: 0 the truth as set; r ≥ 1 another sample of the same
+    /// physics, the tool's start moved by [`REALISATION_SHIFT`]·r of the gap (the process's
+    /// chaotic scatter, as a laboratory's second set of the same cuts would differ).
+    #[serde(default)]
+    pub realisation: usize,
+}
+
+/// The relative move of the tool's start per realisation of a truth (beside it, a laboratory
+/// replicate cut's 1e-6 per replicate, which stays apart from every realisation's).
+pub const REALISATION_SHIFT: f64 = 1e-4;
+
+/// The truth's start-gap override of realisation `r`, replicate cut `k` (None for the first
+/// cut of realisation 0: the truth as set).
+fn start_gap_set(gap: f64, r: usize, k: usize) -> Option<String> {
+    (r > 0 || k > 0).then(|| {
+        format!(
+            "kinematics.start_gap={:?}",
+            gap * (1.0 + REALISATION_SHIFT * r as f64) * (1.0 + 1e-6 * k as f64)
+        )
+    })
 }
 
 /// A laboratory's recording of the cuts: each condition cut `replicates` times (all conditions
@@ -394,9 +414,23 @@ pub fn generate(
                 .collect(),
         })
         .collect();
+    // The truth's gap, for another realisation or a laboratory's replicate cut.
+    let gap = if plan.realisation > 0 || plan.lab.is_some() {
+        crate::scenario::load(&plan.scenario, &plan.truth_sets)
+            .map_err(|e| format!("synthetic set {}: {e}", plan.name))?
+            .scenario
+            .start_gap()
+    } else {
+        0.0
+    };
+    let sets_of = |k: usize| -> Vec<String> {
+        let mut sets = plan.truth_sets.clone();
+        sets.extend(start_gap_set(gap, plan.realisation, k));
+        sets
+    };
     let values = truth_values(
         plan,
-        &plan.truth_sets,
+        &sets_of(0),
         &keys,
         points.clone(),
         work,
@@ -409,22 +443,13 @@ pub fn generate(
     // the diagnosis's own replicate batch), beside the first's folder.
     let mut replicas = vec![values.clone()];
     if let Some(lab) = &plan.lab {
-        let truth = crate::scenario::load(&plan.scenario, &plan.truth_sets)
-            .map_err(|e| format!("synthetic set {}: {e}", plan.name))?
-            .scenario;
-        let gap = truth.start_gap();
         for k in 1..lab.replicates {
-            let mut sets = plan.truth_sets.clone();
-            sets.push(format!(
-                "kinematics.start_gap={:?}",
-                gap * (1.0 + 1e-6 * k as f64)
-            ));
             let name = work
                 .file_name()
                 .map_or_else(|| "truth".into(), |n| n.to_string_lossy().to_string());
             replicas.push(truth_values(
                 plan,
-                &sets,
+                &sets_of(k),
                 &keys,
                 points.clone(),
                 &work.with_file_name(format!("{name}-replicate-{k}")),
@@ -469,6 +494,30 @@ mod tests {
     use super::*;
     use crate::recording::set::RecordingSet;
 
+    /// Realisation 0's first cut is the truth as set; its replicate cuts keep the start gaps
+    /// they were first made with (1e-6 of the gap per replicate); another realisation's cuts
+    /// start elsewhere than any of realisation 0's.
+    #[test]
+    fn each_realisation_starts_the_tool_apart() {
+        let gap = 2.5e-6;
+        assert_eq!(start_gap_set(gap, 0, 0), None);
+        assert_eq!(
+            start_gap_set(gap, 0, 1).unwrap(),
+            format!("kinematics.start_gap={:?}", gap * (1.0 + 1e-6))
+        );
+        let mut all: Vec<String> = (0..3)
+            .flat_map(|r| (0..3).filter_map(move |k| start_gap_set(gap, r, k)))
+            .collect();
+        let n = all.len();
+        all.sort();
+        all.dedup();
+        assert_eq!(
+            all.len(),
+            n,
+            "two cuts of different realisations start alike"
+        );
+    }
+
     /// The laboratory's files, read back by the recording set's reader: every cut reduced to
     /// its recorded level within its own standard error (tare, drift across the file and the
     /// filtered noise taken out), the replicates leaving their error to the replicates' scatter.
@@ -501,6 +550,7 @@ mod tests {
             lab: Some(crate::diagnose::bench::LAB),
             truth_of: None,
             seed: 5,
+            realisation: 0,
         };
         let values = vec![vec![1.0e-3, 0.2e-3], vec![2.5e-3, 0.3e-3]];
         // The replicate cuts' own realisation of the process, a little apart.
