@@ -287,8 +287,27 @@ pub struct Noise {
     /// of the process; 0 where it comes from replicates or the trend scatter, which hold it.
     #[serde(default)]
     pub process: f64,
-    /// RMS of the base against a run at 0.8 of the spacing.
+    /// The discretisation's error: the RMS of the base against a run at 0.8 of the spacing,
+    /// less the two runs' own scatter it holds ([`discretisation_error`]).
     pub discretisation: f64,
+    /// The RMS of the base against the run at 0.8 of the spacing as it is, scatter and all (0
+    /// in verdicts written before 2026-12-24, whose `discretisation` is this RMS).
+    #[serde(default)]
+    pub discretisation_difference: f64,
+}
+
+/// The discretisation's error from the resolution check: `difference` is the RMS over the cuts
+/// of the base against the run at 0.8 of the spacing, each a mean of replicas whose own
+/// scatter is `scatter` (σ_sim, a mean's). The difference of two such means holds both
+/// scatters (E[d²] = δ² + 2σ_sim², the finer run's scatter taken as the base's: the one
+/// estimate there is), which the noise counts apart already; what is left is the unbiased
+/// estimate of δ², floored at zero (Searle, Casella & McCulloch 1992, ch. 3: the ANOVA
+/// estimate of a variance component). Until 2026-12-24 the whole RMS was taken, counting the
+/// runs' scatter twice over.
+pub fn discretisation_error(difference: f64, scatter: f64) -> f64 {
+    (difference * difference - 2.0 * scatter * scatter)
+        .max(0.0)
+        .sqrt()
 }
 
 impl Noise {
@@ -1069,7 +1088,8 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
             .filter(|k| k.1 == s.observable)
             .map(|k| base[k] - resolution[k])
             .collect();
-        let disc = (e.iter().map(|x| x * x).sum::<f64>() / e.len().max(1) as f64).sqrt();
+        let difference = (e.iter().map(|x| x * x).sum::<f64>() / e.len().max(1) as f64).sqrt();
+        let disc = discretisation_error(difference, sim / (reps as f64).sqrt());
         // The recording is one realisation of a chaotic process too: where its noise is an
         // instrument's (stated) or unknown, its own scatter is the runs' (one run's).
         let process = match s.noise_source {
@@ -1085,6 +1105,7 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
             simulation_dof: sim_dof,
             process,
             discretisation: disc,
+            discretisation_difference: difference,
         });
     }
     let mut rows = Vec::new();
@@ -1958,6 +1979,40 @@ fn sentence(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The resolution check's difference between two chaotic runs with no discretisation error
+    /// at all has an RMS of about √2 σ_sim; taken out, the error is about nil, where the whole
+    /// RMS counted the scatter a second time. Seeded draws: the estimate's own scatter over
+    /// six cuts is wide, so the check is on the mean over many sets and on the floor.
+    #[test]
+    fn the_discretisation_error_leaves_out_the_runs_scatter() {
+        use rand::{rngs::StdRng, Rng, SeedableRng};
+        let mut rng = StdRng::seed_from_u64(7);
+        let mut normal = || {
+            // Box–Muller.
+            let (u, v): (f64, f64) = (rng.gen::<f64>().max(1e-300), rng.gen());
+            (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
+        };
+        let (sigma, delta, cuts, sets) = (1.0, 2.0, 6, 4000);
+        let (mut whole, mut left) = (0.0, 0.0);
+        for _ in 0..sets {
+            let d2: f64 = (0..cuts)
+                .map(|_| {
+                    let d = delta + sigma * normal() - sigma * normal();
+                    d * d
+                })
+                .sum::<f64>()
+                / cuts as f64;
+            whole += d2;
+            left += discretisation_error(d2.sqrt(), sigma).powi(2);
+        }
+        let (whole, left) = (whole / sets as f64, left / sets as f64);
+        // E[RMS²] = δ² + 2σ² = 6; the estimate of δ² = 4 (a little above it: the floor at 0).
+        assert!((whole - 6.0).abs() < 0.15, "{whole}");
+        assert!((left - 4.0).abs() < 0.2, "{left}");
+        assert_eq!(discretisation_error(1.0, 1.0), 0.0, "floored at nil");
+        assert_eq!(discretisation_error(3.0, 0.0), 3.0, "no scatter: the RMS");
+    }
 
     fn values(v: &[(&str, f64)]) -> Values {
         v.iter()

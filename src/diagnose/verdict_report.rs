@@ -284,7 +284,15 @@ pub fn write_diagnosis(
                         String::new()
                     }
                 ),
-                shown(&n.observable, n.discretisation),
+                if n.discretisation_difference > 0.0 {
+                    format!(
+                        "{} (the difference {}, less both runs' scatter)",
+                        shown(&n.observable, n.discretisation),
+                        shown(&n.observable, n.discretisation_difference)
+                    )
+                } else {
+                    shown(&n.observable, n.discretisation)
+                },
             ]
         })
         .collect();
