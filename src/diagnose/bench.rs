@@ -662,9 +662,9 @@ pub fn run(o: &BenchOptions) -> Result<Vec<Scored>, String> {
     for r in 0..o.realisations {
         let root = realisation_root(&o.out, r);
         let scored = run_realisation(&all[..o.cases], r, &root, o);
-        if r > 0 {
-            write(&root, &scored, &[])?;
-        }
+        // Scored as it ends, so that a stop in a later realisation loses none of it (the
+        // first's is written again with the real sets below).
+        write(&root, &scored, &[])?;
         by_realisation.push(scored);
     }
     let real = if o.real_data {
