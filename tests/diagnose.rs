@@ -483,8 +483,8 @@ fn two_cuts_are_ambiguous_and_an_extra_cut_that_decides_is_found() {
 }
 
 /// The answer keys stay apart: no module of the diagnosis (everything in src/diagnose but the
-/// generator and the benchmark's scorer, bench.rs and bench/) refers to the generator, the benchmark or a key's
-/// folder, and `diagnosis::Options` has no field that could carry one.
+/// generator and the benchmark's scorer, bench.rs and bench/) refers to the generator, the
+/// benchmark or a key's folder, and `diagnosis::Options` has no field that could carry one.
 #[test]
 fn the_diagnosis_code_never_opens_an_answer_key() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("src/diagnose");

@@ -403,6 +403,17 @@ pub struct Scored {
     pub error: Option<String>,
 }
 
+impl Scored {
+    /// The verdict as one label: its kind and, where it names mechanisms, their names.
+    pub fn verdict_label(&self) -> String {
+        if self.verdict == [self.verdict_kind.clone()] {
+            self.verdict_kind.clone()
+        } else {
+            format!("{} ({})", self.verdict_kind, self.verdict.join(", "))
+        }
+    }
+}
+
 /// The planted θ in the lever's terms, from the planted scenario options.
 fn planted_theta(lever: &Lever, options: &[String]) -> Option<f64> {
     let value = |key: &str| -> Option<f64> {
@@ -752,6 +763,9 @@ pub struct Summary {
     pub planted: usize,
     pub detected: usize,
     pub top1: usize,
+    /// Cases with a single planted mechanism: what top-1 is counted among.
+    #[serde(default)]
+    pub single: usize,
     pub right: usize,
     /// Planted cases whose planted change is at least the smallest the cuts can show
     /// (`Scored::planted_over_detectable` ≥ 1), and how many of them were detected.
@@ -812,6 +826,7 @@ pub fn summary(s: &[Scored]) -> Summary {
             .iter()
             .filter(|c| c.kind == Kind::Planted && c.top1)
             .count(),
+        single: planted.iter().filter(|c| c.kind == Kind::Planted).count(),
         right: s.iter().filter(|c| c.right).count(),
         showable: planted.iter().filter(|c| showable(c)).count(),
         showable_detected: planted.iter().filter(|c| showable(c) && c.detected).count(),
@@ -839,7 +854,6 @@ fn write(out: &Path, s: &[Scored], real: &[super::real::Real]) -> Result<(), Str
             format!("{a}/{b} ({:.0} %)", 100.0 * a as f64 / b as f64)
         }
     };
-    let single = s.iter().filter(|c| c.kind == Kind::Planted).count();
     let mut md = format!(
         "# swarf diagnose bench\n\nTruth: `{SCENARIO}` with {}; diagnosis: {}; chain: gain, \
          offset, drift, noise per case (bench.json).\n\n\
@@ -858,7 +872,7 @@ fn write(out: &Path, s: &[Scored], real: &[super::real::Real]) -> Result<(), Str
         pct(sum.detected, sum.planted),
         pct(sum.showable_detected, sum.showable),
         pct(sum.false_alarms, sum.nulls),
-        pct(sum.top1, single),
+        pct(sum.top1, sum.single),
         pct(sum.right, sum.cases),
         sum.median_held_out_ratio
             .map_or("-".into(), |r| format!("{r:.2}")),
@@ -869,7 +883,7 @@ fn write(out: &Path, s: &[Scored], real: &[super::real::Real]) -> Result<(), Str
     md += "| case | planted | strength | confounder | verdict | near a threshold | right | planted / smallest detectable | fitted θ ± 95 % (planted) | held out before → after (σ RMS) | runs | s |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n";
     for c in s {
         md += &format!(
-            "| {} | {} | {} | {} | {} {} | {} | {} | {} | {} | {} | {} | {:.0} |\n",
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.0} |\n",
             c.case,
             if c.planted.is_empty() {
                 "-".into()
@@ -882,12 +896,7 @@ fn write(out: &Path, s: &[Scored], real: &[super::real::Real]) -> Result<(), Str
             } else {
                 &c.confounder
             },
-            c.verdict_kind,
-            if c.verdict == [c.verdict_kind.clone()] {
-                String::new()
-            } else {
-                format!("({})", c.verdict.join(", "))
-            },
+            c.verdict_label(),
             if c.near_threshold { "near" } else { "-" },
             if c.right { "yes" } else { "no" },
             c.planted_over_detectable

@@ -40,32 +40,23 @@ pub struct Stability {
     pub pooled: Summary,
 }
 
-/// The verdict as one comparable label: its kind and, where it names any, the names.
-fn label(c: &Scored) -> String {
-    if c.verdict == [c.verdict_kind.clone()] || c.verdict.is_empty() {
-        c.verdict_kind.clone()
-    } else {
-        format!("{} ({})", c.verdict_kind, c.verdict.join(", "))
-    }
-}
-
 /// Compare every case across the realisations (`by[r]` the scores of realisation r, the cases
 /// in one order in each).
 pub fn stability(by: &[Vec<Scored>]) -> Result<Stability, String> {
     let first = by.first().ok_or("no realisation to compare")?;
+    let names = |s: &[Scored]| s.iter().map(|c| c.case.clone()).collect::<Vec<_>>();
+    let first_names = names(first);
     for (r, s) in by.iter().enumerate() {
-        let names = |s: &[Scored]| s.iter().map(|c| c.case.clone()).collect::<Vec<_>>();
-        if names(s) != names(first) {
+        if names(s) != first_names {
             return Err(format!(
-                "realisation {r} holds other cases than the first: {:?} against {:?}",
-                names(s),
-                names(first)
+                "realisation {r} holds other cases than the first: {:?} against {first_names:?}",
+                names(s)
             ));
         }
     }
     let cases: Vec<CaseStability> = (0..first.len())
         .map(|i| {
-            let verdicts: Vec<String> = by.iter().map(|s| label(&s[i])).collect();
+            let verdicts: Vec<String> = by.iter().map(|s| s[i].verdict_label()).collect();
             CaseStability {
                 case: first[i].case.clone(),
                 kind: first[i].kind,
@@ -132,8 +123,6 @@ pub fn write(out: &Path, by: &[Vec<Scored>]) -> Result<(), String> {
     crate::io::RunDir::write_atomic(&out.join("stability.json"), json.as_bytes())
         .map_err(|e| format!("{}: {e}", out.display()))?;
     let p = &st.pooled;
-    let single = |s: &[Scored]| s.iter().filter(|c| c.kind == Kind::Planted).count();
-    let singles = single(&by.concat());
     let mut md = format!(
         "# swarf diagnose bench: how often the verdicts hold\n\n{} realisations of each case \
          (the first is the benchmark as scored, `bench.md`; the others in `realisation-R/`): \
@@ -159,13 +148,13 @@ pub fn write(out: &Path, by: &[Vec<Scored>]) -> Result<(), String> {
         p.cases,
         rate(p.detected, p.planted),
         rate(p.false_alarms, p.nulls),
-        rate(p.top1, singles),
+        rate(p.top1, p.single),
         rate(p.right, p.cases),
         p.median_held_out_ratio
             .map_or("-".into(), |r| format!("{r:.2}")),
     );
     md += "| realisation | detection | false alarms | top-1 | right | median held-out after / before |\n|---|---|---|---|---|---|\n";
-    for (r, (s, scored)) in st.per_realisation.iter().zip(by).enumerate() {
+    for (r, s) in st.per_realisation.iter().enumerate() {
         md += &format!(
             "| {r} | {}/{} | {}/{} | {}/{} | {}/{} | {} |\n",
             s.detected,
@@ -173,7 +162,7 @@ pub fn write(out: &Path, by: &[Vec<Scored>]) -> Result<(), String> {
             s.false_alarms,
             s.nulls,
             s.top1,
-            single(scored),
+            s.single,
             s.right,
             s.cases,
             s.median_held_out_ratio
@@ -262,8 +251,13 @@ mod tests {
             ["explained (edge-radius)", "explained (strain-hardening)"]
         );
         assert_eq!(
-            (st.pooled.cases, st.pooled.nulls, st.pooled.top1),
-            (6, 2, 1)
+            (
+                st.pooled.cases,
+                st.pooled.nulls,
+                st.pooled.top1,
+                st.pooled.single
+            ),
+            (6, 2, 1, 4)
         );
         assert_eq!(st.per_realisation.len(), 2);
         // Other cases in one realisation are refused, not compared.
