@@ -397,6 +397,93 @@ fn planted_cases_and_a_null_at_a_small_size() {
         assert!(!json.contains(key_dir.to_str().unwrap()));
     }
     the_benchmark_runs_and_scores_a_null_and_a_planted_case(&root);
+    runs_that_fail_at_the_fit_leave_the_emulators_figures(&root);
+}
+
+/// The edge radius's diagnosis again on the same cache (whatever its verdict: every verdict's
+/// fit is confirmed by a run, the calibrated parameters' at least), with a stand-in binary that
+/// fails every confirming and held-out run (as an unstable run at a fitted parameter does: the benchmark's
+/// strain-hardening-strong lost its whole diagnosis to one on 2026-12-24): the diagnosis goes
+/// on, says so, keeps the emulator's figures and lists the failed batches with its runs.
+fn runs_that_fail_at_the_fit_leave_the_emulators_figures(root: &Path) {
+    use std::os::unix::fs::PermissionsExt;
+    let stand_in = root.join("failing-swarf.sh");
+    std::fs::write(
+        &stand_in,
+        format!(
+            "#!/bin/sh\nfor a in \"$@\"; do case \"$a\" in */fit-*|*/heldout-*) \
+             echo 'stand-in: this run fails' >&2; exit 3;; esac; done\nexec '{}' \"$@\"\n",
+            exe().display()
+        ),
+    )
+    .unwrap();
+    std::fs::set_permissions(&stand_in, std::fs::Permissions::from_mode(0o755)).unwrap();
+    let cache = root.join("failing-cache");
+    // The cached batches but the confirming and held-out ones, which must run (and fail).
+    std::fs::create_dir_all(&cache).unwrap();
+    for e in std::fs::read_dir(root.join("cache")).unwrap() {
+        let e = e.unwrap();
+        let n = e.file_name().to_string_lossy().to_string();
+        if !(n.starts_with("fit-") || n.starts_with("heldout-")) {
+            std::os::unix::fs::symlink(e.path(), cache.join(&n)).unwrap();
+        }
+    }
+    let set =
+        RecordingSet::read(&root.join("edge-radius").join("set").join("recording.toml")).unwrap();
+    let o = Options {
+        scenario: SCENARIO.into(),
+        sets: COARSE.iter().map(|s| s.to_string()).collect(),
+        vary: swarf::batch::VaryDesign::default(),
+        along: None,
+        calibrated: Vec::new(),
+        resolution_check: false,
+        out: root.join("edge-radius").join("diagnosis-failing"),
+        runs: diagnosis::Runs {
+            cache,
+            budget: 200,
+            replicates: 1,
+            backend: Backend::Local { jobs: 2 },
+            exe: stand_in,
+            quiet: true,
+        },
+        progress: None,
+    };
+    let d = diagnosis::diagnose(&set, &o).expect("failed runs at the fit end no diagnosis");
+    assert!(
+        d.training_after.is_none(),
+        "no confirming run: {:?}",
+        d.training_after
+    );
+    assert!(
+        d.notes
+            .iter()
+            .any(|n| n.starts_with("the confirming run at the fit failed")),
+        "{:?}",
+        d.notes
+    );
+    assert!(d.held_out_after.is_some() && !d.held_out_simulated);
+    assert!(
+        d.rows.iter().all(|r| !r.held_out_simulated),
+        "every held-out prediction the emulator's"
+    );
+    assert!(
+        d.notes
+            .iter()
+            .any(|n| n.starts_with("the held-out run heldout-")),
+        "{:?}",
+        d.notes
+    );
+    let failed: Vec<&str> = d
+        .runs
+        .iter()
+        .filter(|b| !b.failed.is_empty())
+        .map(|b| b.variant.as_str())
+        .collect();
+    assert!(
+        failed.iter().any(|v| v.starts_with("fit-"))
+            && failed.iter().any(|v| v.starts_with("heldout-")),
+        "the failed batches are listed: {failed:?}"
+    );
 }
 
 /// Two cuts and one observable leave one degree of freedom after recalibration, where every

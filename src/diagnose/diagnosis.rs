@@ -514,19 +514,28 @@ impl Runner<'_> {
                 _ => None,
             })
             .collect();
-        if sim.pairs.is_empty() {
-            return Err(format!(
-                "batch `{variant}` ({}) gave no value to compare{}",
-                out.display(),
-                failed.first().map_or(String::new(), |f| format!(": {f}"))
-            ));
-        }
         if !self
             .batches
             .iter()
             .any(|b| b.dir == out.display().to_string())
         {
             self.made += sim.sweep.len();
+        }
+        if sim.pairs.is_empty() {
+            // Listed with the runs made (all failed), so that the report shows it.
+            let e = format!(
+                "batch `{variant}` ({}) gave no value to compare{}",
+                out.display(),
+                failed.first().map_or(String::new(), |f| format!(": {f}"))
+            );
+            self.batches.push(RunBatch {
+                variant: variant.into(),
+                overrides: extra.to_vec(),
+                dir: out.display().to_string(),
+                runs: sim.sweep.len(),
+                failed,
+            });
+            return Err(e);
         }
         // What the set's own series said is in the diagnosis's notes once (from the start),
         // not again for every batch that compares with it.
@@ -1445,11 +1454,24 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
         let mut training_after = None;
         if run.made + reps * points <= o.runs.budget && !fit_levers.is_empty() {
             let tag = format!("fit-{}", winners.len());
-            let (v, _) = run.batch(&tag, &tag, &overrides, &fit_set)?;
+            // A confirming run that fails (an unstable run at the fitted parameters) leaves the
+            // emulator's figures, said so; the diagnosis goes on.
+            let v = match run.batch(&tag, &tag, &overrides, &fit_set) {
+                Ok((v, _)) => v,
+                Err(e) => {
+                    run.notes.push(format!(
+                        "the confirming run at the fit failed ({e}): the training errors after \
+                         are the emulator's"
+                    ));
+                    Values::new()
+                }
+            };
             for (row, k) in rows.iter_mut().zip(&keys) {
                 row.fitted = v.get(k).copied();
             }
-            training_after = Some(errors(rows.iter().filter_map(|r| r.fitted.map(|f| (r, f)))));
+            if !v.is_empty() {
+                training_after = Some(errors(rows.iter().filter_map(|r| r.fitted.map(|f| (r, f)))));
+            }
             // Secant (Broyden 1965, Math. Comp. 19, 577) updates of the emulator with what the
             // latest confirming run showed, each followed by a refit and its own confirming run,
             // kept while they fit better (the finite-difference step and the fitted strength
@@ -1490,7 +1512,17 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
                 } else {
                     format!("fit-{}-secant-{}", winners.len(), round + 1)
                 };
-                let (v2, _) = run.batch(&tag, &tag, &ov2, &set2)?;
+                let v2 = match run.batch(&tag, &tag, &ov2, &set2) {
+                    Ok((v2, _)) => v2,
+                    Err(e) => {
+                        run.notes.push(format!(
+                            "secant refit {} ({}) failed to run ({e}); the fit before it is kept",
+                            round + 1,
+                            ov2.join(" ")
+                        ));
+                        break;
+                    }
+                };
                 let y2: Option<Vec<f64>> = keys.iter().map(|k| v2.get(k).copied()).collect();
                 let Some(y2) = y2.filter(|y2| chi(y2) < chi(&y1)) else {
                     run.notes.push(format!(
@@ -1660,7 +1692,17 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
                 subset.cuts.retain(|c| g.contains(&c.id));
                 let (ov, subset) = combined(&fit_levers, &f.theta, &subset);
                 let tag = format!("heldout-{}", g[0]);
-                let (v, _) = run.batch(&tag, &tag, &ov, &subset)?;
+                // A held-out run that fails keeps the emulator's prediction, said so.
+                let v = match run.batch(&tag, &tag, &ov, &subset) {
+                    Ok((v, _)) => v,
+                    Err(e) => {
+                        run.notes.push(format!(
+                            "the held-out run {tag} failed ({e}): its prediction is the \
+                             emulator's"
+                        ));
+                        Values::new()
+                    }
+                };
                 for &i in &test {
                     if let Some(x) = v.get(&keys[i]) {
                         rows[i].held_out = Some(*x);
