@@ -419,7 +419,11 @@ fn runs_that_fail_at_the_fit_leave_the_emulators_figures(root: &Path) {
     .unwrap();
     std::fs::set_permissions(&stand_in, std::fs::Permissions::from_mode(0o755)).unwrap();
     let cache = root.join("failing-cache");
-    // The cached batches but the confirming and held-out ones, which must run (and fail).
+    // The cached batches but the confirming and held-out ones, which must run (and fail);
+    // made afresh (a kept test folder holds the last run's failed batches).
+    if cache.exists() {
+        std::fs::remove_dir_all(&cache).unwrap();
+    }
     std::fs::create_dir_all(&cache).unwrap();
     for e in std::fs::read_dir(root.join("cache")).unwrap() {
         let e = e.unwrap();
