@@ -94,6 +94,37 @@ fn case(root: &Path, name: &str, planted: &[(&str, &[&str])], seed: u64) -> Diag
     )
 }
 
+/// The diagnosis has a note that starts with `start` (all its notes shown if not).
+fn assert_noted(d: &Diagnosis, start: &str) {
+    assert!(
+        d.notes.iter().any(|n| n.starts_with(start)),
+        "no note starts with {start:?}: {:?}",
+        d.notes
+    );
+}
+
+/// The suite's diagnosis options (coarse, no resolution check, 200 runs), writing to `out`.
+fn options(out: PathBuf, cache: PathBuf, backend: Backend, exe: PathBuf) -> Options {
+    Options {
+        scenario: SCENARIO.into(),
+        sets: COARSE.iter().map(|s| s.to_string()).collect(),
+        vary: swarf::batch::VaryDesign::default(),
+        along: None,
+        calibrated: Vec::new(),
+        resolution_check: false,
+        out,
+        runs: diagnosis::Runs {
+            cache,
+            budget: 200,
+            replicates: 1,
+            backend,
+            exe,
+            quiet: true,
+        },
+        progress: None,
+    }
+}
+
 #[allow(clippy::too_many_arguments)]
 fn case_on(
     root: &Path,
@@ -144,24 +175,12 @@ fn case_on(
     )
     .unwrap();
     let set = RecordingSet::read(&manifest).unwrap();
-    let o = Options {
-        scenario: SCENARIO.into(),
-        sets: COARSE.iter().map(|s| s.to_string()).collect(),
-        vary: swarf::batch::VaryDesign::default(),
-        along: None,
-        calibrated: Vec::new(),
-        resolution_check: false,
-        out: root.join(name).join("diagnosis"),
-        runs: diagnosis::Runs {
-            cache: root.join("cache"),
-            budget: 200,
-            replicates: 1,
-            backend,
-            exe: exe(),
-            quiet: true,
-        },
-        progress: None,
-    };
+    let o = options(
+        root.join(name).join("diagnosis"),
+        root.join("cache"),
+        backend,
+        exe(),
+    );
     let d = diagnosis::diagnose(&set, &o).unwrap();
     swarf::diagnose::verdict_report::write_diagnosis(&o.out, &d, "depth_of_cut", 1e6, "µm")
         .unwrap();
@@ -307,13 +326,7 @@ fn planted_cases_and_a_null_at_a_small_size() {
         "degrees of freedom {} from 24 rows: the replicates were weighed as independent",
         lab.dof_recalibrated
     );
-    assert!(
-        lab.notes
-            .iter()
-            .any(|n| n.starts_with("12 compared values are replicates")),
-        "{:?}",
-        lab.notes
-    );
+    assert_noted(&lab, "12 compared values are replicates");
     eprintln!("null as laboratory files: {}", lab.sentence);
     eprintln!("| case | verdict | held-out before (σ RMS) | after |");
     for (id, d) in &results {
@@ -332,13 +345,7 @@ fn planted_cases_and_a_null_at_a_small_size() {
         null.sentence
     );
     // "Nothing missing" says how large a change these cuts would have shown, per candidate.
-    assert!(
-        null.notes
-            .iter()
-            .any(|n| n.starts_with("nothing missing holds for what these cuts can show")),
-        "{:?}",
-        null.notes
-    );
+    assert_noted(&null, "nothing missing holds for what these cuts can show");
     for s in &null.ranked {
         // θ_d |s⊥| is the sum of two quantiles: about 3.6 at eight tests with known noise,
         // more with an estimated one.
@@ -434,49 +441,25 @@ fn runs_that_fail_at_the_fit_leave_the_emulators_figures(root: &Path) {
     }
     let set =
         RecordingSet::read(&root.join("edge-radius").join("set").join("recording.toml")).unwrap();
-    let o = Options {
-        scenario: SCENARIO.into(),
-        sets: COARSE.iter().map(|s| s.to_string()).collect(),
-        vary: swarf::batch::VaryDesign::default(),
-        along: None,
-        calibrated: Vec::new(),
-        resolution_check: false,
-        out: root.join("edge-radius").join("diagnosis-failing"),
-        runs: diagnosis::Runs {
-            cache,
-            budget: 200,
-            replicates: 1,
-            backend: Backend::Local { jobs: 2 },
-            exe: stand_in,
-            quiet: true,
-        },
-        progress: None,
-    };
+    let o = options(
+        root.join("edge-radius").join("diagnosis-failing"),
+        cache,
+        Backend::Local { jobs: 2 },
+        stand_in,
+    );
     let d = diagnosis::diagnose(&set, &o).expect("failed runs at the fit end no diagnosis");
     assert!(
         d.training_after.is_none(),
         "no confirming run: {:?}",
         d.training_after
     );
-    assert!(
-        d.notes
-            .iter()
-            .any(|n| n.starts_with("the confirming run at the fit failed")),
-        "{:?}",
-        d.notes
-    );
+    assert_noted(&d, "the confirming run at the fit failed");
     assert!(d.held_out_after.is_some() && !d.held_out_simulated);
     assert!(
         d.rows.iter().all(|r| !r.held_out_simulated),
         "every held-out prediction the emulator's"
     );
-    assert!(
-        d.notes
-            .iter()
-            .any(|n| n.starts_with("the held-out run heldout-")),
-        "{:?}",
-        d.notes
-    );
+    assert_noted(&d, "the held-out run heldout-");
     let failed: Vec<&str> = d
         .runs
         .iter()

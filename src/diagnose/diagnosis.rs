@@ -521,20 +521,23 @@ impl Runner<'_> {
         {
             self.made += sim.sweep.len();
         }
-        if sim.pairs.is_empty() {
-            // Listed with the runs made (all failed), so that the report shows it.
-            let e = format!(
+        // A batch that gave no value is listed too (all its runs failed), so that the report
+        // shows it, and then ends with an error.
+        let no_value = sim.pairs.is_empty().then(|| {
+            format!(
                 "batch `{variant}` ({}) gave no value to compare{}",
                 out.display(),
                 failed.first().map_or(String::new(), |f| format!(": {f}"))
-            );
-            self.batches.push(RunBatch {
-                variant: variant.into(),
-                overrides: extra.to_vec(),
-                dir: out.display().to_string(),
-                runs: sim.sweep.len(),
-                failed,
-            });
+            )
+        });
+        self.batches.push(RunBatch {
+            variant: variant.into(),
+            overrides: extra.to_vec(),
+            dir: out.display().to_string(),
+            runs: sim.sweep.len(),
+            failed,
+        });
+        if let Some(e) = no_value {
             return Err(e);
         }
         // What the set's own series said is in the diagnosis's notes once (from the start),
@@ -546,13 +549,6 @@ impl Runner<'_> {
                 self.notes.push(n);
             }
         }
-        self.batches.push(RunBatch {
-            variant: variant.into(),
-            overrides: extra.to_vec(),
-            dir: out.display().to_string(),
-            runs: sim.sweep.len(),
-            failed,
-        });
         let values = sim
             .pairs
             .iter()
