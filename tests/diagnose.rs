@@ -345,7 +345,7 @@ fn planted_cases_and_a_null_at_a_small_size() {
         null.sentence
     );
     // "Nothing missing" says how large a change these cuts would have shown, per candidate.
-    assert_noted(&null, "nothing missing holds for what these cuts can show");
+    assert_noted(null, "nothing missing holds for what these cuts can show");
     for s in &null.ranked {
         // θ_d |s⊥| is the sum of two quantiles: about 3.6 at eight tests with known noise,
         // more with an estimated one.
