@@ -303,6 +303,10 @@ pub fn candidates(s: &Scenario, scales: &SetScales, chain: &MeasurementChain) ->
                 None,
             ));
             if t.kind == ToolKind::Wedge && scales.max_cut_length_before > 0.0 {
+                // Half a spacing of radius over the longest cut before, up to five, within the
+                // rate a scenario allows (a larger step beyond it was a batch of invalid runs).
+                let hi = (5.0 * dx.max(r0) / scales.max_cut_length_before)
+                    .min(crate::scenario::MAX_EDGE_RADIUS_WEAR);
                 c.push(cand(
                     "tool-wear",
                     "tool wear: the edge radius growing with the cut length before each cut",
@@ -311,8 +315,8 @@ pub fn candidates(s: &Scenario, scales: &SetScales, chain: &MeasurementChain) ->
                     Lever::Value {
                         key: "tool.edge_radius_wear".into(),
                     },
-                    0.5 * dx.max(r0) / scales.max_cut_length_before,
-                    (0.0, 5.0 * dx.max(r0) / scales.max_cut_length_before),
+                    (0.5 * dx.max(r0) / scales.max_cut_length_before).min(0.5 * hi),
+                    (0.0, hi),
                     Some("an edge does not sharpen by cutting"),
                 ));
             } else {
@@ -623,6 +627,47 @@ mod tests {
                 let mut too_strong = set.to_vec();
                 too_strong.extend(lever.overrides(0.9 * BRITTLE_STEP));
                 assert!(crate::scenario::load("silicon-scratch", &too_strong).is_err());
+            }
+        }
+    }
+
+    /// The wear lever's whole range, its larger steps included, is a rate a scenario accepts:
+    /// with 2 mm cut before the longest cut, five spacings of radius over it were 2e-3 m/m,
+    /// and the benchmark's tripled step (1.2e-3) a batch of invalid runs.
+    #[test]
+    fn the_wear_levers_range_is_what_a_scenario_allows() {
+        let s = crate::scenario::load("silk-orthogonal", &["workpiece.spacing=0.8e-6".into()])
+            .unwrap()
+            .scenario;
+        for length in [2e-3, 0.1] {
+            let scales = SetScales {
+                max_cut_length_before: length,
+                min_depth: 2e-6,
+                base_normal_force: None,
+                engagement_time: None,
+            };
+            let chain = MeasurementChain {
+                dynamometer: None,
+                amplifier: None,
+                sampling_rate: 250e3,
+                reduction: crate::recording::chain::Reduction::SteadyMean { after: 1e-4 },
+            };
+            let cat = candidates(&s, &scales, &chain);
+            let wear = cat
+                .candidates
+                .iter()
+                .find(|c| c.id == "tool-wear")
+                .expect("a wear lever with cut lengths before");
+            assert!(
+                wear.bounds.1 <= crate::scenario::MAX_EDGE_RADIUS_WEAR,
+                "{wear:?}"
+            );
+            assert!(wear.step > 0.0 && wear.step < wear.bounds.1, "{wear:?}");
+            for theta in [wear.step, wear.bounds.1] {
+                let mut on = vec!["workpiece.spacing=0.8e-6".to_string()];
+                on.extend(wear.overrides(theta));
+                crate::scenario::load("silk-orthogonal", &on)
+                    .unwrap_or_else(|e| panic!("{length} m before, rate {theta:e}: {e}"));
             }
         }
     }

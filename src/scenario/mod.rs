@@ -7,7 +7,8 @@ mod validate;
 pub use overrides::apply_override;
 pub use schema::*;
 pub use validate::{
-    validate, MAX_BODY_SPEED, MAX_ORIGIN, MAX_SMOOTH_PASSES, MAX_SNAPSHOTS, MAX_THREADS,
+    validate, MAX_BODY_SPEED, MAX_EDGE_RADIUS_WEAR, MAX_ORIGIN, MAX_SMOOTH_PASSES, MAX_SNAPSHOTS,
+    MAX_THREADS,
 };
 
 use serde::Deserialize;

@@ -88,6 +88,9 @@ const PROPERTY_CHECK_TEMPERATURES: [f64; 5] = [200.0, 300.0, 600.0, 1000.0, 1700
 pub const MAX_THREADS: usize = 256;
 /// Most field snapshots over a run.
 pub const MAX_SNAPSHOTS: u64 = 10_000;
+/// Largest wear rate of a wedge's edge radius (m of radius per m of cut): a millimetre of
+/// radius per metre of cut, far beyond a diamond's wear (nanometres per kilometre).
+pub const MAX_EDGE_RADIUS_WEAR: f64 = 1e-3;
 /// Most smoothing passes over a grain's height map.
 pub const MAX_SMOOTH_PASSES: usize = 100;
 
@@ -632,7 +635,7 @@ fn check_tool(c: &Checker, t: &Tool, s: &Scenario) -> Result<(), ScenarioError> 
                 "tool.edge_radius_wear",
                 t.edge_radius_wear,
                 0.0,
-                1e-3,
+                MAX_EDGE_RADIUS_WEAR,
                 "m/m",
                 (true, true),
             )?;
