@@ -550,14 +550,19 @@ mod tests {
     /// would reach a quarter of the sampling rate or more (θ near 0, as a fit may try) is the
     /// stated chain, and it goes through the chain without an error; a longer one adds the
     /// dynamometer at 1/θ.
-    #[test]
-    fn the_sensor_lever_near_zero_is_the_stated_chain() {
-        let base = MeasurementChain {
+    /// A chain with no dynamometer or amplifier: 250 kHz, the steady mean after 0.1 ms.
+    fn bare_chain() -> MeasurementChain {
+        MeasurementChain {
             dynamometer: None,
             amplifier: None,
             sampling_rate: 250e3,
             reduction: crate::recording::chain::Reduction::SteadyMean { after: 1e-4 },
-        };
+        }
+    }
+
+    #[test]
+    fn the_sensor_lever_near_zero_is_the_stated_chain() {
+        let base = bare_chain();
         let lever = cand(
             "sensor-bandwidth",
             "",
@@ -646,12 +651,7 @@ mod tests {
                 base_normal_force: None,
                 engagement_time: None,
             };
-            let chain = MeasurementChain {
-                dynamometer: None,
-                amplifier: None,
-                sampling_rate: 250e3,
-                reduction: crate::recording::chain::Reduction::SteadyMean { after: 1e-4 },
-            };
+            let chain = bare_chain();
             let cat = candidates(&s, &scales, &chain);
             let wear = cat
                 .candidates
