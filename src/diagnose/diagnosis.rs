@@ -393,6 +393,25 @@ impl Runner<'_> {
         Ok((mean_of(&replicas), pairs))
     }
 
+    /// A batch's values, or `None` where it gave none (an unstable run at the parameters it
+    /// tried): the failure goes into the notes as `note(error)` and the diagnosis goes on
+    /// with what it had (the batch is listed with its failed runs either way).
+    fn batch_or_note(
+        &mut self,
+        variant: &str,
+        extra: &[String],
+        set: &RecordingSet,
+        note: impl FnOnce(&str) -> String,
+    ) -> Option<Values> {
+        match self.batch(variant, variant, extra, set) {
+            Ok((v, _)) => Some(v),
+            Err(e) => {
+                self.notes.push(note(&e));
+                None
+            }
+        }
+    }
+
     /// The replicas of a batch, each its own values, and the pairs at their mean. Replica k
     /// starts the tool at the start gap × (1 + (first + 2k)·10⁻⁶): `first` 0 for every batch
     /// (k = 0 the scenario as it is), 1 for the replicate, so that no two batches of one lever
@@ -580,6 +599,8 @@ impl Runner<'_> {
         let reps = self.o.runs.replicates.max(1);
         let reserve = reps * points * (3 + points);
         let mut tries = 0;
+        // A larger step whose runs failed: the next try goes midway to it (once).
+        let mut failed_at: Option<f64> = None;
         while let Some(z) = step_signal(&v, replicate, one_run, reps) {
             if z >= STEP_SIGNAL
                 || tries == STEP_RETAKES
@@ -587,32 +608,45 @@ impl Runner<'_> {
             {
                 break;
             }
-            let Some(larger) = larger_step(c.step, c.bounds) else {
+            let midway = failed_at.take();
+            let Some(larger) =
+                midway.map_or_else(|| larger_step(c.step, c.bounds), |f| midway_step(c.step, f))
+            else {
                 break;
             };
             tries += 1;
             let said = format!(
                 "{}: its step {:.3e} changed the compared values by {z:.2} times the runs' \
-                 own scatter (RMS, below {STEP_SIGNAL}); taken again at {larger:.3e}",
-                c.id, c.step
+                 own scatter (RMS, below {STEP_SIGNAL}); taken again at {larger:.3e}{}",
+                c.id,
+                c.step,
+                if midway.is_some() { " (midway)" } else { "" }
             );
             // A larger step whose runs fail (in part) is not kept: the smaller one's batch
-            // is whole.
-            let w = match self.lever(c, larger, &format!("step{}", tries + 1)) {
-                Ok(w) if v.keys().all(|k| w.contains_key(k)) => w,
-                Ok(_) => {
-                    self.notes.push(format!(
-                        "{said}: not kept (some of its runs failed; see the runs table)"
-                    ));
-                    break;
-                }
+            // is whole. The numerics gave way somewhere between the two (a chip too thin for
+            // the spacing, an unstable contact), so one more try goes midway.
+            let failure = match self.lever(c, larger, &format!("step{}", tries + 1)) {
+                Ok(w) if v.keys().all(|k| w.contains_key(k)) => Ok(w),
+                Ok(_) => Err("some of its runs failed; see the runs table".to_string()),
+                Err(e) => Err(e),
+            };
+            let w = match failure {
+                Ok(w) => w,
                 Err(e) => {
-                    self.notes.push(format!("{said}: not kept ({e})"));
-                    break;
+                    let again = midway.is_none() && tries < STEP_RETAKES;
+                    self.notes.push(format!(
+                        "{said}: not kept ({e}){}",
+                        if again { "; taken again midway" } else { "" }
+                    ));
+                    if !again {
+                        break;
+                    }
+                    failed_at = Some(larger);
+                    continue;
                 }
             };
             let z2 = step_signal(&w, replicate, one_run, reps).unwrap_or(z);
-            let grew = step_grew(z, z2);
+            let grew = step_grew(z, z2, larger / c.step);
             self.notes.push(format!(
                 "{said}: {z2:.2}, {}",
                 if grew {
@@ -730,10 +764,20 @@ fn step_signal(
 }
 
 /// Whether a retaken step's change (`z2`, in the scatter's units) grew from the smaller step's
-/// (`z`) as a mechanism's does: z2² − 1 at least `STEP_GROWN` times z² − 1 (each the change's
-/// square above what the scatter alone gives).
-fn step_grew(z: f64, z2: f64) -> bool {
-    z2 * z2 - 1.0 >= STEP_GROWN * (z * z - 1.0).max(0.0)
+/// (`z`) as a mechanism's does, the step `factor` times the smaller: z2² − 1 at least
+/// `STEP_GROWN` times z² − 1 (each the change's square above what the scatter alone gives) for
+/// a step `STEP_GROWTH` times larger, and the same share of a linear mechanism's growth on a
+/// log scale for another factor (STEP_GROWN^(ln factor / ln STEP_GROWTH): √2 at √3).
+fn step_grew(z: f64, z2: f64, factor: f64) -> bool {
+    let need = STEP_GROWN.powf(factor.abs().ln() / STEP_GROWTH.ln());
+    z2 * z2 - 1.0 >= need * (z * z - 1.0).max(0.0)
+}
+
+/// The step midway (geometrically) between `step` and a larger one whose runs failed, on the
+/// same side; `None` where the two are too close to try between.
+fn midway_step(step: f64, failed: f64) -> Option<f64> {
+    let mid = step.signum() * (step * failed).abs().sqrt();
+    (mid.is_finite() && step * failed > 0.0 && mid.abs() > step.abs() * 1.01).then_some(mid)
 }
 
 /// The step `STEP_GROWTH` times larger, held within `bounds` (θ's range); `None` where the
@@ -1452,16 +1496,14 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
             let tag = format!("fit-{}", winners.len());
             // A confirming run that fails (an unstable run at the fitted parameters) leaves the
             // emulator's figures, said so; the diagnosis goes on.
-            let v = match run.batch(&tag, &tag, &overrides, &fit_set) {
-                Ok((v, _)) => v,
-                Err(e) => {
-                    run.notes.push(format!(
+            let v = run
+                .batch_or_note(&tag, &overrides, &fit_set, |e| {
+                    format!(
                         "the confirming run at the fit failed ({e}): the training errors after \
                          are the emulator's"
-                    ));
-                    Values::new()
-                }
-            };
+                    )
+                })
+                .unwrap_or_default();
             for (row, k) in rows.iter_mut().zip(&keys) {
                 row.fitted = v.get(k).copied();
             }
@@ -1508,16 +1550,14 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
                 } else {
                     format!("fit-{}-secant-{}", winners.len(), round + 1)
                 };
-                let v2 = match run.batch(&tag, &tag, &ov2, &set2) {
-                    Ok((v2, _)) => v2,
-                    Err(e) => {
-                        run.notes.push(format!(
-                            "secant refit {} ({}) failed to run ({e}); the fit before it is kept",
-                            round + 1,
-                            ov2.join(" ")
-                        ));
-                        break;
-                    }
+                let Some(v2) = run.batch_or_note(&tag, &ov2, &set2, |e| {
+                    format!(
+                        "secant refit {} ({}) failed to run ({e}); the fit before it is kept",
+                        round + 1,
+                        ov2.join(" ")
+                    )
+                }) else {
+                    break;
                 };
                 let y2: Option<Vec<f64>> = keys.iter().map(|k| v2.get(k).copied()).collect();
                 let Some(y2) = y2.filter(|y2| chi(y2) < chi(&y1)) else {
@@ -1689,16 +1729,14 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
                 let (ov, subset) = combined(&fit_levers, &f.theta, &subset);
                 let tag = format!("heldout-{}", g[0]);
                 // A held-out run that fails keeps the emulator's prediction, said so.
-                let v = match run.batch(&tag, &tag, &ov, &subset) {
-                    Ok((v, _)) => v,
-                    Err(e) => {
-                        run.notes.push(format!(
+                let v = run
+                    .batch_or_note(&tag, &ov, &subset, |e| {
+                        format!(
                             "the held-out run {tag} failed ({e}): its prediction is the \
                              emulator's"
-                        ));
-                        Values::new()
-                    }
-                };
+                        )
+                    })
+                    .unwrap_or_default();
                 for &i in &test {
                     if let Some(x) = v.get(&keys[i]) {
                         rows[i].held_out = Some(*x);
@@ -2182,10 +2220,36 @@ mod tests {
     /// or falls is not; from pure scatter (z ≈ 1) any real growth counts.
     #[test]
     fn a_retaken_step_is_kept_only_where_its_change_grew() {
-        assert!(step_grew(2.0, 5.0));
-        assert!(!step_grew(2.07, 2.0));
-        assert!(!step_grew(2.0, 2.5));
-        assert!(step_grew(1.01, 1.19));
-        assert!(!step_grew(1.5, 0.9));
+        let f = STEP_GROWTH;
+        assert!(step_grew(2.0, 5.0, f));
+        assert!(!step_grew(2.07, 2.0, f));
+        assert!(!step_grew(2.0, 2.5, f));
+        assert!(step_grew(1.01, 1.19, f));
+        assert!(!step_grew(1.5, 0.9, f));
+        // At a step √3 times larger (midway to a failed one) a linear change grows 3 times in
+        // z² and √2 times is asked; a saturated one still fails.
+        let mid = STEP_GROWTH.sqrt();
+        assert!(step_grew(2.0, 2.8, mid));
+        assert!(!step_grew(2.0, 2.2, mid));
+        assert!(!step_grew(2.0, 2.0, mid));
+        // The threshold at the factor STEP_GROWTH is STEP_GROWN itself.
+        assert!(step_grew(2.0, (1.0 + STEP_GROWN * 3.0f64).sqrt() + 1e-9, f));
+        assert!(!step_grew(
+            2.0,
+            (1.0 + STEP_GROWN * 3.0f64).sqrt() - 1e-6,
+            f
+        ));
+    }
+
+    /// After a failed larger step the next try is the geometric mean of the two, on the
+    /// step's side; none between steps of opposite sides or too close.
+    #[test]
+    fn a_failed_step_is_retaken_midway() {
+        let m = midway_step(1.0, STEP_GROWTH).unwrap();
+        assert!((m - STEP_GROWTH.sqrt()).abs() < 1e-12, "{m}");
+        let m = midway_step(-2.0, -8.0).unwrap();
+        assert!((m + 4.0).abs() < 1e-12, "{m}");
+        assert_eq!(midway_step(1.0, -3.0), None);
+        assert_eq!(midway_step(1.0, 1.01), None);
     }
 }
