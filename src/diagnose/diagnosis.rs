@@ -395,19 +395,22 @@ impl Runner<'_> {
 
     /// A batch's values, or `None` where it gave none (an unstable run at the parameters it
     /// tried): the failure goes into the notes as `note(error)` and the diagnosis goes on
-    /// with what it had (the batch is listed with its failed runs either way).
+    /// with what it had (the batch is listed with its failed runs either way). An interrupted
+    /// batch (SIGINT, SIGTERM) is no failure of the runs: it ends the diagnosis, which the same
+    /// command resumes.
     fn batch_or_note(
         &mut self,
         variant: &str,
         extra: &[String],
         set: &RecordingSet,
         note: impl FnOnce(&str) -> String,
-    ) -> Option<Values> {
+    ) -> Result<Option<Values>, String> {
         match self.batch(variant, variant, extra, set) {
-            Ok((v, _)) => Some(v),
+            Ok((v, _)) => Ok(Some(v)),
             Err(e) => {
+                stop_if_interrupted(e.clone())?;
                 self.notes.push(note(&e));
-                None
+                Ok(None)
             }
         }
     }
@@ -633,6 +636,7 @@ impl Runner<'_> {
             let w = match failure {
                 Ok(w) => w,
                 Err(e) => {
+                    stop_if_interrupted(e.clone())?;
                     let again = midway.is_none() && tries < STEP_RETAKES;
                     self.notes.push(format!(
                         "{said}: not kept ({e}){}",
@@ -698,6 +702,16 @@ impl Runner<'_> {
                 set,
             )?
             .0)
+    }
+}
+
+/// `Err(e)` where the process was asked to stop (SIGINT, SIGTERM): a batch that failed for
+/// that reason must end the diagnosis, not count as runs that failed at its parameters.
+fn stop_if_interrupted(e: String) -> Result<(), String> {
+    if crate::run::interrupted() {
+        Err(e)
+    } else {
+        Ok(())
     }
 }
 
@@ -1502,7 +1516,7 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
                         "the confirming run at the fit failed ({e}): the training errors after \
                          are the emulator's"
                     )
-                })
+                })?
                 .unwrap_or_default();
             for (row, k) in rows.iter_mut().zip(&keys) {
                 row.fitted = v.get(k).copied();
@@ -1556,7 +1570,8 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
                         round + 1,
                         ov2.join(" ")
                     )
-                }) else {
+                })?
+                else {
                     break;
                 };
                 let y2: Option<Vec<f64>> = keys.iter().map(|k| v2.get(k).copied()).collect();
@@ -1735,7 +1750,7 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
                             "the held-out run {tag} failed ({e}): its prediction is the \
                              emulator's"
                         )
-                    })
+                    })?
                     .unwrap_or_default();
                 for &i in &test {
                     if let Some(x) = v.get(&keys[i]) {
