@@ -672,7 +672,7 @@ pub fn run(o: &BenchOptions) -> Result<Vec<Scored>, String> {
     let mut by_realisation: Vec<Vec<Scored>> = Vec::new();
     for r in 0..o.realisations {
         let root = realisation_root(&o.out, r);
-        let scored = run_realisation(&all[..o.cases], r, &root, o);
+        let scored = run_realisation(&all[..o.cases], r, &root, o)?;
         // Scored as it ends, so that a stop in a later realisation loses none of it (the
         // first's is written again with the real sets below).
         write(&root, &scored, &[])?;
@@ -682,7 +682,9 @@ pub fn run(o: &BenchOptions) -> Result<Vec<Scored>, String> {
         if !o.runs.quiet {
             println!("bench: the real sets (seed 000's silk cuts, seed 001's Table 1)");
         }
-        super::real::run(&o.out.join("real"), &o.runs)
+        let real = super::real::run(&o.out.join("real"), &o.runs);
+        stopped(&o.out)?;
+        real
     } else {
         Vec::new()
     };
@@ -693,8 +695,29 @@ pub fn run(o: &BenchOptions) -> Result<Vec<Scored>, String> {
     Ok(by_realisation.concat())
 }
 
-/// One realisation of the cases, each diagnosed and scored (a failed one scored as failed).
-fn run_realisation(cases: &[Case], r: usize, root: &Path, o: &BenchOptions) -> Vec<Scored> {
+/// An error where the process was asked to stop (SIGINT, SIGTERM): the benchmark ends there,
+/// so that the cases a stop cut short are not scored as failed diagnoses in a bench.md that
+/// looks whole.
+fn stopped(out: &Path) -> Result<(), String> {
+    if crate::run::interrupted() {
+        Err(format!(
+            "interrupted; run the same command again to resume (the batches made are cached \
+             under {})",
+            out.display()
+        ))
+    } else {
+        Ok(())
+    }
+}
+
+/// One realisation of the cases, each diagnosed and scored (a failed one scored as failed);
+/// an error where a stop was asked for.
+fn run_realisation(
+    cases: &[Case],
+    r: usize,
+    root: &Path,
+    o: &BenchOptions,
+) -> Result<Vec<Scored>, String> {
     let mut scored = Vec::new();
     for (k, case) in cases.iter().enumerate() {
         if !o.runs.quiet {
@@ -727,6 +750,7 @@ fn run_realisation(cases: &[Case], r: usize, root: &Path, o: &BenchOptions) -> V
             super::verdict_report::write_along(&dir, &d, None)?;
             Ok(d)
         });
+        stopped(&o.out)?;
         scored.push(match result {
             Ok(d) => score(case, &d),
             Err(e) => Scored {
@@ -751,7 +775,7 @@ fn run_realisation(cases: &[Case], r: usize, root: &Path, o: &BenchOptions) -> V
             },
         });
     }
-    scored
+    Ok(scored)
 }
 
 /// The overall scores.
