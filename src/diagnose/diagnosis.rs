@@ -407,8 +407,9 @@ impl Runner<'_> {
     ) -> Result<Option<Values>, String> {
         match self.batch(variant, variant, extra, set) {
             Ok((v, _)) => Ok(Some(v)),
+            // Interrupted: not runs that failed at these parameters.
+            Err(e) if crate::run::interrupted() => Err(e),
             Err(e) => {
-                stop_if_interrupted(e.clone())?;
                 self.notes.push(note(&e));
                 Ok(None)
             }
@@ -635,8 +636,9 @@ impl Runner<'_> {
             };
             let w = match failure {
                 Ok(w) => w,
+                // Interrupted: the diagnosis ends (resumed by the same command).
+                Err(e) if crate::run::interrupted() => return Err(e),
                 Err(e) => {
-                    stop_if_interrupted(e.clone())?;
                     let again = midway.is_none() && tries < STEP_RETAKES;
                     self.notes.push(format!(
                         "{said}: not kept ({e}){}",
@@ -702,16 +704,6 @@ impl Runner<'_> {
                 set,
             )?
             .0)
-    }
-}
-
-/// `Err(e)` where the process was asked to stop (SIGINT, SIGTERM): a batch that failed for
-/// that reason must end the diagnosis, not count as runs that failed at its parameters.
-fn stop_if_interrupted(e: String) -> Result<(), String> {
-    if crate::run::interrupted() {
-        Err(e)
-    } else {
-        Ok(())
     }
 }
 
