@@ -404,7 +404,7 @@ fn planted_cases_and_a_null_at_a_small_size() {
         assert!(!json.contains(key_dir.to_str().unwrap()));
     }
     the_benchmark_runs_and_scores_a_null_and_a_planted_case(&root);
-    runs_that_fail_at_the_fit_leave_the_emulators_figures(&root);
+    runs_that_fail_leave_out_their_lever_or_the_emulators_figures(&root);
 }
 
 /// The edge radius's diagnosis again on the same cache (whatever its verdict: every verdict's
@@ -412,13 +412,17 @@ fn planted_cases_and_a_null_at_a_small_size() {
 /// fails every confirming and held-out run (as an unstable run at a fitted parameter does: the benchmark's
 /// strain-hardening-strong lost its whole diagnosis to one on 2026-12-24): the diagnosis goes
 /// on, says so, keeps the emulator's figures and lists the failed batches with its runs.
-fn runs_that_fail_at_the_fit_leave_the_emulators_figures(root: &Path) {
+/// The stand-in fails every run of friction's finite-difference step too (as Table 1's brittle
+/// step at 1.5 µm gave no value on 2026-12-24, every run's cutting force below the measured
+/// range, and the whole diagnosis ended there): friction is left out of the catalogue, its
+/// batch named, and the other candidates are ranked.
+fn runs_that_fail_leave_out_their_lever_or_the_emulators_figures(root: &Path) {
     use std::os::unix::fs::PermissionsExt;
     let stand_in = root.join("failing-swarf.sh");
     std::fs::write(
         &stand_in,
         format!(
-            "#!/bin/sh\nfor a in \"$@\"; do case \"$a\" in */fit-*|*/heldout-*) \
+            "#!/bin/sh\nfor a in \"$@\"; do case \"$a\" in */fit-*|*/heldout-*|*/friction-step-*) \
              echo 'stand-in: this run fails' >&2; exit 3;; esac; done\nexec '{}' \"$@\"\n",
             exe().display()
         ),
@@ -426,7 +430,8 @@ fn runs_that_fail_at_the_fit_leave_the_emulators_figures(root: &Path) {
     .unwrap();
     std::fs::set_permissions(&stand_in, std::fs::Permissions::from_mode(0o755)).unwrap();
     let cache = root.join("failing-cache");
-    // The cached batches but the confirming and held-out ones, which must run (and fail);
+    // The cached batches but friction's step and the confirming and held-out ones, which must
+    // run (and fail);
     // made afresh (a kept test folder holds the last run's failed batches).
     if cache.exists() {
         std::fs::remove_dir_all(&cache).unwrap();
@@ -435,7 +440,8 @@ fn runs_that_fail_at_the_fit_leave_the_emulators_figures(root: &Path) {
     for e in std::fs::read_dir(root.join("cache")).unwrap() {
         let e = e.unwrap();
         let n = e.file_name().to_string_lossy().to_string();
-        if !(n.starts_with("fit-") || n.starts_with("heldout-")) {
+        if !(n.starts_with("fit-") || n.starts_with("heldout-") || n.starts_with("friction-step-"))
+        {
             std::os::unix::fs::symlink(e.path(), cache.join(&n)).unwrap();
         }
     }
@@ -447,7 +453,24 @@ fn runs_that_fail_at_the_fit_leave_the_emulators_figures(root: &Path) {
         Backend::Local { jobs: 2 },
         stand_in,
     );
-    let d = diagnosis::diagnose(&set, &o).expect("failed runs at the fit end no diagnosis");
+    let d = diagnosis::diagnose(&set, &o)
+        .expect("failed runs at a candidate's step or at the fit end no diagnosis");
+    assert_noted(
+        &d,
+        "friction left out: its finite-difference batch `friction step`",
+    );
+    assert!(
+        d.not_applicable
+            .iter()
+            .any(|(id, why)| id == "friction" && why.contains("no value")),
+        "friction among the candidates left out, with why: {:?}",
+        d.not_applicable
+    );
+    assert!(
+        d.ranked.iter().all(|s| s.candidate.id != "friction") && d.ranked.len() > 3,
+        "the other candidates ranked, friction not: {:?}",
+        d.ranked.iter().map(|s| &s.candidate.id).collect::<Vec<_>>()
+    );
     assert!(
         d.training_after.is_none(),
         "no confirming run: {:?}",

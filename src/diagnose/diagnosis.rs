@@ -547,10 +547,17 @@ impl Runner<'_> {
         // A batch that gave no value is listed too (all its runs failed), so that the report
         // shows it, and then ends with an error.
         let no_value = sim.pairs.is_empty().then(|| {
+            let why = match (failed.first(), &self.o.along) {
+                (Some(f), _) => format!(": {f}"),
+                (None, Some(axis)) if sim.outside > 0 => format!(
+                    ": every measured cut lies outside its runs' range along {axis} \
+                     (results.csv there)"
+                ),
+                _ => String::new(),
+            };
             format!(
-                "batch `{variant}` ({}) gave no value to compare{}",
-                out.display(),
-                failed.first().map_or(String::new(), |f| format!(": {f}"))
+                "batch `{variant}` ({}) gave no value to compare{why}",
+                out.display()
             )
         });
         self.batches.push(RunBatch {
@@ -1044,14 +1051,30 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
     let mut columns: Vec<(Candidate, Values)> = Vec::new();
     let mut kept_batch = BTreeMap::new();
     let mut calibrated = calibrated;
-    for c in calibrated.iter_mut().chain(cat.candidates.iter_mut()) {
-        let (v, kept) = run.lever_with_signal(c, &replicate, &one_run, points)?;
-        kept_batch.insert(c.id.clone(), kept);
-        columns.push((c.clone(), v));
+    let ncal = calibrated.len();
+    // A candidate whose step gave no value at all (every run failed, or the step moved every
+    // run out of the range the cuts are compared along) is left out like one that lacks a
+    // cut, below; a calibrated parameter's is an error (the recalibration needs it).
+    let mut no_value: BTreeMap<String, String> = BTreeMap::new();
+    for (k, c) in calibrated
+        .iter_mut()
+        .chain(cat.candidates.iter_mut())
+        .enumerate()
+    {
+        match run.lever_with_signal(c, &replicate, &one_run, points) {
+            Ok((v, kept)) => {
+                kept_batch.insert(c.id.clone(), kept);
+                columns.push((c.clone(), v));
+            }
+            Err(e) if k < ncal || crate::run::interrupted() => return Err(e),
+            Err(e) => {
+                no_value.insert(c.id.clone(), e);
+                columns.push((c.clone(), Values::new()));
+            }
+        }
     }
     // A candidate whose batch lacks a whole cut (a run that failed) is left out of the
     // catalogue rather than the cut out of the comparison.
-    let ncal = calibrated.len();
     let cuts_of = |v: &Values| -> std::collections::BTreeSet<String> {
         v.keys().map(|k| k.0.clone()).collect()
     };
@@ -1069,16 +1092,20 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
         }
         let (c, _) = columns.remove(k);
         cat.candidates.remove(k - ncal);
-        let why = format!(
-            "its finite-difference batch failed at cut(s) {} (see {})",
-            missing.join(", "),
-            // The batch kept for its column (a retake may have followed it).
-            run.batches
-                .iter()
-                .rev()
-                .find(|b| kept_batch.get(&c.id) == Some(&b.variant))
-                .map_or(String::new(), |b| b.dir.clone())
-        );
+        let why = if let Some(e) = no_value.get(&c.id) {
+            format!("its finite-difference {e}")
+        } else {
+            format!(
+                "its finite-difference batch failed at cut(s) {} (see {})",
+                missing.join(", "),
+                // The batch kept for its column (a retake may have followed it).
+                run.batches
+                    .iter()
+                    .rev()
+                    .find(|b| kept_batch.get(&c.id) == Some(&b.variant))
+                    .map_or(String::new(), |b| b.dir.clone())
+            )
+        };
         run.notes.push(format!("{} left out: {why}", c.id));
         dropped.push((c.id.clone(), why));
     }
