@@ -577,11 +577,7 @@ fn result_ui(ui: &mut egui::Ui, dir: &std::path::Path, c: &Comparison) {
     let axis = if c.unit.is_empty() {
         c.axis.clone()
     } else {
-        format!(
-            "{} ({})",
-            c.axis,
-            if c.unit == "um" { "µm" } else { c.unit }
-        )
+        format!("{} ({})", c.axis, c.unit)
     };
     egui::CollapsingHeader::new("Per observable")
         .default_open(true)

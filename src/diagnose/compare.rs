@@ -171,6 +171,33 @@ fn replicate_scatter_dof(x: &[f64], group: &[&str], y: &[f64]) -> Option<(f64, u
     (dof > 0).then(|| ((ss / dof as f64).sqrt(), dof))
 }
 
+/// The unit a comparison's axis is shown in and its factor from SI: a depth of cut in µm, a
+/// measured force (a set compared along its cutting force) in N, anything else as it is.
+pub fn axis_unit(axis: &str) -> (&'static str, f64) {
+    if axis.contains("depth") {
+        ("µm", 1e6)
+    } else if axis.contains("force") {
+        ("N", 1.0)
+    } else {
+        ("", 1.0)
+    }
+}
+
+/// [`locate`] along `axis` (a condition or a measured observable, by its name), the pairs'
+/// conditions (SI) shown in the axis's unit ([`axis_unit`]).
+pub fn locate_along(pairs: &[Pair], fdr: f64, axis: &str) -> Located {
+    let (unit, scale) = axis_unit(axis);
+    let scaled: Vec<Pair> = pairs
+        .iter()
+        .cloned()
+        .map(|mut p| {
+            p.condition *= scale;
+            p
+        })
+        .collect();
+    locate(&scaled, fdr, axis, unit)
+}
+
 /// Compare and locate over every observable in `pairs`, at false discovery rate `fdr`.
 /// The noise of an observable is its stated uncertainty where every cut has one, else the
 /// replicate scatter, else the scatter about the trend along the condition.
@@ -584,6 +611,34 @@ mod tests {
         assert!(!l.sentence.contains("within the noise"), "{}", l.sentence);
         assert!(l.sentence.contains("no noise level"), "{}", l.sentence);
         assert!(l.tests.iter().all(|t| !t.significant));
+    }
+
+    /// Located along a measured force (`--along peak_cutting_force`), the sentence names the
+    /// axis and its unit, N (it said "condition 0.059-0.400 ," in Table 1's diagnosis); along
+    /// the depth of cut the range is in µm.
+    #[test]
+    fn the_located_range_names_its_axis_and_unit() {
+        let along = |axis: &str, scale: f64| {
+            let mut pairs = set(|_| 0.08, 3);
+            for p in &mut pairs {
+                p.condition /= scale;
+            }
+            locate_along(&pairs, 0.05, axis).sentence
+        };
+        let s = along("peak_cutting_force", 1.0);
+        assert!(
+            s.contains("cuts, peak_cutting_force ") && s.contains(" N"),
+            "{s}"
+        );
+        assert!(
+            s.contains("growing along peak_cutting_force") || !s.contains("growing"),
+            "{s}"
+        );
+        let s = along("depth of cut", 1e6);
+        assert!(
+            s.contains("cuts, depth of cut ") && s.contains(" µm"),
+            "{s}"
+        );
     }
 
     #[test]

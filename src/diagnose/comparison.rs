@@ -45,7 +45,7 @@ pub struct Comparison {
     pub series_flags: Vec<bool>,
     pub located: Located,
     pub notes: Vec<String>,
-    /// The axis: a condition (depth_of_cut) or a measured observable, its unit ("um", "N",
+    /// The axis: a condition (depth_of_cut) or a measured observable, its unit ("µm", "N",
     /// "") and the factor from SI to it.
     pub axis: String,
     pub unit: &'static str,
@@ -143,13 +143,7 @@ pub fn run(
         })
         .to_string();
     // The axis's unit: depths in µm, forces (comparing along a measured force) in N.
-    let (unit, scale) = if axis.contains("depth") {
-        ("um", 1e6)
-    } else if axis.contains("force") {
-        ("N", 1.0)
-    } else {
-        ("", 1.0)
-    };
+    let (unit, scale) = super::compare::axis_unit(&axis);
     // Located along the axis in its unit (the sentence's ranges read in it).
     let scaled: Vec<Pair> = pairs
         .iter()
@@ -181,7 +175,7 @@ impl Comparison {
         let axis = super::report::Axis {
             name: &self.axis,
             scale: self.scale,
-            unit: if self.unit == "um" { "µm" } else { self.unit },
+            unit: self.unit,
         };
         super::report::write_report(
             dir,

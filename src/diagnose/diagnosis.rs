@@ -1146,19 +1146,13 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
             .cuts
             .iter()
             .all(|c| c.conditions.contains_key("depth_of_cut"));
-    let located = if by_depth {
-        let um: Vec<Pair> = pairs
-            .iter()
-            .cloned()
-            .map(|mut p| {
-                p.condition *= 1e6;
-                p
-            })
-            .collect();
-        compare::locate(&um, 0.05, "depth of cut", "µm")
+    let axis = if by_depth {
+        "depth of cut"
     } else {
-        compare::locate(&pairs, 0.05, "condition", "")
+        // Along a measured observable (`--along`) by its name, in its unit.
+        o.along.as_deref().unwrap_or("condition")
     };
+    let located = compare::locate_along(&pairs, 0.05, axis);
     let mut noise = Vec::new();
     for s in &located.observables {
         // One run's scatter, pooled over the base's and the replicate's replicas of each value
@@ -1671,7 +1665,9 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
             let a = winners[0];
             // In the ranking's noise, the discretisation's directions projected out.
             let r2 = rank_pool
-                .standardised(|i| rows[i].measured - rows[i].fitted.unwrap_or(rows[i].base));
+                // A cut the confirming run gave no value for (outside its range along the
+                // compared axis, say) by the emulator's prediction at the fit, not the base's.
+                .standardised(|i| rows[i].measured - rows[i].fitted.unwrap_or(train_emulated[i]));
             let left = rank::project_out(&disc_m, &r2).norm_squared();
             let dof = rank_pool
                 .values()

@@ -52,11 +52,7 @@ type Section<'a> = (&'a str, &'a [&'a str], &'a [Vec<String>]);
 /// when None).
 pub fn write_along(dir: &Path, d: &Diagnosis, along: Option<&str>) -> Result<(), String> {
     let axis = along.unwrap_or("depth_of_cut");
-    let (scale, unit) = if axis.contains("depth") {
-        (1e6, "µm")
-    } else {
-        (1.0, "")
-    };
+    let (unit, scale) = super::compare::axis_unit(axis);
     write_diagnosis(dir, d, axis, scale, unit)
 }
 
