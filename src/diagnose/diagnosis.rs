@@ -891,6 +891,46 @@ fn scales(set: &RecordingSet, vary: &VaryDesign, base_dir: &Path) -> SetScales {
     }
 }
 
+/// What a single mechanism's refit leaves beyond the noise: its share of the misfit after
+/// recalibration (the ranking's noise) and the note that says what is left.
+struct Remainder {
+    first: usize,
+    share: f64,
+    note: String,
+}
+
+impl Remainder {
+    /// The share rule: a named mechanism that takes less than [`rank::EXPLAINS`] of the misfit
+    /// becomes "not in the catalogue" (it the best candidate); otherwise the remainder is noted.
+    fn judge(
+        self,
+        cat: &catalogue::Catalogue,
+        verdict: &mut Verdict,
+        margins: &mut Vec<Margin>,
+        notes: &mut Vec<String>,
+    ) {
+        let explained = matches!(verdict, Verdict::Explained { .. });
+        if explained {
+            margins.push(Margin::above(
+                format!(
+                    "{} takes most of the misfit after its refit (its share)",
+                    cat.candidates[self.first].id
+                ),
+                self.share,
+                rank::EXPLAINS,
+            ));
+        }
+        if self.share < rank::EXPLAINS && explained {
+            *verdict = Verdict::NotInCatalogue {
+                best: Some(self.first),
+                explained: self.share.max(0.0),
+            };
+        } else {
+            notes.push(self.note);
+        }
+    }
+}
+
 /// The cuts held out together: those at the same known conditions.
 fn groups(set: &RecordingSet, vary_mode: bool) -> Vec<Vec<String>> {
     let mut g: Vec<(String, Vec<String>)> = Vec::new();
@@ -1499,6 +1539,7 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
     };
     let all: Vec<usize> = (0..nrow).collect();
     let mut second_stage = true;
+    let mut first_left_over: Option<Remainder> = None;
     let mut dropped: Option<usize> = None;
     let (full, fit_levers, j, bounds, steps, train_emulated, training_after) = loop {
         let fit_levers: Vec<&Candidate> = calibrated
@@ -1656,6 +1697,12 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
                 verdict = Verdict::Explained {
                     candidates: winners.clone(),
                 };
+                // The first alone must still take most of the misfit (Table 1's strain
+                // hardening was named on 2026-12-24 without this check once friction, tried
+                // second, was dropped).
+                if let Some(l) = first_left_over.take() {
+                    l.judge(&cat, &mut verdict, &mut margins, &mut run.notes);
+                }
                 continue;
             }
         }
@@ -1677,37 +1724,26 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
                     r: r2,
                     ..ranked.clone()
                 };
+                let left_over = Remainder {
+                    first: a,
+                    share: 1.0 - left / ranking.chi2_recalibrated.max(1e-300),
+                    note: format!(
+                        "after the refit a misfit more than the noise is left (χ² = {left:.1} on \
+                         {dof} degrees of freedom) that no second candidate takes"
+                    ),
+                };
                 if let Some(b) = rank::second_mechanism(&p2, a) {
                     if matches!(verdict, Verdict::Explained { .. }) {
                         winners.push(b.index);
                         verdict = Verdict::Explained {
                             candidates: winners.clone(),
                         };
+                        // Judged by the same rule below if the second is not borne out.
+                        first_left_over = Some(left_over);
                         continue;
                     }
                 }
-                let share = 1.0 - left / ranking.chi2_recalibrated.max(1e-300);
-                if matches!(verdict, Verdict::Explained { .. }) {
-                    margins.push(Margin::above(
-                        format!(
-                            "{} takes most of the misfit after its refit (its share)",
-                            cat.candidates[a].id
-                        ),
-                        share,
-                        rank::EXPLAINS,
-                    ));
-                }
-                if share < rank::EXPLAINS && matches!(verdict, Verdict::Explained { .. }) {
-                    verdict = Verdict::NotInCatalogue {
-                        best: Some(a),
-                        explained: share.max(0.0),
-                    };
-                } else {
-                    run.notes.push(format!(
-                        "after the refit a misfit more than the noise is left (χ² = {left:.1} on \
-                         {dof} degrees of freedom) that no second candidate takes"
-                    ));
-                }
+                left_over.judge(&cat, &mut verdict, &mut margins, &mut run.notes);
             }
         }
         break (
