@@ -659,6 +659,7 @@ fn main() -> ExitCode {
                     replicates,
                     realisations,
                     no_real_data,
+                    table1,
                     runs,
                 }),
             ..
@@ -667,7 +668,7 @@ fn main() -> ExitCode {
             out,
             cache,
             (budget, replicates as usize, realisations as usize),
-            !no_real_data,
+            (!no_real_data, table1),
             &runs,
         )),
         Some(Command::Diagnose {
@@ -1106,6 +1107,10 @@ enum DiagnoseCommand {
         /// compared), which a full run (no --cases) reports beside the benchmark.
         #[arg(long)]
         no_real_data: bool,
+        /// With the real sets, diagnose seed 001's Table 1 in 3-D too (the grain scratches at
+        /// 1.5 µm spacing, four depths: 2-3 hours on two cores; its batches cached in CACHE).
+        #[arg(long, conflicts_with_all = ["no_real_data", "cases"])]
+        table1: bool,
         /// Where the runs go (the truth runs and every diagnosis's batches).
         #[command(flatten)]
         runs: swarf::batch::cli::BackendArgs,
@@ -1117,7 +1122,7 @@ fn diagnose_bench(
     out: PathBuf,
     cache: Option<PathBuf>,
     (budget, replicates, realisations): (usize, usize, usize),
-    real_data: bool,
+    (real_data, table1): (bool, bool),
     runs: &swarf::batch::cli::BackendArgs,
 ) -> Result<(), String> {
     use swarf::diagnose::bench;
@@ -1139,6 +1144,7 @@ fn diagnose_bench(
         // A partial run (--cases) is a quick look: the real sets go with the whole benchmark.
         real_data: real_data && cases.is_none(),
         realisations,
+        table1_diagnosis: table1,
     };
     let scored = bench::run(&o)?;
     let s = bench::summary(&scored);

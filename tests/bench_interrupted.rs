@@ -37,6 +37,7 @@ fn an_interrupted_benchmark_ends_with_an_error_and_no_scores() {
         },
         real_data: false,
         realisations: 1,
+        table1_diagnosis: false,
     };
     let r = bench::run(&o);
     assert!(

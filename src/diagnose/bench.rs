@@ -369,6 +369,8 @@ pub struct BenchOptions {
     /// draw of the chain's noise, in `OUT/realisation-R`; with two or more, `OUT/stability.md`
     /// says how often each verdict held.
     pub realisations: usize,
+    /// With the real sets, Table 1's 3-D diagnosis too (`real::TABLE1_SETS`: hours).
+    pub table1_diagnosis: bool,
 }
 
 /// One case's score.
@@ -682,7 +684,7 @@ pub fn run(o: &BenchOptions) -> Result<Vec<Scored>, String> {
         if !o.runs.quiet {
             println!("bench: the real sets (seed 000's silk cuts, seed 001's Table 1)");
         }
-        let real = super::real::run(&o.out.join("real"), &o.runs);
+        let real = super::real::run(&o.out.join("real"), &o.runs, o.table1_diagnosis);
         stopped(&o.out)?;
         real
     } else {

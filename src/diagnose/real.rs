@@ -59,6 +59,18 @@ pub const SILK_STRIP_DEPTHS: [f64; 4] = [0.7e-6, 1.0e-6, 1.5e-6, 2.0e-6];
 /// reaches 0.7 µm at one resolution.
 pub const NOSE_SETS: [&str; 2] = ["workpiece.spacing=0.35e-6", "kinematics.travel=8e-6"];
 
+/// Table 1's 3-D diagnosis (`swarf diagnose bench --table1`): the grain scratches at 1.5 µm
+/// over the fast size's 24.5 µm travel (docs/diagnosis.md, "A coarser formulation for Table 1's
+/// 3-D diagnosis"; 2–3 h on two cores), the n-th depth with the n-th block.
+pub const TABLE1_SETS: [&str; 2] = ["workpiece.spacing=1.5e-6", "kinematics.travel=24.5e-6"];
+pub const TABLE1_VARY: [&str; 2] = [
+    "kinematics.depth_of_cut=2e-7,5e-7,1e-6,1.5e-6",
+    "workpiece.size=[28e-6, 4.5e-6, 20e-6], [28e-6, 4.5e-6, 30e-6], [28e-6, 6e-6, 39e-6], \
+     [28e-6, 6e-6, 41e-6]",
+];
+/// Table 1 gives no depth of cut: compared along the measured cutting force.
+pub const TABLE1_ALONG: &str = "peak_cutting_force";
+
 /// What one real set gave.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct Real {
@@ -158,8 +170,38 @@ fn table1(out: &Path) -> Result<(String, PathBuf), String> {
     Ok((c.located.sentence.clone(), dir))
 }
 
-/// Run both real sets; a failure is reported in its row, not raised.
-pub fn run(out: &Path, o: &Runs) -> Vec<Real> {
+/// Table 1 diagnosed in 3-D at 1.5 µm against the built-in grain scratch.
+fn diagnose_table1(out: &Path, o: &Runs) -> Result<(Diagnosis, PathBuf), String> {
+    let root = out.join("seed001-table1");
+    let set = RecordingSet::read(&write_set(SEED001_TABLE1, &root.join("set"))?)?;
+    let dir = root.join("diagnosis");
+    let vary: Vec<String> = TABLE1_VARY.iter().map(|v| v.to_string()).collect();
+    let opts = diagnosis::Options {
+        vary: crate::batch::VaryDesign::parse(&vary, true)?,
+        along: Some(TABLE1_ALONG.into()),
+        ..diagnosis::Options::plain("grain-scratch", &TABLE1_SETS, dir.clone(), o)
+    };
+    let d = diagnosis::diagnose(&set, &opts)?;
+    super::verdict_report::write_along(&dir, &d, Some(TABLE1_ALONG))?;
+    Ok((d, dir))
+}
+
+/// A diagnosis's fitted parameters as the table shows them.
+fn fitted_of(d: &Diagnosis) -> Vec<String> {
+    d.fitted
+        .iter()
+        .map(|f| {
+            format!(
+                "{} ({}) = {:.4e} ± {:.2e} {}",
+                f.id, f.parameter, f.theta, f.half_width_95, f.unit
+            )
+        })
+        .collect()
+}
+
+/// Run both real sets (with `table1_diagnosis`, Table 1's 3-D diagnosis too: hours); a
+/// failure is reported in its row, not raised.
+pub fn run(out: &Path, o: &Runs, table1_diagnosis: bool) -> Vec<Real> {
     let mut rows = Vec::new();
     let t = std::time::Instant::now();
     rows.push(match silk(out, o) {
@@ -172,16 +214,7 @@ pub fn run(out: &Path, o: &Runs) -> Vec<Real> {
                 dir.display()
             ),
             sentence: d.sentence.clone(),
-            fitted: d
-                .fitted
-                .iter()
-                .map(|f| {
-                    format!(
-                        "{} ({}) = {:.4e} ± {:.2e} {}",
-                        f.id, f.parameter, f.theta, f.half_width_95, f.unit
-                    )
-                })
-                .collect(),
+            fitted: fitted_of(&d),
             training: d
                 .training_after
                 .map(|a| (d.training_before.rms_sigma, a.rms_sigma)),
@@ -231,7 +264,7 @@ pub fn run(out: &Path, o: &Runs) -> Vec<Real> {
                  grain, nothing tuned to Table 1): `swarf compare --recording \
                  assets/recordings/seed001-table1/recording.toml --simulated \
                  assets/recordings/seed001-fast-runs/recording.toml --along peak_cutting_force` \
-                 ({}); a 3-D diagnosis of it (issue 17) is hours of runs at 20–50 min each here",
+                 ({}); its 3-D diagnosis at 1.5 µm (2–3 h here) runs with --table1",
                 dir.display()
             ),
             sentence,
@@ -243,6 +276,36 @@ pub fn run(out: &Path, o: &Runs) -> Vec<Real> {
         },
         Err(e) => failed("seed 001's Table 1", t.elapsed().as_secs_f64(), e),
     });
+    if table1_diagnosis {
+        let t = std::time::Instant::now();
+        rows.push(match diagnose_table1(out, o) {
+            Ok((d, dir)) => Real {
+                set: "seed 001's Table 1, diagnosed in 3-D (1.5 µm)".into(),
+                what: format!(
+                    "`swarf diagnose --scenario grain-scratch --recording \
+                     assets/recordings/seed001-table1/recording.toml --set {} --vary {} --vary \
+                     '{}' --together --along {TABLE1_ALONG}` ({})",
+                    TABLE1_SETS.join(" --set "),
+                    TABLE1_VARY[0],
+                    TABLE1_VARY[1],
+                    dir.display()
+                ),
+                sentence: d.sentence.clone(),
+                fitted: fitted_of(&d),
+                training: d
+                    .training_after
+                    .map(|a| (d.training_before.rms_sigma, a.rms_sigma)),
+                runs: d.runs_made,
+                seconds: t.elapsed().as_secs_f64(),
+                error: None,
+            },
+            Err(e) => failed(
+                "seed 001's Table 1, diagnosed in 3-D",
+                t.elapsed().as_secs_f64(),
+                e,
+            ),
+        });
+    }
     rows
 }
 
