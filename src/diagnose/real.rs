@@ -191,10 +191,15 @@ fn fitted_of(d: &Diagnosis) -> Vec<String> {
     d.fitted
         .iter()
         .map(|f| {
-            format!(
-                "{} ({}) = {:.4e} ± {:.2e} {}",
-                f.id, f.parameter, f.theta, f.half_width_95, f.unit
-            )
+            let (id, what, theta, unit) = (&f.id, &f.parameter, f.theta, &f.unit);
+            if f.half_width_95.is_finite() {
+                format!(
+                    "{id} ({what}) = {theta:.4e} ± {:.2e} {unit}",
+                    f.half_width_95
+                )
+            } else {
+                format!("{id} ({what}) = {theta:.4e} {unit} (on a bound: no interval)")
+            }
         })
         .collect()
 }
