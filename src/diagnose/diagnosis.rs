@@ -902,9 +902,10 @@ struct Remainder {
 impl Remainder {
     /// The share rule: a named mechanism that takes less than [`rank::EXPLAINS`] of the misfit
     /// becomes "not in the catalogue" (it the best candidate); otherwise the remainder is noted.
+    /// `id`: the first mechanism's.
     fn judge(
         self,
-        cat: &catalogue::Catalogue,
+        id: &str,
         verdict: &mut Verdict,
         margins: &mut Vec<Margin>,
         notes: &mut Vec<String>,
@@ -912,10 +913,7 @@ impl Remainder {
         let explained = matches!(verdict, Verdict::Explained { .. });
         if explained {
             margins.push(Margin::above(
-                format!(
-                    "{} takes most of the misfit after its refit (its share)",
-                    cat.candidates[self.first].id
-                ),
+                format!("{id} takes most of the misfit after its refit (its share)"),
                 self.share,
                 rank::EXPLAINS,
             ));
@@ -1701,7 +1699,8 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
                 // hardening was named on 2026-12-24 without this check once friction, tried
                 // second, was dropped).
                 if let Some(l) = first_left_over.take() {
-                    l.judge(&cat, &mut verdict, &mut margins, &mut run.notes);
+                    let id = cat.candidates[l.first].id.clone();
+                    l.judge(&id, &mut verdict, &mut margins, &mut run.notes);
                 }
                 continue;
             }
@@ -1743,7 +1742,12 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
                         continue;
                     }
                 }
-                left_over.judge(&cat, &mut verdict, &mut margins, &mut run.notes);
+                left_over.judge(
+                    &cat.candidates[a].id,
+                    &mut verdict,
+                    &mut margins,
+                    &mut run.notes,
+                );
             }
         }
         break (
@@ -2121,6 +2125,43 @@ fn sentence(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The share rule: a named mechanism whose refit takes under half the misfit becomes "not in
+    /// the catalogue" with it as the best (Table 1's strain hardening, −16 %), one that takes
+    /// more stays named with the remainder noted; both say so in a margin. A verdict that names
+    /// nothing is left as it is.
+    #[test]
+    fn the_share_rule_unnames_a_mechanism_that_takes_under_half_the_misfit() {
+        let judge = |share: f64, verdict: Verdict| {
+            let (mut v, mut m, mut n) = (verdict, Vec::new(), Vec::new());
+            Remainder {
+                first: 3,
+                share,
+                note: "left".into(),
+            }
+            .judge("strain-hardening", &mut v, &mut m, &mut n);
+            (v, m, n)
+        };
+        let named = || Verdict::Explained {
+            candidates: vec![3],
+        };
+        let (v, m, n) = judge(-0.16, named());
+        assert!(
+            matches!(v, Verdict::NotInCatalogue { best: Some(3), explained } if explained == 0.0),
+            "{v:?}"
+        );
+        assert_eq!(m.len(), 1);
+        assert!(m[0].decision.starts_with("strain-hardening takes most"));
+        assert!(n.is_empty());
+        let (v, m, n) = judge(0.6, named());
+        assert!(matches!(v, Verdict::Explained { .. }), "{v:?}");
+        assert_eq!((m.len(), n.len()), (1, 1));
+        let (v, m, _) = judge(0.1, Verdict::NothingMissing);
+        assert!(
+            matches!(v, Verdict::NothingMissing) && m.is_empty(),
+            "{v:?}"
+        );
+    }
 
     /// The resolution check's difference between two chaotic runs with no discretisation error
     /// at all has an RMS of about √2 σ_sim; taken out, the error is about nil, where the whole
