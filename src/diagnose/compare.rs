@@ -186,6 +186,16 @@ pub fn axis_unit(axis: &str) -> (&'static str, f64) {
 /// [`locate`] along `axis` (a condition or a measured observable, by its name), the pairs'
 /// conditions (SI) shown in the axis's unit ([`axis_unit`]).
 pub fn locate_along(pairs: &[Pair], fdr: f64, axis: &str) -> Located {
+    locate_along_with(pairs, &[], fdr, axis).0
+}
+
+/// [`locate_with`] along `axis` in its unit, as [`locate_along`].
+pub fn locate_along_with(
+    pairs: &[Pair],
+    extra: &[f64],
+    fdr: f64,
+    axis: &str,
+) -> (Located, Vec<bool>) {
     let (unit, scale) = axis_unit(axis);
     let scaled: Vec<Pair> = pairs
         .iter()
@@ -195,7 +205,7 @@ pub fn locate_along(pairs: &[Pair], fdr: f64, axis: &str) -> Located {
             p
         })
         .collect();
-    locate(&scaled, fdr, axis, unit)
+    locate_with(&scaled, extra, fdr, axis, unit)
 }
 
 /// Compare and locate over every observable in `pairs`, at false discovery rate `fdr`.

@@ -145,16 +145,8 @@ pub fn run(
     // The axis's unit: depths in µm, forces (comparing along a measured force) in N.
     let (unit, scale) = super::compare::axis_unit(&axis);
     // Located along the axis in its unit (the sentence's ranges read in it).
-    let scaled: Vec<Pair> = pairs
-        .iter()
-        .cloned()
-        .map(|mut p| {
-            p.condition *= scale;
-            p
-        })
-        .collect();
     let extra = series::p_values(&series_found);
-    let (located, series_flags) = compare::locate_with(&scaled, &extra, fdr, &axis, unit);
+    let (located, series_flags) = compare::locate_along_with(&pairs, &extra, fdr, &axis);
     Ok(Comparison {
         pairs,
         outside,

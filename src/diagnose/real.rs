@@ -88,6 +88,24 @@ pub struct Real {
     pub error: Option<String>,
 }
 
+impl Real {
+    /// The row of a set that was diagnosed: its verdict, fitted parameters and training error.
+    fn diagnosed(set: &str, what: String, d: &Diagnosis, seconds: f64) -> Real {
+        Real {
+            set: set.into(),
+            what,
+            sentence: d.sentence.clone(),
+            fitted: fitted_of(d),
+            training: d
+                .training_after
+                .map(|a| (d.training_before.rms_sigma, a.rms_sigma)),
+            runs: d.runs_made,
+            seconds,
+            error: None,
+        }
+    }
+}
+
 fn write_set(files: Files, dir: &Path) -> Result<PathBuf, String> {
     std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
     for (name, text) in files {
@@ -210,23 +228,17 @@ pub fn run(out: &Path, o: &Runs, table1_diagnosis: bool) -> Vec<Real> {
     let mut rows = Vec::new();
     let t = std::time::Instant::now();
     rows.push(match silk(out, o) {
-        Ok((d, dir)) => Real {
-            set: "seed 000's silk cuts (2 cuts)".into(),
-            what: format!(
+        Ok((d, dir)) => Real::diagnosed(
+            "seed 000's silk cuts (2 cuts)",
+            format!(
                 "`swarf diagnose --scenario silk-orthogonal --recording \
                  assets/recordings/seed000-silk/recording.toml --set {}` ({})",
                 SILK_SETS.join(" --set "),
                 dir.display()
             ),
-            sentence: d.sentence.clone(),
-            fitted: fitted_of(&d),
-            training: d
-                .training_after
-                .map(|a| (d.training_before.rms_sigma, a.rms_sigma)),
-            runs: d.runs_made,
-            seconds: t.elapsed().as_secs_f64(),
-            error: None,
-        },
+            &d,
+            t.elapsed().as_secs_f64(),
+        ),
         Err(e) => failed("seed 000's silk cuts", t.elapsed().as_secs_f64(), e),
     });
     let t = std::time::Instant::now();
@@ -284,9 +296,9 @@ pub fn run(out: &Path, o: &Runs, table1_diagnosis: bool) -> Vec<Real> {
     if table1_diagnosis {
         let t = std::time::Instant::now();
         rows.push(match diagnose_table1(out, o) {
-            Ok((d, dir)) => Real {
-                set: "seed 001's Table 1, diagnosed in 3-D (1.5 µm)".into(),
-                what: format!(
+            Ok((d, dir)) => Real::diagnosed(
+                "seed 001's Table 1, diagnosed in 3-D (1.5 µm)",
+                format!(
                     "`swarf diagnose --scenario grain-scratch --recording \
                      assets/recordings/seed001-table1/recording.toml --set {} --vary {} --vary \
                      '{}' --together --along {TABLE1_ALONG}` ({})",
@@ -295,15 +307,9 @@ pub fn run(out: &Path, o: &Runs, table1_diagnosis: bool) -> Vec<Real> {
                     TABLE1_VARY[1],
                     dir.display()
                 ),
-                sentence: d.sentence.clone(),
-                fitted: fitted_of(&d),
-                training: d
-                    .training_after
-                    .map(|a| (d.training_before.rms_sigma, a.rms_sigma)),
-                runs: d.runs_made,
-                seconds: t.elapsed().as_secs_f64(),
-                error: None,
-            },
+                &d,
+                t.elapsed().as_secs_f64(),
+            ),
             Err(e) => failed(
                 "seed 001's Table 1, diagnosed in 3-D",
                 t.elapsed().as_secs_f64(),
