@@ -216,13 +216,9 @@ fn case_on(
             && md.contains(&swarf::diagnose::margins::sentence(&d.margins)),
         "the report says how firm the verdict is"
     );
-    // JSON keeps a float to its shortest decimal form, which can read back one ulp away.
-    assert!(
-        (back.noise_dof - d.noise_dof).abs() <= 1e-12 * d.noise_dof.abs(),
-        "{} against {}",
-        back.noise_dof,
-        d.noise_dof
-    );
+    // Every number reads back bit for bit (serde_json's exact float parser; the default one
+    // put a margin's p-value one ulp away on 2026-12-24).
+    assert_eq!(back.noise_dof.to_bits(), d.noise_dof.to_bits());
     eprintln!("{name}: {} | {:?}", d.sentence, d.verdict_ids);
     for s in &d.ranked {
         eprintln!(

@@ -2126,6 +2126,24 @@ fn sentence(
 mod tests {
     use super::*;
 
+    /// verdict.json gives back every number bit for bit (the workbench and `diagnose bench`
+    /// read earlier diagnoses from it): serde_json's default float parser can land one ulp
+    /// away, as it did for a margin's p-value, 0.22845423637642864, in the planted friction
+    /// case of tests/diagnose.rs.
+    #[test]
+    fn verdict_json_numbers_read_back_bit_for_bit() {
+        let mut x = 0.22845423637642864_f64;
+        let mut values = vec![x, 0.18866828086028758, 1.0 / 3.0, 6.2602e-7, 5e-324, f64::MAX];
+        for _ in 0..2000 {
+            x = (x * 3.7 + 0.123_456_789).fract() * 10f64.powi((x * 97.0) as i32 % 40 - 20);
+            values.push(x);
+        }
+        for v in values {
+            let back: f64 = serde_json::from_str(&serde_json::to_string(&v).unwrap()).unwrap();
+            assert_eq!(back.to_bits(), v.to_bits(), "{v:e} read back as {back:e}");
+        }
+    }
+
     /// The share rule: a named mechanism whose refit takes under half the misfit becomes "not in
     /// the catalogue" with it as the best (Table 1's strain hardening, −16 %), one that takes
     /// more stays named with the remainder noted; both say so in a margin. A verdict that names
