@@ -2133,7 +2133,14 @@ mod tests {
     #[test]
     fn verdict_json_numbers_read_back_bit_for_bit() {
         let mut x = 0.22845423637642864_f64;
-        let mut values = vec![x, 0.18866828086028758, 1.0 / 3.0, 6.2602e-7, 5e-324, f64::MAX];
+        let mut values = vec![
+            x,
+            0.18866828086028758,
+            1.0 / 3.0,
+            6.2602e-7,
+            5e-324,
+            f64::MAX,
+        ];
         for _ in 0..2000 {
             x = (x * 3.7 + 0.123_456_789).fract() * 10f64.powi((x * 97.0) as i32 % 40 - 20);
             values.push(x);

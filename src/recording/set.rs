@@ -231,6 +231,35 @@ fn dimension_of(name: &str) -> Option<&'static str> {
     }
 }
 
+/// The physical range of a condition swarf sets in a run (SI): a depth or width of cut and a
+/// cutting speed are positive, an edge radius and a cut length before the cut are not
+/// negative. Other conditions are the set's own and are not checked.
+fn condition_floor(name: &str) -> Option<(f64, bool, &'static str)> {
+    match name {
+        "depth_of_cut" | "uncut_chip_thickness" => Some((0.0, true, "a depth of cut")),
+        "width_of_cut" => Some((0.0, true, "a width of cut")),
+        "cutting_speed" => Some((0.0, true, "a cutting speed")),
+        "edge_radius" => Some((0.0, false, "an edge radius")),
+        "cut_length_before" | "cumulative_cut_length" => {
+            Some((0.0, false, "a cut length before the cut"))
+        }
+        _ => None,
+    }
+}
+
+/// A condition's value (SI) inside its physical range ([`condition_floor`]); the message
+/// names where it was read and shows the value as written (`shown`, with its unit).
+fn in_range(at: &str, name: &str, v: f64, shown: &str) -> Result<(), String> {
+    match condition_floor(name) {
+        Some((floor, strict, what)) if (strict && v <= floor) || v < floor => Err(format!(
+            "{at}: {name} = {shown}: must be {} 0 ({what} is {})",
+            if strict { ">" } else { "≥" },
+            if strict { "positive" } else { "not negative" }
+        )),
+        _ => Ok(()),
+    }
+}
+
 /// A condition value with its unit ("10 m/s", "2 um", "unknown", a bare number for ratios) in
 /// SI, or `Ok(None)` for unknown, or text kept as a label.
 fn condition_value(at: &str, name: &str, c: &Condition) -> Result<CondValue, String> {
@@ -241,7 +270,9 @@ fn condition_value(at: &str, name: &str, c: &Condition) -> Result<CondValue, Str
                     "{at}: `{name} = {v}` needs a unit, e.g. \"{v} um\" (units: {UNITS})"
                 ));
             }
-            finite(at, name, *v).map(CondValue::Number)
+            let v = finite(at, name, *v)?;
+            in_range(at, name, v, &v.to_string())?;
+            Ok(CondValue::Number(v))
         }
         Condition::Text(t) if t.trim().eq_ignore_ascii_case("unknown") => Ok(CondValue::Unknown),
         Condition::Text(t) => {
@@ -256,7 +287,9 @@ fn condition_value(at: &str, name: &str, c: &Condition) -> Result<CondValue, Str
                             ));
                         }
                     }
-                    finite(at, name, v * f).map(CondValue::Number)
+                    let si = finite(at, name, v * f)?;
+                    in_range(at, name, si, t.trim())?;
+                    Ok(CondValue::Number(si))
                 }
                 (Some(_), None) => Err(format!(
                     "{at}: `{name} = \"{t}\"`: unknown unit `{unit}` (units: {UNITS})"
@@ -524,6 +557,16 @@ impl RecordingSet {
                     match f {
                         Some(f) => {
                             let v = t.number(*line, &row[*i], &c.column)? * f;
+                            in_range(
+                                &format!("{}, line {line}, column `{}`", t.file, c.column),
+                                &c.name,
+                                v,
+                                &format!(
+                                    "{} {}",
+                                    row[*i].trim(),
+                                    c.unit.as_deref().unwrap_or_default()
+                                ),
+                            )?;
                             cut.unknown.retain(|u| u != &c.name);
                             cut.conditions.insert(c.name.clone(), v);
                         }
@@ -1164,6 +1207,25 @@ series = { file = "cut7.txt", time_column = "Time [s]", time_unit = "s", channel
             ),
             ("table.csv", "1.48\n", "1.48,7\n", "line 4: 6 cells"),
             ("s2.txt", "1.0 -0.4", "0.5 -0.4", "times must increase"),
+            // Non-physical conditions: where they were read, the value as written, the range.
+            (
+                "set.toml",
+                "\"1.5 um\"",
+                "\"-1.5 um\"",
+                "cuts[0] (2).conditions: depth_of_cut = -1.5 um: must be > 0",
+            ),
+            (
+                "set.toml",
+                "\"10 m/s\"",
+                "\"0 m/s\"",
+                "conditions: cutting_speed = 0 m/s: must be > 0",
+            ),
+            (
+                "set.toml",
+                "column = \"mode\" }]",
+                "column = \"mode\" }, { name = \"depth_of_cut\", column = \"fc_N\", unit = \"um\" }]",
+                "line 3, column `fc_N`: depth_of_cut = -0.071 um: must be > 0",
+            ),
         ];
         for (target, from, to, expect) in cases {
             fill(&dir);
