@@ -193,10 +193,15 @@ pub struct Scored {
     #[serde(default)]
     pub signature_left: f64,
     /// The smallest |θ| these conditions would show with 80 % power at the ranking's level,
-    /// linearised (`rank::Score::detectable`; infinite where they cannot show it; NaN, shown
+    /// linearised (`rank::Score::detectable`; from both steps where the lever's effect
+    /// saturated, `rank::detectable_saturating`; infinite where they cannot show it; NaN, shown
     /// as "-", when read from a verdict.json written before 2026-12-22, which has none).
     #[serde(default = "not_recorded", deserialize_with = "null_is_infinite")]
     pub detectable: f64,
+    /// The larger step (θ) at which the lever's effect was found to saturate, if it was: its
+    /// smallest detectable θ then comes from both steps (`rank::detectable_saturating`).
+    #[serde(default)]
+    pub saturates_by: Option<f64>,
 }
 
 impl Scored {
@@ -209,7 +214,13 @@ impl Scored {
             return "-".into();
         }
         if !s.detectable.is_finite() {
-            return "none on these cuts".into();
+            return match s.saturates_by {
+                Some(big) => format!(
+                    "none up to {big:.3e} {} (its effect saturates between its steps)",
+                    c.unit
+                ),
+                None => "none on these cuts".into(),
+            };
         }
         let reach = c.bounds.0.abs().max(c.bounds.1.abs());
         let beyond = if s.detectable > reach {
@@ -374,6 +385,9 @@ pub(super) struct Runner<'a> {
     batches: Vec<RunBatch>,
     pub(super) notes: Vec<String>,
     pub(super) made: usize,
+    /// The levers whose larger step's change did not grow (by id): where their effect
+    /// saturates, for the smallest detectable θ ([`rank::detectable_saturating`]).
+    saturated: BTreeMap<String, rank::Saturation>,
 }
 
 pub(super) type Values = BTreeMap<(String, String), f64>;
@@ -669,6 +683,14 @@ impl Runner<'_> {
                 }
             ));
             if !grew {
+                self.saturated.insert(
+                    c.id.clone(),
+                    rank::Saturation {
+                        step: c.step,
+                        larger,
+                        growth: signal_growth(z, z2),
+                    },
+                );
                 break;
             }
             c.step = larger;
@@ -784,6 +806,18 @@ fn step_signal(
 fn step_grew(z: f64, z2: f64, factor: f64) -> bool {
     let need = STEP_GROWN.powf(factor.abs().ln() / STEP_GROWTH.ln());
     z2 * z2 - 1.0 >= need * (z * z - 1.0).max(0.0)
+}
+
+/// How many times the larger step's change (`z2`) is the smaller's (`z`), each less the
+/// scatter's share (both are RMS over the compared values in the runs' scatter, whose own
+/// expectation is 1 under no change: z² − 1 estimates the change's square).
+fn signal_growth(z: f64, z2: f64) -> f64 {
+    let (a, b) = ((z * z - 1.0).max(0.0), (z2 * z2 - 1.0).max(0.0));
+    if a > 0.0 {
+        (b / a).sqrt()
+    } else {
+        f64::INFINITY
+    }
 }
 
 /// The step midway (geometrically) between `step` and a larger one whose runs failed, on the
@@ -974,9 +1008,15 @@ fn scale_note(pairs: &[Pair], width: Option<f64>) -> Option<String> {
     })
 }
 
-fn scored(cands: &[Candidate], s: &rank::Score) -> Scored {
+fn scored(
+    cands: &[Candidate],
+    saturated: &BTreeMap<String, rank::Saturation>,
+    s: &rank::Score,
+) -> Scored {
+    let candidate = &cands[s.index];
     Scored {
-        candidate: cands[s.index].clone(),
+        saturates_by: saturated.get(&candidate.id).map(|sat| sat.larger),
+        candidate: candidate.clone(),
         score: s.score,
         p: s.p,
         p_adjusted: s.p_adjusted,
@@ -1007,6 +1047,7 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
         batches: Vec::new(),
         notes: set.series_notes(),
         made: 0,
+        saturated: BTreeMap::new(),
     };
     // The points each batch needs: the distinct conditions of the cuts, or the design's grid.
     let points = if o.vary.is_empty() {
@@ -1443,7 +1484,14 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
         noise_dof: dof_with(DISCRETISATION_SHAPE_NOISE),
         values: rank_pool.values(),
     };
-    let ranking: Ranking = rank::rank(&ranked);
+    let mut ranking: Ranking = rank::rank(&ranked);
+    // A lever whose effect saturated between its two steps shows no more beyond them than the
+    // linear signature says: its smallest detectable θ from the two steps' changes.
+    for s in &mut ranking.scores {
+        if let Some(sat) = run.saturated.get(&cat.candidates[s.index].id) {
+            s.detectable = rank::detectable_saturating(s.detectable, sat);
+        }
+    }
     let mut margins = ranking_margins(&ranking, &cat.candidates);
     for s in &ranking.scores {
         // The signature is per unit θ: measured at the lever's step, as the report shows it.
@@ -1500,17 +1548,21 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
             .iter()
             .map(|s| {
                 let c = &cat.candidates[s.index];
-                if s.detectable.is_finite() {
-                    format!("{} |θ| ≥ {:.2e} {}", c.id, s.detectable, c.unit)
-                } else {
-                    format!("{} not at all", c.id)
+                match (s.detectable.is_finite(), run.saturated.get(&c.id)) {
+                    (true, _) => format!("{} |θ| ≥ {:.2e} {}", c.id, s.detectable, c.unit),
+                    (false, Some(sat)) => format!(
+                        "{} not up to {:.2e} {} (its effect saturates)",
+                        c.id, sat.larger, c.unit
+                    ),
+                    (false, None) => format!("{} not at all", c.id),
                 }
             })
             .collect();
         run.notes.push(format!(
             "nothing missing holds for what these cuts can show: with 80 % power at the \
              ranking's level (linearised, the recalibration and the discretisation's shape \
-             projected out) they would show {}; anything smaller may be there",
+             projected out; where a lever's effect saturated between its two steps, from \
+             both) they would show {}; anything smaller may be there",
             shown.join(", ")
         ));
     }
@@ -1884,12 +1936,12 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
         ranked: ranking
             .scores
             .iter()
-            .map(|s| scored(&cat.candidates, s))
+            .map(|s| scored(&cat.candidates, &run.saturated, s))
             .collect(),
         second: ranking
             .second
             .iter()
-            .map(|s| scored(&cat.candidates, s))
+            .map(|s| scored(&cat.candidates, &run.saturated, s))
             .collect(),
         not_applicable: cat.not_applicable.clone(),
         chi2_base: ranking.chi2_base,

@@ -214,6 +214,34 @@ pub fn detectable(signature: f64, alpha: f64, one_sided: bool, noise_dof: f64, p
     (q(1.0 - a) + q(power)) / signature
 }
 
+/// Where a lever's effect saturates: its change at the `larger` step was `growth` times its
+/// change at `step` (each less the runs' scatter), too little to have grown as a mechanism's
+/// does, so the larger step was not kept.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Saturation {
+    pub step: f64,
+    pub larger: f64,
+    pub growth: f64,
+}
+
+/// The smallest detectable |θ| of a saturating lever, from the linearised one (`linear`, made
+/// with the signature at `sat.step`): the change is taken linear in θ up to the step, then
+/// growing linearly in θ from its value at the step to `growth` times it at the larger step,
+/// and no larger beyond (nothing was simulated there). θ where that change reaches the one
+/// the linear θ_d needs (θ_d / step times the step's), or infinite where it never does inside
+/// the larger step: a saturating effect the cuts cannot show at any strength they probed.
+pub fn detectable_saturating(linear: f64, sat: &Saturation) -> f64 {
+    let (s, big) = (sat.step.abs(), sat.larger.abs());
+    if !linear.is_finite() || linear <= s || s <= 0.0 {
+        return linear;
+    }
+    let need = linear / s;
+    if sat.growth <= 1.0 || need > sat.growth {
+        return f64::INFINITY;
+    }
+    s + (big - s) * (need - 1.0) / (sat.growth - 1.0)
+}
+
 /// The effective number of tests among score tests whose statistics are correlated as their
 /// signatures are (the cosine between two projected signatures is the correlation of their
 /// scores under "nothing missing"): Li & Ji (2005, Heredity 95, 221), M_eff = Σ f(|λ_i|) over
@@ -705,6 +733,26 @@ mod tests {
         let (left, dof) = remaining(&p, &[0]);
         assert!(chi2_p(left, dof, p.noise_dof) < ALPHA);
         assert!(second_mechanism(&p, 0).is_none());
+    }
+
+    /// A saturating lever: inside its step the linear figure stands; beyond it the θ where
+    /// the interpolated change between the two steps reaches what is needed; infinite where
+    /// the larger step's change falls short of it (or did not grow at all).
+    #[test]
+    fn a_saturating_levers_smallest_detectable_change() {
+        let sat = Saturation {
+            step: -0.1,
+            larger: -0.3,
+            growth: 1.5,
+        };
+        assert_eq!(detectable_saturating(0.08, &sat), 0.08);
+        // Needs 1.25 times the step's change: a quarter of the way from 1 to 1.5 → midway.
+        assert!((detectable_saturating(0.125, &sat) - 0.2).abs() < 1e-12);
+        assert!((detectable_saturating(0.15, &sat) - 0.3).abs() < 1e-12);
+        assert!(detectable_saturating(0.16, &sat).is_infinite());
+        let flat = Saturation { growth: 0.9, ..sat };
+        assert!(detectable_saturating(0.11, &flat).is_infinite());
+        assert!(detectable_saturating(f64::INFINITY, &sat).is_infinite());
     }
 
     /// The stated smallest detectable θ is detected at the stated power: 2 000 noise draws
