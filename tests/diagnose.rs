@@ -344,14 +344,18 @@ fn planted_cases_and_a_null_at_a_small_size() {
     assert_noted(null, "nothing missing holds for what these cuts can show");
     for s in &null.ranked {
         // θ_d |s⊥| is the sum of two quantiles: about 3.6 at eight tests with known noise,
-        // more with an estimated one.
+        // more with an estimated one. A lever whose effect saturated between its steps (here
+        // friction: its change grew 1.1 times from 0.1 to 0.3) needs more than the linear
+        // figure, or cannot be shown at all (infinite).
         let q = s.detectable * s.signature;
+        let linear = (2.0..8.0).contains(&q);
         assert!(
-            s.signature == 0.0 || (2.0..8.0).contains(&q),
-            "{}: smallest detectable {} at |s⊥| {} per unit",
+            s.signature == 0.0 || linear || (s.saturates_by.is_some() && q >= 2.0),
+            "{}: smallest detectable {} at |s⊥| {} per unit (saturates by {:?})",
             s.candidate.id,
             s.detectable,
-            s.signature
+            s.signature,
+            s.saturates_by
         );
     }
     let edge = &results[1].1;

@@ -88,6 +88,7 @@ pub fn run(
             (pairs, outside, found, source)
         }
         Against::Scenario(r) => {
+            super::simulate::check_runs(m, &r.scenario, &r.sets, &r.vary)?;
             let sim = super::simulate::run(
                 m,
                 &r.scenario,

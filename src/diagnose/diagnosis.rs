@@ -1074,6 +1074,7 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
              {reps} replica(s) of each run); allowed: {least} or more"
         ));
     }
+    simulate::check_runs(set, &o.scenario, &o.sets, &o.vary)?;
     let (base_replicas, base_pairs) = run.replicas("base", "base", &[], set, 0)?;
     let base = mean_of(&base_replicas);
     let base_dir = PathBuf::from(&run.batches[0].dir);

@@ -377,6 +377,45 @@ fn plan(set: &RecordingSet, vary: &VaryDesign) -> Result<Plan, String> {
     Ok((keys, points, of_cut, common))
 }
 
+/// Every run the set's cuts (or the design) ask of `scenario` with `sets` is a valid
+/// scenario, checked before any is simulated: a cut whose conditions the scenario cannot take
+/// (a depth of cut beyond the workpiece) is an error naming the set's file, the cut and the
+/// scenario's message, not a failed run found at the end of a batch.
+pub fn check_runs(
+    set: &RecordingSet,
+    scenario: &str,
+    sets: &[String],
+    vary: &VaryDesign,
+) -> Result<(), String> {
+    let (_, points, of_cut, common) = plan(set, vary)?;
+    let spec = crate::batch::sweep::resolve_spec(scenario).map_err(|e| e.to_string())?;
+    let mut all = sets.to_vec();
+    all.extend(common);
+    for (i, p) in points.iter().enumerate() {
+        let mut with = all.clone();
+        with.extend(p.overrides());
+        if let Err(e) = crate::scenario::load(&spec, &with) {
+            let cuts: Vec<&str> = set
+                .cuts
+                .iter()
+                .zip(&of_cut)
+                .filter(|(_, k)| **k == Some(i))
+                .map(|(c, _)| c.id.as_str())
+                .collect();
+            let which = if cuts.is_empty() {
+                format!("the design's point {i} ({})", p.overrides().join(" "))
+            } else {
+                format!("cut(s) {}", cuts.join(", "))
+            };
+            return Err(format!(
+                "{}: {which}: the scenario cannot be run at these conditions: {e}",
+                set.path.display()
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// Plan, run and pair. `out` holds the batch (a sweep directory, resumable).
 #[allow(clippy::too_many_arguments)]
 pub fn run(
@@ -652,5 +691,24 @@ mod tests {
         // A depth that is not positive is said so, nothing compared.
         let z = one_cut(&set, cut, 0.0, &summary(2.0));
         assert!(z.reduced.is_empty() && z.notes[0].contains("not positive"));
+    }
+
+    /// Conditions the scenario cannot take are found before anything runs: the set's file,
+    /// the cut and the scenario's own message (its limit) are named.
+    #[test]
+    fn cuts_the_scenario_cannot_take_are_refused_before_any_run() {
+        let dir = crate::io::scratch_dir::ScratchDir::new("check-runs");
+        let set = one_cut_set(&dir);
+        let none = VaryDesign::default();
+        check_runs(&set, "silk-orthogonal", &[], &none).unwrap();
+        std::fs::write(dir.join("table.csv"), "cut,d_um,fn_N\nc1,200.0,1.5\n").unwrap();
+        let deep = RecordingSet::read(&dir.join("set.toml")).unwrap();
+        let e = check_runs(&deep, "silk-orthogonal", &[], &none).unwrap_err();
+        assert!(
+            e.contains("set.toml")
+                && e.contains("cut(s) c1")
+                && e.contains("kinematics.depth_of_cut"),
+            "{e}"
+        );
     }
 }
