@@ -8,6 +8,13 @@ struct Checker<'a> {
     file: &'a str,
 }
 
+/// A length (m) as a message shows it: to twelve significant digits, so that a value made by
+/// a unit's factor reads as it was typed (200 µm as `0.0002 m`, not `0.00019999999999999998 m`).
+fn metres(v: f64) -> String {
+    let rounded: f64 = format!("{v:.11e}").parse().unwrap_or(v);
+    format!("{rounded} m")
+}
+
 impl Checker<'_> {
     fn fail(&self, field: &str, value: impl std::fmt::Display, allowed: &str) -> ScenarioError {
         ScenarioError::Invalid {
@@ -517,10 +524,10 @@ fn check_body(
                 if count(b.size[i]) < 3.0 {
                     return Err(c.fail(
                         &format!("{name}.spacing"),
-                        format!("{spacing} m"),
+                        metres(spacing),
                         &format!(
-                            "at least 3 particles are needed along {axis}: spacing must be <= {} m",
-                            b.size[i] / 3.0
+                            "at least 3 particles are needed along {axis}: spacing must be <= {}",
+                            metres(b.size[i] / 3.0)
                         ),
                     ));
                 }
@@ -530,7 +537,7 @@ fn check_body(
             {
                 return Err(c.fail(
                     "workpiece.spacing",
-                    format!("{spacing} m"),
+                    metres(spacing),
                     "more than 50 million particles; use a coarser spacing",
                 ));
             }
@@ -558,7 +565,7 @@ fn check_body(
             if count(b.outer_radius - b.inner_radius) < 2.0 {
                 return Err(c.fail(
                     "workpiece.spacing",
-                    format!("{spacing} m"),
+                    metres(spacing),
                     "fewer than 2 particles across the wall; use a finer spacing",
                 ));
             }
@@ -668,7 +675,7 @@ fn check_tool(c: &Checker, t: &Tool, s: &Scenario) -> Result<(), ScenarioError> 
             if !(doc.is_finite() && doc > 0.0) {
                 return Err(c.fail(
                     "kinematics.depth_of_cut",
-                    format!("{doc} m"),
+                    metres(doc),
                     "must be > 0 m when a cutting tool is given",
                 ));
             }
@@ -677,20 +684,21 @@ fn check_tool(c: &Checker, t: &Tool, s: &Scenario) -> Result<(), ScenarioError> 
             if doc < min_layers * spacing {
                 return Err(c.fail(
                     "workpiece.spacing",
-                    format!("{spacing} m"),
+                    metres(spacing),
                     &format!(
-                        "too coarse for the depth of cut {doc} m: spacing must be <= {} m ({min_layers} spacings across the uncut chip)",
-                        doc / min_layers
+                        "too coarse for the depth of cut {}: spacing must be <= {} ({min_layers} spacings across the uncut chip)",
+                        metres(doc),
+                        metres(doc / min_layers)
                     ),
                 ));
             }
             if doc >= s.workpiece.size[1] {
                 return Err(c.fail(
                     "kinematics.depth_of_cut",
-                    format!("{doc} m"),
+                    metres(doc),
                     &format!(
-                        "must be less than the workpiece height workpiece.size[1] ({} m)",
-                        s.workpiece.size[1]
+                        "must be less than the workpiece height workpiece.size[1] ({})",
+                        metres(s.workpiece.size[1])
                     ),
                 ));
             }
@@ -733,10 +741,10 @@ fn check_tool(c: &Checker, t: &Tool, s: &Scenario) -> Result<(), ScenarioError> 
             if !(doc > 0.0 && doc < s.workpiece.size[1]) {
                 return Err(c.fail(
                     "kinematics.depth_of_cut",
-                    format!("{doc} m"),
+                    metres(doc),
                     &format!(
-                        "allowed range is (0, {}) m for a mesh tool: above zero and less than the workpiece height workpiece.size[1]",
-                        s.workpiece.size[1]
+                        "allowed range is (0, {}) for a mesh tool: above zero and less than the workpiece height workpiece.size[1]",
+                        metres(s.workpiece.size[1])
                     ),
                 ));
             }
@@ -794,10 +802,12 @@ fn held_layers_below_the_cut(s: &Scenario, c: &Checker) -> Result<(), ScenarioEr
     if doc >= free * (1.0 - 1e-9) {
         return Err(c.fail(
             "kinematics.depth_of_cut",
-            format!("{doc} m"),
+            metres(doc),
             &format!(
-                "must be less than {free} m: the workpiece height workpiece.size[1] ({} m) less the {} layers its fixed bottom face holds (workpiece.fixed_layers × workpiece.spacing), which the tool must not reach",
-                w.size[1], w.fixed_layers
+                "must be less than {}: the workpiece height workpiece.size[1] ({}) less the {} layers its fixed bottom face holds (workpiece.fixed_layers × workpiece.spacing), which the tool must not reach",
+                metres(free),
+                metres(w.size[1]),
+                w.fixed_layers
             ),
         ));
     }
