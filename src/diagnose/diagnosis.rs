@@ -811,12 +811,15 @@ fn step_grew(z: f64, z2: f64, factor: f64) -> bool {
 /// How many times the larger step's change (`z2`) is the smaller's (`z`), each less the
 /// scatter's share (both are RMS over the compared values in the runs' scatter, whose own
 /// expectation is 1 under no change: z² − 1 estimates the change's square).
+/// Neither step above the scatter: no growth (1).
 fn signal_growth(z: f64, z2: f64) -> f64 {
     let (a, b) = ((z * z - 1.0).max(0.0), (z2 * z2 - 1.0).max(0.0));
     if a > 0.0 {
         (b / a).sqrt()
-    } else {
+    } else if b > 0.0 {
         f64::INFINITY
+    } else {
+        1.0
     }
 }
 
@@ -2202,6 +2205,14 @@ mod tests {
             let back: f64 = serde_json::from_str(&serde_json::to_string(&v).unwrap()).unwrap();
             assert_eq!(back.to_bits(), v.to_bits(), "{v:e} read back as {back:e}");
         }
+    }
+
+    /// The growth of a step's change less the scatter: none where neither step shows any.
+    #[test]
+    fn a_steps_growth_is_its_change_less_the_scatter() {
+        assert!((signal_growth(2.0_f64.sqrt(), 5.0_f64.sqrt()) - 2.0).abs() < 1e-12);
+        assert_eq!(signal_growth(0.9, 0.95), 1.0);
+        assert!(signal_growth(1.0, 1.5).is_infinite());
     }
 
     /// The share rule: a named mechanism whose refit takes under half the misfit becomes "not in

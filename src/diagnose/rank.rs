@@ -232,7 +232,7 @@ pub struct Saturation {
 /// the larger step: a saturating effect the cuts cannot show at any strength they probed.
 pub fn detectable_saturating(linear: f64, sat: &Saturation) -> f64 {
     let (s, big) = (sat.step.abs(), sat.larger.abs());
-    if !linear.is_finite() || linear <= s || s <= 0.0 {
+    if !linear.is_finite() || linear <= s || s <= 0.0 || !sat.growth.is_finite() {
         return linear;
     }
     let need = linear / s;
@@ -753,6 +753,12 @@ mod tests {
         let flat = Saturation { growth: 0.9, ..sat };
         assert!(detectable_saturating(0.11, &flat).is_infinite());
         assert!(detectable_saturating(f64::INFINITY, &sat).is_infinite());
+        // A first step that showed nothing gives no interpolation: the linear figure stands.
+        let from_nothing = Saturation {
+            growth: f64::INFINITY,
+            ..sat
+        };
+        assert_eq!(detectable_saturating(0.5, &from_nothing), 0.5);
     }
 
     /// The stated smallest detectable θ is detected at the stated power: 2 000 noise draws
