@@ -81,6 +81,16 @@ pub fn resolve_spec(spec: &str) -> Result<String, SweepError> {
         .map_err(io_error(p))
 }
 
+/// Why the scenario `spec` (resolved, [`resolve_spec`]) is refused at `point` with the
+/// overrides `sets` before the point's own, if it is.
+pub fn point_refused(spec: &str, sets: &[String], point: &Point) -> Option<String> {
+    let mut all = sets.to_vec();
+    all.extend(point.overrides());
+    crate::scenario::load(spec, &all)
+        .err()
+        .map(|e| e.to_string())
+}
+
 impl Sweep {
     /// Take `dir` for this sweep: a new directory, or one holding the same sweep (resume).
     /// A directory holding another sweep, or other files, is refused.
@@ -96,13 +106,7 @@ impl Sweep {
         let scenario = resolve_spec(scenario)?;
         let invalid: Vec<Option<String>> = points
             .iter()
-            .map(|p| {
-                let mut all = sets.to_vec();
-                all.extend(p.overrides());
-                crate::scenario::load(&scenario, &all)
-                    .err()
-                    .map(|e| e.to_string())
-            })
+            .map(|p| point_refused(&scenario, sets, p))
             .collect();
         let sweep = Sweep {
             dir: dir.to_path_buf(),

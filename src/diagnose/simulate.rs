@@ -392,9 +392,7 @@ pub fn check_runs(
     let mut all = sets.to_vec();
     all.extend(common);
     for (i, p) in points.iter().enumerate() {
-        let mut with = all.clone();
-        with.extend(p.overrides());
-        if let Err(e) = crate::scenario::load(&spec, &with) {
+        if let Some(e) = crate::batch::sweep::point_refused(&spec, &all, p) {
             let cuts: Vec<&str> = set
                 .cuts
                 .iter()

@@ -231,17 +231,18 @@ fn dimension_of(name: &str) -> Option<&'static str> {
     }
 }
 
-/// The physical range of a condition swarf sets in a run (SI): a depth or width of cut and a
-/// cutting speed are positive, an edge radius and a cut length before the cut are not
-/// negative. Other conditions are the set's own and are not checked.
-fn condition_floor(name: &str) -> Option<(f64, bool, &'static str)> {
+/// The physical range of a condition swarf sets in a run: whether it must be positive (a
+/// depth or width of cut, a cutting speed) rather than only not negative (an edge radius, a
+/// cut length before the cut), and what it is. Other conditions are the set's own and are
+/// not checked.
+fn condition_floor(name: &str) -> Option<(bool, &'static str)> {
     match name {
-        "depth_of_cut" | "uncut_chip_thickness" => Some((0.0, true, "a depth of cut")),
-        "width_of_cut" => Some((0.0, true, "a width of cut")),
-        "cutting_speed" => Some((0.0, true, "a cutting speed")),
-        "edge_radius" => Some((0.0, false, "an edge radius")),
+        "depth_of_cut" | "uncut_chip_thickness" => Some((true, "a depth of cut")),
+        "width_of_cut" => Some((true, "a width of cut")),
+        "cutting_speed" => Some((true, "a cutting speed")),
+        "edge_radius" => Some((false, "an edge radius")),
         "cut_length_before" | "cumulative_cut_length" => {
-            Some((0.0, false, "a cut length before the cut"))
+            Some((false, "a cut length before the cut"))
         }
         _ => None,
     }
@@ -251,7 +252,7 @@ fn condition_floor(name: &str) -> Option<(f64, bool, &'static str)> {
 /// names where it was read and shows the value as written (`shown`, with its unit).
 fn in_range(at: &str, name: &str, v: f64, shown: &str) -> Result<(), String> {
     match condition_floor(name) {
-        Some((floor, strict, what)) if (strict && v <= floor) || v < floor => Err(format!(
+        Some((strict, what)) if (strict && v <= 0.0) || v < 0.0 => Err(format!(
             "{at}: {name} = {shown}: must be {} 0 ({what} is {})",
             if strict { ">" } else { "≥" },
             if strict { "positive" } else { "not negative" }
