@@ -87,6 +87,38 @@ fn length_with(m: f64, digits: fn(f64) -> String) -> String {
     }
 }
 
+/// A message's lengths as a person reads them: every "NUMBER m" (a number followed by the word
+/// `m`, perhaps with closing punctuation, perhaps after an opening parenthesis) written with
+/// [`length`]: "less than the height (0.0000096 m)" → "less than the height (9.60 µm)". Other
+/// words, and numbers in other units, are left as they are.
+pub fn lengths_for_person(text: &str) -> String {
+    let words: Vec<&str> = text.split(' ').collect();
+    let mut out: Vec<String> = Vec::with_capacity(words.len());
+    let mut k = 0;
+    while k < words.len() {
+        let w = words[k];
+        let (open, core) = match w.strip_prefix('(') {
+            Some(c) => ("(", c),
+            None => ("", w),
+        };
+        let next = words.get(k + 1).copied().unwrap_or("");
+        let unit_m = next
+            .strip_prefix('m')
+            .is_some_and(|rest| rest.chars().all(|c| ",.;:)".contains(c)));
+        match core.parse::<f64>() {
+            Ok(v) if unit_m && v.is_finite() => {
+                out.push(format!("{open}{}{}", length(v), &next[1..]));
+                k += 2;
+            }
+            _ => {
+                out.push(w.to_string());
+                k += 1;
+            }
+        }
+    }
+    out.join(" ")
+}
+
 /// A duration for a person: `45 s`, `3 min 20 s`, `1 h 05 min`.
 pub fn duration(s: f64) -> String {
     if !s.is_finite() || s < 0.0 {
@@ -130,6 +162,25 @@ mod tests {
         assert_eq!(duration(200.0), "3 min 20 s");
         assert_eq!(duration(3900.0), "1 h 05 min");
         assert_eq!(duration(f64::INFINITY), "unknown");
+    }
+
+    #[test]
+    fn a_message_s_lengths_read_as_a_person_reads_them() {
+        assert_eq!(
+            lengths_for_person("0.000019999999999999998 m"),
+            "20.0 µm",
+            "a value alone"
+        );
+        assert_eq!(
+            lengths_for_person("must be less than the height (0.0000096 m), or 1e-7 m: 5 m/s"),
+            "must be less than the height (9.60 µm), or 100 nm: 5 m/s"
+        );
+        // A range's ends and other units stay as they are.
+        assert_eq!(
+            lengths_for_person("allowed range is (0, inf) m"),
+            "allowed range is (0, inf) m"
+        );
+        assert_eq!(lengths_for_person("3 mN"), "3 mN");
     }
 
     #[test]

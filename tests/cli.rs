@@ -126,6 +126,13 @@ fn non_physical_values_name_field_and_range() {
             "workpiece.spacing",
             "too coarse for the depth of cut",
         ),
+        // Lengths as a person reads them, the limit's value stated (issue 21): not
+        // "0.000003 m" and "0.000002 m".
+        (
+            "kinematics.depth_of_cut=3e-6",
+            "kinematics.depth_of_cut` = 3.00 µm",
+            "less than the workpiece height workpiece.size[1] (2.00 µm)",
+        ),
     ] {
         let o = swarf(&["run", "s.toml", "--quiet", "--set", set], &d);
         assert_clean_failure(&o, &["s.toml", field, range]);

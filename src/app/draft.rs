@@ -727,32 +727,10 @@ pub fn for_person(field: &str, value: &str, allowed: &str) -> String {
         allowed = allowed.replace(&format!(" {key}"), format!(" {label}").trim_end());
         allowed = allowed.replace(key, label);
     }
-    // Lengths: "NUMBER m" as a length a person reads.
-    let words: Vec<&str> = allowed.split(' ').collect();
-    let mut out: Vec<String> = Vec::with_capacity(words.len());
-    let mut k = 0;
-    while k < words.len() {
-        let w = words[k];
-        let (open, core) = match w.strip_prefix('(') {
-            Some(c) => ("(", c),
-            None => ("", w),
-        };
-        let next = words.get(k + 1).copied().unwrap_or("");
-        let unit_m = next
-            .strip_prefix('m')
-            .is_some_and(|rest| rest.chars().all(|c| ",.;:)".contains(c)));
-        match core.parse::<f64>() {
-            Ok(v) if unit_m && v.is_finite() => {
-                out.push(format!("{open}{}{}", crate::units::length(v), &next[1..]));
-                k += 2;
-            }
-            _ => {
-                out.push(w.to_string());
-                k += 1;
-            }
-        }
-    }
-    format!("{shown_value}: {}", out.join(" ").replace("  ", " "))
+    format!(
+        "{shown_value}: {}",
+        crate::units::lengths_for_person(&allowed).replace("  ", " ")
+    )
 }
 
 #[cfg(test)]

@@ -31,7 +31,13 @@ pub enum ScenarioError {
         assignment: String,
         message: String,
     },
-    #[error("{file}: field `{field}` = {value}: {allowed}")]
+    /// `value` and `allowed` hold lengths in metres (the scenario's unit); the message shows
+    /// them as a person reads them (`20.0 µm`, `750 nm`).
+    #[error(
+        "{file}: field `{field}` = {}: {}",
+        crate::units::lengths_for_person(.value),
+        crate::units::lengths_for_person(.allowed)
+    )]
     Invalid {
         file: String,
         field: String,
