@@ -346,16 +346,19 @@ fn planted_cases_and_a_null_at_a_small_size() {
         // θ_d |s⊥| is the sum of two quantiles: about 3.6 at eight tests with known noise,
         // more with an estimated one. A lever whose effect saturated between its steps (here
         // friction: its change grew 1.1 times from 0.1 to 0.3) needs more than the linear
-        // figure, or cannot be shown at all (infinite).
+        // figure, or cannot be shown at all (infinite); so does one whose change grew faster
+        // than its step (the secant through the kept step overstates it below that step).
         let q = s.detectable * s.signature;
         let linear = (2.0..8.0).contains(&q);
+        let two_steps = s.saturates_by.is_some() || s.grew_from.is_some();
         assert!(
-            s.signature == 0.0 || linear || (s.saturates_by.is_some() && q >= 2.0),
-            "{}: smallest detectable {} at |s⊥| {} per unit (saturates by {:?})",
+            s.signature == 0.0 || linear || (two_steps && q >= 2.0),
+            "{}: smallest detectable {} at |s⊥| {} per unit (saturates by {:?}, grew from {:?})",
             s.candidate.id,
             s.detectable,
             s.signature,
-            s.saturates_by
+            s.saturates_by,
+            s.grew_from
         );
     }
     let edge = &results[1].1;

@@ -393,7 +393,8 @@ pub struct Scored {
     pub recovery: Option<(f64, f64, f64)>,
     /// |planted θ| over the smallest θ the diagnosis's ranking would detect with 80 % power
     /// (`rank::Score::detectable`, linearised; from both finite-difference steps where the
-    /// lever's effect saturated, `rank::detectable_saturating`) for the first planted mechanism: below 1 the
+    /// lever's effect saturated, `rank::detectable_saturating`, or grew faster than its step,
+    /// `rank::detectable_grown`) for the first planted mechanism: below 1 the
     /// planted change is smaller than these cuts can show; 0 where they cannot show it.
     pub planted_over_detectable: Option<f64>,
     pub held_out_before: Option<f64>,
@@ -886,7 +887,7 @@ fn write(out: &Path, s: &[Scored], real: &[super::real::Real]) -> Result<(), Str
          offset, drift, noise per case (bench.json).\n\n\
          | score | value | goal |\n|---|---|---|\n\
          | detection (planted cases) | {} | - |\n\
-         | detection where the planted change is at least the smallest the cuts show (80 % power, linearised; from both steps where a lever saturates) | {} | - |\n\
+         | detection where the planted change is at least the smallest the cuts show (80 % power, linearised; from both steps where a lever's change is not in proportion to them) | {} | - |\n\
          | false alarms (nulls) | {} | ≤ 5 % |\n\
          | top-1 (single planted mechanism) | {} | ≥ 90 % |\n\
          | right as the issue counts it (all cases) | {} | - |\n\

@@ -202,6 +202,11 @@ pub struct Scored {
     /// smallest detectable θ then comes from both steps (`rank::detectable_saturating`).
     #[serde(default)]
     pub saturates_by: Option<f64>,
+    /// The smaller step (θ) where the lever's change grew faster than its step up to the one
+    /// kept, if it did: its smallest detectable θ then comes from both steps
+    /// (`rank::detectable_grown`).
+    #[serde(default)]
+    pub grew_from: Option<f64>,
 }
 
 impl Scored {
@@ -228,7 +233,12 @@ impl Scored {
         } else {
             ""
         };
-        format!("{:.3e} {}{beyond}", s.detectable, c.unit)
+        let grown = if s.grew_from.is_some() {
+            " (from both steps)"
+        } else {
+            ""
+        };
+        format!("{:.3e} {}{beyond}{grown}", s.detectable, c.unit)
     }
 }
 
@@ -387,7 +397,11 @@ pub(super) struct Runner<'a> {
     pub(super) made: usize,
     /// The levers whose larger step's change did not grow (by id): where their effect
     /// saturates, for the smallest detectable θ ([`rank::detectable_saturating`]).
-    saturated: BTreeMap<String, rank::Saturation>,
+    saturated: BTreeMap<String, rank::TwoSteps>,
+    /// The levers whose larger step was kept (by id), with the step before it: where their
+    /// change grew faster than the step, the smallest detectable θ from both
+    /// ([`rank::detectable_grown`]).
+    grown: BTreeMap<String, rank::TwoSteps>,
 }
 
 pub(super) type Values = BTreeMap<(String, String), f64>;
@@ -685,7 +699,7 @@ impl Runner<'_> {
             if !grew {
                 self.saturated.insert(
                     c.id.clone(),
-                    rank::Saturation {
+                    rank::TwoSteps {
                         step: c.step,
                         larger,
                         growth: signal_growth(z, z2),
@@ -693,6 +707,14 @@ impl Runner<'_> {
                 );
                 break;
             }
+            self.grown.insert(
+                c.id.clone(),
+                rank::TwoSteps {
+                    step: c.step,
+                    larger,
+                    growth: signal_growth(z, z2),
+                },
+            );
             c.step = larger;
             v = w;
             kept = format!("{} step{}", c.id, tries + 1);
@@ -1011,14 +1033,16 @@ fn scale_note(pairs: &[Pair], width: Option<f64>) -> Option<String> {
     })
 }
 
-fn scored(
-    cands: &[Candidate],
-    saturated: &BTreeMap<String, rank::Saturation>,
-    s: &rank::Score,
-) -> Scored {
+fn scored(cands: &[Candidate], run: &Runner, s: &rank::Score) -> Scored {
     let candidate = &cands[s.index];
+    let saturates_by = run.saturated.get(&candidate.id).map(|sat| sat.larger);
     Scored {
-        saturates_by: saturated.get(&candidate.id).map(|sat| sat.larger),
+        grew_from: run
+            .grown
+            .get(&candidate.id)
+            .filter(|two| saturates_by.is_none() && rank::grew_faster(two))
+            .map(|two| two.step),
+        saturates_by,
         candidate: candidate.clone(),
         score: s.score,
         p: s.p,
@@ -1051,6 +1075,7 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
         notes: set.series_notes(),
         made: 0,
         saturated: BTreeMap::new(),
+        grown: BTreeMap::new(),
     };
     // The points each batch needs: the distinct conditions of the cuts, or the design's grid.
     let points = if o.vary.is_empty() {
@@ -1490,10 +1515,15 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
     };
     let mut ranking: Ranking = rank::rank(&ranked);
     // A lever whose effect saturated between its two steps shows no more beyond them than the
-    // linear signature says: its smallest detectable θ from the two steps' changes.
+    // linear signature says, and one whose change grew faster than its step shows less below
+    // the kept step than its secant says: its smallest detectable θ from the two steps'
+    // changes.
     for s in &mut ranking.scores {
-        if let Some(sat) = run.saturated.get(&cat.candidates[s.index].id) {
+        let id = &cat.candidates[s.index].id;
+        if let Some(sat) = run.saturated.get(id) {
             s.detectable = rank::detectable_saturating(s.detectable, sat);
+        } else if let Some(two) = run.grown.get(id) {
+            s.detectable = rank::detectable_grown(s.detectable, two);
         }
     }
     let mut margins = ranking_margins(&ranking, &cat.candidates);
@@ -1565,8 +1595,8 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
         run.notes.push(format!(
             "nothing missing holds for what these cuts can show: with 80 % power at the \
              ranking's level (linearised, the recalibration and the discretisation's shape \
-             projected out; where a lever's effect saturated between its two steps, from \
-             both) they would show {}; anything smaller may be there",
+             projected out; where a lever's change at its two steps was not in proportion to \
+             them, from both) they would show {}; anything smaller may be there",
             shown.join(", ")
         ));
     }
@@ -1940,12 +1970,12 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
         ranked: ranking
             .scores
             .iter()
-            .map(|s| scored(&cat.candidates, &run.saturated, s))
+            .map(|s| scored(&cat.candidates, &run, s))
             .collect(),
         second: ranking
             .second
             .iter()
-            .map(|s| scored(&cat.candidates, &run.saturated, s))
+            .map(|s| scored(&cat.candidates, &run, s))
             .collect(),
         not_applicable: cat.not_applicable.clone(),
         chi2_base: ranking.chi2_base,

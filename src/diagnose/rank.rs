@@ -214,23 +214,18 @@ pub fn detectable(signature: f64, alpha: f64, one_sided: bool, noise_dof: f64, p
     (q(1.0 - a) + q(power)) / signature
 }
 
-/// Where a lever's effect saturates: its change at the `larger` step was `growth` times its
-/// change at `step` (each less the runs' scatter), too little to have grown as a mechanism's
-/// does, so the larger step was not kept.
+/// A lever's change at two steps: at the `larger` step it was `growth` times its change at
+/// `step` (each less the runs' scatter, `diagnosis::signal_growth`). Either too little to have
+/// grown as a mechanism's does (the effect saturates; the larger step was not kept), or more
+/// than in proportion to the step (a threshold, a sub-spacing edge; the larger step was kept).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Saturation {
+pub struct TwoSteps {
     pub step: f64,
     pub larger: f64,
     pub growth: f64,
 }
 
-/// The smallest detectable |θ| of a saturating lever, from the linearised one (`linear`, made
-/// with the signature at `sat.step`): the change is taken linear in θ up to the step, then
-/// growing linearly in θ from its value at the step to `growth` times it at the larger step,
-/// and no larger beyond (nothing was simulated there). θ where that change reaches the one
-/// the linear θ_d needs (θ_d / step times the step's), or infinite where it never does inside
-/// the larger step: a saturating effect the cuts cannot show at any strength they probed.
-pub fn detectable_saturating(linear: f64, sat: &Saturation) -> f64 {
+pub fn detectable_saturating(linear: f64, sat: &TwoSteps) -> f64 {
     let (s, big) = (sat.step.abs(), sat.larger.abs());
     if !linear.is_finite() || linear <= s || s <= 0.0 || !sat.growth.is_finite() {
         return linear;
@@ -240,6 +235,45 @@ pub fn detectable_saturating(linear: f64, sat: &Saturation) -> f64 {
         return f64::INFINITY;
     }
     s + (big - s) * (need - 1.0) / (sat.growth - 1.0)
+}
+
+/// The smaller step's change in units of the larger's (0 where the smaller showed nothing).
+fn step_share(two: &TwoSteps) -> f64 {
+    if two.growth.is_infinite() {
+        0.0
+    } else {
+        1.0 / two.growth
+    }
+}
+
+/// Whether the change grew faster than the step between the two (a proportional change's
+/// share at the smaller step is step / larger).
+pub fn grew_faster(two: &TwoSteps) -> bool {
+    let (s, big) = (two.step.abs(), two.larger.abs());
+    s > 0.0 && big > s && two.growth > 0.0 && step_share(two) < s / big
+}
+
+/// The smallest detectable |θ| of a lever whose change grew more than in proportion to its
+/// step (the larger step kept), from the linearised one (`linear`, made with the signature at
+/// `two.larger`, the secant from 0 to it, which overstates the change at smaller θ): the change
+/// taken piecewise linear in θ through 0, its value at the smaller step (1 / `growth` of the
+/// larger's) and its value at the larger step, the last piece extended beyond. θ where that
+/// change reaches the one the linear θ_d needs (θ_d / larger times the larger step's). A first
+/// step that showed nothing (growth infinite) puts the first piece at zero change: θ_d is then
+/// at least the smaller step. Where the change did not grow faster than the step, the linear
+/// figure stands.
+pub fn detectable_grown(linear: f64, two: &TwoSteps) -> f64 {
+    if !linear.is_finite() || !grew_faster(two) {
+        return linear;
+    }
+    let (s, big) = (two.step.abs(), two.larger.abs());
+    let at_step = step_share(two);
+    let need = linear / big;
+    if need <= at_step {
+        s * need / at_step
+    } else {
+        s + (big - s) * (need - at_step) / (1.0 - at_step)
+    }
 }
 
 /// The effective number of tests among score tests whose statistics are correlated as their
@@ -740,7 +774,7 @@ mod tests {
     /// the larger step's change falls short of it (or did not grow at all).
     #[test]
     fn a_saturating_levers_smallest_detectable_change() {
-        let sat = Saturation {
+        let sat = TwoSteps {
             step: -0.1,
             larger: -0.3,
             growth: 1.5,
@@ -750,15 +784,59 @@ mod tests {
         assert!((detectable_saturating(0.125, &sat) - 0.2).abs() < 1e-12);
         assert!((detectable_saturating(0.15, &sat) - 0.3).abs() < 1e-12);
         assert!(detectable_saturating(0.16, &sat).is_infinite());
-        let flat = Saturation { growth: 0.9, ..sat };
+        let flat = TwoSteps { growth: 0.9, ..sat };
         assert!(detectable_saturating(0.11, &flat).is_infinite());
         assert!(detectable_saturating(f64::INFINITY, &sat).is_infinite());
         // A first step that showed nothing gives no interpolation: the linear figure stands.
-        let from_nothing = Saturation {
+        let from_nothing = TwoSteps {
             growth: f64::INFINITY,
             ..sat
         };
         assert_eq!(detectable_saturating(0.5, &from_nothing), 0.5);
+    }
+
+    /// A lever whose change grew faster than its step: the secant's figure is raised to where
+    /// the piecewise-linear change through both steps reaches what is needed; in proportion,
+    /// it stands; a first step that showed nothing puts the figure past it.
+    #[test]
+    fn a_lever_that_grew_faster_than_its_step_is_harder_to_show_than_its_secant_says() {
+        // Three times the step, six times the change: the smaller step shows 1/6 of the larger.
+        let two = TwoSteps {
+            step: 0.1,
+            larger: 0.3,
+            growth: 6.0,
+        };
+        // The secant says 0.03 (a tenth of the larger step's change): in the first piece, at
+        // 0.6 of the smaller step's change.
+        assert!((detectable_grown(0.03, &two) - 0.06).abs() < 1e-12);
+        // The secant says 0.15 (half the larger's change): 0.1 + 0.2 · (1/2 − 1/6) / (5/6).
+        assert!((detectable_grown(0.15, &two) - 0.18).abs() < 1e-12);
+        // Beyond the larger step the last piece goes on.
+        assert!((detectable_grown(0.6, &two) - 0.54).abs() < 1e-12);
+        assert_eq!(detectable_grown(0.3, &two), 0.3);
+        // In proportion (or slower): the secant stands.
+        assert_eq!(
+            detectable_grown(0.15, &TwoSteps { growth: 3.0, ..two }),
+            0.15
+        );
+        assert_eq!(
+            detectable_grown(0.15, &TwoSteps { growth: 2.0, ..two }),
+            0.15
+        );
+        // Nothing at the smaller step: at least that step.
+        let from_nothing = TwoSteps {
+            growth: f64::INFINITY,
+            ..two
+        };
+        assert!((detectable_grown(0.15, &from_nothing) - 0.2).abs() < 1e-12);
+        assert!(detectable_grown(f64::INFINITY, &two).is_infinite());
+        // Negative steps (a lever that lowers θ) by their sizes.
+        let down = TwoSteps {
+            step: -0.1,
+            larger: -0.3,
+            growth: 6.0,
+        };
+        assert!((detectable_grown(0.15, &down) - 0.18).abs() < 1e-12);
     }
 
     /// The stated smallest detectable θ is detected at the stated power: 2 000 noise draws
