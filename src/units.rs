@@ -57,7 +57,8 @@ pub fn length(m: f64) -> String {
 /// A force in newtons with the unit a person would use for it: µN below 1 mN, mN below 1 N,
 /// N above (three significant digits).
 pub fn force(n: f64) -> String {
-    let a = n.abs();
+    // By the value as it will print: 0.99999 N is "1.00 N", not "1000 mN".
+    let a = rounded3(n).abs();
     if a == 0.0 {
         "0 N".into()
     } else if a < 1e-3 {
@@ -74,8 +75,13 @@ pub fn round_length(m: f64) -> String {
     length_with(m, tick)
 }
 
+/// `v` rounded to the three significant digits [`sig3`] prints.
+fn rounded3(v: f64) -> f64 {
+    sig3(v).parse().unwrap_or(v)
+}
+
 fn length_with(m: f64, digits: fn(f64) -> String) -> String {
-    let a = m.abs();
+    let a = rounded3(m).abs();
     if a == 0.0 {
         "0 m".into()
     } else if a < 1e-6 {
@@ -190,6 +196,10 @@ mod tests {
         assert_eq!(force(1.0936e-3), "1.09 mN");
         assert_eq!(force(1.169e-4), "117 µN");
         assert_eq!(force(-2.5), "-2.50 N");
+        // The unit by the value as printed: no "1000 mN" or "1000 nm".
+        assert_eq!(force(0.999_99), "1.00 N");
+        assert_eq!(force(-0.999_6e-3), "-1.00 mN");
+        assert_eq!(length(0.999_96e-6), "1.00 µm");
         assert_eq!(number_with_unit(" 2 m", &u), Some(2.0));
         assert_eq!(number_with_unit("5", &u), Some(5.0));
         assert_eq!(number_with_unit("deep", &u), None);

@@ -6,7 +6,6 @@ use super::compare::{Located, NoiseSource, Pair};
 use super::series::{self, SeriesComparison};
 use crate::io::plot::{write_plot, Plot, Series, Style};
 use crate::io::RunDir;
-use crate::recording::set::with_unit;
 use std::path::{Path, PathBuf};
 
 /// What the report shows about the axis: its name, and the factor and unit its values print in.
@@ -18,15 +17,11 @@ pub struct Axis<'a> {
 
 /// A value of an observable in the unit a person reads it in: (factor, unit).
 pub(super) fn display_unit(observable: &str) -> (f64, &'static str) {
-    let s = with_unit(observable, 1.0);
-    if s.ends_with(" N") {
-        (1e3, "mN")
-    } else if s.ends_with(" um") {
-        (1e6, "µm")
-    } else if s.ends_with(" MPa") {
-        (1e-6, "MPa")
-    } else {
-        (1.0, "-")
+    match crate::recording::set::dimension_of(observable) {
+        Some("force") => (1e3, "mN"),
+        Some("length") => (1e6, "µm"),
+        Some("stress") => (1e-6, "MPa"),
+        _ => (1.0, "-"),
     }
 }
 

@@ -52,8 +52,7 @@ impl Recording {
                 MAX_RECORDING_BYTES / (1024 * 1024)
             ));
         }
-        let text =
-            std::fs::read_to_string(path).map_err(|e| format!("{file}: cannot read: {e}"))?;
+        let text = crate::io::read_text(path)?;
         Self::parse(&text, &file)
     }
 

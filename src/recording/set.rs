@@ -207,7 +207,7 @@ pub fn unit_factor(unit: &str) -> Option<(f64, &'static str)> {
 const UNITS: &str = "N, mN, uN, kN; m, mm, um, nm; s, ms, us; Pa, kPa, MPa, GPa; m/s, m/min, mm/s; 1 or - (ratios); K";
 
 /// The dimension an observable or condition of that name must have.
-fn dimension_of(name: &str) -> Option<&'static str> {
+pub fn dimension_of(name: &str) -> Option<&'static str> {
     let n = name;
     let has = |w: &str| n.contains(w);
     if has("specific_cutting_force") || has("pressure") || has("stress") {
@@ -394,8 +394,7 @@ impl Table {
                 "{file}: {size} bytes is larger than a recording may be"
             ));
         }
-        let text =
-            std::fs::read_to_string(path).map_err(|e| format!("{file}: cannot read: {e}"))?;
+        let text = crate::io::read_text(path)?;
         let lines: Vec<(usize, &str)> = text
             .lines()
             .enumerate()
@@ -482,8 +481,7 @@ impl RecordingSet {
     /// Read a manifest and everything it names; every mistake names the file, line and field.
     pub fn read(path: &Path) -> Result<RecordingSet, String> {
         let file = path.display().to_string();
-        let text =
-            std::fs::read_to_string(path).map_err(|e| format!("{file}: cannot read: {e}"))?;
+        let text = crate::io::read_text(path)?;
         let manifest: Manifest = toml::from_str(&text).map_err(|e| format!("{file}: {e}"))?;
         let dir = path.parent().unwrap_or(Path::new("."));
         Self::from_manifest(manifest, dir, path)
@@ -761,7 +759,7 @@ impl RecordingSet {
 pub fn with_unit(name: &str, v: f64) -> String {
     match dimension_of(name) {
         Some("force") => crate::units::force(v),
-        Some("length") => format!("{:.4} um", v * 1e6),
+        Some("length") => crate::units::length(v),
         Some("stress") => format!("{:.1} MPa", v / 1e6),
         Some("speed") => format!("{} m/s", v),
         _ => format!("{v}"),
@@ -917,6 +915,44 @@ mod tests {
         let p = dir.join(name);
         std::fs::write(&p, text).unwrap();
         p
+    }
+
+    /// An instrument's export as Windows writes it: settings above the column names with `±`
+    /// and `µ` in Windows-1252, tabs, decimal commas, CRLF; and the same as UTF-8 with a
+    /// byte-order mark and as UTF-16: all read to the same header and numbers.
+    #[test]
+    fn a_windows_instrument_export_reads_in_any_of_its_encodings() {
+        let dir = crate::io::scratch_dir::ScratchDir::new("set-encodings");
+        let text =
+            "DynoWare\r\nRange\t±500 N\r\nZeit [ms]\tFx [µN]\r\n0,02\t1,5\r\n0,04\t-2,25\r\n";
+        let cp1252: Vec<u8> = text
+            .chars()
+            .map(|c| match c {
+                'µ' => 0xB5,
+                '±' => 0xB1,
+                c => c as u8,
+            })
+            .collect();
+        let mut utf8_bom = vec![0xEF, 0xBB, 0xBF];
+        utf8_bom.extend_from_slice(text.as_bytes());
+        let mut utf16 = vec![0xFF, 0xFE];
+        utf16.extend(text.encode_utf16().flat_map(|u| u.to_le_bytes()));
+        for (name, bytes) in [("cp1252", cp1252), ("bom", utf8_bom), ("utf16", utf16)] {
+            let p = dir.join(name);
+            std::fs::write(&p, bytes).unwrap();
+            let t = Table::read_numeric(&p).unwrap_or_else(|e| panic!("{name}: {e}"));
+            assert_eq!(t.header, ["Zeit [ms]", "Fx [µN]"], "{name}");
+            let second = t.number(t.rows[1].0, &t.rows[1].1[1], "Fx [µN]").unwrap();
+            assert_eq!((t.rows.len(), second), (2, -2.25), "{name}");
+        }
+        // A binary file is refused as one, naming the file.
+        let p = dir.join("binary.txt");
+        std::fs::write(&p, b"Zeit\x00\x01").unwrap();
+        let e = Table::read_numeric(&p).err().unwrap();
+        assert!(
+            e.contains("binary.txt") && e.contains("not a text file"),
+            "{e}"
+        );
     }
 
     const MANIFEST: &str = r#"

@@ -48,7 +48,7 @@ pub fn parse_xyz(text: &str, unit: f64, file: &str) -> Result<Vec<[f64; 3]>, Str
 
 pub fn read_xyz(path: &Path, unit: f64) -> Result<Vec<[f64; 3]>, String> {
     let file = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| format!("{file}: cannot read: {e}"))?;
+    let text = crate::io::read_text(path)?;
     parse_xyz(&text, unit, &file)
 }
 
