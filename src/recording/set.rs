@@ -106,7 +106,12 @@ pub struct CutEntry {
 #[serde(deny_unknown_fields)]
 pub struct Series {
     pub file: PathBuf,
-    pub time_column: String,
+    /// The column of times; without one (a data logger's export of its channels alone) the
+    /// k-th row is at k / the chain's sampling rate.
+    #[serde(default)]
+    pub time_column: Option<String>,
+    /// The unit of the time column and of `steady` (seconds where not given).
+    #[serde(default = "seconds")]
     pub time_unit: String,
     /// Channels: `{ column = "Fz", quantity = "normal_force", unit = "N", sign = -1, offset = 0.0 }`.
     pub channels: Vec<Channel>,
@@ -127,6 +132,10 @@ pub struct Channel {
     /// Subtracted (in the column's unit) before the sign is applied.
     #[serde(default)]
     pub offset: f64,
+}
+
+fn seconds() -> String {
+    "s".into()
 }
 
 /// A value with its standard uncertainty, SI.
@@ -613,7 +622,7 @@ impl RecordingSet {
                 }
             }
             if let Some(s) = &e.series {
-                let (series, window) = read_series(&at, dir, s)?;
+                let (series, window) = read_series(&at, dir, s, manifest.chain.sampling_rate)?;
                 cuts[pos].series = Some(series);
                 if let Some(w) = window {
                     steady.insert(e.id.clone(), w);
@@ -837,10 +846,12 @@ fn derive_from_series(
 }
 
 /// A series file read to SI, with the cut's marked steady part (s) if it has one.
+/// `fs` (Hz): the chain's sampling rate, which times the rows of a file without a time column.
 fn read_series(
     at: &str,
     dir: &Path,
     s: &Series,
+    fs: f64,
 ) -> Result<(ForceSeries, Option<[f64; 2]>), String> {
     let t = Table::read_numeric(&dir.join(&s.file))?;
     let ft = unit_of(
@@ -849,7 +860,10 @@ fn read_series(
         Some("time"),
         "time",
     )?;
-    let it = t.index(&s.time_column, &format!("{at}.series.time_column"))?;
+    let it = match &s.time_column {
+        Some(c) => Some((t.index(c, &format!("{at}.series.time_column"))?, c.as_str())),
+        None => None,
+    };
     let mut chans = Vec::new();
     for (k, c) in s.channels.iter().enumerate() {
         let cat = format!("{at}.series.channels[{k}]");
@@ -867,8 +881,11 @@ fn read_series(
     }
     let mut time = Vec::with_capacity(t.rows.len());
     let mut out: BTreeMap<String, Vec<f64>> = BTreeMap::new();
-    for (line, row) in &t.rows {
-        let tv = t.number(*line, &row[it], &s.time_column)? * ft;
+    for (k, (line, row)) in t.rows.iter().enumerate() {
+        let tv = match it {
+            Some((it, column)) => t.number(*line, &row[it], column)? * ft,
+            None => k as f64 / fs,
+        };
         if let Some(&last) = time.last() {
             if tv <= last {
                 return Err(format!(
@@ -953,6 +970,59 @@ mod tests {
             e.contains("binary.txt") && e.contains("not a text file"),
             "{e}"
         );
+    }
+
+    /// A data logger's export of its channels alone (no time column): the rows are timed by
+    /// the chain's sampling rate, and the steady mean comes out as with a time column.
+    #[test]
+    fn a_series_without_a_time_column_is_timed_by_the_sampling_rate() {
+        let dir = crate::io::scratch_dir::ScratchDir::new("set-no-time");
+        let (mut with_time, mut without) = (
+            String::from("t_s;Fx;Fz\n"),
+            String::from("Logger v2\nFx;Fz\n"),
+        );
+        for i in 0..4000 {
+            let t = i as f64 / 20_000.0;
+            let on = ((t - 0.05) / 1e-3).clamp(0.0, 1.0) * ((0.15 - t) / 1e-3).clamp(0.0, 1.0);
+            let n = 0.01 * ((1.7 * i as f64).sin() + (0.37 * i as f64).cos());
+            let (fx, fz) = (0.8 * on + 0.02 + n, -(0.3 * on + 0.01 + n));
+            with_time += &format!("{t};{fx};{fz}\n").replace('.', ",");
+            without += &format!("{fx};{fz}\n").replace('.', ",");
+        }
+        write(&dir, "with.csv", &with_time);
+        write(&dir, "without.csv", &without);
+        let chans = r#"channels = [{ column = "Fx", quantity = "cutting_force", unit = "N" },
+            { column = "Fz", quantity = "normal_force", unit = "N", sign = -1 }]"#;
+        let manifest = format!(
+            r#"name = "logger"
+[chain]
+sampling_rate = 20000.0
+reduction = {{ kind = "steady-mean", after = 0.005 }}
+[conditions]
+cutting_speed = "3 m/s"
+[[cuts]]
+id = "with"
+conditions = {{ depth_of_cut = "2 um" }}
+series = {{ file = "with.csv", time_column = "t_s", time_unit = "s", {chans} }}
+[[cuts]]
+id = "without"
+conditions = {{ depth_of_cut = "3 um" }}
+series = {{ file = "without.csv", {chans} }}
+"#
+        );
+        let s = RecordingSet::read(&write(&dir, "set.toml", &manifest)).unwrap();
+        let value = |id: &str, name: &str| {
+            let c = s.cuts.iter().find(|c| c.id == id).unwrap();
+            c.observables.get(name).unwrap().value
+        };
+        for name in ["mean_cutting_force", "mean_normal_force"] {
+            let (a, b) = (value("with", name), value("without", name));
+            assert_eq!(a, b, "{name}: the same samples, the same times");
+        }
+        assert!((value("without", "mean_cutting_force") - 0.8).abs() < 4e-3);
+        let series = &s.cuts.iter().find(|c| c.id == "without").unwrap().series;
+        let (time, _) = series.as_ref().unwrap();
+        assert_eq!((time[0], time[3999]), (0.0, 3999.0 / 20_000.0));
     }
 
     const MANIFEST: &str = r#"
