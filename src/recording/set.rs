@@ -118,6 +118,11 @@ pub struct Series {
     /// The steady part, [start, end] in the file's time unit, if the experiment marked one.
     #[serde(default)]
     pub steady: Option<[f64; 2]>,
+    /// The part of the file that is this cut, [start, end] in the file's time unit, where one
+    /// file holds several cuts (a sequence of scratches recorded in one go): only its rows
+    /// are this cut's series, each cut of the file naming its own span.
+    #[serde(default)]
+    pub span: Option<[f64; 2]>,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -132,6 +137,12 @@ pub struct Channel {
     /// Subtracted (in the column's unit) before the sign is applied.
     #[serde(default)]
     pub offset: f64,
+}
+
+/// A value converted back to the unit it was typed in, to twelve significant digits (199.98,
+/// not 199.98000000000002).
+fn as_typed(v: f64) -> f64 {
+    format!("{v:.11e}").parse().unwrap_or(v)
 }
 
 fn seconds() -> String {
@@ -900,27 +911,57 @@ fn read_series(
             out.entry(c.quantity.clone()).or_default().push(v);
         }
     }
+    let interval = |field: &str, [a, b]: [f64; 2]| {
+        if a.is_finite() && b.is_finite() && b > a {
+            Ok([a * ft, b * ft])
+        } else {
+            Err(format!(
+                "{at}.series.{field} = [{a}, {b}] {}: the end must follow the start",
+                s.time_unit
+            ))
+        }
+    };
+    let span = s.span.map(|w| interval("span", w)).transpose()?;
+    if let (Some([a, b]), Some((&first, &last))) = (span, time.first().zip(time.last())) {
+        let keep: Vec<bool> = time.iter().map(|t| (a..=b).contains(t)).collect();
+        if keep.iter().filter(|k| **k).count() < 2 {
+            return Err(format!(
+                "{at}.series.span = [{}, {}] {u}: fewer than two samples of {} in it (its times \
+                 run from {} to {} {u})",
+                as_typed(a / ft),
+                as_typed(b / ft),
+                t.file,
+                as_typed(first / ft),
+                as_typed(last / ft),
+                u = s.time_unit
+            ));
+        }
+        let crop = |v: &mut Vec<f64>| {
+            let mut k = keep.iter();
+            v.retain(|_| *k.next().unwrap_or(&false));
+        };
+        crop(&mut time);
+        out.values_mut().for_each(crop);
+    }
     if time.len() < 2 {
         return Err(format!(
             "{}: a time series needs at least two samples",
             t.file
         ));
     }
-    let window = match s.steady {
-        Some([a, b]) => {
-            let (a, b) = (a * ft, b * ft);
-            if !(a.is_finite() && b.is_finite() && b > a) {
-                return Err(format!(
-                    "{at}.series.steady = [{}, {}] {}: the end must follow the start",
-                    a / ft,
-                    b / ft,
-                    s.time_unit
-                ));
-            }
-            Some([a, b])
+    let window = s.steady.map(|w| interval("steady", w)).transpose()?;
+    if let (Some([a, b]), Some([sa, sb])) = (span, window) {
+        if sa < a || sb > b {
+            return Err(format!(
+                "{at}.series.steady = [{}, {}] {u}: outside the cut's span [{}, {}] {u}",
+                as_typed(sa / ft),
+                as_typed(sb / ft),
+                as_typed(a / ft),
+                as_typed(b / ft),
+                u = s.time_unit
+            ));
         }
-        None => None,
-    };
+    }
     Ok(((time, out), window))
 }
 
@@ -1023,6 +1064,83 @@ series = {{ file = "without.csv", {chans} }}
         let series = &s.cuts.iter().find(|c| c.id == "without").unwrap().series;
         let (time, _) = series.as_ref().unwrap();
         assert_eq!((time[0], time[3999]), (0.0, 3999.0 / 20_000.0));
+    }
+
+    /// One file holding two scratches: each cut names its span of it and reads its own steady
+    /// force; a span outside the file, or a steady part outside the span, is refused naming the
+    /// field, the values and the file's times.
+    #[test]
+    fn two_cuts_in_one_file_are_told_apart_by_their_spans() {
+        let dir = crate::io::scratch_dir::ScratchDir::new("set-spans");
+        let mut text = String::from("t_ms,Fx,Fz\n");
+        for i in 0..10_000 {
+            let t = i as f64 * 0.02; // ms, 50 kHz
+            let pass =
+                |a: f64, b: f64| ((t - a) / 0.5).clamp(0.0, 1.0) * ((b - t) / 0.5).clamp(0.0, 1.0);
+            let f = 1.0 * pass(30.0, 70.0) + 2.0 * pass(130.0, 170.0);
+            let n = 0.01 * ((1.7 * i as f64).sin() + (0.37 * i as f64).cos());
+            text += &format!("{t},{},{}\n", f + 0.03 + n, -(0.4 * f + n));
+        }
+        write(&dir, "both.csv", &text);
+        let series = |span: &str, extra: &str| {
+            format!(
+                r#"series = {{ file = "both.csv", time_column = "t_ms", time_unit = "ms", span = {span},{extra} channels = [{{ column = "Fx", quantity = "cutting_force", unit = "N" }}, {{ column = "Fz", quantity = "normal_force", unit = "N", sign = -1 }}] }}"#
+            )
+        };
+        let manifest = |first: &str, second: &str| {
+            format!(
+                r#"name = "one file"
+[chain]
+sampling_rate = 50000.0
+reduction = {{ kind = "steady-mean", after = 0.002 }}
+[conditions]
+cutting_speed = "3 m/s"
+[[cuts]]
+id = "first"
+conditions = {{ depth_of_cut = "2 um" }}
+{first}
+[[cuts]]
+id = "second"
+conditions = {{ depth_of_cut = "4 um" }}
+{second}
+"#
+            )
+        };
+        let m = manifest(&series("[0.0, 100.0]", ""), &series("[100.0, 199.98]", ""));
+        let set = RecordingSet::read(&write(&dir, "set.toml", &m)).unwrap();
+        let value = |id: &str, name: &str| {
+            let c = set.cuts.iter().find(|c| c.id == id).unwrap();
+            c.observables.get(name).unwrap().value
+        };
+        for (id, f) in [("first", 1.0), ("second", 2.0)] {
+            let fc = value(id, "mean_cutting_force");
+            let fnn = value(id, "mean_normal_force");
+            assert!((fc - f).abs() < 5e-3 * f, "{id}: {fc}");
+            assert!((fnn - 0.4 * f).abs() < 5e-3 * f, "{id}: {fnn}");
+        }
+        let refused = |first: &str| {
+            let m = manifest(first, &series("[100.0, 199.98]", ""));
+            RecordingSet::read(&write(&dir, "bad.toml", &m))
+                .err()
+                .unwrap()
+        };
+        let e = refused(&series("[300.0, 400.0]", ""));
+        assert!(
+            e.contains("series.span = [300, 400] ms")
+                && e.contains("both.csv")
+                && e.contains("from 0 to 199.98 ms"),
+            "{e}"
+        );
+        let e = refused(&series("[0.0, 100.0]", " steady = [40.0, 120.0],"));
+        assert!(
+            e.contains("steady = [40, 120] ms: outside the cut's span [0, 100] ms"),
+            "{e}"
+        );
+        let e = refused(&series("[50.0, 10.0]", ""));
+        assert!(
+            e.contains("span = [50, 10] ms: the end must follow the start"),
+            "{e}"
+        );
     }
 
     const MANIFEST: &str = r#"
