@@ -41,7 +41,9 @@ pub struct ReturnResult {
     pub back: DMat3,
     /// Increment of equivalent plastic strain (-).
     pub d_eps_p: f64,
-    /// Current yield stress (Pa); infinite for elastic.
+    /// Current yield stress (Pa); infinite for elastic. Where the step stays inside the
+    /// static surface of a rate-dependent bilinear law, that static yield stress (the rate
+    /// factor, which only raises it, is not evaluated): the step does no plastic work.
     pub yield_stress: f64,
 }
 
@@ -160,9 +162,29 @@ impl FlowLaw {
             FlowLaw::JohnsonCook { .. } => 0.0,
             _ => rate,
         };
-        let sy_now = self.yield_stress(eps_p, check_rate, t);
         let xi = s_trial - back;
         let q = von_mises(&xi);
+        // Inside the static surface the step is elastic whatever the rate (Cowper–Symonds'
+        // factor is at least 1): most of a workpiece, without the rate law's power.
+        if let FlowLaw::Bilinear {
+            sigma0,
+            ep,
+            beta,
+            cs: Some(_),
+            soft,
+        } = *self
+        {
+            let static_yield = soft_factor(soft, t) * (sigma0 + beta * ep * eps_p);
+            if q <= static_yield {
+                return ReturnResult {
+                    s: s_trial,
+                    back,
+                    d_eps_p: 0.0,
+                    yield_stress: static_yield,
+                };
+            }
+        }
+        let sy_now = self.yield_stress(eps_p, check_rate, t);
         if q <= sy_now || !sy_now.is_finite() {
             return ReturnResult {
                 s: s_trial,
@@ -256,6 +278,44 @@ mod tests {
 
     fn uniaxial_dev(sigma: f64) -> DMat3 {
         DMat3::from_diagonal(DVec3::new(2.0 / 3.0, -1.0 / 3.0, -1.0 / 3.0) * sigma)
+    }
+
+    /// Cowper–Symonds raises the yield stress with the rate: a stress between the static and
+    /// the rate-raised surface is elastic (the static short cut must not return it plastic
+    /// nor skip a return beyond the raised surface), and inside the static one the stress is
+    /// the trial's, bit for bit.
+    #[test]
+    fn a_rate_dependent_step_is_elastic_up_to_the_rate_raised_surface() {
+        let law = FlowLaw::Bilinear {
+            sigma0: 70e6,
+            ep: 1e8,
+            beta: 0.5,
+            cs: Some((7.0, 1140.0)),
+            soft: Some((1.0 / 1400.0, 0.8, 293.15)),
+        };
+        let (eps_p, t, rate) = (0.2, 500.0, 1e6);
+        let rates = StepRates {
+            total: rate,
+            dt: 1e-9,
+        };
+        let dynamic = law.yield_stress(eps_p, rate, t);
+        let statical = law.yield_stress(eps_p, 0.0, t);
+        assert!(dynamic > 1.5 * statical, "{dynamic} {statical}");
+        let back = uniaxial_dev(5e6);
+        for (q, plastic) in [
+            (0.5 * statical, false),
+            (statical, false),
+            (0.5 * (statical + dynamic), false),
+            (0.999 * dynamic, false),
+            (1.001 * dynamic, true),
+        ] {
+            let trial = back + uniaxial_dev(q);
+            let r = law.radial_return(trial, back, eps_p, rates, t, 2e9);
+            assert_eq!(r.d_eps_p > 0.0, plastic, "q = {q}");
+            if !plastic {
+                assert_eq!((r.s, r.back), (trial, back), "q = {q}");
+            }
+        }
     }
 
     #[test]
