@@ -58,14 +58,7 @@ mod tests {
         be.extend(want.encode_utf16().flat_map(|u| u.to_be_bytes()));
         assert_eq!(decode(&be).unwrap(), want, "UTF-16BE");
         // Windows-1252: µ is 0xB5, ± 0xB1.
-        let cp1252: Vec<u8> = want
-            .chars()
-            .map(|c| match c {
-                'µ' => 0xB5,
-                '±' => 0xB1,
-                c => c as u8,
-            })
-            .collect();
+        let cp1252 = encoding_rs::WINDOWS_1252.encode(want).0.into_owned();
         assert_eq!(decode(&cp1252).unwrap(), want, "Windows-1252");
         let e = decode(b"PK\x03\x04\x00\x00junk").unwrap_err();
         assert!(e.contains("NUL byte at byte 4"), "{e}");

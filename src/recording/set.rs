@@ -983,14 +983,7 @@ mod tests {
         let dir = crate::io::scratch_dir::ScratchDir::new("set-encodings");
         let text =
             "DynoWare\r\nRange\t±500 N\r\nZeit [ms]\tFx [µN]\r\n0,02\t1,5\r\n0,04\t-2,25\r\n";
-        let cp1252: Vec<u8> = text
-            .chars()
-            .map(|c| match c {
-                'µ' => 0xB5,
-                '±' => 0xB1,
-                c => c as u8,
-            })
-            .collect();
+        let cp1252 = encoding_rs::WINDOWS_1252.encode(text).0.into_owned();
         let mut utf8_bom = vec![0xEF, 0xBB, 0xBF];
         utf8_bom.extend_from_slice(text.as_bytes());
         let mut utf16 = vec![0xFF, 0xFE];
