@@ -125,6 +125,23 @@ pub fn lengths_for_person(text: &str) -> String {
     out.join(" ")
 }
 
+/// A short time in seconds with the unit a person would use for it: ns below 1 µs, µs below
+/// 1 ms, ms below 1 s, s above (three significant digits).
+pub fn time(s: f64) -> String {
+    let a = rounded3(s).abs();
+    if a == 0.0 {
+        "0 s".into()
+    } else if a < 1e-6 {
+        format!("{} ns", sig3(s * 1e9))
+    } else if a < 1e-3 {
+        format!("{} µs", sig3(s * 1e6))
+    } else if a < 1.0 {
+        format!("{} ms", sig3(s * 1e3))
+    } else {
+        format!("{} s", sig3(s))
+    }
+}
+
 /// A duration for a person: `45 s`, `3 min 20 s`, `1 h 05 min`.
 pub fn duration(s: f64) -> String {
     if !s.is_finite() || s < 0.0 {
@@ -200,6 +217,9 @@ mod tests {
         assert_eq!(force(0.999_99), "1.00 N");
         assert_eq!(force(-0.999_6e-3), "-1.00 mN");
         assert_eq!(length(0.999_96e-6), "1.00 µm");
+        assert_eq!(time(0.005), "5.00 ms");
+        assert_eq!(time(2e-4), "200 µs");
+        assert_eq!(time(2.5), "2.50 s");
         assert_eq!(number_with_unit(" 2 m", &u), Some(2.0));
         assert_eq!(number_with_unit("5", &u), Some(5.0));
         assert_eq!(number_with_unit("deep", &u), None);

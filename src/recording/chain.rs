@@ -57,6 +57,23 @@ pub enum Reduction {
     SteadyMean { after: f64 },
 }
 
+impl std::fmt::Display for Reduction {
+    /// As a person reads it: "peak", "mean from 1.00 ms to 3.00 ms", "steady mean from 5.00 ms
+    /// after entry".
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        use crate::units::time;
+        match *self {
+            Reduction::Peak => write!(f, "peak"),
+            Reduction::Mean { start, end } => {
+                write!(f, "mean from {} to {}", time(start), time(end))
+            }
+            Reduction::SteadyMean { after } => {
+                write!(f, "steady mean from {} after entry", time(after))
+            }
+        }
+    }
+}
+
 /// The whole chain, as a recording set's manifest states it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]

@@ -713,7 +713,7 @@ impl RecordingSet {
                 a.order, a.cutoff
             );
         }
-        let _ = writeln!(out, "    reduction: {:?}", c.reduction);
+        let _ = writeln!(out, "    reduction: {}", c.reduction);
         for cut in &self.cuts {
             let mut line = format!("  cut {}:", cut.id);
             for (k, v) in &cut.conditions {
@@ -737,9 +737,9 @@ impl RecordingSet {
                 {
                     let r = &d.reduced;
                     line += &format!(
-                        " (from the series: {:.4}–{:.4} s, baseline {}{}{})",
-                        r.window.0,
-                        r.window.1,
+                        " (from the series: {} to {}, baseline {}{}{})",
+                        crate::units::time(r.window.0),
+                        crate::units::time(r.window.1),
                         match r.baseline {
                             super::reduce::BaselineKind::BeforeAndAfter => "before and after",
                             super::reduce::BaselineKind::Before => "before",
@@ -760,9 +760,9 @@ impl RecordingSet {
             }
             if let Some((t, ch)) = &cut.series {
                 line += &format!(
-                    " | series: {} samples over {:.4} s, channels {}",
+                    " | series: {} samples over {}, channels {}",
                     t.len(),
-                    t.last().unwrap_or(&0.0) - t.first().unwrap_or(&0.0),
+                    crate::units::time(t.last().unwrap_or(&0.0) - t.first().unwrap_or(&0.0)),
                     ch.keys().cloned().collect::<Vec<_>>().join(", ")
                 );
             }
