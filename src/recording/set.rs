@@ -137,6 +137,10 @@ pub struct Channel {
     /// Subtracted (in the column's unit) before the sign is applied.
     #[serde(default)]
     pub offset: f64,
+    /// Where the column is the amplifier's output voltage (`unit = "V"` or `"mV"`): the
+    /// amplifier's scale, newtons per volt of output (its range setting).
+    #[serde(default)]
+    pub newtons_per_volt: Option<f64>,
 }
 
 /// A value converted back to the unit it was typed in, to twelve significant digits (199.98,
@@ -495,6 +499,35 @@ fn unit_of(at: &str, unit: &str, want: Option<&str>, what: &str) -> Result<f64, 
         }
     }
     Ok(f)
+}
+
+/// A channel's factor to newtons: its force unit's, or for an amplifier's output voltage
+/// (V, mV) the volts' times `newtons_per_volt`, which must then be given, positive and finite
+/// (and not given for a force unit).
+fn channel_factor(at: &str, c: &Channel) -> Result<f64, String> {
+    let volts = match c.unit.trim() {
+        "V" => Some(1.0),
+        "mV" => Some(1e-3),
+        _ => None,
+    };
+    match (volts, c.newtons_per_volt) {
+        (Some(v), Some(k)) if k.is_finite() && k > 0.0 => Ok(v * k),
+        (Some(_), Some(k)) => Err(format!(
+            "{at}.newtons_per_volt = {k}: must be a positive number of newtons per volt (the \
+             amplifier's scale)"
+        )),
+        (Some(_), None) => Err(format!(
+            "{at}: unit `{}` is the amplifier's output: give newtons_per_volt (the amplifier's \
+             scale, N/V) to turn it into a force",
+            c.unit
+        )),
+        (None, Some(_)) => Err(format!(
+            "{at}.newtons_per_volt: only for a column in V or mV; `{}` is already a unit of its \
+             own",
+            c.unit
+        )),
+        (None, None) => unit_of(at, &c.unit, Some("force"), &c.quantity),
+    }
 }
 
 impl RecordingSet {
@@ -887,7 +920,7 @@ fn read_series(
         if c.sign != 1.0 && c.sign != -1.0 {
             return Err(format!("{cat}: sign = {}: allowed +1 or -1", c.sign));
         }
-        let f = unit_of(&cat, &c.unit, Some("force"), &c.quantity)?;
+        let f = channel_factor(&cat, c)?;
         chans.push((c, t.index(&c.column, &format!("{cat}.column"))?, f));
     }
     let mut time = Vec::with_capacity(t.rows.len());
@@ -1134,6 +1167,81 @@ conditions = {{ depth_of_cut = "4 um" }}
             e.contains("span = [50, 10] ms: the end must follow the start"),
             "{e}"
         );
+    }
+
+    /// An amplifier's output recorded in volts: with its scale (N/V) the channel reads to the
+    /// same forces as one recorded in newtons; without it, with it on a force unit, or with a
+    /// non-physical scale, refused naming the channel's field.
+    #[test]
+    fn a_channel_in_volts_reads_through_the_amplifiers_scale() {
+        let dir = crate::io::scratch_dir::ScratchDir::new("set-volts");
+        let (mut newtons, mut volts) = (String::from("t,Fx,Fz\n"), String::from("t,Ux,Uz\n"));
+        for i in 0..4000 {
+            let t = i as f64 / 20_000.0;
+            let on = ((t - 0.05) / 1e-3).clamp(0.0, 1.0) * ((0.15 - t) / 1e-3).clamp(0.0, 1.0);
+            let n = 0.01 * ((1.7 * i as f64).sin() + (0.37 * i as f64).cos());
+            let (fx, fz) = (0.8 * on + 0.02 + n, 0.3 * on + 0.01 + n);
+            newtons += &format!("{t},{fx},{fz}\n");
+            // 50 N/V: Ux in V, Uz in mV.
+            volts += &format!("{t},{},{}\n", fx / 50.0, fz / 50.0 * 1e3);
+        }
+        write(&dir, "n.csv", &newtons);
+        write(&dir, "v.csv", &volts);
+        let manifest = |x: &str, z: &str| {
+            format!(
+                r#"name = "volts"
+[chain]
+sampling_rate = 20000.0
+reduction = {{ kind = "steady-mean", after = 0.005 }}
+[conditions]
+cutting_speed = "3 m/s"
+[[cuts]]
+id = "newtons"
+conditions = {{ depth_of_cut = "2 um" }}
+series = {{ file = "n.csv", time_column = "t", channels = [{{ column = "Fx", quantity = "cutting_force", unit = "N" }}, {{ column = "Fz", quantity = "normal_force", unit = "N" }}] }}
+[[cuts]]
+id = "volts"
+conditions = {{ depth_of_cut = "3 um" }}
+series = {{ file = "v.csv", time_column = "t", channels = [{{ column = "Ux", quantity = "cutting_force", {x} }}, {{ column = "Uz", quantity = "normal_force", {z} }}] }}
+"#
+            )
+        };
+        let m = manifest(
+            r#"unit = "V", newtons_per_volt = 50.0"#,
+            r#"unit = "mV", newtons_per_volt = 50.0"#,
+        );
+        let s = RecordingSet::read(&write(&dir, "set.toml", &m)).unwrap();
+        let value = |id: &str, name: &str| {
+            let c = s.cuts.iter().find(|c| c.id == id).unwrap();
+            c.observables.get(name).unwrap().value
+        };
+        for name in ["mean_cutting_force", "mean_normal_force"] {
+            let (a, b) = (value("newtons", name), value("volts", name));
+            assert!(
+                (a - b).abs() < 1e-9 * a.abs(),
+                "{name}: {a} N against {b} N"
+            );
+        }
+        for (x, expect) in [
+            (
+                r#"unit = "V""#,
+                "channels[0]: unit `V` is the amplifier's output: give newtons_per_volt",
+            ),
+            (
+                r#"unit = "N", newtons_per_volt = 50.0"#,
+                "channels[0].newtons_per_volt: only for a column in V or mV",
+            ),
+            (
+                r#"unit = "V", newtons_per_volt = -5.0"#,
+                "channels[0].newtons_per_volt = -5: must be a positive number",
+            ),
+        ] {
+            let m = manifest(x, r#"unit = "mV", newtons_per_volt = 50.0"#);
+            let e = RecordingSet::read(&write(&dir, "bad.toml", &m))
+                .err()
+                .unwrap();
+            assert!(e.contains(expect) && e.contains("(volts)"), "{e}");
+        }
     }
 
     const MANIFEST: &str = r#"
