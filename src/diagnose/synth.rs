@@ -250,7 +250,8 @@ fn write_lab(
     };
     let mut toml = format!(
         "# Synthetic recording set (swarf diagnose's generator; its answer key is kept apart),\n\
-         # recorded as a laboratory records: one dynamometer file per cut.\n\
+         # recorded as a laboratory records: one dynamometer file per cut, as a Windows\n\
+         # instrument exports it (settings above the columns, tabs, decimal commas, Windows-1252).\n\
          name = \"{}\"\ndescription = \"synthetic cuts of {}, each condition cut {} times\"\n\n\
          [chain]\nsampling_rate = {:?}\nreduction = {{ kind = \"steady-mean\", after = 0.005 }}\n\n\
          [chain.amplifier]\nkind = \"butterworth\"\norder = 2\ncutoff = {:?}\n",
@@ -287,12 +288,9 @@ fn write_lab(
                     .collect())
             };
             let (fc, fnn) = (channel(ic)?, channel(inn)?);
-            let mut csv = String::from("time_ms,Fx_N,Fz_N\n");
-            for ((x, a), b) in t.iter().zip(&fc).zip(&fnn) {
-                csv += &format!("{:.5},{a:.6e},{:.6e}\n", x * 1e3, -b);
-            }
-            let file = format!("cut-{j:02}.csv");
-            crate::io::RunDir::write_atomic(&set_dir.join(&file), csv.as_bytes())
+            let file = format!("cut-{j:02}.txt");
+            let text = instrument_export(&format!("cut-{j:02}"), lab.sampling_rate, &t, &fc, &fnn);
+            crate::io::RunDir::write_atomic(&set_dir.join(&file), &text)
                 .map_err(|e| format!("{}: {e}", set_dir.display()))?;
             let conds: Vec<String> = names
                 .iter()
@@ -306,9 +304,9 @@ fn write_lab(
                 .collect::<Result<_, _>>()?;
             toml += &format!(
                 "\n[[cuts]]\nid = \"cut-{j:02}\"\nconditions = {{ {} }}\nseries = {{ file = \"{file}\", \
-                 time_column = \"time_ms\", time_unit = \"ms\", channels = [\
-                 {{ column = \"Fx_N\", quantity = \"cutting_force\", unit = \"N\" }}, \
-                 {{ column = \"Fz_N\", quantity = \"normal_force\", unit = \"N\", sign = -1 }}] }}\n",
+                 time_column = \"Time [ms]\", time_unit = \"ms\", channels = [\
+                 {{ column = \"Fx [N]\", quantity = \"cutting_force\", unit = \"N\" }}, \
+                 {{ column = \"Fz [N]\", quantity = \"normal_force\", unit = \"N\", sign = -1 }}] }}\n",
                 conds.join(", ")
             );
         }
@@ -317,6 +315,29 @@ fn write_lab(
     crate::io::RunDir::write_atomic(&manifest, toml.as_bytes())
         .map_err(|e| format!("{}: {e}", manifest.display()))?;
     Ok(manifest)
+}
+
+/// A cut's force file as a Windows instrument's export writes it: lines of settings above the
+/// column names (with `±` and `µ`), tabs between cells, decimal commas, CRLF line ends, in
+/// Windows-1252 (not UTF-8), the normal force in the dynamometer's axis (the sign reversed).
+/// The digits are those of `{:.6e}`, so the reader gets the same numbers as from a plain CSV.
+fn instrument_export(id: &str, fs: f64, t: &[f64], fc: &[f64], fnn: &[f64]) -> Vec<u8> {
+    let decimal = |v: f64| format!("{v:.6e}").replace('.', ",").replace('e', "E");
+    let mut text = format!(
+        "Multichannel measurement\tsynthetic dynamometer export\r\nMeasurement\t{id}\r\n\
+         Sampling rate\t{} Hz\r\nRange Fx\t±500 N\r\nRange Fz\t±500 N\r\n\
+         Sensitivity\t-7,8 pC/N (µ-range)\r\nTime [ms]\tFx [N]\tFz [N]\r\n",
+        fs.to_string().replace('.', ",")
+    );
+    for ((x, a), b) in t.iter().zip(fc).zip(fnn) {
+        text += &format!(
+            "{}\t{}\t{}\r\n",
+            format!("{:.5}", x * 1e3).replace('.', ","),
+            decimal(*a),
+            decimal(-b)
+        );
+    }
+    encoding_rs::WINDOWS_1252.encode(&text).0.into_owned()
 }
 
 /// The truth's runs at the plan's points with `sets` (resumable in `work`), and each run's
@@ -586,6 +607,9 @@ mod tests {
                 .is_err_and(|e| e.contains("1 truth realisation(s) for 2 replicate cuts")),
             "{one:?}"
         );
+        // Written as a Windows instrument exports (not UTF-8), read as such.
+        let bytes = std::fs::read(dir.join("cut-00.txt")).unwrap();
+        assert!(std::str::from_utf8(&bytes).is_err() && bytes.contains(&b'\t'));
         let set = RecordingSet::read(&manifest).unwrap();
         assert_eq!(set.cuts.len(), 4, "{}", set.describe());
         assert!(set.notes.is_empty(), "{:?}", set.notes);
