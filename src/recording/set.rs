@@ -1039,6 +1039,27 @@ mod tests {
         );
     }
 
+    /// 4 000 samples at 20 kHz of a cut engaged from 50 to 150 ms: (t s, F_c N, F_n N), the
+    /// normal force in the tool's convention, with deterministic "noise" (incommensurate tones).
+    fn logger_samples() -> Vec<(f64, f64, f64)> {
+        (0..4000)
+            .map(|i| {
+                let t = i as f64 / 20_000.0;
+                let on = ((t - 0.05) / 1e-3).clamp(0.0, 1.0) * ((0.15 - t) / 1e-3).clamp(0.0, 1.0);
+                let n = 0.01 * ((1.7 * i as f64).sin() + (0.37 * i as f64).cos());
+                (t, 0.8 * on + 0.02 + n, 0.3 * on + 0.01 + n)
+            })
+            .collect()
+    }
+
+    /// A manifest's head for [`logger_samples`]: its chain (20 kHz, steady mean) and speed.
+    fn logger_head(name: &str) -> String {
+        format!(
+            "name = \"{name}\"\n[chain]\nsampling_rate = 20000.0\nreduction = {{ kind = \
+             \"steady-mean\", after = 0.005 }}\n[conditions]\ncutting_speed = \"3 m/s\"\n"
+        )
+    }
+
     /// A data logger's export of its channels alone (no time column): the rows are timed by
     /// the chain's sampling rate, and the steady mean comes out as with a time column.
     #[test]
@@ -1048,11 +1069,8 @@ mod tests {
             String::from("t_s;Fx;Fz\n"),
             String::from("Logger v2\nFx;Fz\n"),
         );
-        for i in 0..4000 {
-            let t = i as f64 / 20_000.0;
-            let on = ((t - 0.05) / 1e-3).clamp(0.0, 1.0) * ((0.15 - t) / 1e-3).clamp(0.0, 1.0);
-            let n = 0.01 * ((1.7 * i as f64).sin() + (0.37 * i as f64).cos());
-            let (fx, fz) = (0.8 * on + 0.02 + n, -(0.3 * on + 0.01 + n));
+        for (t, fx, fz) in logger_samples() {
+            let fz = -fz;
             with_time += &format!("{t};{fx};{fz}\n").replace('.', ",");
             without += &format!("{fx};{fz}\n").replace('.', ",");
         }
@@ -1061,13 +1079,7 @@ mod tests {
         let chans = r#"channels = [{ column = "Fx", quantity = "cutting_force", unit = "N" },
             { column = "Fz", quantity = "normal_force", unit = "N", sign = -1 }]"#;
         let manifest = format!(
-            r#"name = "logger"
-[chain]
-sampling_rate = 20000.0
-reduction = {{ kind = "steady-mean", after = 0.005 }}
-[conditions]
-cutting_speed = "3 m/s"
-[[cuts]]
+            r#"{}[[cuts]]
 id = "with"
 conditions = {{ depth_of_cut = "2 um" }}
 series = {{ file = "with.csv", time_column = "t_s", time_unit = "s", {chans} }}
@@ -1075,7 +1087,8 @@ series = {{ file = "with.csv", time_column = "t_s", time_unit = "s", {chans} }}
 id = "without"
 conditions = {{ depth_of_cut = "3 um" }}
 series = {{ file = "without.csv", {chans} }}
-"#
+"#,
+            logger_head("logger")
         );
         let s = RecordingSet::read(&write(&dir, "set.toml", &manifest)).unwrap();
         let value = |id: &str, name: &str| {
@@ -1176,11 +1189,7 @@ conditions = {{ depth_of_cut = "4 um" }}
     fn a_channel_in_volts_reads_through_the_amplifiers_scale() {
         let dir = crate::io::scratch_dir::ScratchDir::new("set-volts");
         let (mut newtons, mut volts) = (String::from("t,Fx,Fz\n"), String::from("t,Ux,Uz\n"));
-        for i in 0..4000 {
-            let t = i as f64 / 20_000.0;
-            let on = ((t - 0.05) / 1e-3).clamp(0.0, 1.0) * ((0.15 - t) / 1e-3).clamp(0.0, 1.0);
-            let n = 0.01 * ((1.7 * i as f64).sin() + (0.37 * i as f64).cos());
-            let (fx, fz) = (0.8 * on + 0.02 + n, 0.3 * on + 0.01 + n);
+        for (t, fx, fz) in logger_samples() {
             newtons += &format!("{t},{fx},{fz}\n");
             // 50 N/V: Ux in V, Uz in mV.
             volts += &format!("{t},{},{}\n", fx / 50.0, fz / 50.0 * 1e3);
@@ -1189,13 +1198,7 @@ conditions = {{ depth_of_cut = "4 um" }}
         write(&dir, "v.csv", &volts);
         let manifest = |x: &str, z: &str| {
             format!(
-                r#"name = "volts"
-[chain]
-sampling_rate = 20000.0
-reduction = {{ kind = "steady-mean", after = 0.005 }}
-[conditions]
-cutting_speed = "3 m/s"
-[[cuts]]
+                r#"{}[[cuts]]
 id = "newtons"
 conditions = {{ depth_of_cut = "2 um" }}
 series = {{ file = "n.csv", time_column = "t", channels = [{{ column = "Fx", quantity = "cutting_force", unit = "N" }}, {{ column = "Fz", quantity = "normal_force", unit = "N" }}] }}
@@ -1203,7 +1206,8 @@ series = {{ file = "n.csv", time_column = "t", channels = [{{ column = "Fx", qua
 id = "volts"
 conditions = {{ depth_of_cut = "3 um" }}
 series = {{ file = "v.csv", time_column = "t", channels = [{{ column = "Ux", quantity = "cutting_force", {x} }}, {{ column = "Uz", quantity = "normal_force", {z} }}] }}
-"#
+"#,
+                logger_head("volts")
             )
         };
         let m = manifest(
