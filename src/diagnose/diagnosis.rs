@@ -696,25 +696,16 @@ impl Runner<'_> {
                     "not kept (the change did not grow with the step: it saturates)"
                 }
             ));
+            let two = rank::TwoSteps {
+                step: c.step,
+                larger,
+                growth: signal_growth(z, z2),
+            };
             if !grew {
-                self.saturated.insert(
-                    c.id.clone(),
-                    rank::TwoSteps {
-                        step: c.step,
-                        larger,
-                        growth: signal_growth(z, z2),
-                    },
-                );
+                self.saturated.insert(c.id.clone(), two);
                 break;
             }
-            self.grown.insert(
-                c.id.clone(),
-                rank::TwoSteps {
-                    step: c.step,
-                    larger,
-                    growth: signal_growth(z, z2),
-                },
-            );
+            self.grown.insert(c.id.clone(), two);
             c.step = larger;
             v = w;
             kept = format!("{} step{}", c.id, tries + 1);

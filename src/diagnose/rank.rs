@@ -225,6 +225,12 @@ pub struct TwoSteps {
     pub growth: f64,
 }
 
+/// The smallest detectable |θ| of a saturating lever, from the linearised one (`linear`, made
+/// with the signature at `sat.step`): the change is taken linear in θ up to the step, then
+/// growing linearly in θ from its value at the step to `growth` times it at the larger step,
+/// and no larger beyond (nothing was simulated there). θ where that change reaches the one
+/// the linear θ_d needs (θ_d / step times the step's), or infinite where it never does inside
+/// the larger step: a saturating effect the cuts cannot show at any strength they probed.
 pub fn detectable_saturating(linear: f64, sat: &TwoSteps) -> f64 {
     let (s, big) = (sat.step.abs(), sat.larger.abs());
     if !linear.is_finite() || linear <= s || s <= 0.0 || !sat.growth.is_finite() {
