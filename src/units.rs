@@ -57,17 +57,12 @@ pub fn length(m: f64) -> String {
 /// A force in newtons with the unit a person would use for it: µN below 1 mN, mN below 1 N,
 /// N above (three significant digits).
 pub fn force(n: f64) -> String {
-    // By the value as it will print: 0.99999 N is "1.00 N", not "1000 mN".
-    let a = rounded3(n).abs();
-    if a == 0.0 {
-        "0 N".into()
-    } else if a < 1e-3 {
-        format!("{} µN", sig3(n * 1e6))
-    } else if a < 1.0 {
-        format!("{} mN", sig3(n * 1e3))
-    } else {
-        format!("{} N", sig3(n))
-    }
+    scaled(
+        n,
+        "N",
+        &[(1e-6, 1e6, "µN"), (1e-3, 1e3, "mN"), (1.0, 1.0, "N")],
+        sig3,
+    )
 }
 
 /// A round length (a scale bar's) without trailing zeros: `5 µm`, `200 nm`.
@@ -80,17 +75,35 @@ fn rounded3(v: f64) -> f64 {
     sig3(v).parse().unwrap_or(v)
 }
 
+/// `v` to twelve significant digits: a value made by a unit's factor as it was typed
+/// (0.0002, not 0.00019999999999999998; 199.98, not 199.98000000000002).
+pub fn as_typed(v: f64) -> f64 {
+    format!("{v:.11e}").parse().unwrap_or(v)
+}
+
 fn length_with(m: f64, digits: fn(f64) -> String) -> String {
-    let a = rounded3(m).abs();
+    scaled(
+        m,
+        "m",
+        &[(1e-9, 1e9, "nm"), (1e-6, 1e6, "µm"), (1e-3, 1e3, "mm")],
+        digits,
+    )
+}
+
+/// `v` (in the SI unit `si`) in the largest of `ladder`'s units (its size in `si`, the factor
+/// to it, its name; ascending) it is at least one of, the smallest below them all, by the
+/// value as it will print (0.99999 N is "1.00 N", not "1000 mN"); 0 as "0 `si`".
+fn scaled(v: f64, si: &str, ladder: &[(f64, f64, &str)], digits: fn(f64) -> String) -> String {
+    let a = rounded3(v).abs();
     if a == 0.0 {
-        "0 m".into()
-    } else if a < 1e-6 {
-        format!("{} nm", digits(m * 1e9))
-    } else if a < 1e-3 {
-        format!("{} µm", digits(m * 1e6))
-    } else {
-        format!("{} mm", digits(m * 1e3))
+        return format!("0 {si}");
     }
+    let (_, factor, unit) = ladder
+        .iter()
+        .rev()
+        .find(|(size, ..)| a >= *size)
+        .unwrap_or(&ladder[0]);
+    format!("{} {unit}", digits(v * factor))
 }
 
 /// A message's lengths as a person reads them: every "NUMBER m" (a number followed by the word
@@ -128,18 +141,17 @@ pub fn lengths_for_person(text: &str) -> String {
 /// A short time in seconds with the unit a person would use for it: ns below 1 µs, µs below
 /// 1 ms, ms below 1 s, s above (three significant digits).
 pub fn time(s: f64) -> String {
-    let a = rounded3(s).abs();
-    if a == 0.0 {
-        "0 s".into()
-    } else if a < 1e-6 {
-        format!("{} ns", sig3(s * 1e9))
-    } else if a < 1e-3 {
-        format!("{} µs", sig3(s * 1e6))
-    } else if a < 1.0 {
-        format!("{} ms", sig3(s * 1e3))
-    } else {
-        format!("{} s", sig3(s))
-    }
+    scaled(
+        s,
+        "s",
+        &[
+            (1e-9, 1e9, "ns"),
+            (1e-6, 1e6, "µs"),
+            (1e-3, 1e3, "ms"),
+            (1.0, 1.0, "s"),
+        ],
+        sig3,
+    )
 }
 
 /// A duration for a person: `45 s`, `3 min 20 s`, `1 h 05 min`.

@@ -143,12 +143,6 @@ pub struct Channel {
     pub newtons_per_volt: Option<f64>,
 }
 
-/// A value converted back to the unit it was typed in, to twelve significant digits (199.98,
-/// not 199.98000000000002).
-fn as_typed(v: f64) -> f64 {
-    format!("{v:.11e}").parse().unwrap_or(v)
-}
-
 fn seconds() -> String {
     "s".into()
 }
@@ -961,11 +955,11 @@ fn read_series(
             return Err(format!(
                 "{at}.series.span = [{}, {}] {u}: fewer than two samples of {} in it (its times \
                  run from {} to {} {u})",
-                as_typed(a / ft),
-                as_typed(b / ft),
+                crate::units::as_typed(a / ft),
+                crate::units::as_typed(b / ft),
                 t.file,
-                as_typed(first / ft),
-                as_typed(last / ft),
+                crate::units::as_typed(first / ft),
+                crate::units::as_typed(last / ft),
                 u = s.time_unit
             ));
         }
@@ -987,10 +981,10 @@ fn read_series(
         if sa < a || sb > b {
             return Err(format!(
                 "{at}.series.steady = [{}, {}] {u}: outside the cut's span [{}, {}] {u}",
-                as_typed(sa / ft),
-                as_typed(sb / ft),
-                as_typed(a / ft),
-                as_typed(b / ft),
+                crate::units::as_typed(sa / ft),
+                crate::units::as_typed(sb / ft),
+                crate::units::as_typed(a / ft),
+                crate::units::as_typed(b / ft),
                 u = s.time_unit
             ));
         }

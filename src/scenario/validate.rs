@@ -11,8 +11,7 @@ struct Checker<'a> {
 /// A length (m) as a message shows it: to twelve significant digits, so that a value made by
 /// a unit's factor reads as it was typed (200 µm as `0.0002 m`, not `0.00019999999999999998 m`).
 fn metres(v: f64) -> String {
-    let rounded: f64 = format!("{v:.11e}").parse().unwrap_or(v);
-    format!("{rounded} m")
+    format!("{} m", crate::units::as_typed(v))
 }
 
 impl Checker<'_> {
