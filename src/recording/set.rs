@@ -385,8 +385,75 @@ fn parse_number(cell: &str, d: Delimiter) -> Option<f64> {
 struct Table {
     file: String,
     header: Vec<String>,
+    /// Each column's unit as the file states it: a row of units under the names (an
+    /// instrument's or a spreadsheet's export), else a bracketed unit in the name ("Fx [N]").
+    units: Vec<Option<String>>,
     rows: Vec<(usize, Vec<String>)>,
     delimiter: Delimiter,
+}
+
+/// A cell's unit, bare or in brackets ("N", "[N]", "(mN)"): the unit, if swarf knows it.
+fn unit_cell(cell: &str) -> Option<&str> {
+    let c = cell.trim();
+    let bare = c
+        .strip_prefix('[')
+        .and_then(|c| c.strip_suffix(']'))
+        .or_else(|| c.strip_prefix('(').and_then(|c| c.strip_suffix(')')))
+        .unwrap_or(c)
+        .trim();
+    unit_scale(bare).map(|_| bare)
+}
+
+/// A unit's factor and dimension: a recording's units, and the amplifier's volts.
+fn unit_scale(unit: &str) -> Option<(f64, &'static str)> {
+    match unit.trim() {
+        "V" => Some((1.0, "voltage")),
+        "mV" => Some((1e-3, "voltage")),
+        u => unit_factor(u),
+    }
+}
+
+/// A line of units under the column names: no more cells than the names (the last ones may
+/// be left empty), every non-empty one a unit, and at least one that is not a number ("1" is
+/// a unit of ratios, and a row of ones is data).
+fn is_units_row(cells: &[String], names: usize) -> bool {
+    cells.len() <= names
+        && cells.iter().all(|c| c.is_empty() || unit_cell(c).is_some())
+        && cells
+            .iter()
+            .any(|c| !c.is_empty() && c.trim().parse::<f64>().is_err())
+}
+
+/// The cells without the empty ones after the last (a line that ends with its delimiter).
+fn without_trailing_empty(mut cells: Vec<String>) -> Vec<String> {
+    while cells.len() > 1 && cells.last().is_some_and(|c| c.is_empty()) {
+        cells.pop();
+    }
+    cells
+}
+
+/// Each column's stated unit: its cell in the units row, else the one in its name.
+fn stated_units(names: &[String], units_row: &[String]) -> Vec<Option<String>> {
+    names
+        .iter()
+        .enumerate()
+        .map(|(i, n)| {
+            let u = units_row.get(i).and_then(|u| unit_cell(u));
+            u.map(str::to_string).or_else(|| unit_in_name(n))
+        })
+        .collect()
+}
+
+/// The unit at the end of a column's name: "Fx [N]", "Fx (mN)", "Zeit [ms]".
+fn unit_in_name(name: &str) -> Option<String> {
+    let n = name.trim_end();
+    let open = match n.chars().last()? {
+        ']' => '[',
+        ')' => '(',
+        _ => return None,
+    };
+    let at = n.rfind(open)?;
+    unit_cell(&n[at..]).map(str::to_string)
 }
 
 impl Table {
@@ -420,7 +487,7 @@ impl Table {
             .collect();
         let numeric = |l: &str| {
             let d = Delimiter::of(l);
-            let c = cells(l, d);
+            let c = without_trailing_empty(cells(l, d));
             c.len() >= 2 && c.iter().all(|x| parse_number(x, d).is_some())
         };
         let at = if preamble {
@@ -440,11 +507,42 @@ impl Table {
             .get(at)
             .copied()
             .ok_or_else(|| format!("{file}: no header line (only comments or empty)"))?;
-        let delimiter = Delimiter::of(head);
-        let header = cells(head, delimiter);
-        let rows: Vec<(usize, Vec<String>)> = lines[at + 1..]
+        let mut delimiter = Delimiter::of(head);
+        let mut header = without_trailing_empty(cells(head, delimiter));
+        let mut units: Vec<Option<String>> = header.iter().map(|h| unit_in_name(h)).collect();
+        let mut first = at + 1;
+        // A line of units under the names: in a series (numbers below), the line found is the
+        // units and the names are the one above it; in a table, the line after the names.
+        if preamble && at >= 1 {
+            let (_, names) = lines[at - 1];
+            let d = Delimiter::of(names);
+            let n = without_trailing_empty(cells(names, d));
+            let u = without_trailing_empty(cells(head, d));
+            if is_units_row(&u, n.len()) {
+                delimiter = d;
+                units = stated_units(&n, &u);
+                header = n;
+            }
+        } else if !preamble {
+            if let Some((_, next)) = lines.get(at + 1) {
+                let u = without_trailing_empty(cells(next, delimiter));
+                if is_units_row(&u, header.len()) {
+                    units = stated_units(&header, &u);
+                    first = at + 2;
+                }
+            }
+        }
+        let rows: Vec<(usize, Vec<String>)> = lines[first..]
             .iter()
-            .map(|(i, l)| (i + 1, cells(l, delimiter)))
+            .map(|(i, l)| {
+                let mut r = cells(l, delimiter);
+                // A delimiter at the end of every line (some loggers write one) adds empty
+                // cells past the last column: not cells of their own.
+                if r.len() > header.len() && r[header.len()..].iter().all(|c| c.is_empty()) {
+                    r.truncate(header.len());
+                }
+                (i + 1, r)
+            })
             .collect();
         for (line, r) in &rows {
             if r.len() != header.len() {
@@ -458,9 +556,34 @@ impl Table {
         Ok(Table {
             file,
             header,
+            units,
             rows,
             delimiter,
         })
+    }
+
+    /// Column `column`'s index, refused where the file states a unit for it (a units row or
+    /// a bracketed unit in its name) that is not the manifest's `unit` (given by `unit_field`):
+    /// a column in mN read as N would be a thousandfold error without a word.
+    fn index_in(
+        &self,
+        column: &str,
+        field: &str,
+        unit: &str,
+        unit_field: &str,
+    ) -> Result<usize, String> {
+        let i = self.index(column, field)?;
+        if let (Some(stated), Some(said)) = (&self.units[i], unit_scale(unit)) {
+            let file = unit_scale(stated).expect("a stated unit is a known one");
+            if file != said {
+                return Err(format!(
+                    "{}: column `{column}` is in {stated} by the file, but {unit_field} = \"{unit}\": \
+                     give the file's unit (or the column of the quantity meant)",
+                    self.file
+                ));
+            }
+        }
+        Ok(i)
     }
 
     fn index(&self, column: &str, field: &str) -> Result<usize, String> {
@@ -582,7 +705,13 @@ impl RecordingSet {
                         return Err(format!("{at}: uncertainty = {u}: must be > 0 ({})", o.unit));
                     }
                 }
-                obs.push((o, t.index(&o.column, &format!("{at}.column"))?, f, iu));
+                let i = t.index_in(
+                    &o.column,
+                    &format!("{at}.column"),
+                    &o.unit,
+                    &format!("{at}.unit"),
+                )?;
+                obs.push((o, i, f, iu));
             }
             let mut conds = Vec::new();
             for (k, c) in r.conditions.iter().enumerate() {
@@ -591,7 +720,13 @@ impl RecordingSet {
                     Some(u) => Some(unit_of(&at, u, dimension_of(&c.name), &c.name)?),
                     None => None,
                 };
-                conds.push((c, t.index(&c.column, &format!("{at}.column"))?, f));
+                let i = match &c.unit {
+                    Some(u) => {
+                        t.index_in(&c.column, &format!("{at}.column"), u, &format!("{at}.unit"))?
+                    }
+                    None => t.index(&c.column, &format!("{at}.column"))?,
+                };
+                conds.push((c, i, f));
             }
             for (line, row) in &t.rows {
                 let id = row[ic].clone();
@@ -899,7 +1034,15 @@ fn read_series(
         "time",
     )?;
     let it = match &s.time_column {
-        Some(c) => Some((t.index(c, &format!("{at}.series.time_column"))?, c.as_str())),
+        Some(c) => Some((
+            t.index_in(
+                c,
+                &format!("{at}.series.time_column"),
+                &s.time_unit,
+                &format!("{at}.series.time_unit"),
+            )?,
+            c.as_str(),
+        )),
         None => None,
     };
     let mut chans = Vec::new();
@@ -915,7 +1058,13 @@ fn read_series(
             return Err(format!("{cat}: sign = {}: allowed +1 or -1", c.sign));
         }
         let f = channel_factor(&cat, c)?;
-        chans.push((c, t.index(&c.column, &format!("{cat}.column"))?, f));
+        let i = t.index_in(
+            &c.column,
+            &format!("{cat}.column"),
+            &c.unit,
+            &format!("{cat}.unit"),
+        )?;
+        chans.push((c, i, f));
     }
     let mut time = Vec::with_capacity(t.rows.len());
     let mut out: BTreeMap<String, Vec<f64>> = BTreeMap::new();
@@ -1097,6 +1246,72 @@ series = {{ file = "without.csv", {chans} }}
         let series = &s.cuts.iter().find(|c| c.id == "without").unwrap().series;
         let (time, _) = series.as_ref().unwrap();
         assert_eq!((time[0], time[3999]), (0.0, 3999.0 / 20_000.0));
+    }
+
+    /// A row of units under the column names (a DynoWare or LabVIEW export, a spreadsheet's
+    /// second header line): the names are the line above it and the units are checked against
+    /// the manifest's, so a column in mN declared as N is refused naming both instead of read a
+    /// thousandfold off; a unit in brackets in the name ("Fz [mN]") is checked the same way, and
+    /// a reduced table's units row is skipped as data. A delimiter at the end of each line adds
+    /// no column.
+    #[test]
+    fn a_units_row_under_the_names_is_read_and_checked_against_the_manifest() {
+        let dir = crate::io::scratch_dir::ScratchDir::new("set-units-row");
+        // Every line ends with its delimiter, as some loggers write them.
+        let mut file =
+            String::from("DynoWare 3.2\r\nRate;20000 Hz\r\nTime;Fx;Fz;\r\n[s];N;mN;\r\n");
+        for (t, fx, fz) in logger_samples() {
+            file += &format!("{t};{fx};{};\r\n", -fz * 1e3).replace('.', ",");
+        }
+        write(&dir, "dyno.txt", &file);
+        let manifest = |fz_unit: &str| {
+            format!(
+                r#"{}[[cuts]]
+id = "1"
+conditions = {{ depth_of_cut = "2 um" }}
+series = {{ file = "dyno.txt", time_column = "Time", time_unit = "s", channels = [
+  {{ column = "Fx", quantity = "cutting_force", unit = "N" }},
+  {{ column = "Fz", quantity = "normal_force", unit = "{fz_unit}", sign = -1 }}] }}
+"#,
+                logger_head("dyno")
+            )
+        };
+        let s = RecordingSet::read(&write(&dir, "ok.toml", &manifest("mN"))).unwrap();
+        let fn_ = s.cuts[0].observables["mean_normal_force"].value;
+        assert!((fn_ - 0.3).abs() < 4e-3, "normal force {fn_} N");
+        let e = RecordingSet::read(&write(&dir, "bad.toml", &manifest("N"))).unwrap_err();
+        for part in [
+            "dyno.txt",
+            "column `Fz` is in mN",
+            "channels[1].unit = \"N\"",
+        ] {
+            assert!(e.to_string().contains(part), "`{part}` missing from: {e}");
+        }
+        // A bracketed unit in a reduced table's name, and a units row under its names.
+        write(
+            &dir,
+            "t.csv",
+            "cut,doc,Fc [mN]\n,um,\n1,2.0,1.5\n2,3.0,2.0\n",
+        );
+        let table = |unit: &str| {
+            format!(
+                "{}[reduced]\nfile = \"t.csv\"\ncut_column = \"cut\"\n\
+                 conditions = [{{ name = \"depth_of_cut\", column = \"doc\", unit = \"um\" }}]\n\
+                 observables = [{{ name = \"mean_cutting_force\", column = \"Fc [mN]\", \
+                 unit = \"{unit}\", uncertainty = 0.1 }}]\n",
+                logger_head("t")
+            )
+        };
+        let s = RecordingSet::read(&write(&dir, "t.toml", &table("mN"))).unwrap();
+        assert_eq!(s.cuts.len(), 2, "the units row is not a cut");
+        assert_eq!(s.cuts[1].observables["mean_cutting_force"].value, 2.0e-3);
+        assert_eq!(s.cuts[1].conditions["depth_of_cut"], 3.0e-6);
+        let e = RecordingSet::read(&write(&dir, "t2.toml", &table("N"))).unwrap_err();
+        assert!(e.to_string().contains("column `Fc [mN]` is in mN"), "{e}");
+        // A second line of ones is data, not units.
+        write(&dir, "ones.csv", "cut,doc,n\n1,1,1\n2,1,1\n");
+        let t = Table::read(&dir.join("ones.csv")).unwrap();
+        assert_eq!((t.rows.len(), t.units[1].clone()), (2, None));
     }
 
     /// One file holding two scratches: each cut names its span of it and reads its own steady
