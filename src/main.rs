@@ -1100,8 +1100,9 @@ enum DiagnoseCommand {
         /// Realisations of every case: each further one the same cases from another sample of
         /// each truth (the tool's start moved) and another draw of the chain's noise, in
         /// OUT/realisation-R; OUT/stability.md then says how often each verdict held, and the
-        /// scores pooled over all with 95 % intervals.
-        #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..=8))]
+        /// scores pooled over all with 95 % intervals (20 realisations of a case at its smallest
+        /// detectable change check the stated 80 % power to about ±20 %).
+        #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..=20))]
         realisations: u64,
         /// Leave out the shipped real sets (seed 000's silk cuts diagnosed, seed 001's Table 1
         /// compared), which a full run (no --cases) reports beside the benchmark.

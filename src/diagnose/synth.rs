@@ -304,9 +304,9 @@ fn write_lab(
                 .collect::<Result<_, _>>()?;
             toml += &format!(
                 "\n[[cuts]]\nid = \"cut-{j:02}\"\nconditions = {{ {} }}\nseries = {{ file = \"{file}\", \
-                 time_column = \"Time [ms]\", time_unit = \"ms\", channels = [\
-                 {{ column = \"Fx [N]\", quantity = \"cutting_force\", unit = \"N\" }}, \
-                 {{ column = \"Fz [N]\", quantity = \"normal_force\", unit = \"N\", sign = -1 }}] }}\n",
+                 time_column = \"Time\", time_unit = \"ms\", channels = [\
+                 {{ column = \"Fx\", quantity = \"cutting_force\", unit = \"N\" }}, \
+                 {{ column = \"Fz\", quantity = \"normal_force\", unit = \"N\", sign = -1 }}] }}\n",
                 conds.join(", ")
             );
         }
@@ -318,15 +318,16 @@ fn write_lab(
 }
 
 /// A cut's force file as a Windows instrument's export writes it: lines of settings above the
-/// column names (with `±` and `µ`), tabs between cells, decimal commas, CRLF line ends, in
-/// Windows-1252 (not UTF-8), the normal force in the dynamometer's axis (the sign reversed).
+/// column names (with `±` and `µ`), a row of units under the names, tabs between cells,
+/// decimal commas, CRLF line ends, in Windows-1252 (not UTF-8), the normal force in the
+/// dynamometer's axis (the sign reversed).
 /// The digits are those of `{:.6e}`, so the reader gets the same numbers as from a plain CSV.
 fn instrument_export(id: &str, fs: f64, t: &[f64], fc: &[f64], fnn: &[f64]) -> Vec<u8> {
     let decimal = |v: f64| format!("{v:.6e}").replace('.', ",").replace('e', "E");
     let mut text = format!(
         "Multichannel measurement\tsynthetic dynamometer export\r\nMeasurement\t{id}\r\n\
          Sampling rate\t{} Hz\r\nRange Fx\t±500 N\r\nRange Fz\t±500 N\r\n\
-         Sensitivity\t-7,8 pC/N (µ-range)\r\nTime [ms]\tFx [N]\tFz [N]\r\n",
+         Sensitivity\t-7,8 pC/N (µ-range)\r\nTime\tFx\tFz\r\nms\tN\tN\r\n",
         fs.to_string().replace('.', ",")
     );
     for ((x, a), b) in t.iter().zip(fc).zip(fnn) {
