@@ -941,6 +941,30 @@ fn scales(set: &RecordingSet, vary: &VaryDesign, base_dir: &Path) -> SetScales {
     }
 }
 
+/// A note for each fitted edge radius under the particle spacing (m): the particles' own
+/// roughness then stands for part of the edge, and the fit is the radius this resolution needs
+/// to reproduce the forces, not a measurement of the edge (docs/diagnosis.md, "The stated 80 %
+/// power checked by simulation": planted 0.44 µm at 0.7 µm was fitted at 0.11–0.29 µm at 0.8 µm).
+fn sub_spacing_notes(fitted: &[Fitted], spacing: f64) -> Vec<String> {
+    fitted
+        .iter()
+        .flat_map(|f| &f.overrides)
+        .filter_map(|o| o.strip_prefix("tool.edge_radius=")?.parse::<f64>().ok())
+        .filter(|r| *r < spacing)
+        .map(|r| {
+            format!(
+                "the fitted edge radius {} is under the particle spacing {}: it is the radius \
+                 this resolution needs to reproduce the forces, not a measurement of the edge \
+                 (a finer or coarser spacing fits another; on the benchmark a planted radius \
+                 under the spacing came out about half its size, outside its interval in 12 of \
+                 13 realisations)",
+                crate::units::length(r),
+                crate::units::length(spacing)
+            )
+        })
+        .collect()
+}
+
 /// What a single mechanism's refit leaves beyond the noise: its share of the misfit after
 /// recalibration (the ranking's noise) and the note that says what is left.
 struct Remainder {
@@ -1939,6 +1963,8 @@ pub fn diagnose(set: &RecordingSet, o: &Options) -> Result<Diagnosis, String> {
             },
         })
         .collect();
+    run.notes
+        .extend(sub_spacing_notes(&fitted, scenario.workpiece.spacing));
     let name = |i: usize| cat.candidates[i].id.clone();
     let verdict_ids: Vec<String> = match &verdict {
         Verdict::Explained { candidates } => candidates.iter().map(|&i| name(i)).collect(),
@@ -2201,6 +2227,34 @@ fn sentence(
 
 #[cfg(test)]
 mod tests {
+
+    /// A fitted edge radius under the particle spacing is noted as the resolution's, naming
+    /// both lengths; one at or above the spacing, or another lever, is not.
+    #[test]
+    fn a_fitted_edge_radius_under_the_spacing_is_noted_as_the_resolutions() {
+        let fit = |overrides: &[&str]| Fitted {
+            id: "edge-radius".into(),
+            parameter: "offset of tool.edge_radius".into(),
+            unit: "m".into(),
+            theta: 2.6e-7,
+            half_width_95: 7.7e-8,
+            overrides: overrides.iter().map(|o| o.to_string()).collect(),
+        };
+        let notes = sub_spacing_notes(
+            &[
+                fit(&["tool.edge_radius=3.2e-7"]),
+                fit(&["tool.edge_radius=9e-7"]),
+                fit(&["material.bilinear.yield_stress=7e7"]),
+            ],
+            0.8e-6,
+        );
+        assert_eq!(notes.len(), 1, "{notes:?}");
+        assert!(
+            notes[0].contains("320 nm") && notes[0].contains("800 nm"),
+            "{}",
+            notes[0]
+        );
+    }
     use super::*;
 
     /// verdict.json gives back every number bit for bit (the workbench and `diagnose bench`
