@@ -622,11 +622,9 @@ fn unit_of(at: &str, unit: &str, want: Option<&str>, what: &str) -> Result<f64, 
 /// (V, mV) the volts' times `newtons_per_volt`, which must then be given, positive and finite
 /// (and not given for a force unit).
 fn channel_factor(at: &str, c: &Channel) -> Result<f64, String> {
-    let volts = match c.unit.trim() {
-        "V" => Some(1.0),
-        "mV" => Some(1e-3),
-        _ => None,
-    };
+    let volts = unit_scale(&c.unit)
+        .filter(|(_, dim)| *dim == "voltage")
+        .map(|(f, _)| f);
     match (volts, c.newtons_per_volt) {
         (Some(v), Some(k)) if k.is_finite() && k > 0.0 => Ok(v * k),
         (Some(_), Some(k)) => Err(format!(
